@@ -1,0 +1,101 @@
+# Imported by scripts/import_published.sh (ostrich-import mjcf) from the OstrichRL
+# model, commit 206a603: ostrich.xml (full), ostrich_neck.xml (neck),
+# ostrich_legs_torque.xml (legs-torque). MIT licence; see specs/PROVENANCE.md.
+variants:
+  full: {model_name: ostrich}
+  neck: {model_name: ostrich_neck}
+  legs-torque: {model_name: ostrich_legs_torque}
+option: {timestep: 0.0025}
+compiler: {balanceinertia: true}
+statistic:
+  center: [0.0, 0.0, 1.0]
+  extent: 2.0
+visual.headlight:
+  ambient: [0.4000000059604645, 0.4000000059604645, 0.4000000059604645]
+  diffuse: [0.800000011920929, 0.800000011920929, 0.800000011920929]
+  specular: [0.10000000149011612, 0.10000000149011612, 0.10000000149011612]
+visual.quality: {shadowsize: 2048}
+textures:
+- name: skybox
+  builtin: mjBUILTIN_GRADIENT
+  height: 800
+  mark: mjMARK_RANDOM
+  markrgb: [1.0, 1.0, 1.0]
+  rgb1: [0.4, 0.6, 0.8]
+  rgb2: [0.0, 0.0, 0.0]
+  type: mjTEXTURE_SKYBOX
+  width: 800
+- name: plane
+  builtin: mjBUILTIN_CHECKER
+  height: 10
+  rgb1: [0.2, 0.3, 0.4]
+  rgb2: [0.3, 0.4, 0.5]
+  type: mjTEXTURE_2D
+  width: 10
+- name: grid
+  builtin: mjBUILTIN_CHECKER
+  height: 300
+  mark: mjMARK_EDGE
+  markrgb: [0.2, 0.3, 0.4]
+  rgb1: [0.1, 0.2, 0.3]
+  rgb2: [0.2, 0.3, 0.4]
+  type: mjTEXTURE_2D
+  width: 300
+materials:
+- name: plane
+  reflectance: 0.20000000298023224
+  texrepeat: [5.0, 5.0]
+  textures: ['', plane, '', '', '', '', '', '', '', '']
+- name: grid
+  reflectance: 0.20000000298023224
+  textures: ['', grid, '', '', '', '', '', '', '', '']
+  texuniform: true
+- name: bone
+  reflectance: 1.0
+  rgba: [0.6800000071525574, 0.6399999856948853, 0.5699999928474426, 1.0]
+  shininess: 0.0
+  specular: 0.0
+meshes:
+- {name: pelvis, file: pelvis.stl}
+- {name: r_femur, file: r_femur.stl}
+- {name: r_tibiotarsus, file: r_tibiotarsus.stl}
+- {name: r_tarsometatarsus, file: r_tarsometatarsus.stl}
+- {name: r_phalanx1, file: r_phalanx1.stl}
+- {name: r_phalanx2, file: r_phalanx2.stl}
+- {name: r_phalanx3, file: r_phalanx3.stl}
+- {name: r_phalanx4, file: r_phalanx4.stl}
+- {name: r_thumb, file: r_thumb.stl}
+- {name: l_femur, file: l_femur.stl}
+- {name: l_tibiotarsus, file: l_tibiotarsus.stl}
+- {name: l_tarsometatarsus, file: l_tarsometatarsus.stl}
+- {name: l_phalanx1, file: l_phalanx1.stl}
+- {name: l_phalanx2, file: l_phalanx2.stl}
+- {name: l_phalanx3, file: l_phalanx3.stl}
+- {name: l_phalanx4, file: l_phalanx4.stl}
+- {name: l_thumb, file: l_thumb.stl}
+- {name: ribcage, file: ribcage.stl}
+- {name: vertebra1, file: vertebra1.stl}
+- {name: vertebra2, file: vertebra2.stl}
+- {name: vertebra3, file: vertebra3.stl}
+- {name: vertebra4, file: vertebra4.stl}
+- {name: vertebra5, file: vertebra5.stl}
+- {name: vertebra6, file: vertebra6.stl}
+- {name: vertebra7, file: vertebra7.stl}
+- {name: vertebra8, file: vertebra8.stl}
+- {name: vertebra9, file: vertebra9.stl}
+- {name: vertebra10, file: vertebra10.stl}
+- {name: vertebra11, file: vertebra11.stl}
+- {name: vertebra12, file: vertebra12.stl}
+- {name: vertebra13, file: vertebra13.stl}
+- {name: vertebra14, file: vertebra14.stl}
+- {name: vertebra15, file: vertebra15.stl}
+- {name: vertebra16, file: vertebra16.stl}
+- {name: vertebra17, file: vertebra17.stl}
+- {name: r_humerus, file: r_humerus.stl}
+- {name: r_ulna, file: r_ulna.stl}
+- {name: r_radius, file: r_radius.stl}
+- {name: r_hand, file: r_hand.stl}
+- {name: l_humerus, file: l_humerus.stl}
+- {name: l_ulna, file: l_ulna.stl}
+- {name: l_radius, file: l_radius.stl}
+- {name: l_hand, file: l_hand.stl}

@@ -1,0 +1,90 @@
+"""Command lines generated from typed config dataclasses.
+
+Each field of a stage's config needs ``metadata={"help": ...}``; the field
+becomes ``--field-name``. Supported types: str, int, float, bool (a flag),
+Path, ``X | None``, ``Literal[...]`` (choices) and ``list[str]`` (repeatable).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import typing
+from pathlib import Path
+from typing import Any, Callable, Literal, TypeVar
+
+C = TypeVar("C")
+
+
+def _unwrap_optional(kind: Any) -> Any:
+    args = [a for a in typing.get_args(kind) if a is not type(None)]
+    if typing.get_origin(kind) in (typing.Union, getattr(__import__("types"), "UnionType", None)) \
+            and len(args) == 1:
+        return args[0]
+    return kind
+
+
+def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
+    flag = "--" + field.name.replace("_", "-")
+    help_text = field.metadata.get("help")
+    if not help_text:
+        raise TypeError(f"config field {field.name!r} has no help text")
+    default = field.default if field.default is not dataclasses.MISSING else (
+        field.default_factory() if field.default_factory is not dataclasses.MISSING else None)
+    options: dict[str, Any] = {"help": f"{help_text} (default: {default})", "default": default}
+    kind = _unwrap_optional(kind)
+    if kind is bool:
+        options["action"] = argparse.BooleanOptionalAction
+    elif typing.get_origin(kind) is Literal:
+        options["choices"] = list(typing.get_args(kind))
+    elif typing.get_origin(kind) is list:
+        options.update(action="append", default=None)
+        options["help"] = f"{help_text} (repeatable)"
+    else:
+        options["type"] = kind
+    if field.metadata.get("positional"):
+        return [field.name], {k: v for k, v in options.items() if k != "default"}
+    return [flag], options
+
+
+def arg_parser(config: type, prog: str, description: str) -> argparse.ArgumentParser:
+    """An ``argparse`` parser with one option per field of ``config``."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    hints = typing.get_type_hints(config)
+    for field in dataclasses.fields(config):
+        names, options = _argument(field, hints[field.name])
+        parser.add_argument(*names, **options)
+    return parser
+
+
+def parse_config(config: type[C], argv: list[str] | None, prog: str, description: str) -> C:
+    """Parse ``argv`` into an instance of ``config``."""
+    namespace = arg_parser(config, prog, description).parse_args(argv)
+    values = {}
+    for field in dataclasses.fields(config):
+        value = getattr(namespace, field.name)
+        if value is None and field.default_factory is not dataclasses.MISSING:
+            value = field.default_factory()
+        values[field.name] = value
+    return config(**values)
+
+
+def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...]) -> int:
+    """Run ``main``; print an expected error as one line on stderr and return 2."""
+    try:
+        main()
+    except errors as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def path_field(help_text: str, default: Path | None = None, positional: bool = False) -> Any:
+    return dataclasses.field(default=default, metadata={"help": help_text, "positional": positional})
+
+
+def option(help_text: str, default: Any) -> Any:
+    if isinstance(default, list):
+        return dataclasses.field(default_factory=lambda: list(default), metadata={"help": help_text})
+    return dataclasses.field(default=default, metadata={"help": help_text})
