@@ -1,0 +1,43 @@
+"""Shared fixtures: the project's model source and built models, once per session."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from workbench.build import build_model, build_spec, load_source
+from workbench.build.source import DEFAULT_SPECS, DEFAULT_TABLES
+
+GROUPS = {"r_femur": "leg", "l_femur": "leg", "vertebra1": "neck"}
+
+
+@pytest.fixture(scope="session")
+def source():
+    return load_source()
+
+
+@pytest.fixture(scope="session")
+def models(source):
+    return {variant: build_model(variant, source) for variant in source.variants}
+
+
+@pytest.fixture(scope="session")
+def built_specs(source):
+    specs = {}
+    for variant in source.variants:
+        spec = build_spec(variant, source)
+        spec.compile()
+        specs[variant] = spec
+    return specs
+
+
+@pytest.fixture()
+def table_copy(tmp_path: Path) -> Path:
+    """A writable copy of muscle_tables/ and specs/ (meshes linked, not copied)."""
+    shutil.copytree(DEFAULT_TABLES, tmp_path / "muscle_tables")
+    specs = tmp_path / "specs"
+    shutil.copytree(DEFAULT_SPECS, specs, ignore=shutil.ignore_patterns("meshes"))
+    (specs / "meshes").symlink_to(DEFAULT_SPECS / "meshes")
+    return tmp_path

@@ -1,0 +1,83 @@
+"""Bad tables never build a wrong model: one clear error, exit code 2, no output."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from workbench.build.cli import build_main
+
+
+def _edit(path: Path, change) -> None:
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    frame = change(frame)
+    frame.to_csv(path, index=False)
+
+
+def _set(row: int, column: str, value: str):
+    def change(frame):
+        frame.loc[row, column] = value
+        return frame
+    return change
+
+
+def _keep_one_point(frame):
+    drop = frame.index[(frame["muscle"] == "r_ic") & (frame["point"] != "1")]
+    return frame.drop(index=drop)
+
+
+CASES = {
+    "missing column": ("muscle_tables/muscles.csv", lambda f: f.drop(columns=["fmax_n"]),
+                       ["muscles.csv", "column 'fmax_n'", "missing"]),
+    "unknown body": ("muscle_tables/path_points.csv", _set(1, "body", "r_femurx"),
+                     ["path_points.csv", "line 3", "column 'body'", "unknown body 'r_femurx'"]),
+    "duplicate muscle": ("muscle_tables/muscles.csv", _set(1, "name", "r_ic"),
+                         ["muscles.csv", "line 3", "column 'name'", "duplicate name 'r_ic'"]),
+    "non-numeric": ("muscle_tables/muscles.csv", _set(4, "fmax_n", "strong"),
+                    ["muscles.csv", "line 6 (r_fmtim)", "column 'fmax_n'", "'strong'"]),
+    "nan": ("muscle_tables/muscles.csv", _set(4, "lmin", "nan"),
+            ["muscles.csv", "line 6 (r_fmtim)", "column 'lmin'", "finite"]),
+    "negative force": ("muscle_tables/muscles.csv", _set(0, "fmax_n", "-100"),
+                       ["muscles.csv", "line 2 (r_ic)", "column 'fmax_n'", "> 0"]),
+    "one-point path": ("muscle_tables/path_points.csv", _keep_one_point,
+                       ["muscles.csv", "line 2 (r_ic)", "1 point(s)"]),
+    "missing wrap geom": ("muscle_tables/wrapping.csv", _set(0, "geom", "no_such_cylinder"),
+                          ["wrapping.csv", "line 2 (r_ic)", "column 'geom'", "unknown geom"]),
+    "wrap around a mesh": ("muscle_tables/wrapping.csv", _set(0, "geom", "r_femur"),
+                           ["wrapping.csv", "line 2", "cylinders and spheres"]),
+    "unknown joint body": ("specs/joints.csv", _set(10, "body", "wing"),
+                           ["joints.csv", "line 12", "column 'body'", "unknown body 'wing'"]),
+    "bad variant": ("specs/geoms.csv", _set(0, "variants", "full tail"),
+                    ["geoms.csv", "line 2 (floor)", "unknown variant 'tail'"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_table_fails_clearly_and_writes_nothing(case, table_copy, capsys):
+    relative, change, expected = CASES[case]
+    _edit(table_copy / relative, change)
+    out, picture = table_copy / "out", table_copy / "picture.png"
+    code = build_main(["--tables", str(table_copy / "muscle_tables"), "--specs",
+                       str(table_copy / "specs"), "--out", str(out), "--render", str(picture)])
+    message = capsys.readouterr().err.strip()
+    assert code == 2
+    assert message.startswith("error: ") and len(message.splitlines()) == 1
+    for fragment in expected:
+        assert fragment in message, f"{fragment!r} not in {message!r}"
+    assert not out.exists() and not picture.exists()
+
+
+def test_unchanged_copy_builds(table_copy, capsys):
+    code = build_main(["--tables", str(table_copy / "muscle_tables"), "--specs",
+                       str(table_copy / "specs"), "--variant", "neck"])
+    assert code == 0
+    assert "built neck: 23 bodies, 36 joints, 52 actuators" in capsys.readouterr().out
+
+
+def test_missing_table_file_is_named(table_copy, capsys):
+    (table_copy / "muscle_tables" / "wrapping.csv").unlink()
+    assert build_main(["--tables", str(table_copy / "muscle_tables"),
+                       "--specs", str(table_copy / "specs")]) == 2
+    assert "wrapping.csv: file not found" in capsys.readouterr().err

@@ -1,0 +1,50 @@
+"""Import -> build -> import is lossless, and a written model equals the built one."""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import mujoco
+import numpy as np
+import pytest
+
+from workbench.build import compare_models, write_model
+from workbench.build.importer import import_specs
+from workbench.build.source import check
+
+from conftest import GROUPS
+
+
+def _same(a: dict, b: dict) -> bool:
+    if set(a) != set(b):
+        return False
+    return all(a[k] == b[k] or (isinstance(a[k], float) and math.isnan(a[k]) and math.isnan(b[k]))
+               for k in a)
+
+
+def test_import_of_built_specs_gives_the_committed_tables_back(source):
+    from workbench.build import build_spec
+
+    specs = {v: (build_spec(v, source), source.mesh_dir) for v in source.variants}
+    imported = import_specs(specs, GROUPS)
+    committed = check(source)
+    for table, rows in committed.rows.items():
+        plain = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
+        assert len(imported.rows[table]) == len(plain), table
+        different = [i for i, (a, b) in enumerate(zip(plain, imported.rows[table])) if not _same(a, b)]
+        assert different == [], f"{table}: rows {different[:5]} changed in the round trip"
+    assert imported.settings == source.settings
+
+
+@pytest.mark.parametrize("variant", ["full", "neck", "legs-torque"])
+def test_written_model_loads_alone_and_equals_the_built_one(variant, built_specs, models, tmp_path):
+    xml = write_model(built_specs[variant], tmp_path / "first")
+    moved = shutil.move(str(tmp_path / "first"), str(tmp_path / "elsewhere"))
+    loaded = mujoco.MjModel.from_xml_path(str(tmp_path / "elsewhere" / xml.name))
+    assert moved
+    report = compare_models(loaded, models[variant], poses=50, seconds=0.25)
+    assert report.body_mass_max_diff_kg == 0.0
+    assert report.tendon_length_max_diff_m < 1e-12
+    assert report.qpos_max_diff < 1e-9
+    assert np.allclose(loaded.body_inertia, models[variant].body_inertia, rtol=0, atol=1e-15)
