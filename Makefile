@@ -1,0 +1,40 @@
+# Two commands do everything on a fresh machine:
+#   make demo   set up, then build every model variant and draw it (out/)
+#   make test   set up, then run the test suite (also what CI runs)
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+VARIANTS := full neck legs-torque
+
+.PHONY: setup setup-rl demo test benchmark fidelity clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml scripts/install_system_deps.sh
+	bash scripts/install_system_deps.sh
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+# PyTorch (for the RL stages): the CPU build first, so the project never pulls a CUDA build.
+setup-rl: setup
+	$(BIN)/pip install --quiet torch==2.13.0
+	$(BIN)/pip install --quiet -e '.[rl,test]'
+
+demo: setup
+	@for variant in $(VARIANTS); do \
+	  $(BIN)/ostrich-build --variant $$variant --out out/$$variant --render out/$$variant.png || exit 1; \
+	done
+
+test: setup
+	$(BIN)/python -m pytest --nbmake tests examples
+
+benchmark: setup
+	$(BIN)/python benchmarks/build_and_step.py
+
+fidelity: setup
+	$(BIN)/python scripts/compare_with_published.py
+
+clean:
+	rm -rf out .pytest_cache
