@@ -1,0 +1,154 @@
+"""Tables and specs to a MuJoCo model, through ``mujoco.MjSpec``.
+
+Only the tables are read: each variant keeps the rows whose ``variants`` cell
+names it. Muscles always get the control range [0, 1], which is the range
+MuJoCo's muscle dynamics uses (the published model's ``-1 1`` wastes half of
+it); tasks map policy actions onto it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+
+from workbench.build.schema import SPEC_TABLES, Column
+from workbench.build.settings import apply_fields, apply_settings
+from workbench.build.source import CheckedSource, ModelSource, check, load_source
+from workbench.build.tables import TableError
+
+MUSCLE_CTRLRANGE = (0.0, 1.0)
+
+
+def _set(element, row: dict, columns: list[Column]) -> None:
+    """Copy a row's attribute columns onto a spec element."""
+    vectors: dict[str, list] = {}
+    for column in columns:
+        if column.attr is None:
+            continue
+        value = row[column.name]
+        if column.kind == "enum":
+            value = getattr(column.enum, column.prefix + value.upper())
+        if column.index is not None:
+            current = vectors.setdefault(column.attr, list(getattr(element, column.attr)))
+            current[column.index] = value
+        else:
+            setattr(element, column.attr, list(value) if column.kind == "vec" else value)
+    for attr, value in vectors.items():
+        setattr(element, attr, value)
+
+
+class _Builder:
+    def __init__(self, checked: CheckedSource, variant: str):
+        if variant not in checked.settings["variants"]:
+            raise KeyError(f"unknown variant {variant!r}; known: "
+                           f"{', '.join(checked.settings['variants'])}")
+        self.checked, self.variant = checked, variant
+        self.spec = mujoco.MjSpec()
+        self.bodies: dict[str, object] = {"world": self.spec.worldbody}
+
+    def rows(self, table: str) -> list[dict]:
+        return self.checked.in_variant(table, self.variant)
+
+    def build(self) -> mujoco.MjSpec:
+        spec, settings = self.spec, self.checked.settings
+        spec.modelname = settings["variants"][self.variant].get("model_name", self.variant)
+        apply_settings(spec, settings)
+        spec.compiler.degree = False
+        spec.meshdir = str(self.checked.mesh_dir)
+        self.add_meshes()
+        self.add_bodies()
+        for table, add in (("joints", "add_joint"), ("geoms", "add_geom"), ("sites", "add_site"),
+                           ("cameras", "add_camera"), ("lights", "add_light")):
+            for row in self.rows(table):
+                element = getattr(self.bodies[row["body"]], add)(name=row["name"])
+                _set(element, row, SPEC_TABLES[table])
+        self.add_muscles()
+        self.add_motors_and_sensors()
+        return spec
+
+    def add_meshes(self) -> None:
+        used = {r["mesh"] for r in self.rows("geoms") if r["type"] == "mesh"}
+        for item in self.checked.settings.get("meshes", []):
+            if item["name"] in used:
+                apply_fields(self.spec.add_mesh(name=item["name"]), item)
+
+    def add_bodies(self) -> None:
+        for row in self.rows("bodies"):
+            parent = self.bodies.get(row["parent"])
+            if parent is None:
+                raise TableError("bodies", f"parent {row['parent']!r} must come before its child",
+                                 row["_line"], "parent", row["name"])
+            body = parent.add_body(name=row["name"])
+            _set(body, row, SPEC_TABLES["bodies"])
+            body.explicitinertial = not math.isnan(row["mass_kg"])
+            self.bodies[row["name"]] = body
+
+    def add_muscles(self) -> None:
+        points: dict[str, list[dict]] = {}
+        for row in self.rows("path_points"):
+            points.setdefault(row["muscle"], []).append(row)
+        wraps: dict[str, list[dict]] = {}
+        for row in self.rows("wrapping"):
+            wraps.setdefault(row["muscle"], []).append(row)
+        made_sites: set[str] = set()
+        for muscle in self.rows("muscles"):
+            path = points[muscle["name"]]
+            for point in path:
+                if point["site"] not in made_sites:
+                    site = self.bodies[point["body"]].add_site(name=point["site"])
+                    site.pos = [point["x_m"], point["y_m"], point["z_m"]]
+                    site.size, site.rgba = list(point["site_size_m"]), list(point["site_rgba"])
+                    site.group = point["site_group"]
+                    made_sites.add(point["site"])
+            self.add_tendon(muscle, path, wraps.get(muscle["name"], []))
+            self.add_muscle_actuator(muscle)
+
+    def add_tendon(self, muscle: dict, path: list[dict], wraps: list[dict]) -> None:
+        tendon = self.spec.add_tendon(name=muscle["tendon"])
+        tendon.width, tendon.rgba = muscle["tendon_width_m"], list(muscle["tendon_rgba"])
+        after = {}
+        for wrap in wraps:
+            after.setdefault(wrap["after_point"], []).append(wrap)
+        for point in path:
+            tendon.wrap_site(point["site"])
+            for wrap in after.get(point["point"], []):
+                tendon.wrap_geom(wrap["geom"], wrap["side_site"])
+
+    def add_muscle_actuator(self, muscle: dict) -> None:
+        actuator = self.spec.add_actuator(name=muscle["name"], target=muscle["tendon"],
+                                          trntype=mujoco.mjtTrn.mjTRN_TENDON)
+        actuator.set_to_muscle(
+            timeconst=[muscle["tau_act_s"], muscle["tau_deact_s"]], tausmooth=muscle["tau_smooth"],
+            range=[muscle["range_lo"], muscle["range_hi"]], force=muscle["fmax_n"],
+            scale=muscle["scale"], lmin=muscle["lmin"], lmax=muscle["lmax"], vmax=muscle["vmax"],
+            fpmax=muscle["fpmax"], fvmax=muscle["fvmax"])
+        actuator.lengthrange = [muscle["lengthrange_lo_m"], muscle["lengthrange_hi_m"]]
+        actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        actuator.ctrlrange = list(MUSCLE_CTRLRANGE)
+
+    def add_motors_and_sensors(self) -> None:
+        for row in self.rows("motors"):
+            actuator = self.spec.add_actuator(name=row["name"], trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            _set(actuator, row, SPEC_TABLES["motors"])
+        for row in self.rows("sensors"):
+            _set(self.spec.add_sensor(name=row["name"]), row, SPEC_TABLES["sensors"])
+
+
+def build_spec(variant: str = "full", source: ModelSource | None = None) -> mujoco.MjSpec:
+    """An uncompiled ``MjSpec`` of ``variant`` (default source: the project's tables)."""
+    checked = check(source if source is not None else load_source())
+    return _Builder(checked, variant).build()
+
+
+def build_model(variant: str = "full", source: ModelSource | None = None) -> mujoco.MjModel:
+    """Build and compile ``variant`` ('full', 'neck' or 'legs-torque').
+
+    Units: SI (m, kg, s, N, rad). Raises :class:`TableError` on bad tables.
+    """
+    return build_spec(variant, source).compile()
+
+
+def mesh_path(spec: mujoco.MjSpec, mesh) -> Path:
+    return Path(spec.meshdir) / mesh.file

@@ -1,0 +1,50 @@
+"""``ostrich-build`` and ``ostrich-import``: parse, call the stage, report."""
+
+from __future__ import annotations
+
+import sys
+
+from workbench.build.importer import UnsupportedModelError
+from workbench.build.render import RenderError
+from workbench.build.stage import BuildConfig, ImportConfig, run, run_import
+from workbench.build.tables import TableError
+from workbench.config import parse_config, run_cli
+
+ERRORS = (TableError, UnsupportedModelError, RenderError, FileNotFoundError, ValueError, KeyError)
+
+
+def build_main(argv: list[str] | None = None) -> int:
+    config = parse_config(BuildConfig, argv, "ostrich-build",
+                          "Build the ostrich MuJoCo model from the muscle tables and specs.")
+
+    def main():
+        result = run(config)
+        model = result.model
+        print(f"built {config.variant}: {model.nbody - 1} bodies, {model.njnt} joints, "
+              f"{model.nu} actuators, {model.body_mass.sum():.2f} kg in {result.build_seconds:.2f} s")
+        if result.xml_path:
+            print(f"wrote {result.xml_path}")
+        if result.render_path:
+            print(f"wrote {result.render_path}")
+
+    return run_cli(main, ERRORS)
+
+
+def import_main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] != "mjcf":
+        print("usage: ostrich-import mjcf PATH [options]  (see ostrich-import mjcf --help)",
+              file=sys.stderr)
+        return 2
+    config = parse_config(ImportConfig, argv[1:], "ostrich-import mjcf",
+                          "Import a MuJoCo musculoskeletal model into tables and specs.")
+
+    def main():
+        imported, written = run_import(config)
+        counts = ", ".join(f"{len(rows)} {name}" for name, rows in imported.rows.items())
+        print(f"imported {counts}")
+        for note in imported.notes:
+            print(f"note: {note}")
+        print(f"wrote {len(written)} files under {config.tables} and {config.specs}")
+
+    return run_cli(main, ERRORS)

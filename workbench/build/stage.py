@@ -1,0 +1,103 @@
+"""The build stage as ``run(config) -> result``, and the import stage."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import mujoco
+
+from workbench.build.builder import build_spec
+from workbench.build.importer import ImportedModel, import_mjcf
+from workbench.build.render import render_image, write_png
+from workbench.build.source import DEFAULT_SPECS, DEFAULT_TABLES, load_source
+from workbench.build.writer import model_files, write_import
+from workbench.build.tables import write_files_atomically
+from workbench.config import option, path_field
+
+Variant = Literal["full", "neck", "legs-torque"]
+
+
+@dataclass
+class BuildConfig:
+    """What ``ostrich-build`` builds and where it writes it."""
+
+    variant: Variant = option("model variant: full (legs and neck, 120 muscles), neck (rib cage "
+                              "fixed, 52 neck muscles) or legs-torque (motors, no muscles)", "full")
+    out: Path | None = path_field("folder for the self-contained ostrich.xml and its meshes")
+    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
+    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
+    render: Path | None = path_field("also draw the model offscreen into this PNG file")
+    camera: str = option("camera for --render: a camera name of the model, or 'free' for a free view from the side", "free")
+    width: int = option("picture width in pixels", 960)
+    height: int = option("picture height in pixels", 720)
+
+
+@dataclass
+class BuildResult:
+    """A built model and what was written."""
+
+    model: mujoco.MjModel
+    spec: mujoco.MjSpec
+    build_seconds: float
+    xml_path: Path | None = None
+    render_path: Path | None = None
+
+
+def run(config: BuildConfig) -> BuildResult:
+    """Build ``config.variant`` from the tables; write XML and picture if asked.
+
+    Nothing is written unless the whole build (and render) succeeds.
+    """
+    start = time.perf_counter()
+    spec = build_spec(config.variant, load_source(config.tables, config.specs))
+    model = spec.compile()
+    seconds = time.perf_counter() - start
+    files = model_files(spec, config.out) if config.out else {}
+    picture = None
+    if config.render:
+        camera = -1 if config.camera == "free" else config.camera
+        picture = render_image(model, camera, config.width, config.height)
+    write_files_atomically(files)
+    result = BuildResult(model, spec, seconds, config.out / "ostrich.xml" if config.out else None)
+    if picture is not None:
+        result.render_path = write_png(picture, config.render)
+    return result
+
+
+@dataclass
+class ImportConfig:
+    """What ``ostrich-import mjcf`` reads and where it writes tables and specs."""
+
+    path: Path = path_field("MJCF model to import (the base variant)", positional=True)
+    name: str = option("variant name of the base model", "full")
+    variant: list[str] = option("another variant of the same model, as NAME=PATH", [])
+    group: list[str] = option("muscle group of a body subtree, as BODY=GROUP "
+                              "(a muscle whose path touches BODY's subtree gets GROUP)", [])
+    tables: Path = path_field("folder for the muscle tables", DEFAULT_TABLES)
+    specs: Path = path_field("folder for the skeleton specs and meshes", DEFAULT_SPECS)
+    header: str = option("comment written at the top of model.yaml (provenance)", "")
+
+
+def _pairs(items: list[str], what: str) -> dict[str, str]:
+    pairs = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key or not value:
+            raise ValueError(f"{what} must look like NAME=VALUE, got {item!r}")
+        pairs[key] = value
+    return pairs
+
+
+def run_import(config: ImportConfig) -> tuple[ImportedModel, list[Path]]:
+    """Import the base model and its variants; write tables, specs and meshes."""
+    paths = {config.name: config.path, **_pairs(config.variant, "--variant")}
+    for name, path in paths.items():
+        if not Path(path).is_file():
+            raise FileNotFoundError(f"variant {name!r}: no such model file {path}")
+    imported = import_mjcf(paths, _pairs(config.group, "--group"))
+    header = config.header or f"Imported by ostrich-import from {Path(config.path).name}"
+    written = write_import(imported, config.tables, config.specs, header)
+    return imported, written
