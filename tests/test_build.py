@@ -81,10 +81,11 @@ def test_mesh_derived_inertia_is_kept(models):
     """Bodies without an explicit inertial get theirs from the bone meshes."""
     full = models["full"]
     humerus = mujoco.mj_name2id(full, mujoco.mjtObj.mjOBJ_BODY, "humerusr")
-    # Mass of a 1000 kg/m^3 bone mesh volume: positive, and not a round number.
-    assert 0.05 < full.body_mass[humerus] < 5.0
+    # Golden value: the published model's humerus, from its mesh volume at 1000 kg/m^3.
+    assert full.body_mass[humerus] == pytest.approx(0.47234950280649807, rel=1e-12)
+    assert full.body_inertia[humerus][0] == pytest.approx(5.55751448e-03, rel=1e-6)
 
 
 def test_unknown_variant_is_refused(source):
-    with pytest.raises(KeyError, match="unknown variant 'wings'"):
+    with pytest.raises(ValueError, match="unknown variant 'wings'"):
         build_model("wings", source)

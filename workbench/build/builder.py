@@ -9,40 +9,21 @@ it); tasks map policy actions onto it.
 from __future__ import annotations
 
 import math
-from pathlib import Path
-
 import mujoco
 
-from workbench.build.schema import SPEC_TABLES, Column
+from workbench.build.schema import SPEC_TABLES
 from workbench.build.settings import apply_fields, apply_settings
+from workbench.build.spec_rows import apply_row
 from workbench.build.source import CheckedSource, ModelSource, check, load_source
 from workbench.build.tables import TableError
 
 MUSCLE_CTRLRANGE = (0.0, 1.0)
 
 
-def _set(element, row: dict, columns: list[Column]) -> None:
-    """Copy a row's attribute columns onto a spec element."""
-    vectors: dict[str, list] = {}
-    for column in columns:
-        if column.attr is None:
-            continue
-        value = row[column.name]
-        if column.kind == "enum":
-            value = getattr(column.enum, column.prefix + value.upper())
-        if column.index is not None:
-            current = vectors.setdefault(column.attr, list(getattr(element, column.attr)))
-            current[column.index] = value
-        else:
-            setattr(element, column.attr, list(value) if column.kind == "vec" else value)
-    for attr, value in vectors.items():
-        setattr(element, attr, value)
-
-
 class _Builder:
     def __init__(self, checked: CheckedSource, variant: str):
         if variant not in checked.settings["variants"]:
-            raise KeyError(f"unknown variant {variant!r}; known: "
+            raise ValueError(f"unknown variant {variant!r}; known: "
                            f"{', '.join(checked.settings['variants'])}")
         self.checked, self.variant = checked, variant
         self.spec = mujoco.MjSpec()
@@ -63,7 +44,7 @@ class _Builder:
                            ("cameras", "add_camera"), ("lights", "add_light")):
             for row in self.rows(table):
                 element = getattr(self.bodies[row["body"]], add)(name=row["name"])
-                _set(element, row, SPEC_TABLES[table])
+                apply_row(element, row, SPEC_TABLES[table])
         self.add_muscles()
         self.add_motors_and_sensors()
         return spec
@@ -81,7 +62,7 @@ class _Builder:
                 raise TableError("bodies", f"parent {row['parent']!r} must come before its child",
                                  row["_line"], "parent", row["name"])
             body = parent.add_body(name=row["name"])
-            _set(body, row, SPEC_TABLES["bodies"])
+            apply_row(body, row, SPEC_TABLES["bodies"])
             body.explicitinertial = not math.isnan(row["mass_kg"])
             self.bodies[row["name"]] = body
 
@@ -131,9 +112,9 @@ class _Builder:
     def add_motors_and_sensors(self) -> None:
         for row in self.rows("motors"):
             actuator = self.spec.add_actuator(name=row["name"], trntype=mujoco.mjtTrn.mjTRN_JOINT)
-            _set(actuator, row, SPEC_TABLES["motors"])
+            apply_row(actuator, row, SPEC_TABLES["motors"])
         for row in self.rows("sensors"):
-            _set(self.spec.add_sensor(name=row["name"]), row, SPEC_TABLES["sensors"])
+            apply_row(self.spec.add_sensor(name=row["name"]), row, SPEC_TABLES["sensors"])
 
 
 def build_spec(variant: str = "full", source: ModelSource | None = None) -> mujoco.MjSpec:
@@ -148,7 +129,3 @@ def build_model(variant: str = "full", source: ModelSource | None = None) -> muj
     Units: SI (m, kg, s, N, rad). Raises :class:`TableError` on bad tables.
     """
     return build_spec(variant, source).compile()
-
-
-def mesh_path(spec: mujoco.MjSpec, mesh) -> Path:
-    return Path(spec.meshdir) / mesh.file

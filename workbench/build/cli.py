@@ -10,7 +10,7 @@ from workbench.build.stage import BuildConfig, ImportConfig, run, run_import
 from workbench.build.tables import TableError
 from workbench.config import parse_config, run_cli
 
-ERRORS = (TableError, UnsupportedModelError, RenderError, FileNotFoundError, ValueError, KeyError)
+ERRORS = (TableError, UnsupportedModelError, RenderError, FileNotFoundError, ValueError)
 
 
 def build_main(argv: list[str] | None = None) -> int:
