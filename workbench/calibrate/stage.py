@@ -1,0 +1,183 @@
+"""The calibration stage: ``run(CalibrateConfig) -> CalibrationResult``."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import mujoco
+import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
+
+from workbench.build import build_model, load_source
+from workbench.calibrate.anatomy import MuscleJoints, joint_names, muscle_joints
+from workbench.calibrate.architecture import range_from_architecture
+from workbench.calibrate.builtin import builtin_length_range
+from workbench.calibrate.lengths import Extreme, LengthModel, refine, sample_extremes
+from workbench.calibrate.moment_arms import moment_arm_curves
+from workbench.config import option, path_field
+
+RESOLUTION_M = 1e-6
+"""Calibrated ranges are rounded outwards to this (1 µm), so tables stay readable."""
+
+
+@dataclass
+class CalibrateConfig:
+    """What ``ostrich-calibrate`` computes and writes."""
+
+    variant: Literal["full", "neck"] = option("model variant whose muscles are calibrated", "full")
+    out: Path | None = path_field("folder for length_ranges.csv, the report and its figures")
+    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
+    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
+    samples: int = option("random joint poses sampled within the joint limits", 4000)
+    starts: int = option("best samples each extreme is refined from (0: no refinement)", 3)
+    max_iterations: int = option("L-BFGS-B iterations per refinement", 60)
+    workers: int = option("threads (default: one per core)", os.cpu_count() or 1)
+    seed: int = option("random seed of the pose sampling", 0)
+    builtin: bool = option("also run MuJoCo's mj_setLengthRange on each muscle (slow)", False)
+    builtin_muscles: list[str] = option("limit --builtin to these muscles", [])
+    moment_arm_points: int = option("joint positions per moment-arm curve", 41)
+    figures: bool = option("draw the report's figures", True)
+    write_tables: bool = option("write the calibrated lengthrange (and range) into muscles.csv", False)
+    progress: bool = option("show progress bars", False)
+
+
+@dataclass
+class CalibrationResult:
+    """Calibrated length ranges and everything measured on the way.
+
+    ``ranges`` has one row per muscle (lengths in metres); ``moment_arms`` is
+    the long table of :func:`moment_arm_curves`; ``builtin`` the
+    ``mj_setLengthRange`` comparison (None unless asked for).
+    """
+
+    ranges: pd.DataFrame
+    moment_arms: pd.DataFrame
+    builtin: pd.DataFrame | None
+    problems: list[str]
+    seconds: dict[str, float]
+    evaluations: int
+    model: mujoco.MjModel = field(repr=False)
+    muscles: list[MuscleJoints] = field(repr=False)
+
+
+def _pose_text(model: mujoco.MjModel, joints: tuple[int, ...], pose: np.ndarray) -> str:
+    return " ".join(f"{n}={pose[model.jnt_qposadr[j]]:.4f}"
+                    for n, j in zip(joint_names(model, joints), joints))
+
+
+def _refine_all(lengths: LengthModel, muscles: list[MuscleJoints], sampled, config,
+                bar) -> list[tuple[Extreme, Extreme] | None]:
+    keep = max(1, config.starts)
+
+    def job(muscle: MuscleJoints):
+        if muscle.unlimited:
+            bar.update(1)
+            return None
+        joints = list(muscle.joints) if config.starts > 0 else []
+        low = refine(lengths, muscle.tendon, joints, sampled.shortest_pose[:keep, muscle.tendon],
+                     +1, config.max_iterations)
+        high = refine(lengths, muscle.tendon, joints, sampled.longest_pose[:keep, muscle.tendon],
+                      -1, config.max_iterations)
+        bar.update(1)
+        return low, high
+
+    with ThreadPoolExecutor(max_workers=max(1, config.workers)) as pool:
+        return list(pool.map(job, muscles))
+
+
+def _muscle_row(model, muscle: MuscleJoints, extremes, samples: int) -> tuple[dict, list[str]]:
+    table_low, table_high = (float(v) for v in model.actuator_lengthrange[muscle.actuator])
+    row = {"muscle": muscle.muscle, "min_length_m": math.nan, "max_length_m": math.nan,
+           "table_min_m": table_low, "table_max_m": table_high, "samples": samples,
+           "min_refined_by_m": math.nan, "max_refined_by_m": math.nan,
+           "min_pose": "", "max_pose": "", "joints": " ".join(joint_names(model, muscle.joints)),
+           "status": "ok"}
+    problems = []
+    if extremes is None:
+        row["status"] = "skipped"
+        problems.append(f"{muscle.muscle}: crosses joint(s) without limits "
+                        f"({', '.join(muscle.unlimited)}); its length range cannot be sampled")
+        return row, problems
+    low, high = extremes
+    row.update(min_length_m=math.floor(low.length_m / RESOLUTION_M) * RESOLUTION_M,
+               max_length_m=math.ceil(high.length_m / RESOLUTION_M) * RESOLUTION_M,
+               min_refined_by_m=low.moved_m, max_refined_by_m=high.moved_m,
+               min_pose=_pose_text(model, muscle.joints, low.pose),
+               max_pose=_pose_text(model, muscle.joints, high.pose))
+    if high.length_m - low.length_m < RESOLUTION_M:
+        row["status"] = "empty"
+        problems.append(f"{muscle.muscle}: empty length range ({low.length_m:.6f} m at every pose"
+                        f"{'; it crosses no joint' if not muscle.joints else ''})")
+    if low.length_m < RESOLUTION_M:
+        row["status"] = "degenerate"
+        problems.append(f"{muscle.muscle}: path length degenerates to zero ({low.length_m:.2e} m)")
+    return row, problems
+
+
+def _architecture(ranges: pd.DataFrame, muscles_table: pd.DataFrame, problems: list[str]) -> None:
+    """Add MuJoCo ``range`` columns computed from OpenSim architecture, where given."""
+    table = muscles_table.drop_duplicates("name").set_index("name")
+    low, high = [], []
+    for row in ranges.itertuples():
+        entry = table.loc[row.muscle] if row.muscle in table.index else None
+        computed = None if entry is None or row.status != "ok" else range_from_architecture(
+            row.muscle, row.min_length_m, row.max_length_m, entry["optimal_fiber_length_m"],
+            entry["tendon_slack_length_m"], entry["pennation_angle_rad"])
+        low.append(computed.range_lo if computed else math.nan)
+        high.append(computed.range_hi if computed else math.nan)
+        problems += computed.problems if computed else []
+    ranges["range_lo"], ranges["range_hi"] = low, high
+
+
+def _builtin(model, muscles: list[MuscleJoints], names: list[str], bar) -> pd.DataFrame:
+    chosen = [m for m in muscles if not names or m.muscle in names]
+    rows = []
+    for muscle in chosen:
+        rows.append(vars(builtin_length_range(model, muscle.actuator)))
+        bar.update(1)
+    return pd.DataFrame(rows)
+
+
+def run(config: CalibrateConfig) -> CalibrationResult:
+    """Calibrate every muscle's length range (see ``workbench.calibrate``)."""
+    source = load_source(config.tables, config.specs)
+    model = build_model(config.variant, source)
+    muscles = muscle_joints(model)
+    if not muscles:
+        raise ValueError(f"variant {config.variant!r} has no muscles to calibrate")
+    lengths, seconds = LengthModel(model), {}
+    start = time.perf_counter()
+    with tqdm(total=config.samples, desc="sampling poses", disable=not config.progress) as bar:
+        sampled = sample_extremes(lengths, config.samples, config.seed, max(1, config.starts),
+                                  workers=config.workers, progress=bar.update)
+    seconds["sampling"] = time.perf_counter() - start
+    start = time.perf_counter()
+    with tqdm(total=len(muscles), desc="refining extremes", disable=not config.progress) as bar:
+        extremes = _refine_all(lengths, muscles, sampled, config, bar)
+    seconds["refinement"] = time.perf_counter() - start
+    rows, problems = [], []
+    for muscle, found in zip(muscles, extremes):
+        row, found_problems = _muscle_row(model, muscle, found, config.samples)
+        rows.append(row)
+        problems += found_problems
+    ranges = pd.DataFrame(rows)
+    groups = source.tables["muscles"].drop_duplicates("name").set_index("name")["group"]
+    ranges.insert(1, "group", [groups.get(name, "") for name in ranges.muscle])
+    _architecture(ranges, source.tables["muscles"], problems)
+    builtin = None
+    if config.builtin:
+        start = time.perf_counter()
+        total = len(config.builtin_muscles) or len(muscles)
+        with tqdm(total=total, desc="mj_setLengthRange", disable=not config.progress) as bar:
+            builtin = _builtin(model, muscles, config.builtin_muscles, bar)
+        seconds["builtin"] = time.perf_counter() - start
+    curves = moment_arm_curves(model, muscles, config.moment_arm_points)
+    return CalibrationResult(ranges, curves, builtin, problems, seconds, lengths.evaluations,
+                             model, muscles)

@@ -1,0 +1,41 @@
+"""Write calibrated ranges back into ``muscles.csv``, with a reviewable diff."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from workbench.build.tables import format_cell, read_csv, write_files_atomically
+
+COLUMNS = {"min_length_m": "lengthrange_lo_m", "max_length_m": "lengthrange_hi_m",
+           "range_lo": "range_lo", "range_hi": "range_hi"}
+
+
+def table_updates(ranges: pd.DataFrame, table: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    """The muscles table (text cells) with calibrated values, and one diff line per change."""
+    updated = table.copy()
+    calibrated = ranges[ranges.status == "ok"].set_index("muscle")
+    diff = []
+    for position, name in enumerate(updated["name"]):
+        if name not in calibrated.index:
+            continue
+        for source, column in COLUMNS.items():
+            value = float(calibrated.loc[name, source])
+            if math.isnan(value):
+                continue
+            old, new = updated.iat[position, updated.columns.get_loc(column)], format_cell(value)
+            if old == "" or float(old) != value:
+                updated.iat[position, updated.columns.get_loc(column)] = new
+                diff.append(f"{name}: {column} {old or '(empty)'} -> {new}")
+    return updated, diff
+
+
+def write_back(ranges: pd.DataFrame, muscles_csv: Path | str) -> list[str]:
+    """Update ``muscles_csv`` in place (atomically); return the diff lines."""
+    path = Path(muscles_csv)
+    updated, diff = table_updates(ranges, read_csv(path))
+    if diff:
+        write_files_atomically({path: updated.to_csv(index=False)})
+    return diff
