@@ -12,6 +12,7 @@ joint positions in radians (hinge) or metres (slide).
 
 from __future__ import annotations
 
+import copy
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -26,7 +27,10 @@ from workbench.build.fidelity import dense_tendon_jacobian
 class LengthModel:
     """Tendon lengths and Jacobians of one model, one ``MjData`` per thread.
 
-    ``evaluations`` counts the length evaluations (one per pose).
+    ``evaluations`` counts the length evaluations (one per pose). Single-tendon
+    evaluations run on a per-thread copy of the model in which every other
+    tendon's path is emptied, because computing all 120 wrapped paths costs an
+    order of magnitude more than the one being optimised.
     """
 
     def __init__(self, model: mujoco.MjModel):
@@ -41,12 +45,24 @@ class LengthModel:
             data = self._local.data = mujoco.MjData(self.model)
         return data
 
-    def _position(self, qpos: np.ndarray) -> mujoco.MjData:
-        data = self._data()
+    def _single(self, tendon: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        local = self._local
+        if getattr(local, "single", None) is None:
+            local.single = copy.deepcopy(self.model)
+            local.single_data = mujoco.MjData(local.single)
+            local.tendon = None
+        if local.tendon != tendon:
+            local.single.tendon_num[:] = 0
+            local.single.tendon_num[tendon] = self.model.tendon_num[tendon]
+            local.tendon = tendon
+        return local.single, local.single_data
+
+    def _position(self, qpos: np.ndarray, model=None, data=None) -> mujoco.MjData:
+        model, data = (model, data) if model is not None else (self.model, self._data())
         data.qpos[:] = qpos
-        mujoco.mj_kinematics(self.model, data)
-        mujoco.mj_comPos(self.model, data)
-        mujoco.mj_tendon(self.model, data)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_tendon(model, data)
         with self._lock:
             self.evaluations += 1
         return data
@@ -60,8 +76,10 @@ class LengthModel:
 
     def length_and_gradient(self, qpos: np.ndarray, tendon: int,
                             dofs: np.ndarray) -> tuple[float, np.ndarray]:
-        data = self._position(qpos)
-        return float(data.ten_length[tendon]), dense_tendon_jacobian(self.model, data)[tendon, dofs]
+        """Length of one tendon (m) and its derivative along ``dofs``."""
+        model, data = self._single(tendon)
+        self._position(qpos, model, data)
+        return float(data.ten_length[tendon]), dense_tendon_jacobian(model, data)[tendon, dofs]
 
 
 def joint_box(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -130,6 +148,31 @@ def sample_extremes(lengths: LengthModel, samples: int, seed: int = 0, keep: int
     return SampledExtremes(short, long_, short_pose, long_pose, samples)
 
 
+def diverse_starts(poses: np.ndarray, model: mujoco.MjModel, joints: list[int], count: int,
+                   spacing: float = 0.25) -> np.ndarray:
+    """Up to ``count`` of ``poses`` (best first) that lie apart in the crossed joints.
+
+    Taken greedily: the best pose, then each next pose whose distance from all
+    taken ones, in units of the joints' ranges (RMS over joints), is at least
+    ``spacing``; the best remaining ones fill up if too few are that far apart.
+    Distinct starts reach distinct local extremes.
+    """
+    if not joints:
+        return poses[:1]
+    qidx = np.array([model.jnt_qposadr[j] for j in joints])
+    width = np.ptp(model.jnt_range[joints], axis=1)
+    scaled = poses[:, qidx] / np.where(width > 0, width, 1.0)
+    taken = [0]
+    for i in range(1, len(poses)):
+        if len(taken) == count:
+            break
+        distance = np.sqrt(np.mean((scaled[taken] - scaled[i]) ** 2, axis=1)).min()
+        if distance >= spacing:
+            taken.append(i)
+    rest = [i for i in range(len(poses)) if i not in taken][: count - len(taken)]
+    return poses[taken + rest]
+
+
 @dataclass
 class Extreme:
     """One refined extreme of one muscle."""
@@ -147,18 +190,21 @@ class Extreme:
 
 def refine(lengths: LengthModel, tendon: int, joints: list[int], starts: np.ndarray,
            sign: float, max_iterations: int = 60) -> Extreme:
-    """Minimise ``sign * length`` over ``joints`` from each start pose (L-BFGS-B).
+    """Minimise ``sign * length`` over ``joints`` from each start pose.
 
-    ``sign`` is +1 for the minimum length and -1 for the maximum.
+    ``sign`` is +1 for the minimum length and -1 for the maximum. Each start
+    runs L-BFGS-B; the best result is then polished by a compass search that
+    steps over kinks.
     """
     model = lengths.model
     qidx = np.array([model.jnt_qposadr[j] for j in joints], dtype=int)
     dofs = np.array([model.jnt_dofadr[j] for j in joints], dtype=int)
     bounds = [tuple(model.jnt_range[j]) for j in joints]
     sampled = [lengths.length_and_gradient(pose, tendon, dofs)[0] for pose in starts]
-    best_pose, best = starts[0].copy(), sampled[0]
+    first = int(np.argmin(sign * np.array(sampled)))
+    best_pose, best = starts[first].copy(), sampled[first]
     evaluations = len(starts)
-    for start in starts:
+    for start in starts if len(joints) else []:
         pose = start.copy()
 
         def objective(x):
@@ -166,13 +212,47 @@ def refine(lengths: LengthModel, tendon: int, joints: list[int], starts: np.ndar
             value, gradient = lengths.length_and_gradient(pose, tendon, dofs)
             return sign * value, sign * gradient
 
-        if not len(joints):
-            continue
         result = minimize(objective, start[qidx], jac=True, method="L-BFGS-B", bounds=bounds,
                           options={"maxiter": max_iterations})
         evaluations += int(result.nfev)
         if result.fun < sign * best:  # both in objective units (sign * length)
             best, best_pose = sign * float(result.fun), start.copy()
             best_pose[qidx] = result.x
-    sampled_best = min(sampled) if sign > 0 else max(sampled)
-    return Extreme(float(best), best_pose, float(sampled_best), evaluations)
+    if len(joints):
+        best, best_pose, used = _compass_polish(lengths, tendon, best_pose, qidx, dofs, bounds,
+                                                sign, best)
+        evaluations += used
+    return Extreme(float(best), best_pose, float(sampled[first]), evaluations)
+
+
+def _compass_polish(lengths: LengthModel, tendon: int, pose: np.ndarray, qidx: np.ndarray,
+                    dofs: np.ndarray, bounds: list, sign: float, value: float,
+                    shrink_to: float = 1e-4) -> tuple[float, np.ndarray, int]:
+    """Coordinate (compass) search from a gradient optimum.
+
+    Wrapping makes the length non-smooth where a path starts or stops touching
+    a wrap geom; a quasi-Newton method can stall on such a kink, a compass
+    search steps over it. Each sweep tries, per joint, a step either way and
+    both limits; steps start at half of each joint's range and halve until
+    ``shrink_to`` of it.
+    """
+    low, high = np.array(bounds, dtype=float).T
+    step = (high - low) / 2
+    pose, used = pose.copy(), 0
+    while np.any(step > shrink_to * (high - low)):
+        improved = False
+        for i, index in enumerate(qidx):
+            # Both limits too: extremes often differ by one joint at its other limit.
+            for target in (pose[index] + step[i], pose[index] - step[i], low[i], high[i]):
+                trial = pose.copy()
+                trial[index] = np.clip(target, low[i], high[i])
+                if trial[index] == pose[index]:
+                    continue
+                length = lengths.length_and_gradient(trial, tendon, dofs)[0]
+                used += 1
+                if sign * length < sign * value - 1e-12:
+                    pose, value, improved = trial, length, True
+                    break
+        if not improved:
+            step /= 2
+    return value, pose, used

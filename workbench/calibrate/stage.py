@@ -19,10 +19,13 @@ from workbench.build import build_model, load_source
 from workbench.calibrate.anatomy import MuscleJoints, joint_names, muscle_joints
 from workbench.calibrate.architecture import range_from_architecture
 from workbench.calibrate.builtin import builtin_length_range
-from workbench.calibrate.lengths import Extreme, LengthModel, refine, sample_extremes
+from workbench.calibrate.lengths import (Extreme, LengthModel, diverse_starts, refine,
+                                         sample_extremes)
 from workbench.calibrate.moment_arms import moment_arm_curves
 from workbench.config import option, path_field
 
+CANDIDATES = 40
+"""Best samples kept per extreme, from which diverse refinement starts are chosen."""
 RESOLUTION_M = 1e-6
 """Calibrated ranges are rounded outwards to this (1 µm), so tables stay readable."""
 
@@ -74,17 +77,18 @@ def _pose_text(model: mujoco.MjModel, joints: tuple[int, ...], pose: np.ndarray)
 
 def _refine_all(lengths: LengthModel, muscles: list[MuscleJoints], sampled, config,
                 bar) -> list[tuple[Extreme, Extreme] | None]:
-    keep = max(1, config.starts)
-
     def job(muscle: MuscleJoints):
         if muscle.unlimited:
             bar.update(1)
             return None
         joints = list(muscle.joints) if config.starts > 0 else []
-        low = refine(lengths, muscle.tendon, joints, sampled.shortest_pose[:keep, muscle.tendon],
-                     +1, config.max_iterations)
-        high = refine(lengths, muscle.tendon, joints, sampled.longest_pose[:keep, muscle.tendon],
-                      -1, config.max_iterations)
+        count = max(1, config.starts)
+        low = refine(lengths, muscle.tendon, joints, diverse_starts(
+            sampled.shortest_pose[:, muscle.tendon], lengths.model, joints, count), +1,
+            config.max_iterations)
+        high = refine(lengths, muscle.tendon, joints, diverse_starts(
+            sampled.longest_pose[:, muscle.tendon], lengths.model, joints, count), -1,
+            config.max_iterations)
         bar.update(1)
         return low, high
 
@@ -155,7 +159,7 @@ def run(config: CalibrateConfig) -> CalibrationResult:
     lengths, seconds = LengthModel(model), {}
     start = time.perf_counter()
     with tqdm(total=config.samples, desc="sampling poses", disable=not config.progress) as bar:
-        sampled = sample_extremes(lengths, config.samples, config.seed, max(1, config.starts),
+        sampled = sample_extremes(lengths, config.samples, config.seed, CANDIDATES,
                                   workers=config.workers, progress=bar.update)
     seconds["sampling"] = time.perf_counter() - start
     start = time.perf_counter()
