@@ -75,6 +75,18 @@ def test_refinement_finds_a_one_joint_muscles_extremes(models, crossing):
     assert longest.pose[adr] == pytest.approx(0.0)
 
 
+def test_diverse_starts_skip_near_duplicates(models, crossing):
+    from workbench.calibrate.lengths import diverse_starts
+
+    model, muscle = models["full"], crossing["r_tct"]
+    adr = model.jnt_qposadr[muscle.joints[0]]
+    poses = np.tile(model.qpos0, (4, 1))
+    poses[:, adr] = [-1.0, -1.01, -2.0, -1.02]  # best first; the range is 2.3 rad wide
+    chosen = diverse_starts(poses, model, list(muscle.joints), 2)
+    assert list(chosen[:, adr]) == [-1.0, -2.0]
+    assert list(diverse_starts(poses, model, list(muscle.joints), 3)[:, adr]) == [-1.0, -2.0, -1.01]
+
+
 def test_range_from_architecture_hand_computed():
     result = range_from_architecture("m", 0.27, 0.33, 0.1, 0.2, 0.5)
     effective = 0.1 * math.cos(0.5)
@@ -182,7 +194,8 @@ def test_cli_writes_report_and_tables(table_copy, capsys):
     code = calibrate_main(["--variant", "neck", "--samples", "200", "--starts", "1",
                            "--max-iterations", "10", "--moment-arm-points", "5", "--out", str(out),
                            "--tables", str(table_copy / "muscle_tables"),
-                           "--specs", str(table_copy / "specs"), "--write-tables"])
+                           "--specs", str(table_copy / "specs"), "--write-tables",
+                           "--builtin", "--builtin-muscles", "complexus"])
     printed = capsys.readouterr().out
     assert code == 0 and "calibrated 52 of 52 muscles" in printed
     assert "longus_colli_dorsali: lengthrange_lo_m 1.029 -> " in printed
@@ -191,3 +204,8 @@ def test_cli_writes_report_and_tables(table_copy, capsys):
     assert (out / "figures" / "moment_arms" / "v1_y.png").is_file()
     written = pd.read_csv(out / "length_ranges.csv")
     assert len(written) == 52 and written.min_length_m.notna().all()
+    comparison = pd.read_csv(out / "builtin_comparison.csv", keep_default_na=False)
+    assert list(comparison.muscle) == ["complexus"]
+    assert {"min_length_m", "table_min_m", "builtin_min_m", "builtin_seconds",
+            "builtin_error"} <= set(comparison.columns)
+    assert "mj_setLengthRange failed on" in (out / "report.html").read_text()

@@ -81,6 +81,15 @@ def moment_arm_figure(curves: pd.DataFrame, joint: str) -> bytes:
     return _png(figure)
 
 
+def comparison_table(result: CalibrationResult) -> pd.DataFrame:
+    """Per muscle: calibrated, table (published) and mj_setLengthRange ranges, m."""
+    builtin = result.builtin.rename(columns={"min_length_m": "builtin_min_m",
+                                             "max_length_m": "builtin_max_m",
+                                             "seconds": "builtin_seconds", "error": "builtin_error"})
+    columns = ["muscle", "min_length_m", "max_length_m", "table_min_m", "table_max_m"]
+    return result.ranges[columns].merge(builtin, on="muscle", how="inner")
+
+
 def _html(result: CalibrationResult, figures: bool) -> str:
     ranges = result.ranges
     ok = ranges[ranges.status == "ok"]
@@ -100,10 +109,12 @@ def _html(result: CalibrationResult, figures: bool) -> str:
                         "diff", "joints"]].to_html(index=False, float_format="%.4f"))
     if result.builtin is not None:
         failed = result.builtin[result.builtin.error != ""]
-        parts.append(f"<h2>MuJoCo's mj_setLengthRange</h2><p>{len(failed)} of "
-                     f"{len(result.builtin)} muscles failed; {result.builtin.seconds.mean():.2f} s "
-                     "per muscle on average.</p>")
-        parts.append(result.builtin.to_html(index=False, float_format="%.4f"))
+        parts.append(f"<h2>Calibrated, published and MuJoCo's mj_setLengthRange</h2><p>"
+                     f"mj_setLengthRange failed on {len(failed)} of {len(result.builtin)} muscles; "
+                     f"{result.builtin.seconds.mean():.2f} s per muscle on average, against "
+                     f"{sum(result.seconds[k] for k in ('sampling', 'refinement')):.1f} s for all "
+                     "muscles here.</p>")
+        parts.append(comparison_table(result).to_html(index=False, float_format="%.4f"))
     if figures:
         parts.append("<h2>Length ranges</h2><img src='figures/length_ranges.png' width='100%'>")
         parts.append("<h2>Moment arms</h2><p>Moment arm = -dL/dq: positive when the muscle "
@@ -122,7 +133,7 @@ def output_files(result: CalibrationResult, out: Path, figures: bool = True) -> 
         out / "report.html": _html(result, figures),
     }
     if result.builtin is not None:
-        files[out / "builtin_comparison.csv"] = result.builtin.to_csv(index=False)
+        files[out / "builtin_comparison.csv"] = comparison_table(result).to_csv(index=False)
     if figures:
         files[out / "figures" / "length_ranges.png"] = length_range_figure(result)
         for joint in dict.fromkeys(result.moment_arms.joint):

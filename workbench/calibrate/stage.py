@@ -100,7 +100,7 @@ def _muscle_row(model, muscle: MuscleJoints, extremes, samples: int) -> tuple[di
     table_low, table_high = (float(v) for v in model.actuator_lengthrange[muscle.actuator])
     row = {"muscle": muscle.muscle, "min_length_m": math.nan, "max_length_m": math.nan,
            "table_min_m": table_low, "table_max_m": table_high, "samples": samples,
-           "min_refined_by_m": math.nan, "max_refined_by_m": math.nan,
+           "min_refined_by_m": math.nan, "max_refined_by_m": math.nan, "refinement_moved": False,
            "min_pose": "", "max_pose": "", "joints": " ".join(joint_names(model, muscle.joints)),
            "status": "ok"}
     problems = []
@@ -113,6 +113,7 @@ def _muscle_row(model, muscle: MuscleJoints, extremes, samples: int) -> tuple[di
     row.update(min_length_m=math.floor(low.length_m / RESOLUTION_M) * RESOLUTION_M,
                max_length_m=math.ceil(high.length_m / RESOLUTION_M) * RESOLUTION_M,
                min_refined_by_m=low.moved_m, max_refined_by_m=high.moved_m,
+               refinement_moved=bool(max(low.moved_m, high.moved_m) > RESOLUTION_M),
                min_pose=_pose_text(model, muscle.joints, low.pose),
                max_pose=_pose_text(model, muscle.joints, high.pose))
     if high.length_m - low.length_m < RESOLUTION_M:
