@@ -1,0 +1,102 @@
+"""``OstrichPhysics``: the dm_control Physics of a built model, with named quantities.
+
+Every observation and reward reads the model through these methods, so a
+task and its test compute a quantity the same way. Units: metres, seconds,
+newtons, radians; positions in the world frame (z up, x forward).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from dm_control import mujoco as dm_mujoco
+from dm_control.mujoco.wrapper import core
+
+FEET = ("r_pes", "l_pes")
+
+
+class OstrichPhysics(dm_mujoco.Physics):
+    """Physics with the ostrich's named quantities (see module docstring)."""
+
+    @classmethod
+    def from_built(cls, model: mujoco.MjModel) -> "OstrichPhysics":
+        """Wrap a model from ``workbench.build.build_model`` (it is copied)."""
+        return cls.from_model(core.MjModel(_copy(model)))
+
+    # Muscles -----------------------------------------------------------
+    def muscle_ids(self) -> np.ndarray:
+        """Actuator ids of the muscles, in actuator order."""
+        return np.flatnonzero(self.model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
+
+    def muscle_lengths(self) -> np.ndarray:
+        """Muscle-tendon lengths, m."""
+        return self.data.actuator_length[self.muscle_ids()].copy()
+
+    def muscle_velocities(self) -> np.ndarray:
+        """Muscle-tendon lengthening velocities, m/s."""
+        return self.data.actuator_velocity[self.muscle_ids()].copy()
+
+    def muscle_forces(self) -> np.ndarray:
+        """Muscle forces, N (negative: muscles pull)."""
+        return self.data.actuator_force[self.muscle_ids()].copy()
+
+    def muscle_activations(self) -> np.ndarray:
+        """Muscle activations in [0, 1]."""
+        return self.data.act[self.model.actuator_actadr[self.muscle_ids()]].copy()
+
+    # Bodies and sites --------------------------------------------------
+    def body_height(self, body: str) -> float:
+        return float(self.named.data.xpos[body, "z"])
+
+    def head_height(self) -> float:
+        """Height of the head body's origin above the floor, m."""
+        return self.body_height("head")
+
+    def pelvis_height(self) -> float:
+        """Height of the pelvis (site ``root``), m."""
+        return float(self.named.data.site_xpos["root", "z"])
+
+    def feet_heights(self) -> np.ndarray:
+        """Heights of the right and left pes (foot) bodies, m."""
+        return np.array([self.body_height(foot) for foot in FEET])
+
+    def torso_pitch(self) -> float:
+        """Angle of the torso's forward (x) axis above the horizontal, rad."""
+        forward = self.named.data.xmat["ostrich"].reshape(3, 3)[:, 0]
+        return float(np.arcsin(np.clip(forward[2], -1.0, 1.0)))
+
+    def center_of_mass_velocity(self) -> np.ndarray:
+        """Linear velocity of the whole body's centre of mass, m/s (world frame)."""
+        mujoco.mj_subtreeVel(self.model.ptr, self.data.ptr)
+        return self.named.data.subtree_linvel["ostrich"].copy()
+
+    def forward_velocity(self) -> float:
+        """Centre-of-mass velocity along the world x axis, m/s."""
+        return float(self.center_of_mass_velocity()[0])
+
+    def beak_position(self) -> np.ndarray:
+        """Position of the beak site, m."""
+        return self.named.data.site_xpos["beak"].copy()
+
+    def target_position(self) -> np.ndarray:
+        """Position of the reaching target site, m."""
+        return self.named.data.site_xpos["target"].copy()
+
+    def beak_to_target(self) -> np.ndarray:
+        """Vector from the beak to the target, m."""
+        return self.target_position() - self.beak_position()
+
+    def joint_positions(self, skip: tuple[str, ...] = ()) -> np.ndarray:
+        """qpos of every joint (hinge/slide: one value each) except ``skip``."""
+        names = [self.model.id2name(j, "joint") for j in range(self.model.njnt)]
+        return np.array([self.data.qpos[self.model.jnt_qposadr[j]]
+                         for j, name in enumerate(names) if name not in skip])
+
+    def joint_velocities(self) -> np.ndarray:
+        return self.data.qvel.copy()
+
+
+def _copy(model: mujoco.MjModel) -> mujoco.MjModel:
+    import copy
+
+    return copy.deepcopy(model)

@@ -1,0 +1,72 @@
+"""The task registry: ``load(domain, task, **task_kwargs)`` -> dm_control Environment.
+
+One parametrised factory per task family; every task is registered in a
+dm_control ``TaggedTasks`` container of this package's own (nothing is added
+to dm_control's suite).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import mujoco
+from dm_control.utils import containers
+
+from workbench.control.environment import SafeEnvironment
+from workbench.control.physics import OstrichPhysics
+from workbench.control.tasks import NeckReach, Run, make_environment
+
+DOMAINS: dict[str, containers.TaggedTasks] = {"ostrich": containers.TaggedTasks()}
+OSTRICH = DOMAINS["ostrich"]
+
+
+@functools.lru_cache(maxsize=None)
+def _built(variant: str) -> mujoco.MjModel:
+    from workbench.build import build_model
+
+    return build_model(variant)
+
+
+def _environment(variant: str, task_class, time_limit: float, random=None,
+                 action_mapping="affine", environment_kwargs=None):
+    physics = OstrichPhysics.from_built(_built(variant))
+    task = task_class(action_mapping=action_mapping, random=random)
+    return make_environment(physics, task, time_limit, SafeEnvironment, **(environment_kwargs or {}))
+
+
+@OSTRICH.add("benchmark", "muscles")
+def run(time_limit: float = 25.0, random=None, action_mapping="affine", environment_kwargs=None):
+    """Run forward with 120 muscles (``full``)."""
+    return _environment("full", Run, time_limit, random, action_mapping, environment_kwargs)
+
+
+@OSTRICH.add("benchmark", "torque")
+def run_torque(time_limit: float = 25.0, random=None, action_mapping="affine",
+               environment_kwargs=None):
+    """Run forward with motors on the leg joints (``legs-torque``)."""
+    return _environment("legs-torque", Run, time_limit, random, action_mapping, environment_kwargs)
+
+
+@OSTRICH.add("benchmark", "muscles")
+def neck_reach(time_limit: float = 10.0, random=None, action_mapping="affine",
+               environment_kwargs=None):
+    """Reach targets with the beak, rib cage fixed (``neck``)."""
+    return _environment("neck", NeckReach, time_limit, random, action_mapping, environment_kwargs)
+
+
+def registered() -> list[tuple[str, str]]:
+    """Every (domain, task) pair."""
+    return [(domain, task) for domain, tasks in DOMAINS.items() for task in tasks]
+
+
+def load(domain: str, task: str, task_kwargs: dict | None = None,
+         environment_kwargs: dict | None = None):
+    """A dm_control Environment of ``domain/task`` (e.g. ``ostrich``, ``run``).
+
+    ``task_kwargs``: ``random`` (seed or RandomState), ``time_limit`` (s),
+    ``action_mapping`` ('affine' or 'published').
+    """
+    if domain not in DOMAINS or task not in DOMAINS[domain]:
+        known = ", ".join(f"{d}/{t}" for d, t in registered())
+        raise ValueError(f"unknown task {domain}/{task}; known: {known}")
+    return DOMAINS[domain][task](environment_kwargs=environment_kwargs, **(task_kwargs or {}))

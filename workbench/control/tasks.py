@@ -1,0 +1,163 @@
+"""The ostrich tasks: running (muscles or motors) and neck reaching.
+
+Control step 0.025 s over a physics step of 0.0025 s, as in the paper.
+Rewards and terminations read :class:`OstrichPhysics` quantities only.
+"""
+
+from __future__ import annotations
+
+import collections
+
+import numpy as np
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_env import specs
+
+from workbench.control.actions import Mapping, to_controls
+from workbench.control.physics import OstrichPhysics
+
+CONTROL_TIMESTEP = 0.025
+
+
+class OstrichTask(base.Task):
+    """Actions in [-1, 1] mapped onto the actuators (see ``workbench.control.actions``)."""
+
+    reward_range: tuple[float, float] = (-np.inf, np.inf)
+    """Documented bounds of the per-step reward."""
+
+    def __init__(self, action_mapping: Mapping = "affine", random=None):
+        super().__init__(random=random)
+        self.action_mapping = action_mapping
+
+    def action_spec(self, physics):
+        return specs.BoundedArray((physics.model.nu,), np.float64, -1.0, 1.0, name="action")
+
+    def before_step(self, action, physics):
+        muscles = np.zeros(physics.model.nu, dtype=bool)
+        muscles[physics.muscle_ids()] = True
+        physics.set_control(to_controls(action, muscles, self.action_mapping))
+
+    def muscle_observations(self, physics, obs: dict) -> None:
+        if physics.muscle_ids().size:
+            obs["muscle_forces"] = physics.muscle_forces()
+            obs["muscle_activations"] = physics.muscle_activations()
+            obs["muscle_lengths"] = physics.muscle_lengths()
+            obs["muscle_velocities"] = physics.muscle_velocities()
+
+
+def perturb_pose(physics: OstrichPhysics, random: np.random.RandomState, fraction: float,
+                 skip_prefix: str = "root") -> None:
+    """Every limited joint uniform in ``fraction`` of its interval around ``qpos0``."""
+    model = physics.model
+    for joint in range(model.njnt):
+        name = model.id2name(joint, "joint")
+        if name.startswith(skip_prefix) or not model.jnt_limited[joint]:
+            continue
+        low, high = model.jnt_range[joint]
+        adr = model.jnt_qposadr[joint]
+        half = fraction * (high - low) / 2
+        centre = model.qpos0[adr]
+        physics.data.qpos[adr] = np.clip(random.uniform(centre - half, centre + half), low, high)
+
+
+class Run(OstrichTask):
+    """Run forward: reward = centre-of-mass forward velocity (m/s).
+
+    Ends when the head falls below 0.9 m, the pelvis below 0.6 m or the torso
+    pitches beyond ±0.8 rad (the head test is skipped for models without a head).
+    """
+
+    reward_range = (-50.0, 50.0)
+    min_head_height, min_pelvis_height, max_pitch = 0.9, 0.6, 0.8
+
+    def initialize_episode(self, physics):
+        with physics.reset_context():
+            perturb_pose(physics, self.random, 0.2)
+        super().initialize_episode(physics)
+
+    def get_observation(self, physics):
+        obs = collections.OrderedDict()
+        if "head" in physics.named.data.xpos.axes.row.names:
+            obs["head_height"] = np.array([physics.head_height()])
+        obs["pelvis_height"] = np.array([physics.pelvis_height()])
+        obs["feet_heights"] = physics.feet_heights()
+        obs["joint_positions"] = physics.joint_positions(skip=("root_x",))
+        obs["joint_velocities"] = physics.joint_velocities()
+        self.muscle_observations(physics, obs)
+        obs["com_forward_velocity"] = np.array([physics.forward_velocity()])
+        return obs
+
+    def get_reward(self, physics):
+        return physics.forward_velocity()
+
+    def fallen(self, physics) -> bool:
+        has_head = "head" in physics.named.data.xpos.axes.row.names
+        return bool((has_head and physics.head_height() < self.min_head_height)
+                    or physics.pelvis_height() < self.min_pelvis_height
+                    or abs(physics.torso_pitch()) > self.max_pitch)
+
+    def get_termination(self, physics):
+        return 0.0 if self.fallen(physics) else None
+
+
+class NeckReach(OstrichTask):
+    """Bring the beak to a target: reward = -distance (m); ends within 0.05 m.
+
+    The neck starts in its default S shape on the first episode and every
+    100th; otherwise it keeps the final state of the previous episode.
+    Targets are drawn inside the ``allowed_sphere`` site and outside the
+    ``forbidden_sphere`` site (0.8 m and 0.6 m radii in the published model).
+    """
+
+    reward_range = (-5.0, 0.0)
+    success_distance, reset_every = 0.05, 100
+
+    def __init__(self, action_mapping: Mapping = "affine", random=None):
+        super().__init__(action_mapping, random)
+        self.episodes = 0
+        self._last_state = None
+
+    def sample_target(self, physics) -> np.ndarray:
+        named = physics.named.model
+        centre, radius = named.site_pos["allowed_sphere"], named.site_size["allowed_sphere", 0]
+        avoid, avoid_radius = named.site_pos["forbidden_sphere"], named.site_size["forbidden_sphere", 0]
+        while True:
+            point = centre + self.random.uniform(-radius, radius, 3)
+            if np.linalg.norm(point - centre) <= radius and np.linalg.norm(point - avoid) > avoid_radius:
+                return point
+
+    def initialize_episode(self, physics):
+        keep = self._last_state is not None and self.episodes % self.reset_every != 0
+        with physics.reset_context():
+            if keep:
+                physics.set_state(self._last_state[0])
+                physics.data.act[:] = self._last_state[1]
+            physics.named.model.site_pos["target"] = self.sample_target(physics)
+        self.episodes += 1
+        super().initialize_episode(physics)
+
+    def after_step(self, physics):
+        self._last_state = (physics.get_state().copy(), physics.data.act.copy())
+
+    def get_observation(self, physics):
+        obs = collections.OrderedDict()
+        obs["joint_positions"] = physics.joint_positions()
+        obs["joint_velocities"] = physics.joint_velocities()
+        self.muscle_observations(physics, obs)
+        obs["beak_position"] = physics.beak_position()
+        obs["target_position"] = physics.target_position()
+        obs["beak_to_target"] = physics.beak_to_target()
+        return obs
+
+    def get_reward(self, physics):
+        return -float(np.linalg.norm(physics.beak_to_target()))
+
+    def get_termination(self, physics):
+        reached = np.linalg.norm(physics.beak_to_target()) < self.success_distance
+        return 0.0 if reached else None
+
+
+def make_environment(physics: OstrichPhysics, task: OstrichTask, time_limit: float,
+                     environment_class=control.Environment, **environment_kwargs):
+    return environment_class(physics, task, time_limit=time_limit,
+                             control_timestep=CONTROL_TIMESTEP, **environment_kwargs)
