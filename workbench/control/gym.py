@@ -18,6 +18,7 @@ ENVIRONMENTS = {
     "workbench/OstrichRun-v0": ("ostrich", "run"),
     "workbench/OstrichRunTorque-v0": ("ostrich", "run_torque"),
     "workbench/OstrichNeckReach-v0": ("ostrich", "neck_reach"),
+    "workbench/OstrichMocapTracking-v0": ("ostrich", "mocap_tracking"),
 }
 
 

@@ -54,6 +54,20 @@ def neck_reach(time_limit: float = 10.0, random=None, action_mapping="affine",
     return _environment("neck", NeckReach, time_limit, random, action_mapping, environment_kwargs)
 
 
+@OSTRICH.add("benchmark", "muscles", "mocap")
+def mocap_tracking(clip: str = "cyclic", mode: str = "train", time_limit: float | None = None,
+                   random=None, action_mapping="affine", environment_kwargs=None):
+    """Track a motion clip (``clip``: a name from ``workbench.mocap.list_clips()``)."""
+    from workbench.control.tracking import MocapTracking
+    from workbench.mocap.clips import load_clip
+
+    motion = load_clip(clip)
+    physics = OstrichPhysics.from_built(_built("full"))
+    task = MocapTracking(motion, mode, action_mapping, random)
+    limit = time_limit if time_limit is not None else motion.duration_s + 1.0
+    return make_environment(physics, task, limit, SafeEnvironment, **(environment_kwargs or {}))
+
+
 def registered() -> list[tuple[str, str]]:
     """Every (domain, task) pair."""
     return [(domain, task) for domain, tasks in DOMAINS.items() for task in tasks]

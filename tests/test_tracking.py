@@ -1,0 +1,89 @@
+"""Motion clips and the mocap tracking task."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from workbench.control import load
+from workbench.control.tracking import rotation_angles, tracking_reward
+from workbench.mocap import list_clips, load_clip
+
+
+def test_the_published_clips_are_vendored():
+    names = list_clips()
+    assert len(names) == 36 and "cyclic" in names
+    clip = load_clip("cyclic")
+    assert clip.qpos.shape == (1001, 56) and clip.xipos.shape == (1001, 30, 3)
+    assert clip.ximat.shape == (1001, 30, 3, 3) and clip.timestep_s == 0.025
+    assert clip.body_names[:2] == ("r_femur", "r_tibiotarsus") and clip.body_names[-1] == "radiusl"
+    with pytest.raises(ValueError, match="no clip 'walk'"):
+        load_clip("walk")
+
+
+def test_clip_body_poses_match_the_built_model_by_name(models):
+    model, clip = models["full"], load_clip("0001")
+    data = mujoco.MjData(model)
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in clip.body_names]
+    for frame in (0, clip.frames // 2, clip.frames - 1):
+        data.qpos[:] = clip.qpos[frame]
+        mujoco.mj_kinematics(model, data)
+        error = np.abs(data.xipos[ids] - clip.xipos[frame]).max(axis=1)
+        wings = np.array([n.startswith("radius") for n in clip.body_names])
+        assert error[~wings].max() < 1e-9
+        # The wing bodies' inertia comes from their meshes, computed differently by the
+        # MuJoCo version the clips were recorded with: 3.5 mm, documented in clips/README.md.
+        assert error[wings].max() < 0.005
+
+
+def test_tracking_reward_against_hand_computed_values():
+    bodies = 4
+    positions = np.zeros((bodies, 3))
+    identity = np.tile(np.eye(3), (bodies, 1, 1))
+    assert tracking_reward(positions, identity, positions, identity) == 1.0
+    shifted = positions + [0.1, 0.0, 0.0]
+    assert tracking_reward(positions, identity, shifted, identity) == pytest.approx(np.exp(-0.02) ** bodies)
+    angle = 0.3
+    turn = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+    turned = np.tile(turn, (bodies, 1, 1))
+    assert np.allclose(rotation_angles(identity, turned), angle)
+    assert tracking_reward(positions, identity, positions, turned) == pytest.approx(np.exp(-0.03) ** bodies)
+
+
+def test_play_mode_replays_the_clip_to_its_end():
+    env = load("ostrich", "mocap_tracking", {"clip": "0005", "mode": "play", "random": 0})
+    clip = load_clip("0005")
+    env.reset()
+    for step in range(1, clip.frames):
+        timestep = env.step(np.zeros(env.action_spec().shape))
+        assert np.array_equal(env.physics.data.qpos, clip.qpos[step])
+        assert timestep.reward > 0.99
+    assert timestep.last() and timestep.discount == 1.0
+    assert timestep.observation["time_left"][0] == 0.0
+
+
+def test_train_and_test_starts():
+    clip = load_clip("cyclic")
+    env = load("ostrich", "mocap_tracking", {"mode": "test", "random": 0})
+    env.reset()
+    assert env.task.start == 0 and np.array_equal(env.physics.data.qpos, clip.qpos[0])
+    starts, offsets = [], []
+    env = load("ostrich", "mocap_tracking", {"mode": "train", "random": 1})
+    for _ in range(30):
+        env.reset()
+        starts.append(env.task.start)
+        offsets.append(env.physics.data.qpos[6:] - clip.qpos[env.task.start, 6:])
+        assert np.array_equal(env.physics.data.qvel, clip.qvel[env.task.start])
+    assert max(starts) < clip.frames - 20 and len(set(starts)) > 20
+    assert np.std(offsets) == pytest.approx(0.02, rel=0.15)
+
+
+def test_tracking_ends_when_the_reward_collapses():
+    env = load("ostrich", "mocap_tracking", {"mode": "test", "random": 0})
+    env.reset()
+    physics = env.physics
+    with physics.reset_context():
+        physics.named.data.qpos["root_x"] += 5.0  # 5 m from the reference: reward ~ exp(-1)^30
+    assert env.task.get_reward(physics) < 0.01
+    assert env.task.get_termination(physics) == 0.0

@@ -1,0 +1,112 @@
+"""Mocap tracking: follow a motion clip with the muscles.
+
+Reward per step: the product over the clip's bodies (matched by name) of
+exp(-0.2 * |p_ref - p|) * exp(-0.1 * theta), p the inertial-frame position
+(m) and theta the angle (rad) between reference and simulated inertial-frame
+orientations. The episode ends when the reward falls below 0.01 (terminal)
+or the clip runs out (time limit). Modes: ``train`` starts at a uniformly
+drawn frame (not among the last 20) with Gaussian noise of 0.02 on the joint
+positions and the clip's joint velocities; ``test`` starts at frame 0 without
+noise; ``play`` replays the clip (actions are ignored).
+"""
+
+from __future__ import annotations
+
+import collections
+from typing import Literal
+
+import numpy as np
+
+from workbench.control.actions import Mapping
+from workbench.control.tasks import OstrichTask
+from workbench.mocap.clips import Clip
+
+Mode = Literal["train", "test", "play"]
+
+
+def rotation_angles(reference: np.ndarray, actual: np.ndarray) -> np.ndarray:
+    """Angles (rad) between pairs of rotation matrices, shapes (B, 3, 3)."""
+    relative = np.einsum("bji,bjk->bik", reference, actual)
+    cosine = (np.trace(relative, axis1=1, axis2=2) - 1.0) / 2.0
+    return np.arccos(np.clip(cosine, -1.0, 1.0))
+
+
+def tracking_reward(ref_pos, ref_mat, pos, mat) -> float:
+    """The tracking reward for bodies at ``pos``/``mat`` against the reference."""
+    distances = np.linalg.norm(np.asarray(ref_pos) - np.asarray(pos), axis=1)
+    angles = rotation_angles(np.asarray(ref_mat), np.asarray(mat))
+    return float(np.prod(np.exp(-0.2 * distances) * np.exp(-0.1 * angles)))
+
+
+class MocapTracking(OstrichTask):
+    """Track ``clip`` (see module docstring)."""
+
+    reward_range = (0.0, 1.0)
+    min_reward, noise, tail = 0.01, 0.02, 20
+
+    def __init__(self, clip: Clip, mode: Mode = "train", action_mapping: Mapping = "affine",
+                 random=None):
+        super().__init__(action_mapping, random)
+        if mode not in ("train", "test", "play"):
+            raise ValueError(f"unknown mode {mode!r}; use train, test or play")
+        self.clip, self.mode, self.start = clip, mode, 0
+        self._bodies = None
+
+    def _body_ids(self, physics) -> np.ndarray:
+        if self._bodies is None:
+            names = physics.named.data.xipos.axes.row.names
+            missing = [b for b in self.clip.body_names if b not in names]
+            if missing:
+                raise ValueError(f"clip {self.clip.name!r} has bodies the model lacks: {missing[:5]}")
+            self._bodies = np.array([names.index(b) for b in self.clip.body_names])
+        return self._bodies
+
+    def frame(self, physics) -> int:
+        return min(self.start + int(round(physics.data.time / self.clip.timestep_s)),
+                   self.clip.frames - 1)
+
+    def _set_frame(self, physics, frame: int, noise: float = 0.0) -> None:
+        qpos = self.clip.qpos[frame].copy()
+        if noise:
+            hinge = np.array([not n.startswith("root") for n in self.clip.joint_names])
+            qpos[hinge] += self.random.normal(0.0, noise, int(hinge.sum()))
+        physics.data.qpos[:] = qpos
+        physics.data.qvel[:] = self.clip.qvel[frame]
+
+    def initialize_episode(self, physics):
+        self._body_ids(physics)
+        if self.mode == "train":
+            self.start = int(self.random.randint(0, max(1, self.clip.frames - self.tail)))
+        else:
+            self.start = 0
+        with physics.reset_context():
+            self._set_frame(physics, self.start, self.noise if self.mode == "train" else 0.0)
+        super().initialize_episode(physics)
+
+    def after_step(self, physics):
+        if self.mode == "play":  # keep the clock running: no reset, just the clip's state
+            self._set_frame(physics, self.frame(physics))
+            physics.forward()
+
+    def get_observation(self, physics):
+        obs = collections.OrderedDict()
+        obs["pelvis_height"] = np.array([physics.pelvis_height()])
+        obs["feet_heights"] = physics.feet_heights()
+        obs["joint_positions"] = physics.joint_positions()
+        obs["joint_velocities"] = physics.joint_velocities()
+        self.muscle_observations(physics, obs)
+        remaining = (self.clip.frames - 1 - self.frame(physics)) * self.clip.timestep_s
+        obs["time_left"] = np.array([remaining])
+        return obs
+
+    def get_reward(self, physics):
+        frame, ids = self.frame(physics), self._body_ids(physics)
+        return tracking_reward(self.clip.xipos[frame], self.clip.ximat[frame],
+                               physics.data.xipos[ids], physics.data.ximat[ids].reshape(-1, 3, 3))
+
+    def get_termination(self, physics):
+        if self.mode != "play" and self.get_reward(physics) < self.min_reward:
+            return 0.0
+        if self.frame(physics) >= self.clip.frames - 1:
+            return 1.0
+        return None

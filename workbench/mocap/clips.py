@@ -1,0 +1,107 @@
+"""Motion clips: joint trajectories with the body poses they produce, by name.
+
+A clip file (``clips/<model>/<name>.npz``) holds:
+
+- ``qpos`` (frames, nq) and ``qvel`` (frames, nv): joint positions (m, rad)
+  and velocities (m/s, rad/s), columns in the order of ``joint_names``;
+- ``body_names`` (B,), ``xipos`` (frames, B, 3) and ``ximat`` (frames, B, 3, 3):
+  each body's inertial-frame position (m) and orientation in the world frame;
+- ``timestep_s``: seconds between frames (0.025: 40 Hz).
+
+Bodies are stored by name, so a task pairs the right bodies even if a model's
+body order changes. ``import_ostrichrl_clips`` converts the published
+OstrichRL clips (``.npy`` per quantity, bodies by position from body 2 on).
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from workbench.build.tables import write_files_atomically
+
+CLIPS_DIR = Path(__file__).resolve().parents[2] / "clips"
+
+
+@dataclass(frozen=True)
+class Clip:
+    """One motion clip (see module docstring for the units)."""
+
+    name: str
+    qpos: np.ndarray
+    qvel: np.ndarray
+    joint_names: tuple[str, ...]
+    body_names: tuple[str, ...]
+    xipos: np.ndarray
+    ximat: np.ndarray
+    timestep_s: float
+
+    @property
+    def frames(self) -> int:
+        return len(self.qpos)
+
+    @property
+    def duration_s(self) -> float:
+        return (self.frames - 1) * self.timestep_s
+
+
+def list_clips(model_name: str = "ostrich", folder: Path | None = None) -> list[str]:
+    """Names of the clips vendored for ``model_name``."""
+    return sorted(p.stem for p in ((folder or CLIPS_DIR) / model_name).glob("*.npz"))
+
+
+def load_clip(name: str, model_name: str = "ostrich", folder: Path | None = None) -> Clip:
+    """Load ``clips/<model_name>/<name>.npz``."""
+    path = (folder or CLIPS_DIR) / model_name / f"{name}.npz"
+    if not path.is_file():
+        known = ", ".join(list_clips(model_name, folder)) or "none"
+        raise ValueError(f"no clip {name!r} for {model_name}; known: {known}")
+    with np.load(path) as data:
+        return Clip(name, data["qpos"], data["qvel"], tuple(data["joint_names"]),
+                    tuple(data["body_names"]), data["xipos"], data["ximat"],
+                    float(data["timestep_s"]))
+
+
+def clip_bytes(clip: Clip) -> bytes:
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, qpos=clip.qpos, qvel=clip.qvel,
+                        joint_names=np.array(clip.joint_names), body_names=np.array(clip.body_names),
+                        xipos=clip.xipos, ximat=clip.ximat, timestep_s=np.float64(clip.timestep_s))
+    return buffer.getvalue()
+
+
+def _names(model: mujoco.MjModel, kind: mujoco.mjtObj, count: int) -> tuple[str, ...]:
+    return tuple(mujoco.mj_id2name(model, kind, i) for i in range(count))
+
+
+def import_ostrichrl_clips(folder: Path | str, model: mujoco.MjModel, out: Path | str,
+                           first_body: int = 2, timestep_s: float = 0.025) -> list[str]:
+    """Convert published clips (``qpos/ qvel/ xipos/ ximat/`` of ``.npy``) to clip files.
+
+    ``model`` is the model the clips were made for (same joints and body order);
+    body ``first_body + k`` names column ``k``. Returns the clip names written.
+    """
+    folder, out = Path(folder), Path(out)
+    joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    if model.nq != model.njnt:
+        raise ValueError("clip import needs a model of hinge and slide joints only")
+    files, names = {}, []
+    for qpos_file in sorted((folder / "qpos").glob("*.npy")):
+        name = qpos_file.stem
+        qpos, qvel = np.load(qpos_file), np.load(folder / "qvel" / qpos_file.name)
+        xipos, ximat = np.load(folder / "xipos" / qpos_file.name), np.load(folder / "ximat" / qpos_file.name)
+        if qpos.shape[1] != model.nq or qvel.shape[1] != model.nv:
+            raise ValueError(f"clip {name}: {qpos.shape[1]} qpos columns, the model has {model.nq}")
+        bodies = _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)[first_body:first_body + xipos.shape[1]]
+        if len(bodies) != xipos.shape[1]:
+            raise ValueError(f"clip {name}: {xipos.shape[1]} bodies, the model has {len(bodies)}")
+        clip = Clip(name, qpos, qvel, joints, bodies, xipos, ximat.reshape(len(ximat), -1, 3, 3),
+                    timestep_s)
+        files[out / f"{name}.npz"] = clip_bytes(clip)
+        names.append(name)
+    write_files_atomically(files)
+    return names
