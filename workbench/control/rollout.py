@@ -1,0 +1,176 @@
+"""Rollouts: run a policy on a task, record excitations, render video and a strip.
+
+``run(RolloutConfig(...)) -> RolloutResult``. The recorded excitations file
+(``.npz``: ``time_s``, ``qpos``, ``qvel``, ``excitations``, ``activations``,
+``rewards``, ``actuator_names``, ``joint_names``) is per control step.
+Rendering is offscreen on the CPU (about 0.5 s per 640x480 frame of the full
+model without shadows); in mocap tracking the clip's reference pose is drawn
+beside the model (``reference_offset_m`` ahead of it).
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from tqdm.auto import tqdm
+
+from workbench.build.tables import write_files_atomically
+from workbench.config import option, path_field
+from workbench.control.environment import is_unstable
+from workbench.control.suite import load
+
+
+REFERENCE_RGBA = (0.35, 0.55, 0.95, 0.6)
+
+
+@dataclass
+class RolloutConfig:
+    """What ``ostrich-rollout`` runs and records."""
+
+    task: str = option("task as DOMAIN/TASK, e.g. ostrich/run, ostrich/mocap_tracking", "ostrich/run")
+    policy: str = option("policy: random (uniform in [-1, 1]) or zero", "random")
+    steps: int = option("control steps (0.025 s each)", 200)
+    seed: int = option("seed of the task and of the random policy", 0)
+    clip: str | None = option("clip for ostrich/mocap_tracking", None)
+    mode: str | None = option("mode for ostrich/mocap_tracking: train, test or play", None)
+    video: Path | None = path_field("write an MP4 video here")
+    strip: Path | None = path_field("write a PNG strip of frames here")
+    excitations: Path | None = path_field("write the recorded excitations (.npz) here")
+    camera: str = option("camera name of the model, or 'free' for a free side view", "side")
+    width: int = option("frame width in pixels", 640)
+    height: int = option("frame height in pixels", 480)
+    strip_frames: int = option("frames in the PNG strip", 6)
+    reference_offset_m: float = option("forward offset of the drawn clip reference (mocap tasks)", 1.2)
+    full_quality: bool = option("render shadows and reflections (about 3x slower)", False)
+    progress: bool = option("show a progress bar", False)
+
+
+@dataclass
+class RolloutResult:
+    rewards: np.ndarray
+    episodes: int
+    unstable_steps: int
+    record: dict[str, np.ndarray] = field(repr=False)
+    frames: list[np.ndarray] = field(default_factory=list, repr=False)
+
+
+def _task_kwargs(config: RolloutConfig) -> dict:
+    kwargs = {"random": config.seed}
+    if config.clip is not None:
+        kwargs["clip"] = config.clip
+    if config.mode is not None:
+        kwargs["mode"] = config.mode
+    return kwargs
+
+
+class _Painter:
+    """Offscreen frames of an environment's physics, with the clip reference in play mode."""
+
+    def __init__(self, env, config: RolloutConfig):
+        from workbench.build.render import _renderer
+
+        self.model, self.data = env.physics.model.ptr, env.physics.data.ptr
+        self.renderer = _renderer(self.model, config.width, config.height)
+        self.camera = -1 if config.camera == "free" else config.camera
+        task = env.task
+        self.reference = None
+        if getattr(task, "clip", None) is not None:
+            self.task, self.offset = task, config.reference_offset_m
+            self.reference = mujoco.MjData(self.model)
+        self.option = mujoco.MjvOption()
+        self.full_quality = config.full_quality
+
+    def __call__(self, physics) -> np.ndarray:
+        camera = self.camera
+        if camera == -1:
+            from workbench.build.render import _camera
+
+            camera = _camera(self.model, self.data, -1)
+        self.renderer.update_scene(self.data, camera=camera, scene_option=self.option)
+        if not self.full_quality:  # shadows and reflections cost ~3x per frame on the CPU
+            self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        if self.reference is not None:
+            frame = self.task.frame(physics)
+            self.reference.qpos[:] = self.task.clip.qpos[frame]
+            self.reference.qpos[0] += self.offset  # root_x: beside the model, seen from the side
+            mujoco.mj_forward(self.model, self.reference)
+            scene, first = self.renderer.scene, self.renderer.scene.ngeom
+            mujoco.mjv_addGeoms(self.model, self.reference, self.option, mujoco.MjvPerturb(),
+                                mujoco.mjtCatBit.mjCAT_DYNAMIC, scene)
+            for index in range(first, scene.ngeom):  # the reference in translucent blue
+                scene.geoms[index].rgba[:] = REFERENCE_RGBA
+        return self.renderer.render().copy()
+
+
+def run(config: RolloutConfig) -> RolloutResult:
+    """Run ``config.policy`` on ``config.task`` for ``config.steps`` control steps."""
+    domain, _, task = config.task.partition("/")
+    env = load(domain, task, _task_kwargs(config))
+    if config.policy not in ("random", "zero"):
+        raise ValueError(f"unknown policy {config.policy!r}; use random or zero")
+    spec, rng = env.action_spec(), np.random.default_rng(config.seed)
+    painter = _Painter(env, config) if config.video or config.strip else None
+    record = {k: [] for k in ("time_s", "qpos", "qvel", "excitations", "activations", "rewards")}
+    frames, episodes = [], 1
+    timestep = env.reset()
+    for _ in tqdm(range(config.steps), desc=config.task, disable=not config.progress):
+        action = rng.uniform(-1, 1, spec.shape) if config.policy == "random" else np.zeros(spec.shape)
+        timestep = env.step(action)
+        physics = env.physics
+        for key, value in (("time_s", physics.data.time), ("qpos", physics.data.qpos),
+                           ("qvel", physics.data.qvel), ("excitations", physics.data.ctrl),
+                           ("activations", physics.data.act), ("rewards", timestep.reward or 0.0)):
+            record[key].append(np.array(value, dtype=float, copy=True))
+        if painter:
+            frames.append(painter(physics))
+        if timestep.last():
+            episodes += 1
+            env.reset()
+    arrays = {k: np.array(v) for k, v in record.items()}
+    arrays["actuator_names"] = np.array([env.physics.model.id2name(i, "actuator")
+                                         for i in range(env.physics.model.nu)])
+    arrays["joint_names"] = np.array([env.physics.model.id2name(i, "joint")
+                                      for i in range(env.physics.model.njnt)])
+    result = RolloutResult(arrays["rewards"], episodes, env.unstable_steps, arrays, frames)
+    _write(result, config)
+    return result
+
+
+def strip_image(frames: list[np.ndarray], count: int) -> np.ndarray:
+    """``count`` evenly spaced frames side by side."""
+    chosen = np.linspace(0, len(frames) - 1, min(count, len(frames))).round().astype(int)
+    return np.concatenate([frames[i] for i in chosen], axis=1)
+
+
+def _mp4(frames: list[np.ndarray], fps: int = 40) -> bytes:
+    """H.264 video of ``frames`` (ffmpeg from the imageio-ffmpeg package)."""
+    import tempfile
+
+    import imageio.v2 as imageio
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "video.mp4"
+        imageio.mimwrite(path, frames, fps=fps, codec="libx264", macro_block_size=16)
+        return path.read_bytes()
+
+
+def _write(result: RolloutResult, config: RolloutConfig) -> None:
+    files: dict[Path, bytes] = {}
+    if config.excitations:
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **result.record)
+        files[config.excitations] = buffer.getvalue()
+    if config.strip and result.frames:
+        from PIL import Image
+
+        buffer = io.BytesIO()
+        Image.fromarray(strip_image(result.frames, config.strip_frames)).save(buffer, format="PNG")
+        files[config.strip] = buffer.getvalue()
+    if config.video and result.frames:
+        files[config.video] = _mp4(result.frames)
+    write_files_atomically(files)
