@@ -26,7 +26,11 @@ class OstrichPhysics(dm_mujoco.Physics):
     # Muscles -----------------------------------------------------------
     def muscle_ids(self) -> np.ndarray:
         """Actuator ids of the muscles, in actuator order."""
-        return np.flatnonzero(self.model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
+        # The model's structure never changes, so index arrays are computed once.
+        if getattr(self, "_muscle_ids", None) is None:
+            self._muscle_ids = np.flatnonzero(
+                self.model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
+        return self._muscle_ids
 
     def muscle_lengths(self) -> np.ndarray:
         """Muscle-tendon lengths, m."""
@@ -88,9 +92,12 @@ class OstrichPhysics(dm_mujoco.Physics):
 
     def joint_positions(self, skip: tuple[str, ...] = ()) -> np.ndarray:
         """qpos of every joint (hinge/slide: one value each) except ``skip``."""
-        names = [self.model.id2name(j, "joint") for j in range(self.model.njnt)]
-        return np.array([self.data.qpos[self.model.jnt_qposadr[j]]
-                         for j, name in enumerate(names) if name not in skip])
+        cache = self.__dict__.setdefault("_joint_columns", {})
+        if skip not in cache:
+            names = [self.model.id2name(j, "joint") for j in range(self.model.njnt)]
+            cache[skip] = np.array([self.model.jnt_qposadr[j] for j, name in enumerate(names)
+                                    if name not in skip], dtype=int)
+        return self.data.qpos[cache[skip]].copy()
 
     def joint_velocities(self) -> np.ndarray:
         return self.data.qvel.copy()

@@ -20,7 +20,6 @@ from tqdm.auto import tqdm
 
 from workbench.build.tables import write_files_atomically
 from workbench.config import option, path_field
-from workbench.control.environment import is_unstable
 from workbench.control.suite import load
 
 
