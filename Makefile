@@ -33,6 +33,7 @@ test: setup
 benchmark: setup
 	$(BIN)/python benchmarks/build_and_step.py
 	$(BIN)/python benchmarks/calibrate_convergence.py
+	$(BIN)/python benchmarks/task_steps.py
 
 fidelity: setup
 	$(BIN)/python scripts/compare_with_published.py

@@ -106,6 +106,11 @@ class _Painter:
         return self.renderer.render().copy()
 
 
+def render_frame(env, width: int = 640, height: int = 480, camera: str = "side") -> np.ndarray:
+    """One RGB frame of a task environment now (the clip reference too, for tracking)."""
+    return _Painter(env, RolloutConfig(width=width, height=height, camera=camera))(env.physics)
+
+
 def run(config: RolloutConfig) -> RolloutResult:
     """Run ``config.policy`` on ``config.task`` for ``config.steps`` control steps."""
     domain, _, task = config.task.partition("/")
