@@ -37,7 +37,8 @@ def test_every_task_keeps_its_invariants(domain, task):
             assert np.all(np.isfinite(value)), name
         if timestep.reward is not None:
             assert np.isfinite(timestep.reward) and low <= timestep.reward <= high
-        assert not is_unstable(timestep)
+        if is_unstable(timestep):  # handled: the episode ends, observations stay finite
+            assert env.task.may_diverge and timestep.last()
 
 
 @pytest.mark.parametrize("domain,task", TASKS)
@@ -156,3 +157,17 @@ def test_gymnasium_environments(name):
     observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
     assert observation.shape == env.observation_space.shape and np.isfinite(reward)
     assert info == {"unstable": False} and not truncated
+
+
+def test_cassie_motors_get_their_whole_control_range():
+    env = load("cassie", "run", {"random": 0})
+    env.reset()
+    env.step(np.ones(env.action_spec().shape))
+    assert np.allclose(env.physics.data.ctrl, env.physics.model.actuator_ctrlrange[:, 1])
+    assert list(env.physics.model.actuator_ctrlrange[:5, 1]) == [4.5, 4.5, 12.2, 12.2, 0.9]
+    physics = env.physics
+    assert physics.pelvis_height() == physics.named.data.xpos["cassie", "z"]
+    published = load("cassie", "run", {"random": 0, "action_mapping": "published"})
+    published.reset()
+    published.step(np.full(published.action_spec().shape, 0.5))
+    assert np.allclose(published.physics.data.ctrl, 0.5)

@@ -19,6 +19,7 @@ ENVIRONMENTS = {
     "workbench/OstrichRunTorque-v0": ("ostrich", "run_torque"),
     "workbench/OstrichNeckReach-v0": ("ostrich", "neck_reach"),
     "workbench/OstrichMocapTracking-v0": ("ostrich", "mocap_tracking"),
+    "workbench/CassieRun-v0": ("cassie", "run"),
 }
 
 

@@ -12,11 +12,14 @@ import numpy as np
 from dm_control import mujoco as dm_mujoco
 from dm_control.mujoco.wrapper import core
 
-FEET = ("r_pes", "l_pes")
-
-
 class OstrichPhysics(dm_mujoco.Physics):
     """Physics with the ostrich's named quantities (see module docstring)."""
+
+    ROOT_BODY = "ostrich"
+    """The body carrying the root joints (torso)."""
+    PELVIS_SITE = "root"
+    """Site whose height is the pelvis height; None: the root body's origin."""
+    FEET = ("r_pes", "l_pes")
 
     @classmethod
     def from_built(cls, model: mujoco.MjModel) -> "OstrichPhysics":
@@ -58,21 +61,23 @@ class OstrichPhysics(dm_mujoco.Physics):
 
     def pelvis_height(self) -> float:
         """Height of the pelvis (site ``root``), m."""
-        return float(self.named.data.site_xpos["root", "z"])
+        if self.PELVIS_SITE is None:
+            return self.body_height(self.ROOT_BODY)
+        return float(self.named.data.site_xpos[self.PELVIS_SITE, "z"])
 
     def feet_heights(self) -> np.ndarray:
-        """Heights of the right and left pes (foot) bodies, m."""
-        return np.array([self.body_height(foot) for foot in FEET])
+        """Heights of the foot bodies (``FEET``: right then left pes for the ostrich), m."""
+        return np.array([self.body_height(foot) for foot in self.FEET])
 
     def torso_pitch(self) -> float:
         """Angle of the torso's forward (x) axis above the horizontal, rad."""
-        forward = self.named.data.xmat["ostrich"].reshape(3, 3)[:, 0]
+        forward = self.named.data.xmat[self.ROOT_BODY].reshape(3, 3)[:, 0]
         return float(np.arcsin(np.clip(forward[2], -1.0, 1.0)))
 
     def center_of_mass_velocity(self) -> np.ndarray:
         """Linear velocity of the whole body's centre of mass, m/s (world frame)."""
         mujoco.mj_subtreeVel(self.model.ptr, self.data.ptr)
-        return self.named.data.subtree_linvel["ostrich"].copy()
+        return self.named.data.subtree_linvel[self.ROOT_BODY].copy()
 
     def forward_velocity(self) -> float:
         """Centre-of-mass velocity along the world x axis, m/s."""
@@ -101,6 +106,12 @@ class OstrichPhysics(dm_mujoco.Physics):
 
     def joint_velocities(self) -> np.ndarray:
         return self.data.qvel.copy()
+
+
+class CassiePhysics(OstrichPhysics):
+    """The Cassie biped's Physics: same quantities, Cassie's body names."""
+
+    ROOT_BODY, PELVIS_SITE, FEET = "cassie", None, ("right-foot", "left-foot")
 
 
 def _copy(model: mujoco.MjModel) -> mujoco.MjModel:

@@ -8,16 +8,19 @@ to dm_control's suite).
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 import mujoco
 from dm_control.utils import containers
 
 from workbench.control.environment import SafeEnvironment
-from workbench.control.physics import OstrichPhysics
-from workbench.control.tasks import NeckReach, Run, make_environment
+from workbench.control.physics import CassiePhysics, OstrichPhysics
+from workbench.control.tasks import CassieRun, NeckReach, Run, make_environment
 
-DOMAINS: dict[str, containers.TaggedTasks] = {"ostrich": containers.TaggedTasks()}
-OSTRICH = DOMAINS["ostrich"]
+DOMAINS: dict[str, containers.TaggedTasks] = {"ostrich": containers.TaggedTasks(),
+                                               "cassie": containers.TaggedTasks()}
+OSTRICH, CASSIE = DOMAINS["ostrich"], DOMAINS["cassie"]
+CASSIE_XML = Path(__file__).resolve().parents[2] / "models" / "cassie" / "cassie.xml"
 
 
 @functools.lru_cache(maxsize=None)
@@ -25,6 +28,11 @@ def _built(variant: str) -> mujoco.MjModel:
     from workbench.build import build_model
 
     return build_model(variant)
+
+
+@functools.lru_cache(maxsize=None)
+def _cassie() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(CASSIE_XML))
 
 
 def _environment(variant: str, task_class, time_limit: float, random=None,
@@ -54,18 +62,44 @@ def neck_reach(time_limit: float = 10.0, random=None, action_mapping="affine",
     return _environment("neck", NeckReach, time_limit, random, action_mapping, environment_kwargs)
 
 
+def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random,
+              action_mapping, environment_kwargs):
+    from workbench.control.tracking import MocapTracking
+    from workbench.mocap.clips import load_clip
+
+    motion = load_clip(clip, model_name)
+    task = MocapTracking(motion, mode, action_mapping, random)
+    limit = time_limit if time_limit is not None else motion.duration_s + 1.0
+    return make_environment(physics, task, limit, SafeEnvironment, **(environment_kwargs or {}))
+
+
 @OSTRICH.add("benchmark", "muscles", "mocap")
 def mocap_tracking(clip: str = "cyclic", mode: str = "train", time_limit: float | None = None,
                    random=None, action_mapping="affine", environment_kwargs=None):
     """Track a motion clip (``clip``: a name from ``workbench.mocap.list_clips()``)."""
-    from workbench.control.tracking import MocapTracking
-    from workbench.mocap.clips import load_clip
+    return _tracking(OstrichPhysics.from_built(_built("full")), "ostrich", clip, mode,
+                     time_limit, random, action_mapping, environment_kwargs)
 
-    motion = load_clip(clip)
-    physics = OstrichPhysics.from_built(_built("full"))
-    task = MocapTracking(motion, mode, action_mapping, random)
-    limit = time_limit if time_limit is not None else motion.duration_s + 1.0
-    return make_environment(physics, task, limit, SafeEnvironment, **(environment_kwargs or {}))
+
+def _register_cassie() -> None:
+    """Cassie's tasks, registered under the same task names as the ostrich's.
+
+    No ``mocap_tracking`` yet: the published Cassie clips put every body
+    0.27 m above where this Cassie model's forward kinematics puts it (they
+    were recorded with a lower root body), so they need re-deriving first.
+    """
+
+    @CASSIE.add("benchmark", "torque")
+    def run(time_limit: float = 25.0, random=None, action_mapping="affine",
+            environment_kwargs=None):
+        """Cassie runs forward (the paper's comparison biped, motors)."""
+        physics = CassiePhysics.from_built(_cassie())
+        task = CassieRun(action_mapping=action_mapping, random=random)
+        return make_environment(physics, task, time_limit, SafeEnvironment,
+                                **(environment_kwargs or {}))
+
+
+_register_cassie()
 
 
 def registered() -> list[tuple[str, str]]:
