@@ -87,3 +87,20 @@ def test_tracking_ends_when_the_reward_collapses():
         physics.named.data.qpos["root_x"] += 5.0  # 5 m from the reference: reward ~ exp(-1)^30
     assert env.task.get_reward(physics) < 0.01
     assert env.task.get_termination(physics) == 0.0
+
+
+def test_cassie_clips_are_aligned_to_the_vendored_model():
+    import mujoco as mj
+
+    from workbench.control.suite import CASSIE_XML
+    from workbench.mocap.clips import root_offset
+
+    assert len(list_clips("cassie")) == 35
+    model = mj.MjModel.from_xml_path(str(CASSIE_XML))
+    offset, residual = root_offset(model, load_clip("0001", "cassie"))
+    assert np.abs(offset).max() < 1e-9 and residual < 0.006
+    env = load("cassie", "mocap_tracking", {"clip": "0001", "mode": "play"})
+    env.reset()
+    timestep = env.step(np.zeros(env.action_spec().shape))
+    assert timestep.reward > 0.95
+    assert np.all(timestep.observation["feet_heights"] < 0.15)  # on the ground, not 0.27 m above

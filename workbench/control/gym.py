@@ -20,6 +20,7 @@ ENVIRONMENTS = {
     "workbench/OstrichNeckReach-v0": ("ostrich", "neck_reach"),
     "workbench/OstrichMocapTracking-v0": ("ostrich", "mocap_tracking"),
     "workbench/CassieRun-v0": ("cassie", "run"),
+    "workbench/CassieMocapTracking-v0": ("cassie", "mocap_tracking"),
 }
 
 

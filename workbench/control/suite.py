@@ -82,12 +82,7 @@ def mocap_tracking(clip: str = "cyclic", mode: str = "train", time_limit: float 
 
 
 def _register_cassie() -> None:
-    """Cassie's tasks, registered under the same task names as the ostrich's.
-
-    No ``mocap_tracking`` yet: the published Cassie clips put every body
-    0.27 m above where this Cassie model's forward kinematics puts it (they
-    were recorded with a lower root body), so they need re-deriving first.
-    """
+    """Cassie's tasks, registered under the same task names as the ostrich's."""
 
     @CASSIE.add("benchmark", "torque")
     def run(time_limit: float = 25.0, random=None, action_mapping="affine",
@@ -97,6 +92,13 @@ def _register_cassie() -> None:
         task = CassieRun(action_mapping=action_mapping, random=random)
         return make_environment(physics, task, time_limit, SafeEnvironment,
                                 **(environment_kwargs or {}))
+
+    @CASSIE.add("benchmark", "torque", "mocap")
+    def mocap_tracking(clip: str = "0001", mode: str = "train", time_limit: float | None = None,
+                       random=None, action_mapping="affine", environment_kwargs=None):
+        """Cassie tracks a clip retargeted from the ostrich (``list_clips("cassie")``)."""
+        return _tracking(CassiePhysics.from_built(_cassie()), "cassie", clip, mode, time_limit,
+                         random, action_mapping, environment_kwargs)
 
 
 _register_cassie()

@@ -78,12 +78,40 @@ def _names(model: mujoco.MjModel, kind: mujoco.mjtObj, count: int) -> tuple[str,
     return tuple(mujoco.mj_id2name(model, kind, i) for i in range(count))
 
 
+def root_offset(model: mujoco.MjModel, clip: Clip) -> tuple[np.ndarray, float]:
+    """Translation (m) that moves the model's root so that forward kinematics at
+    the clip's ``qpos`` meets the clip's stored body positions, and the largest
+    remaining position error (m) once it is applied."""
+    data = mujoco.MjData(model)
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in clip.body_names]
+    differences = []
+    for frame in range(clip.frames):
+        data.qpos[:] = clip.qpos[frame]
+        mujoco.mj_kinematics(model, data)
+        differences.append(clip.xipos[frame] - data.xipos[ids])
+    differences = np.array(differences)
+    offset = differences.reshape(-1, 3).mean(axis=0)
+    return offset, float(np.abs(differences - offset).max())
+
+
+def _align_root(model: mujoco.MjModel, clip: Clip, roots=("root_x", "root_y", "root_z")) -> Clip:
+    offset, _ = root_offset(model, clip)
+    qpos = clip.qpos.copy()
+    for axis, joint in enumerate(roots):
+        qpos[:, model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)]] += offset[axis]
+    return Clip(clip.name, qpos, clip.qvel, clip.joint_names, clip.body_names, clip.xipos,
+                clip.ximat, clip.timestep_s)
+
+
 def import_ostrichrl_clips(folder: Path | str, model: mujoco.MjModel, out: Path | str,
-                           first_body: int = 2, timestep_s: float = 0.025) -> list[str]:
+                           first_body: int = 2, timestep_s: float = 0.025,
+                           align_root: bool = False) -> list[str]:
     """Convert published clips (``qpos/ qvel/ xipos/ ximat/`` of ``.npy``) to clip files.
 
     ``model`` is the model the clips were made for (same joints and body order);
-    body ``first_body + k`` names column ``k``. Returns the clip names written.
+    body ``first_body + k`` names column ``k``. ``align_root`` shifts the root
+    slide joints (``root_x/y/z``) by :func:`root_offset`, for clips recorded
+    with the model's root elsewhere. Returns the clip names written.
     """
     folder, out = Path(folder), Path(out)
     joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
@@ -101,7 +129,7 @@ def import_ostrichrl_clips(folder: Path | str, model: mujoco.MjModel, out: Path 
             raise ValueError(f"clip {name}: {xipos.shape[1]} bodies, the model has {len(bodies)}")
         clip = Clip(name, qpos, qvel, joints, bodies, xipos, ximat.reshape(len(ximat), -1, 3, 3),
                     timestep_s)
-        files[out / f"{name}.npz"] = clip_bytes(clip)
+        files[out / f"{name}.npz"] = clip_bytes(_align_root(model, clip) if align_root else clip)
         names.append(name)
     write_files_atomically(files)
     return names
