@@ -171,3 +171,17 @@ def test_cassie_motors_get_their_whole_control_range():
     published.reset()
     published.step(np.full(published.action_spec().shape, 0.5))
     assert np.allclose(published.physics.data.ctrl, 0.5)
+
+
+@pytest.mark.parametrize("domain", ["ostrich", "cassie"])
+def test_motor_run_tasks_end_on_a_fall_and_reward_velocity(domain):
+    env = load(domain, "run" if domain == "cassie" else "run_torque", {"random": 0})
+    env.reset()
+    physics = env.physics
+    with physics.reset_context():
+        physics.named.data.qvel["root_x"] = 0.8
+    assert env.task.get_reward(physics) == pytest.approx(0.8, abs=1e-9)
+    assert env.task.get_termination(physics) is None
+    with physics.reset_context():
+        physics.named.data.qpos["root_z"] = 0.6 - physics.pelvis_height() - 0.01
+    assert physics.pelvis_height() < 0.6 and env.task.get_termination(physics) == 0.0
