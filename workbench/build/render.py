@@ -41,9 +41,9 @@ def render_image(model: mujoco.MjModel, camera: str | int = "side", width: int =
     mujoco.mj_forward(model, data)
     option = mujoco.MjvOption()
     option.geomgroup[WRAPPING_GROUP] = int(show_wrapping)
-    renderer = _renderer(model, width, height)
+    renderer = offscreen_renderer(model, width, height)
     try:
-        renderer.update_scene(data, camera=_camera(model, data, camera), scene_option=option)
+        renderer.update_scene(data, camera=scene_camera(model, data, camera), scene_option=option)
         return renderer.render().copy()
     finally:
         renderer.close()
@@ -68,7 +68,8 @@ def _use_egl_if_headless() -> None:
         gl_context.GLContext = GLContext
 
 
-def _renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+def offscreen_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """A ``mujoco.Renderer`` of at least ``width`` x ``height``; RenderError if GL is missing."""
     _use_egl_if_headless()
     frame = model.vis.global_
     saved = frame.offwidth, frame.offheight
@@ -82,7 +83,8 @@ def _renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer
         frame.offwidth, frame.offheight = saved
 
 
-def _camera(model: mujoco.MjModel, data: mujoco.MjData, camera: str | int):
+def scene_camera(model: mujoco.MjModel, data: mujoco.MjData, camera: str | int):
+    """A camera for ``update_scene``: a model camera name/id, or -1 for a free side view."""
     if camera != -1:
         if isinstance(camera, str) and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
             raise ValueError(f"no camera {camera!r} in the model; use -1 for a free side view")

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 from tqdm.auto import tqdm
 
+from workbench.build.render import offscreen_renderer, scene_camera
 from workbench.build.tables import write_files_atomically
 from workbench.config import option, path_field
 from workbench.control.suite import load
@@ -70,10 +71,8 @@ class _Painter:
     """Offscreen frames of an environment's physics, with the clip reference in play mode."""
 
     def __init__(self, env, config: RolloutConfig):
-        from workbench.build.render import _renderer
-
         self.model, self.data = env.physics.model.ptr, env.physics.data.ptr
-        self.renderer = _renderer(self.model, config.width, config.height)
+        self.renderer = offscreen_renderer(self.model, config.width, config.height)
         self.camera = -1 if config.camera == "free" else config.camera
         task = env.task
         self.reference = None
@@ -86,9 +85,7 @@ class _Painter:
     def __call__(self, physics) -> np.ndarray:
         camera = self.camera
         if camera == -1:
-            from workbench.build.render import _camera
-
-            camera = _camera(self.model, self.data, -1)
+            camera = scene_camera(self.model, self.data, -1)
         self.renderer.update_scene(self.data, camera=camera, scene_option=self.option)
         if not self.full_quality:  # shadows and reflections cost ~3x per frame on the CPU
             self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
