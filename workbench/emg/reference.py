@@ -1,0 +1,68 @@
+"""Reference EMG timing (Rankin et al. 2016, Figure 3) and the muscle-name mapping.
+
+See ``reference_data/emg/README.md`` for the data's provenance. Bursts that
+the published table splits at the cycle's end are joined into one wrapping
+interval (``offset_pct < onset_pct``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from workbench.build.tables import TableError
+
+DATA = Path(__file__).resolve().parents[2] / "reference_data" / "emg"
+TIMING_COLUMNS = ["muscle", "source", "burst", "onset_pct", "offset_pct", "touches_start",
+                  "touches_end"]
+
+
+def _check_columns(frame: pd.DataFrame, columns: list[str], path: Path) -> None:
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise TableError(str(path), f"missing column(s) {', '.join(missing)}", column=missing[0])
+
+
+def _join_split_bursts(rows: pd.DataFrame) -> list[dict]:
+    bursts = rows.sort_values("onset_pct").to_dict("records")
+    head = [b for b in bursts if b["touches_start"]]
+    tail = [b for b in bursts if b["touches_end"]]
+    if head and tail and head[0] is not tail[-1]:
+        joined = dict(tail[-1], offset_pct=head[0]["offset_pct"])
+        bursts = [b for b in bursts if b is not head[0] and b is not tail[-1]] + [joined]
+    return sorted(bursts, key=lambda b: b["onset_pct"])
+
+
+def load_reference_timing(path: Path | str | None = None) -> pd.DataFrame:
+    """Timing table: muscle, source, burst (renumbered), onset_pct, offset_pct (joined bursts)."""
+    path = Path(path) if path else DATA / "rankin2016_fig3_timing.csv"
+    frame = pd.read_csv(path)
+    _check_columns(frame, TIMING_COLUMNS, path)
+    rows = []
+    for (muscle, source), group in frame.groupby(["muscle", "source"], sort=False):
+        for number, burst in enumerate(_join_split_bursts(group), start=1):
+            rows.append({"muscle": muscle, "source": source, "burst": number,
+                         "onset_pct": float(burst["onset_pct"]),
+                         "offset_pct": float(burst["offset_pct"])})
+    return pd.DataFrame(rows)
+
+
+def intervals_of(timing: pd.DataFrame, muscle: str, source: str) -> list[tuple[float, float]]:
+    """On-intervals (% of cycle) of one reference muscle in one source."""
+    mine = timing[(timing.muscle == muscle) & (timing.source == source)]
+    return list(zip(mine.onset_pct, mine.offset_pct))
+
+
+def load_muscle_map(path: Path | str | None = None) -> dict[str, list[str]]:
+    """Reference muscle name -> model muscle names (``reference_data/emg/muscle_map.csv``)."""
+    path = Path(path) if path else DATA / "muscle_map.csv"
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    _check_columns(frame, ["reference_muscle", "model_muscles"], path)
+    return {row.reference_muscle: row.model_muscles.split() for row in frame.itertuples()}
+
+
+def unmapped(mapping: dict[str, list[str]], model_muscles: set[str]) -> dict[str, list[str]]:
+    """Reference muscles whose mapped names are missing from ``model_muscles``."""
+    missing = {ref: [m for m in names if m not in model_muscles] for ref, names in mapping.items()}
+    return {ref: names for ref, names in missing.items() if names or not mapping[ref]}
