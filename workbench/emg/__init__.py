@@ -1,6 +1,7 @@
 """Stage 5 (in part): EMG timing, its comparison metrics and the reference data.
 
-Not yet: gait events, phase normalisation and the report (``ostrich-emg-report``).
+Also gait events, strides and phase normalisation (``workbench.emg.gait``).
+Not yet: static optimisation and the report (``ostrich-emg-report``).
 """
 
 from workbench.emg.reference import (intervals_of, load_muscle_map, load_reference_timing,
