@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
+
 from workbench.build.render import RenderError
 from workbench.config import parse_config, run_cli
 from workbench.control.rollout import RolloutConfig, run
@@ -24,3 +26,26 @@ def rollout_main(argv: list[str] | None = None) -> int:
                 print(f"wrote {path}")
 
     return run_cli(main, (ValueError, RenderError, FileNotFoundError))
+
+
+def static_opt_main(argv: list[str] | None = None) -> int:
+    from workbench.control.static_optimization import StaticOptimizationConfig
+    from workbench.control.static_optimization import run as solve
+
+    config = parse_config(StaticOptimizationConfig, argv, "ostrich-static-opt",
+                          "Muscle activations and excitations from a motion clip by static "
+                          "optimisation (inverse dynamics + QP with foot contact forces).")
+    if argv is None and sys.stderr.isatty():
+        config.progress = True
+
+    def main():
+        result = solve(config)
+        force = np.linalg.norm(result.residuals[:, :3], axis=1)
+        print(f"{config.clip}: {len(result.time_s)} frames in {result.seconds:.1f} s, "
+              f"{int(result.infeasible.sum())} infeasible; root residual force median "
+              f"{np.median(force):.1f} N, max {force.max():.1f} N; reserve torque median "
+              f"{np.median(np.abs(result.reserves)):.3f} N m")
+        if config.out:
+            print(f"wrote {config.out}")
+
+    return run_cli(main, (ValueError, FileNotFoundError))

@@ -1,0 +1,86 @@
+"""Static optimisation: the QP meets the required joint forces; activation dynamics inverted."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from workbench.control.cli import static_opt_main
+from workbench.control.static_optimization import (PYRAMID_MU, _Frame, excitations_from_activations,
+                                                   smoothed_derivatives, static_optimization)
+from workbench.mocap import load_clip
+
+
+@pytest.fixture(scope="module")
+def segment():
+    clip = load_clip("cyclic")
+    return dataclasses.replace(clip, qpos=clip.qpos[:40], qvel=clip.qvel[:40],
+                               xipos=clip.xipos[:40], ximat=clip.ximat[:40])
+
+
+@pytest.fixture(scope="module")
+def solved(models, segment):
+    return static_optimization(models["full"], segment)
+
+
+def test_solution_meets_the_inverse_dynamics(models, segment, solved):
+    import copy
+
+    model = copy.deepcopy(models["full"])
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
+    frame = _Frame(model, muscles, np.ones(len(muscles)))
+    qpos, qvel, qacc = smoothed_derivatives(segment.qpos, segment.timestep_s)
+    for index in (5, 20, 35):
+        muscle, contact, rhs, _ = frame.matrices(qpos[index], qvel[index], qacc[index])
+        forces = np.zeros((model.nv,))
+        forces += muscle @ solved.activations[index]
+        for foot in range(2):  # the solved foot forces through the foot Jacobian
+            jacobian = np.zeros((3, model.nv))
+            mujoco.mj_jacBodyCom(model, frame.data, jacobian, None, frame.feet[foot])
+            forces += jacobian.T @ solved.contact_forces[index, foot]
+        forces[:6] += solved.residuals[index]
+        forces[6:] += solved.reserves[index]
+        assert np.abs(forces - rhs).max() < 1e-3 * max(1.0, np.abs(rhs).max())
+
+
+def test_bounds_cone_and_stance(solved):
+    assert not solved.infeasible.any()
+    assert solved.activations.min() >= 0 and solved.activations.max() <= 1
+    forces = solved.contact_forces
+    assert np.all(forces[~solved.stance] == 0)
+    tangential = np.linalg.norm(forces[..., :2], axis=-1)
+    assert np.all(tangential <= PYRAMID_MU * np.sqrt(2) * forces[..., 2] + 1e-6)
+    assert solved.stance.any() and not solved.stance.all()
+    # While a foot is down the ground carries much of the weight, so the root residual
+    # is far below body weight (78.6 kg * 9.81 = 771 N) in most stance frames.
+    down = solved.stance.any(axis=1)
+    assert np.median(np.linalg.norm(solved.residuals[down, :3], axis=1)) < 0.5 * 771
+
+
+def test_activation_dynamics_inversion_recovers_the_excitation():
+    dt, steps = 0.0005, 4000
+    time = np.arange(steps) * dt
+    excitation = 0.5 + 0.4 * np.sin(2 * np.pi * 2.0 * time)
+    activation, a = np.zeros(steps), 0.0
+    prm = np.array([0.01, 0.04, 0.0])
+    for i, u in enumerate(excitation):  # MuJoCo's own muscle activation dynamics
+        a += dt * mujoco.mju_muscleDynamics(u, a, prm)
+        activation[i] = a
+    recovered = excitations_from_activations(activation[:, None], dt, np.array([0.01]),
+                                             np.array([0.04]))[:, 0]
+    assert np.abs(recovered[200:-200] - excitation[200:-200]).max() < 0.01
+
+
+def test_cli_writes_the_per_frame_file(tmp_path, capsys):
+    out = tmp_path / "so.npz"
+    assert static_opt_main(["--clip", "0026", "--out", str(out)]) == 0
+    assert "0 infeasible" in capsys.readouterr().out
+    data = np.load(out)
+    assert {"time_s", "qpos", "qvel", "activations", "excitations", "contact_forces", "residuals",
+            "reserves", "stance", "infeasible", "actuator_names"} <= set(data.files)
+    assert data["excitations"].shape == (len(data["time_s"]), 120)
+    assert static_opt_main(["--clip", "nope"]) == 2

@@ -1,0 +1,241 @@
+"""Static optimisation: muscle activations and excitations from a motion clip.
+
+Per frame, with joint velocities and accelerations from Savitzky–Golay
+smoothed positions and MuJoCo's inverse dynamics (contacts off, passive joint
+forces included), solve the QP
+
+    minimise   sum_i w_i a_i^2 + W_r |r|^2 + eps |beta|^2
+    subject to sum_i a_i G_i m_i + P + J_c^T D beta + S r = tau,
+               0 <= a_i <= 1,  beta >= 0 (stance feet; 0 in swing)
+
+with G_i the active force-length-velocity force of muscle i (N, negative:
+pulling), m_i its moment arms (tendon Jacobian, m), P the passive muscle
+forces, beta the weights of a 4-sided friction pyramid (mu = 0.7) at each
+foot's centre of mass (forces in N, world frame), and r residual forces on
+the six root joints. Activations become excitations by inverting MuJoCo's
+activation dynamics (tau_act (0.5 + 1.5 a), tau_deact / (0.5 + 1.5 a)).
+Solver: OSQP. Frames it cannot solve are flagged (``infeasible``), not hidden.
+"""
+
+from __future__ import annotations
+
+import copy
+import time as clock
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy import sparse
+from scipy.signal import savgol_filter
+
+from workbench.build.fidelity import dense_tendon_jacobian
+from workbench.config import option, path_field
+from workbench.emg.gait import contact_from_kinematics
+from workbench.mocap.clips import Clip
+
+FEET = ("r_pes", "l_pes")
+PYRAMID_MU = 0.7
+ROOT_DOFS = 6
+
+
+@dataclass
+class StaticOptimizationResult:
+    """Per-frame results (arrays with frames first); see :func:`result_arrays`."""
+
+    time_s: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    activations: np.ndarray
+    excitations: np.ndarray
+    contact_forces: np.ndarray
+    """(frames, feet, 3) N, world frame, force of the ground on each foot."""
+    residuals: np.ndarray
+    """(frames, 6) root residual generalised forces (N for slides, N m for hinges)."""
+    reserves: np.ndarray
+    """(frames, nv - 6) reserve torques on the other joints, N m."""
+    stance: np.ndarray
+    infeasible: np.ndarray
+    muscle_names: list[str]
+    joint_names: list[str]
+    seconds: float = 0.0
+    feet: tuple[str, ...] = field(default=FEET)
+
+
+def smoothed_derivatives(qpos: np.ndarray, timestep: float, window: int = 9,
+                         order: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Smoothed positions, velocities and accelerations (Savitzky–Golay)."""
+    smooth = savgol_filter(qpos, window, order, axis=0, mode="interp")
+    velocity = savgol_filter(qpos, window, order, deriv=1, delta=timestep, axis=0, mode="interp")
+    acceleration = savgol_filter(qpos, window, order, deriv=2, delta=timestep, axis=0, mode="interp")
+    return smooth, velocity, acceleration
+
+
+def excitations_from_activations(activations: np.ndarray, timestep: float,
+                                 tau_act: np.ndarray, tau_deact: np.ndarray) -> np.ndarray:
+    """Invert MuJoCo's muscle activation dynamics (no smoothing): u = a + da/dt * tau(u, a)."""
+    rate = np.gradient(activations, timestep, axis=0)
+    scale = 0.5 + 1.5 * np.clip(activations, 0, 1)
+    tau = np.where(rate >= 0, tau_act * scale, tau_deact / scale)
+    return np.clip(activations + rate * tau, 0.0, 1.0)
+
+
+class _Frame:
+    """The QP matrices of one frame."""
+
+    def __init__(self, model: mujoco.MjModel, muscles: np.ndarray, weights: np.ndarray):
+        self.model, self.muscles, self.weights = model, muscles, weights
+        self.data = mujoco.MjData(model)
+        self.tendons = model.actuator_trnid[muscles, 0]
+        self.feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in FEET]
+        edges = [(PYRAMID_MU, 0, 1), (-PYRAMID_MU, 0, 1), (0, PYRAMID_MU, 1), (0, -PYRAMID_MU, 1)]
+        self.pyramid = np.array(edges, dtype=float).T  # 3 x 4
+
+    def matrices(self, qpos, qvel, qacc):
+        model, data = self.model, self.data
+        data.qpos[:], data.qvel[:], data.qacc[:] = qpos, qvel, qacc
+        mujoco.mj_inverse(model, data)
+        torque = data.qfrc_inverse.copy()
+        jacobian = dense_tendon_jacobian(model, data)[self.tendons]  # muscles x nv
+        lengths, velocities = data.ten_length[self.tendons], jacobian @ qvel
+        gains, passive = np.empty(len(self.muscles)), np.empty(len(self.muscles))
+        for k, actuator in enumerate(self.muscles):
+            prm = model.actuator_gainprm[actuator, :9]
+            lengthrange, acc0 = model.actuator_lengthrange[actuator], model.actuator_acc0[actuator]
+            gains[k] = mujoco.mju_muscleGain(lengths[k], velocities[k], lengthrange, acc0, prm)
+            passive[k] = mujoco.mju_muscleBias(lengths[k], lengthrange, acc0, prm)
+        muscle = (jacobian * gains[:, None]).T  # nv x muscles
+        contact = []
+        for body in self.feet:
+            point = np.zeros((3, model.nv))
+            mujoco.mj_jacBodyCom(model, data, point, None, body)
+            contact.append(point.T @ self.pyramid)  # nv x 4
+        return muscle, np.hstack(contact), torque - jacobian.T @ passive, data.xipos[self.feet].copy()
+
+
+def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weight, epsilon):
+    import osqp
+
+    n_muscles, n_contact, nv = muscle.shape[1], contact.shape[1], muscle.shape[0]
+    equality = np.hstack([muscle, contact, np.eye(nv)])  # last nv: root residuals, then reserves
+    cost = np.concatenate([2 * weights, np.full(n_contact, 2 * epsilon),
+                           np.full(ROOT_DOFS, 2 * residual_weight),
+                           np.full(nv - ROOT_DOFS, 2 * reserve_weight)])
+    upper_contact = np.repeat(np.where(stance, np.inf, 0.0), 4)
+    constraints = sparse.vstack([sparse.csc_matrix(equality),
+                                 sparse.eye(n_muscles + n_contact, n_muscles + n_contact + nv)])
+    lower = np.concatenate([rhs, np.zeros(n_muscles + n_contact)])
+    upper = np.concatenate([rhs, np.ones(n_muscles), upper_contact])
+    problem = osqp.OSQP()
+    problem.setup(sparse.diags(cost, format="csc"), np.zeros(len(cost)), constraints.tocsc(),
+                  lower, upper, verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000,
+                  polishing=True)
+    result = problem.solve(raise_error=False)
+    solved = result.info.status in ("solved", "solved inaccurate")
+    return result.x, not solved
+
+
+def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: float = 1e3,
+                        reserve_weight: float = 1e2, muscle_weights: np.ndarray | None = None,
+                        epsilon: float = 1e-8, stance_height_m: float = 0.07,
+                        stance_speed_m_s: float = 2.0, progress=None) -> StaticOptimizationResult:
+    """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
+
+    Weights are per squared unit: activations (muscle_weights, default 1),
+    root residuals (N or N m, ``residual_weight``) and the reserve torques on
+    every other joint (N m, ``reserve_weight``) that cover what the muscles
+    cannot, e.g. a joint crossed by muscles pulling one way only. A foot is in
+    stance while its centre of mass is below ``stance_height_m`` and slower
+    than ``stance_speed_m_s`` (on the cyclic running clip: duty factor ~0.37).
+    """
+    start = clock.perf_counter()
+    inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
+    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
+    weights = np.ones(len(muscles)) if muscle_weights is None else np.asarray(muscle_weights)
+    qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
+    frame = _Frame(inverse, muscles, weights)
+    frames = len(qpos)
+    activations, forces = np.zeros((frames, len(muscles))), np.zeros((frames, len(FEET), 3))
+    residuals, infeasible = np.zeros((frames, ROOT_DOFS)), np.zeros(frames, dtype=bool)
+    reserves = np.zeros((frames, model.nv - ROOT_DOFS))
+    stance = np.zeros((frames, len(FEET)), dtype=bool)
+    previous = None
+    for index in range(frames):
+        muscle, contact, rhs, feet = frame.matrices(qpos[index], qvel[index], qacc[index])
+        speed = np.zeros(len(FEET)) if previous is None else \
+            np.linalg.norm(feet - previous, axis=1) / clip.timestep_s
+        previous = feet
+        stance[index] = contact_from_kinematics(feet[:, 2], speed, stance_height_m, stance_speed_m_s)
+        x, failed = _solve(muscle, contact, rhs, stance[index], weights, residual_weight,
+                           reserve_weight, epsilon)
+        infeasible[index] = failed
+        activations[index] = np.clip(x[:len(muscles)], 0, 1)
+        beta = x[len(muscles):len(muscles) + 4 * len(FEET)].reshape(len(FEET), 4)
+        beta = np.where(stance[index][:, None], np.maximum(beta, 0.0), 0.0)  # solver tolerance
+        forces[index] = beta @ frame.pyramid.T
+        residuals[index] = x[-model.nv:][:ROOT_DOFS]
+        reserves[index] = x[-model.nv:][ROOT_DOFS:]
+        if progress:
+            progress(1)
+    dyn = model.actuator_dynprm[muscles]
+    excitations = excitations_from_activations(activations, clip.timestep_s, dyn[:, 0], dyn[:, 1])
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in muscles]
+    joints = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
+    time = np.arange(frames) * clip.timestep_s
+    return StaticOptimizationResult(time, qpos, qvel, activations, excitations, forces, residuals,
+                                    reserves, stance, infeasible, names, joints,
+                                    clock.perf_counter() - start)
+
+
+def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
+    """The per-frame file's arrays (the keys rollouts write, plus the solver's own)."""
+    return {"time_s": result.time_s, "qpos": result.qpos, "qvel": result.qvel,
+            "activations": result.activations, "excitations": result.excitations,
+            "contact_forces": result.contact_forces, "residuals": result.residuals,
+            "reserves": result.reserves,
+            "stance": result.stance, "infeasible": result.infeasible,
+            "actuator_names": np.array(result.muscle_names),
+            "joint_names": np.array(result.joint_names), "feet": np.array(result.feet)}
+
+
+def write_result(result: StaticOptimizationResult, path: Path | str) -> Path:
+    import io
+
+    from workbench.build.tables import write_files_atomically
+
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **result_arrays(result))
+    write_files_atomically({Path(path): buffer.getvalue()})
+    return Path(path)
+
+
+@dataclass
+class StaticOptimizationConfig:
+    """What ``ostrich-static-opt`` solves and writes."""
+
+    clip: str = option("motion clip (see workbench.mocap.list_clips())", "cyclic")
+    out: Path | None = path_field("per-frame result file (.npz)")
+    residual_weight: float = option("weight of squared root residuals (N, N m)", 1e3)
+    reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
+    stance_height_m: float = option("a foot below this (centre of mass) and slow is in stance", 0.07)
+    stance_speed_m_s: float = option("a foot slower than this and low is in stance", 2.0)
+    progress: bool = option("show a progress bar", False)
+
+
+def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
+    """Static optimisation of ``config.clip`` on the built full model."""
+    from tqdm.auto import tqdm
+
+    from workbench.build import build_model
+    from workbench.mocap.clips import load_clip
+
+    clip = load_clip(config.clip)
+    with tqdm(total=clip.frames, desc=f"static optimisation {clip.name}",
+              disable=not config.progress) as bar:
+        result = static_optimization(build_model("full"), clip, config.residual_weight,
+                                     config.reserve_weight, None, 1e-8, config.stance_height_m,
+                                     config.stance_speed_m_s, bar.update)
+    if config.out:
+        write_result(result, config.out)
+    return result
