@@ -1,5 +1,6 @@
 # Two commands do everything on a fresh machine:
-#   make demo   set up, then build every model variant and draw it (out/)
+#   make demo   set up, build every model variant and draw it, run static optimisation on
+#               the cyclic running clip and write the EMG report (out/emg_report/report.html)
 #   make test   set up, then run the test suite (also what CI runs)
 PYTHON ?= python3
 VENV   := .venv
@@ -26,6 +27,8 @@ demo: setup
 	@for variant in $(VARIANTS); do \
 	  $(BIN)/ostrich-build --variant $$variant --out out/$$variant --render out/$$variant.png || exit 1; \
 	done
+	$(BIN)/ostrich-static-opt --clip cyclic --out out/cyclic_static_opt.npz
+	$(BIN)/ostrich-emg-report --excitations out/cyclic_static_opt.npz --out out/emg_report
 
 test: setup
 	$(BIN)/python -m pytest --nbmake tests examples

@@ -1,7 +1,7 @@
 """Stage 5 (in part): EMG timing, its comparison metrics and the reference data.
 
 Also gait events, strides and phase normalisation (``workbench.emg.gait``).
-Not yet: static optimisation and the report (``ostrich-emg-report``).
+Also the comparison (``compare``) and the report (``report``, ``ostrich-emg-report``).
 """
 
 from workbench.emg.reference import (intervals_of, load_muscle_map, load_reference_timing,

@@ -1,0 +1,79 @@
+"""EMG comparison and report: from an excitation file to report.html; bad inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from workbench.emg.cli import main as report_main
+from workbench.emg.compare import ExcitationFileError, compare, load_excitations, peer_metrics
+
+CYCLE_S, FRAMES = 1.0, 400
+
+
+def _synthetic(tmp_path, name="synthetic.npz", **changes):
+    """Four strides: right foot in stance for the first 40 % of each second; r_gl on
+    from 10 % to 30 % of the stride (= 12.5–37.5 % of the normalised cycle)."""
+    time = np.arange(FRAMES) * 0.01
+    phase = (time % CYCLE_S) / CYCLE_S
+    stance = np.stack([phase < 0.4, phase >= 0.5], axis=1)
+    excitations = np.zeros((FRAMES, 2))
+    excitations[:, 0] = np.where((phase >= 0.1) & (phase < 0.3), 0.8, 0.0)
+    arrays = {"time_s": time, "excitations": excitations, "stance": stance,
+              "actuator_names": np.array(["r_gl", "r_fdl"])}
+    arrays.update(changes)
+    path = tmp_path / name
+    np.savez(path, **arrays)
+    return path
+
+
+def test_normalised_timing_and_metrics_hand_computed(tmp_path):
+    comparison = compare(load_excitations(_synthetic(tmp_path)))
+    assert comparison.strides == 2 and comparison.dropped_strides == []  # strikes at 1, 2, 3 s
+    mine = comparison.timing[comparison.timing.source == "this model"]
+    gl = mine[mine.muscle == "r_gl"]
+    # stance (40 % of the stride) becomes 0-50 %: 10 % -> 12.5 %, 30 % -> 37.5 %
+    assert gl.onset_pct.iloc[0] == pytest.approx(12.5, abs=1.01)
+    assert gl.offset_pct.iloc[0] == pytest.approx(37.5, abs=1.01)
+    gatesy = comparison.metrics[(comparison.metrics.model_muscle == "r_gl")
+                                & (comparison.metrics.source == "EMG_Gatesy1999_guineafowl_1.0ms")]
+    assert 0 < gatesy.jaccard.iloc[0] < 1
+    assert "TC" in comparison.unmapped  # only r_gl and r_fdl exist in this file
+
+
+def test_peer_agreement_is_computed_from_the_reference_alone():
+    peers = peer_metrics()
+    assert set(peers.simulation) == {"SIM_Rankin2016_RSO", "SIM_Rankin2016_RCMCC"}
+    assert peers.jaccard.between(0, 1).all() and len(peers) > 40
+
+
+def test_cli_writes_the_whole_report(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "2 strides" in printed and "unmapped: TC -> r_tcf r_tct" in printed
+    for name in ("report.html", "timing.csv", "metrics.csv", "figures/timing.png", "figures/timing.pdf"):
+        assert (out / name).is_file(), name
+    timing = pd.read_csv(out / "timing.csv")
+    assert list(timing.columns) == ["muscle", "source", "burst", "onset_pct", "offset_pct"]
+    assert "disagree most" in (out / "report.html").read_text()
+
+
+@pytest.mark.parametrize("change,message", [
+    ({"excitations": np.full((FRAMES, 2), np.nan)}, "not finite at frame 0"),
+    ({"time_s": np.r_[np.arange(200) * 0.01, 3.0 + np.arange(200) * 0.01]}, "gap"),
+    ({"stance": np.zeros((FRAMES, 2), dtype=bool)}, "no complete stride"),
+])
+def test_bad_excitation_files_fail_clearly_and_write_nothing(tmp_path, capsys, change, message):
+    out = tmp_path / "report"
+    code = report_main(["--excitations", str(_synthetic(tmp_path, **change)), "--out", str(out)])
+    assert code == 2 and message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_missing_array_is_named(tmp_path):
+    path = tmp_path / "bare.npz"
+    np.savez(path, time_s=np.arange(3.0))
+    with pytest.raises(ExcitationFileError, match="no 'excitations' array"):
+        load_excitations(path)

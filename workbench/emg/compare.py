@@ -1,0 +1,122 @@
+"""Simulated excitations against EMG timing, muscle by muscle and source by source.
+
+Input: a per-frame excitation file (static optimisation or rollout: ``time_s``,
+``excitations``, ``actuator_names``, and ``stance`` (frames, feet) or foot
+kinematics). The right foot's strides define the cycle (the reference data
+are of the right leg); stance maps onto 0–50 % and swing onto 50–100 %.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from workbench.emg.gait import contact_events, normalise, segment_strides
+from workbench.emg.reference import intervals_of, load_muscle_map, load_reference_timing
+from workbench.emg.timing import jaccard, on_intervals, timing_errors
+
+SIMULATED_SOURCE = "this model"
+
+
+class ExcitationFileError(ValueError):
+    """An excitation file that cannot be compared (names the problem)."""
+
+
+@dataclass
+class Comparison:
+    """Normalised excitations and the comparison tables."""
+
+    cycle_pct: np.ndarray
+    mean: pd.DataFrame
+    """Mean excitation over strides, one column per model muscle, indexed by cycle %."""
+    sd: pd.DataFrame
+    strides: int
+    dropped_strides: list[tuple[float, float]]
+    timing: pd.DataFrame
+    """muscle, source, burst, onset_pct, offset_pct (reference sources and this model)."""
+    metrics: pd.DataFrame
+    """reference muscle, model muscle, source, Jaccard, mean |onset|/|offset| error (% cycle)."""
+    unmapped: dict[str, list[str]]
+    mapping: dict[str, list[str]]
+
+
+def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
+    """Read and check a per-frame file (.npz); raise ExcitationFileError."""
+    path = Path(path)
+    if not path.is_file():
+        raise ExcitationFileError(f"{path}: file not found")
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    for key in ("time_s", "excitations", "actuator_names", "stance"):
+        if key not in arrays:
+            raise ExcitationFileError(f"{path}: no '{key}' array")
+    excitations, time = arrays["excitations"], arrays["time_s"]
+    if not np.all(np.isfinite(excitations)):
+        bad = np.argwhere(~np.isfinite(excitations))[0]
+        raise ExcitationFileError(f"{path}: excitation of {arrays['actuator_names'][bad[1]]} is "
+                                  f"not finite at frame {bad[0]} (t = {time[bad[0]]:.3f} s)")
+    steps = np.diff(time)
+    if steps.size and (np.any(steps <= 0) or steps.max() > 1.5 * np.median(steps)):
+        frame = int(np.argmax(steps)) + 1
+        raise ExcitationFileError(f"{path}: time has a gap or goes backwards at frame {frame} "
+                                  f"(t = {time[frame]:.3f} s)")
+    return arrays
+
+
+def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
+            foot: int = 0, reference: pd.DataFrame | None = None,
+            mapping: dict[str, list[str]] | None = None) -> Comparison:
+    """Normalise the excitations over ``foot``'s strides and compare their timing."""
+    reference = load_reference_timing() if reference is None else reference
+    mapping = load_muscle_map() if mapping is None else mapping
+    names = [str(n) for n in arrays["actuator_names"]]
+    strikes, toe_offs = contact_events(arrays["time_s"], arrays["stance"][:, foot])
+    strides = segment_strides(strikes, toe_offs)
+    cycle, normalised = normalise(arrays["time_s"], arrays["excitations"], strides)
+    mean = pd.DataFrame(normalised.mean(axis=0), index=cycle, columns=names)
+    sd = pd.DataFrame(normalised.std(axis=0), index=cycle, columns=names)
+    unmapped = {ref: [m for m in muscles if m not in names] for ref, muscles in mapping.items()}
+    unmapped = {ref: missing for ref, missing in unmapped.items() if missing}
+    timing_rows, metric_rows = [], []
+    for ref, muscles in mapping.items():
+        for muscle in (m for m in muscles if m in names):
+            simulated = on_intervals(cycle, mean[muscle].to_numpy(), on, off)
+            timing_rows += [{"muscle": muscle, "source": SIMULATED_SOURCE, "burst": i,
+                             "onset_pct": a, "offset_pct": b} for i, (a, b) in enumerate(simulated, 1)]
+            metric_rows += _metrics(ref, muscle, simulated, reference)
+    timing = pd.concat([reference, pd.DataFrame(timing_rows)], ignore_index=True)
+    return Comparison(cycle, mean, sd, len(strides.strikes), strides.dropped, timing,
+                      pd.DataFrame(metric_rows), unmapped, mapping)
+
+
+def _metrics(ref: str, muscle: str, simulated, reference: pd.DataFrame) -> list[dict]:
+    rows = []
+    for source in sorted(reference[reference.muscle == ref].source.unique()):
+        measured = intervals_of(reference, ref, source)
+        errors = pd.DataFrame(timing_errors(simulated, measured))
+        rows.append({"reference_muscle": ref, "model_muscle": muscle, "source": source,
+                     "jaccard": jaccard(simulated, measured),
+                     "onset_error_pct": float(errors.onset_error_pct.abs().mean()),
+                     "offset_error_pct": float(errors.offset_error_pct.abs().mean())})
+    return rows
+
+
+def peer_metrics(reference: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Agreement of Rankin et al.'s simulated timing with the guinea-fowl EMG (the peer result)."""
+    reference = load_reference_timing() if reference is None else reference
+    rows = []
+    for muscle in sorted(reference.muscle.unique()):
+        for simulation in ("SIM_Rankin2016_RSO", "SIM_Rankin2016_RCMCC"):
+            predicted = intervals_of(reference, muscle, simulation)
+            for source in (s for s in reference.source.unique() if s.startswith("EMG")):
+                measured = intervals_of(reference, muscle, source)
+                if not measured:
+                    continue
+                errors = pd.DataFrame(timing_errors(predicted, measured))
+                rows.append({"reference_muscle": muscle, "simulation": simulation, "source": source,
+                             "jaccard": jaccard(predicted, measured),
+                             "onset_error_pct": float(errors.onset_error_pct.abs().mean())})
+    return pd.DataFrame(rows)

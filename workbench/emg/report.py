@@ -1,0 +1,122 @@
+"""The EMG report: the paper's timing figure made automatically, tables and text.
+
+``report_files(comparison, peers)`` prepares ``report.html``, ``timing.csv``,
+``metrics.csv``, ``peer_metrics.csv`` and ``figures/timing.{png,pdf}``;
+``write_report`` writes them atomically (all or nothing).
+"""
+
+from __future__ import annotations
+
+import html
+import io
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from workbench.build.tables import write_files_atomically
+from workbench.emg.compare import SIMULATED_SOURCE, Comparison
+
+COLOURS = {"EMG_Gatesy1999_guineafowl_1.0ms": "0.2", "EMG_Marsh2004_guineafowl_1.5ms": "0.5",
+           "SIM_Rankin2016_RSO": "tab:green", "SIM_Rankin2016_RCMCC": "tab:blue",
+           SIMULATED_SOURCE: "tab:red"}
+
+
+def _bars(axis, intervals, row: float, colour) -> None:
+    for onset, offset in intervals:
+        spans = [(onset, offset)] if offset >= onset else [(onset, 100.0), (0.0, offset)]
+        for start, end in spans:
+            axis.broken_barh([(start, end - start)], (row - 0.35, 0.7), color=colour)
+
+
+def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, bytes]:
+    """Per reference muscle: excitation over the cycle and the on-bars of every source."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    muscles = list(comparison.mapping)
+    figure, axes = plt.subplots(len(muscles), 1, figsize=(8, 1.15 * len(muscles) + 1), sharex=True)
+    timing = comparison.timing
+    sources = list(COLOURS)
+    for axis, ref in zip(np.atleast_1d(axes), muscles):
+        model_muscles = [m for m in comparison.mapping[ref] if m in comparison.mean.columns]
+        for muscle in model_muscles:
+            mean, sd = comparison.mean[muscle], comparison.sd[muscle]
+            axis.plot(comparison.cycle_pct, len(sources) + 2.5 * mean, color="tab:red", lw=1)
+            axis.fill_between(comparison.cycle_pct, len(sources) + 2.5 * (mean - sd),
+                              len(sources) + 2.5 * (mean + sd), color="tab:red", alpha=0.2, lw=0)
+        for row, source in enumerate(sources):
+            name = ref if source != SIMULATED_SOURCE else None
+            rows = timing[(timing.source == source) & ((timing.muscle == name) if name else
+                                                       timing.muscle.isin(model_muscles))]
+            _bars(axis, zip(rows.onset_pct, rows.offset_pct), len(sources) - 1 - row, COLOURS[source])
+        axis.axvline(50, color="k", lw=0.6, ls="--")
+        axis.set_yticks([])
+        axis.set_ylabel(f"{ref}\n{' '.join(model_muscles) or 'unmapped'}", rotation=0, ha="right",
+                        va="center", fontsize=7)
+        axis.set_xlim(0, 100)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in COLOURS.values()]
+    figure.legend(handles, list(COLOURS), loc="upper center", ncol=3, fontsize=7)
+    np.atleast_1d(axes)[-1].set_xlabel("gait cycle (%): stance 0–50, swing 50–100")
+    figure.subplots_adjust(left=0.2, top=1 - 0.6 / (1.15 * len(muscles) + 1), hspace=0.15)
+    out = {}
+    for fmt in formats:
+        buffer = io.BytesIO()
+        figure.savefig(buffer, format=fmt, dpi=120)
+        out[fmt] = buffer.getvalue()
+    plt.close(figure)
+    return out
+
+
+def _summary(comparison: Comparison, peers: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
+    ours = emg.groupby("reference_muscle")[["jaccard", "onset_error_pct", "offset_error_pct"]].mean()
+    theirs = peers.groupby(["reference_muscle", "simulation"]).jaccard.mean().unstack()
+    table = ours.join(theirs.add_prefix("jaccard_"), how="left")
+    worst = table.sort_values("jaccard").head(4).index.tolist()
+    return table, worst
+
+
+def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: pd.DataFrame) -> str:
+    emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
+    lines = ["<html><head><meta charset='utf-8'><title>EMG comparison</title></head><body>",
+             "<h1>Simulated excitations against bird EMG</h1>",
+             f"<p>{comparison.strides} strides of the right foot"
+             + (f" ({len(comparison.dropped_strides)} dropped for lasting beyond ±2 sd)"
+                if comparison.dropped_strides else "") +
+             "; stance normalised to 0–50 % and swing to 50–100 %. Mean Jaccard overlap with the "
+             f"guinea-fowl EMG: this model {emg.jaccard.mean():.2f}, Rankin et al.'s RSO "
+             f"{peers[peers.simulation == 'SIM_Rankin2016_RSO'].jaccard.mean():.2f} and RCMCC "
+             f"{peers[peers.simulation == 'SIM_Rankin2016_RCMCC'].jaccard.mean():.2f}. Mean onset "
+             f"error: this model {emg.onset_error_pct.mean():.1f} % of the cycle.</p>",
+             f"<p>The muscles that disagree most with the EMG: {html.escape(', '.join(worst))}.</p>"]
+    if comparison.unmapped:
+        lines.append("<p>Reference muscles not found in the model (check muscle_map.csv): "
+                     + html.escape(", ".join(f"{k} → {' '.join(v)}" for k, v in comparison.unmapped.items()))
+                     + "</p>")
+    lines.append("<img src='figures/timing.png' width='100%'><p>PDF: figures/timing.pdf</p>")
+    lines.append("<h2>Agreement per muscle (mean over EMG sources)</h2>" +
+                 table.to_html(float_format="%.2f"))
+    lines.append("<h2>All metrics</h2>" + comparison.metrics.to_html(index=False, float_format="%.2f"))
+    return "\n".join(lines) + "</body></html>\n"
+
+
+def report_files(comparison: Comparison, peers: pd.DataFrame, out: Path) -> dict[Path, bytes | str]:
+    table, worst = _summary(comparison, peers)
+    figures = timing_figure(comparison)
+    return {out / "report.html": _html(comparison, table, worst, peers),
+            out / "timing.csv": comparison.timing[["muscle", "source", "burst", "onset_pct",
+                                                   "offset_pct"]].to_csv(index=False),
+            out / "metrics.csv": comparison.metrics.to_csv(index=False),
+            out / "peer_metrics.csv": peers.to_csv(index=False),
+            out / "summary.csv": table.to_csv(),
+            out / "figures" / "timing.png": figures["png"],
+            out / "figures" / "timing.pdf": figures["pdf"]}
+
+
+def write_report(comparison: Comparison, peers: pd.DataFrame, out: Path | str) -> list[Path]:
+    files = report_files(comparison, peers, Path(out))
+    write_files_atomically(files)
+    return list(files)
