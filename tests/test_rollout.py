@@ -51,3 +51,19 @@ def test_the_clip_reference_is_drawn_beside_the_model():
 def test_rollout_cli_rejects_unknown_task(capsys):
     assert rollout_main(["--task", "ostrich/fly", "--steps", "1"]) == 2
     assert "unknown task ostrich/fly" in capsys.readouterr().err
+
+
+def test_rollout_file_is_what_the_emg_report_reads(tmp_path, capsys):
+    from workbench.emg.cli import main as report_main
+    from workbench.emg.compare import load_excitations
+
+    path = tmp_path / "run.npz"
+    run(RolloutConfig(task="ostrich/run", policy="zero", steps=8, excitations=path))
+    arrays = load_excitations(path)  # same keys as static optimisation's file
+    assert arrays["foot_forces"].shape == (8, 2) and arrays["foot_forces"].min() >= 0
+    assert arrays["stance"].any()  # the bird lands on its feet
+    carried = np.median(arrays["foot_forces"].sum(axis=1))
+    assert 0.5 * 771 < carried < 2.0 * 771  # about its weight, 78.6 kg * 9.81
+    # 0.2 s of standing holds no complete stride: a clear message, no report.
+    assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r")]) == 2
+    assert "no complete stride" in capsys.readouterr().err and not (tmp_path / "r").exists()

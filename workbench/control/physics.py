@@ -65,6 +65,22 @@ class OstrichPhysics(dm_mujoco.Physics):
             return self.body_height(self.ROOT_BODY)
         return float(self.named.data.site_xpos[self.PELVIS_SITE, "z"])
 
+    def feet_contact_forces(self) -> np.ndarray:
+        """Normal contact force on each foot's subtree (``FEET`` order), N."""
+        model, data = self.model.ptr, self.data.ptr
+        feet = [model.body(foot).id for foot in self.FEET]
+        totals, force = np.zeros(len(feet)), np.zeros(6)
+        for index in range(data.ncon):
+            contact = data.contact[index]
+            for side in (contact.geom1, contact.geom2):
+                body = model.geom_bodyid[side]
+                while body not in feet and body != 0:
+                    body = model.body_parentid[body]
+                if body in feet:
+                    mujoco.mj_contactForce(model, data, index, force)
+                    totals[feet.index(body)] += abs(force[0])
+        return totals
+
     def feet_heights(self) -> np.ndarray:
         """Heights of the foot bodies (``FEET``: right then left pes for the ostrich), m."""
         return np.array([self.body_height(foot) for foot in self.FEET])

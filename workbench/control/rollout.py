@@ -2,7 +2,8 @@
 
 ``run(RolloutConfig(...)) -> RolloutResult``. The recorded excitations file
 (``.npz``: ``time_s``, ``qpos``, ``qvel``, ``excitations``, ``activations``,
-``rewards``, ``actuator_names``, ``joint_names``) is per control step.
+``rewards``, ``foot_forces`` (N) and ``stance`` per foot, ``actuator_names``,
+``joint_names``) is per control step, the format ``ostrich-emg-report`` reads.
 Rendering is offscreen on the CPU (about 0.5 s per 640x480 frame of the full
 model without shadows); in mocap tracking the clip's reference pose is drawn
 beside the model (``reference_offset_m`` ahead of it).
@@ -25,6 +26,8 @@ from workbench.control.suite import load
 
 
 REFERENCE_RGBA = (0.35, 0.55, 0.95, 0.6)
+STANCE_FORCE_N = 20.0
+"""A foot whose normal contact force exceeds this is in stance (recorded ``stance``)."""
 
 
 @dataclass
@@ -116,7 +119,8 @@ def run(config: RolloutConfig) -> RolloutResult:
         raise ValueError(f"unknown policy {config.policy!r}; use random or zero")
     spec, rng = env.action_spec(), np.random.default_rng(config.seed)
     painter = _Painter(env, config) if config.video or config.strip else None
-    record = {k: [] for k in ("time_s", "qpos", "qvel", "excitations", "activations", "rewards")}
+    record = {k: [] for k in ("time_s", "qpos", "qvel", "excitations", "activations", "rewards",
+                              "foot_forces")}
     frames, episodes = [], 1
     timestep = env.reset()
     for _ in tqdm(range(config.steps), desc=config.task, disable=not config.progress):
@@ -125,7 +129,8 @@ def run(config: RolloutConfig) -> RolloutResult:
         physics = env.physics
         for key, value in (("time_s", physics.data.time), ("qpos", physics.data.qpos),
                            ("qvel", physics.data.qvel), ("excitations", physics.data.ctrl),
-                           ("activations", physics.data.act), ("rewards", timestep.reward or 0.0)):
+                           ("activations", physics.data.act), ("rewards", timestep.reward or 0.0),
+                           ("foot_forces", physics.feet_contact_forces())):
             record[key].append(np.array(value, dtype=float, copy=True))
         if painter:
             frames.append(painter(physics))
@@ -133,6 +138,7 @@ def run(config: RolloutConfig) -> RolloutResult:
             episodes += 1
             env.reset()
     arrays = {k: np.array(v) for k, v in record.items()}
+    arrays["stance"] = arrays["foot_forces"] > STANCE_FORCE_N  # as the EMG report expects
     arrays["actuator_names"] = np.array([env.physics.model.id2name(i, "actuator")
                                          for i in range(env.physics.model.nu)])
     arrays["joint_names"] = np.array([env.physics.model.id2name(i, "joint")
