@@ -66,9 +66,12 @@ class OstrichPhysics(dm_mujoco.Physics):
         return float(self.named.data.site_xpos[self.PELVIS_SITE, "z"])
 
     def feet_contact_forces(self) -> np.ndarray:
-        """Normal contact force on each foot's subtree (``FEET`` order), N."""
+        """Normal contact force on each foot's subtree (``FEET`` order), N; empty
+        for a model without feet (the neck variant)."""
         model, data = self.model.ptr, self.data.ptr
-        feet = [model.body(foot).id for foot in self.FEET]
+        feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, foot) for foot in self.FEET]
+        if min(feet) < 0:
+            return np.zeros(0)
         totals, force = np.zeros(len(feet)), np.zeros(6)
         for index in range(data.ncon):
             contact = data.contact[index]
