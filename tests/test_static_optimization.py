@@ -84,3 +84,14 @@ def test_cli_writes_the_per_frame_file(tmp_path, capsys):
             "reserves", "stance", "infeasible", "actuator_names"} <= set(data.files)
     assert data["excitations"].shape == (len(data["time_s"]), 120)
     assert static_opt_main(["--clip", "nope"]) == 2
+
+
+def test_measured_ground_forces_are_applied_instead_of_solved(models, segment, solved):
+    again = static_optimization(models["full"], segment, measured_forces=solved.contact_forces)
+    assert np.array_equal(again.contact_forces, solved.contact_forces)
+    # Given the same foot forces, the muscles come out the same up to the solver's
+    # tolerance (measured: median 0, 99th percentile 0.01, one entry 0.1 at a saturated muscle).
+    difference = np.abs(again.activations - solved.activations)
+    assert np.median(difference) < 1e-6 and np.percentile(difference, 99) < 0.02
+    with pytest.raises(ValueError, match="measured_forces must have shape"):
+        static_optimization(models["full"], segment, measured_forces=np.zeros((3, 2, 3)))

@@ -112,6 +112,16 @@ class _Frame:
             contact.append(point.T @ self.pyramid)  # nv x 4
         return muscle, np.hstack(contact), torque - jacobian.T @ passive, data.xipos[self.feet].copy()
 
+    def applied(self, forces: np.ndarray) -> np.ndarray:
+        """Generalised force of given world-frame foot forces (feet, 3) at the feet's centres
+        of mass, at the pose of the last :meth:`matrices` call."""
+        total = np.zeros(self.model.nv)
+        for body, force in zip(self.feet, forces):
+            point = np.zeros((3, self.model.nv))
+            mujoco.mj_jacBodyCom(self.model, self.data, point, None, body)
+            total += point.T @ force
+        return total
+
 
 def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weight, epsilon):
     import osqp
@@ -138,7 +148,8 @@ def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weigh
 def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: float = 1e3,
                         reserve_weight: float = 1e2, muscle_weights: np.ndarray | None = None,
                         epsilon: float = 1e-8, stance_height_m: float = 0.07,
-                        stance_speed_m_s: float = 2.0, progress=None) -> StaticOptimizationResult:
+                        stance_speed_m_s: float = 2.0, measured_forces: np.ndarray | None = None,
+                        progress=None) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -147,6 +158,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     cannot, e.g. a joint crossed by muscles pulling one way only. A foot is in
     stance while its centre of mass is below ``stance_height_m`` and slower
     than ``stance_speed_m_s`` (on the cyclic running clip: duty factor ~0.37).
+    ``measured_forces`` (frames, feet, 3; N, world frame, at each foot's centre
+    of mass), where a force plate gave them, are applied instead of solved.
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
@@ -160,20 +173,26 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     residuals, infeasible = np.zeros((frames, ROOT_DOFS)), np.zeros(frames, dtype=bool)
     reserves = np.zeros((frames, model.nv - ROOT_DOFS))
     stance = np.zeros((frames, len(FEET)), dtype=bool)
+    if measured_forces is not None and np.shape(measured_forces) != (frames, len(FEET), 3):
+        raise ValueError(f"measured_forces must have shape ({frames}, {len(FEET)}, 3), "
+                         f"got {np.shape(measured_forces)}")
     previous = None
     for index in range(frames):
         muscle, contact, rhs, feet = frame.matrices(qpos[index], qvel[index], qacc[index])
+        if measured_forces is not None:
+            rhs = rhs - frame.applied(measured_forces[index])
         speed = np.zeros(len(FEET)) if previous is None else \
             np.linalg.norm(feet - previous, axis=1) / clip.timestep_s
         previous = feet
         stance[index] = contact_from_kinematics(feet[:, 2], speed, stance_height_m, stance_speed_m_s)
-        x, failed = _solve(muscle, contact, rhs, stance[index], weights, residual_weight,
+        solve_contacts = stance[index] & (measured_forces is None)
+        x, failed = _solve(muscle, contact, rhs, solve_contacts, weights, residual_weight,
                            reserve_weight, epsilon)
         infeasible[index] = failed
         activations[index] = np.clip(x[:len(muscles)], 0, 1)
         beta = x[len(muscles):len(muscles) + 4 * len(FEET)].reshape(len(FEET), 4)
-        beta = np.where(stance[index][:, None], np.maximum(beta, 0.0), 0.0)  # solver tolerance
-        forces[index] = beta @ frame.pyramid.T
+        beta = np.where(solve_contacts[:, None], np.maximum(beta, 0.0), 0.0)  # solver tolerance
+        forces[index] = beta @ frame.pyramid.T if measured_forces is None else measured_forces[index]
         residuals[index] = x[-model.nv:][:ROOT_DOFS]
         reserves[index] = x[-model.nv:][ROOT_DOFS:]
         if progress:
@@ -233,9 +252,12 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     clip = load_clip(config.clip)
     with tqdm(total=clip.frames, desc=f"static optimisation {clip.name}",
               disable=not config.progress) as bar:
-        result = static_optimization(build_model("full"), clip, config.residual_weight,
-                                     config.reserve_weight, None, 1e-8, config.stance_height_m,
-                                     config.stance_speed_m_s, bar.update)
+        result = static_optimization(build_model("full"), clip,
+                                     residual_weight=config.residual_weight,
+                                     reserve_weight=config.reserve_weight,
+                                     stance_height_m=config.stance_height_m,
+                                     stance_speed_m_s=config.stance_speed_m_s,
+                                     progress=bar.update)
     if config.out:
         write_result(result, config.out)
     return result
