@@ -77,3 +77,32 @@ def test_missing_array_is_named(tmp_path):
     np.savez(path, time_s=np.arange(3.0))
     with pytest.raises(ExcitationFileError, match="no 'excitations' array"):
         load_excitations(path)
+
+
+def test_a_labs_raw_emg_joins_the_comparison(tmp_path, capsys):
+    rate, seconds = 1000, 4
+    time = np.arange(seconds * rate) / rate
+    phase = time % 1.0
+    noise = np.random.default_rng(1).normal(0, 1, time.size)
+    gl = noise * np.where((phase >= 0.1) & (phase < 0.3), 1.0, 0.02)  # the same timing as r_gl
+    pd.DataFrame({"time_s": time, "GL": gl}).to_csv(tmp_path / "emg.csv", index=False)
+    events = [("strike", t) for t in range(seconds)] + [("toe_off", t + 0.4) for t in range(seconds)]
+    pd.DataFrame(events, columns=["event", "time_s"]).to_csv(tmp_path / "events.csv", index=False)
+    out = tmp_path / "report"
+    code = report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out),
+                        "--emg-csv", str(tmp_path / "emg.csv"), "--emg-events",
+                        str(tmp_path / "events.csv"), "--emg-name", "EMG_our_lab"])
+    assert code == 0, capsys.readouterr().err
+    metrics = pd.read_csv(out / "metrics.csv")
+    lab = metrics[(metrics.source == "EMG_our_lab") & (metrics.model_muscle == "r_gl")].iloc[0]
+    assert lab.jaccard > 0.7 and lab.pearson_r > 0.8 and abs(lab.best_shift_pct) <= 3
+    assert "EMG_our_lab" in set(pd.read_csv(out / "timing.csv").source)
+
+
+def test_a_bad_lab_emg_file_is_named(tmp_path, capsys):
+    pd.DataFrame({"time_s": [0.0, 0.001], "GL": [1.0, np.nan]}).to_csv(tmp_path / "emg.csv", index=False)
+    pd.DataFrame({"event": ["strike"], "time_s": [0.0]}).to_csv(tmp_path / "events.csv", index=False)
+    code = report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(tmp_path / "r"),
+                        "--emg-csv", str(tmp_path / "emg.csv"), "--emg-events",
+                        str(tmp_path / "events.csv")])
+    assert code == 2 and "emg.csv, column 'GL': contains empty or non-finite values" in capsys.readouterr().err

@@ -19,6 +19,10 @@ class EmgReportConfig:
     on: float = option("an excitation counts as on above this", 0.1)
     off: float = option("... and off again below this", 0.05)
     muscle_map: Path | None = path_field("reference-to-model muscle map (default: the project's)")
+    emg_csv: Path | None = path_field("your own raw EMG: CSV of time_s and one column per muscle")
+    emg_events: Path | None = path_field("gait events of that EMG: CSV of event (strike/toe_off), time_s")
+    emg_name: str = option("source name of that EMG in the report", "EMG_lab")
+    emg_fraction: float = option("that EMG counts as on above this fraction of its peak", 0.2)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,10 +34,16 @@ def main(argv: list[str] | None = None) -> int:
         from workbench.emg.reference import load_muscle_map
         from workbench.emg.report import write_report
 
+        from workbench.emg.reference import load_reference_timing
+
         if config.excitations is None:
             raise ExcitationFileError("--excitations FILE is required")
+        reference, envelopes = load_reference_timing(), {}
+        if config.emg_csv or config.emg_events:
+            reference, envelopes = _with_lab_emg(reference, config)
         comparison = compare(load_excitations(config.excitations), config.on, config.off,
-                             mapping=load_muscle_map(config.muscle_map))
+                             reference=reference, mapping=load_muscle_map(config.muscle_map),
+                             envelopes=envelopes)
         write_report(comparison, peer_metrics(), config.out)
         emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
         print(f"{comparison.strides} strides; mean Jaccard with EMG {emg.jaccard.mean():.2f}, "
@@ -43,3 +53,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {config.out}/report.html")
 
     return run_cli(report, (ValueError, FileNotFoundError, TableError))
+
+
+def _with_lab_emg(reference, config: EmgReportConfig):
+    import pandas as pd
+
+    from workbench.emg.raw import emg_timing, load_emg_csv, load_events_csv
+
+    if not (config.emg_csv and config.emg_events):
+        raise ValueError("--emg-csv and --emg-events go together")
+    time, channels = load_emg_csv(config.emg_csv)
+    strikes, toe_offs = load_events_csv(config.emg_events)
+    timing, mean = emg_timing(time, channels, strikes, toe_offs, config.emg_name, config.emg_fraction)
+    return pd.concat([reference, timing], ignore_index=True), {config.emg_name: mean}

@@ -16,7 +16,7 @@ import pandas as pd
 
 from workbench.emg.gait import contact_events, normalise, segment_strides
 from workbench.emg.reference import intervals_of, load_muscle_map, load_reference_timing
-from workbench.emg.timing import jaccard, on_intervals, timing_errors
+from workbench.emg.timing import best_shift_correlation, jaccard, on_intervals, timing_errors
 
 SIMULATED_SOURCE = "this model"
 
@@ -68,8 +68,13 @@ def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
 
 def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
             foot: int = 0, reference: pd.DataFrame | None = None,
-            mapping: dict[str, list[str]] | None = None) -> Comparison:
-    """Normalise the excitations over ``foot``'s strides and compare their timing."""
+            mapping: dict[str, list[str]] | None = None,
+            envelopes: dict[str, pd.DataFrame] | None = None) -> Comparison:
+    """Normalise the excitations over ``foot``'s strides and compare their timing.
+
+    ``envelopes``: per extra EMG source, its mean normalised envelopes (see
+    ``workbench.emg.raw``); their Pearson r at the best shift joins the metrics.
+    """
     reference = load_reference_timing() if reference is None else reference
     mapping = load_muscle_map() if mapping is None else mapping
     names = [str(n) for n in arrays["actuator_names"]]
@@ -87,6 +92,13 @@ def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
             timing_rows += [{"muscle": muscle, "source": SIMULATED_SOURCE, "burst": i,
                              "onset_pct": a, "offset_pct": b} for i, (a, b) in enumerate(simulated, 1)]
             metric_rows += _metrics(ref, muscle, simulated, reference)
+            for source, envelope in (envelopes or {}).items():
+                if ref in envelope:
+                    r, shift = best_shift_correlation(
+                        np.interp(cycle, envelope.index, envelope[ref]), mean[muscle].to_numpy())
+                    for row in metric_rows:
+                        if row["model_muscle"] == muscle and row["source"] == source:
+                            row.update(pearson_r=r, best_shift_pct=shift)
     timing = pd.concat([reference, pd.DataFrame(timing_rows)], ignore_index=True)
     return Comparison(cycle, mean, sd, len(strides.strikes), strides.dropped, timing,
                       pd.DataFrame(metric_rows), unmapped, mapping)

@@ -39,7 +39,9 @@ def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, b
     muscles = list(comparison.mapping)
     figure, axes = plt.subplots(len(muscles), 1, figsize=(8, 1.15 * len(muscles) + 1), sharex=True)
     timing = comparison.timing
-    sources = list(COLOURS)
+    extra = [s for s in dict.fromkeys(timing.source) if s not in COLOURS]  # a lab's own EMG
+    colours = {**{s: "tab:purple" for s in extra}, **COLOURS}
+    sources = list(colours)
     for axis, ref in zip(np.atleast_1d(axes), muscles):
         model_muscles = [m for m in comparison.mapping[ref] if m in comparison.mean.columns]
         for muscle in model_muscles:
@@ -51,14 +53,14 @@ def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, b
             name = ref if source != SIMULATED_SOURCE else None
             rows = timing[(timing.source == source) & ((timing.muscle == name) if name else
                                                        timing.muscle.isin(model_muscles))]
-            _bars(axis, zip(rows.onset_pct, rows.offset_pct), len(sources) - 1 - row, COLOURS[source])
+            _bars(axis, zip(rows.onset_pct, rows.offset_pct), len(sources) - 1 - row, colours[source])
         axis.axvline(50, color="k", lw=0.6, ls="--")
         axis.set_yticks([])
         axis.set_ylabel(f"{ref}\n{' '.join(model_muscles) or 'unmapped'}", rotation=0, ha="right",
                         va="center", fontsize=7)
         axis.set_xlim(0, 100)
-    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in COLOURS.values()]
-    figure.legend(handles, list(COLOURS), loc="upper center", ncol=3, fontsize=7)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colours.values()]
+    figure.legend(handles, list(colours), loc="upper center", ncol=3, fontsize=7)
     np.atleast_1d(axes)[-1].set_xlabel("gait cycle (%): stance 0–50, swing 50–100")
     figure.subplots_adjust(left=0.2, top=1 - 0.6 / (1.15 * len(muscles) + 1), hspace=0.15)
     out = {}

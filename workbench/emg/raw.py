@@ -1,0 +1,62 @@
+"""A lab's own raw EMG: CSV of time plus channels, and gait events.
+
+``emg.csv``: a ``time_s`` column and one column per muscle, named as in the
+reference data (e.g. ``GL``, ``ILFBa``), raw EMG in any unit. ``events.csv``:
+columns ``event`` (``strike`` or ``toe_off``, of the recorded leg) and
+``time_s``. Each channel becomes a linear envelope, is normalised over the
+strides (stance 0–50 %, swing 50–100 %) and timed at a fraction of its peak.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from workbench.build.tables import TableError
+from workbench.emg.gait import normalise, segment_strides
+from workbench.emg.timing import emg_envelope, envelope_intervals
+
+
+def load_emg_csv(path: Path | str) -> tuple[np.ndarray, pd.DataFrame]:
+    """Time (s) and the raw channels of an EMG CSV; TableError on a bad file."""
+    path = Path(path)
+    frame = pd.read_csv(path)
+    if "time_s" not in frame.columns or frame.shape[1] < 2:
+        raise TableError(str(path), "needs a time_s column and at least one channel", column="time_s")
+    bad = frame.columns[~np.isfinite(frame.to_numpy(dtype=float)).all(axis=0)]
+    if len(bad):
+        raise TableError(str(path), "contains empty or non-finite values", column=str(bad[0]))
+    return frame["time_s"].to_numpy(), frame.drop(columns="time_s")
+
+
+def load_events_csv(path: Path | str) -> tuple[np.ndarray, np.ndarray]:
+    """Foot strikes and toe-offs (s) of the recorded leg."""
+    path = Path(path)
+    frame = pd.read_csv(path)
+    if not {"event", "time_s"} <= set(frame.columns):
+        raise TableError(str(path), "needs columns event and time_s")
+    unknown = set(frame.event) - {"strike", "toe_off"}
+    if unknown:
+        raise TableError(str(path), f"unknown event(s) {sorted(unknown)}; use strike or toe_off",
+                         column="event")
+    times = lambda kind: np.sort(frame.loc[frame.event == kind, "time_s"].to_numpy(float))
+    return times("strike"), times("toe_off")
+
+
+def emg_timing(time: np.ndarray, channels: pd.DataFrame, strikes: np.ndarray, toe_offs: np.ndarray,
+               source: str, fraction: float = 0.2) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Timing rows (muscle, source, burst, onset_pct, offset_pct) and mean normalised
+    envelopes (cycle % index, one column per channel) of raw EMG channels."""
+    rate = 1.0 / float(np.median(np.diff(time)))
+    envelopes = np.stack([emg_envelope(channels[c].to_numpy(float), rate) for c in channels], axis=1)
+    strides = segment_strides(strikes, toe_offs)
+    cycle, normalised = normalise(time, envelopes, strides)
+    mean = pd.DataFrame(normalised.mean(axis=0), index=cycle, columns=list(channels))
+    rows = []
+    for muscle in mean:
+        for burst, (onset, offset) in enumerate(envelope_intervals(cycle, mean[muscle], fraction), 1):
+            rows.append({"muscle": muscle, "source": source, "burst": burst,
+                         "onset_pct": onset, "offset_pct": offset})
+    return pd.DataFrame(rows, columns=["muscle", "source", "burst", "onset_pct", "offset_pct"]), mean
