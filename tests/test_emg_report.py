@@ -106,3 +106,30 @@ def test_a_bad_lab_emg_file_is_named(tmp_path, capsys):
                         "--emg-csv", str(tmp_path / "emg.csv"), "--emg-events",
                         str(tmp_path / "events.csv")])
     assert code == 2 and "emg.csv, column 'GL': contains empty or non-finite values" in capsys.readouterr().err
+
+
+def test_a_labs_c3d_file_with_events(tmp_path, capsys):
+    import ezc3d
+
+    rate, seconds = 1000, 4
+    time = np.arange(seconds * rate) / rate
+    noise = np.random.default_rng(2).normal(0, 1, time.size)
+    gl = noise * np.where(((time % 1.0) >= 0.1) & ((time % 1.0) < 0.3), 1.0, 0.02)
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [100]
+    c3d["parameters"]["ANALOG"]["RATE"]["value"] = [rate]
+    c3d["parameters"]["ANALOG"]["LABELS"]["value"] = ("GL",)
+    c3d["data"]["points"] = np.zeros((4, 0, seconds * 100))
+    c3d["data"]["analogs"] = gl[None, None, :]
+    for second in range(seconds):
+        c3d.add_event(time=[0, float(second)], context="Right", label="Foot Strike")
+        c3d.add_event(time=[0, second + 0.4], context="Right", label="Foot Off")
+        c3d.add_event(time=[0, second + 0.5], context="Left", label="Foot Strike")
+    c3d.write(str(tmp_path / "bird.c3d"))
+    out = tmp_path / "report"
+    code = report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out),
+                        "--emg-c3d", str(tmp_path / "bird.c3d"), "--emg-name", "EMG_c3d"])
+    assert code == 0, capsys.readouterr().err
+    metrics = pd.read_csv(out / "metrics.csv")
+    lab = metrics[(metrics.source == "EMG_c3d") & (metrics.model_muscle == "r_gl")].iloc[0]
+    assert lab.jaccard > 0.7 and lab.pearson_r > 0.8

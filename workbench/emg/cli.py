@@ -21,6 +21,9 @@ class EmgReportConfig:
     muscle_map: Path | None = path_field("reference-to-model muscle map (default: the project's)")
     emg_csv: Path | None = path_field("your own raw EMG: CSV of time_s and one column per muscle")
     emg_events: Path | None = path_field("gait events of that EMG: CSV of event (strike/toe_off), time_s")
+    emg_c3d: Path | None = path_field("your own raw EMG as C3D (analog channels named by muscle, "
+                                      "with Foot Strike / Foot Off events)")
+    emg_side: str = option("which foot's events of the C3D file to use", "Right")
     emg_name: str = option("source name of that EMG in the report", "EMG_lab")
     emg_fraction: float = option("that EMG counts as on above this fraction of its peak", 0.2)
 
@@ -39,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
         if config.excitations is None:
             raise ExcitationFileError("--excitations FILE is required")
         reference, envelopes = load_reference_timing(), {}
-        if config.emg_csv or config.emg_events:
+        if config.emg_csv or config.emg_events or config.emg_c3d:
             reference, envelopes = _with_lab_emg(reference, config)
         comparison = compare(load_excitations(config.excitations), config.on, config.off,
                              reference=reference, mapping=load_muscle_map(config.muscle_map),
@@ -58,11 +61,14 @@ def main(argv: list[str] | None = None) -> int:
 def _with_lab_emg(reference, config: EmgReportConfig):
     import pandas as pd
 
-    from workbench.emg.raw import emg_timing, load_emg_csv, load_events_csv
+    from workbench.emg.raw import emg_timing, load_emg_c3d, load_emg_csv, load_events_csv
 
-    if not (config.emg_csv and config.emg_events):
+    if config.emg_c3d:
+        time, channels, strikes, toe_offs = load_emg_c3d(config.emg_c3d, config.emg_side)
+    elif not (config.emg_csv and config.emg_events):
         raise ValueError("--emg-csv and --emg-events go together")
-    time, channels = load_emg_csv(config.emg_csv)
-    strikes, toe_offs = load_events_csv(config.emg_events)
+    else:
+        time, channels = load_emg_csv(config.emg_csv)
+        strikes, toe_offs = load_events_csv(config.emg_events)
     timing, mean = emg_timing(time, channels, strikes, toe_offs, config.emg_name, config.emg_fraction)
     return pd.concat([reference, timing], ignore_index=True), {config.emg_name: mean}

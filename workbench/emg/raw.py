@@ -60,3 +60,31 @@ def emg_timing(time: np.ndarray, channels: pd.DataFrame, strikes: np.ndarray, to
             rows.append({"muscle": muscle, "source": source, "burst": burst,
                          "onset_pct": onset, "offset_pct": offset})
     return pd.DataFrame(rows, columns=["muscle", "source", "burst", "onset_pct", "offset_pct"]), mean
+
+
+def load_emg_c3d(path: Path | str, side: str = "Right") -> tuple[np.ndarray, pd.DataFrame,
+                                                                 np.ndarray, np.ndarray]:
+    """Raw analog channels (named by their C3D labels) and the ``side`` foot's
+    ``Foot Strike`` / ``Foot Off`` events of a C3D file (read with ezc3d)."""
+    import ezc3d
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: file not found")
+    c3d = ezc3d.c3d(str(path))
+    rate = float(c3d["header"]["analogs"]["frame_rate"])
+    analogs = np.asarray(c3d["data"]["analogs"])[0]  # channels x samples
+    labels = [str(label).strip() for label in c3d["parameters"]["ANALOG"]["LABELS"]["value"]]
+    if rate <= 0 or not analogs.size:
+        raise TableError(str(path), "has no analog (EMG) channels")
+    time = np.arange(analogs.shape[1]) / rate
+    events = c3d["parameters"].get("EVENT", {})
+    if "LABELS" not in events:
+        raise TableError(str(path), "has no gait events (Foot Strike / Foot Off)")
+    times = np.asarray(events["TIMES"]["value"], dtype=float)
+    moments = times[0] * 60.0 + times[1]  # minutes and seconds
+    kinds = [str(v).strip() for v in events["LABELS"]["value"]]
+    sides = [str(v).strip() for v in events["CONTEXTS"]["value"]]
+    pick = lambda label: np.sort([t for t, k, s in zip(moments, kinds, sides)
+                                  if k == label and s == side])
+    return time, pd.DataFrame(analogs.T, columns=labels), pick("Foot Strike"), pick("Foot Off")
