@@ -59,7 +59,11 @@ def arg_parser(config: type, prog: str, description: str) -> argparse.ArgumentPa
 
 
 def parse_config(config: type[C], argv: list[str] | None, prog: str, description: str) -> C:
-    """Parse ``argv`` into an instance of ``config``."""
+    """Parse ``argv`` into an instance of ``config``.
+
+    A config with a ``progress`` field gets progress bars when run from a
+    terminal (``argv`` None and stderr a TTY) unless the flag says otherwise.
+    """
     namespace = arg_parser(config, prog, description).parse_args(argv)
     values = {}
     for field in dataclasses.fields(config):
@@ -67,7 +71,11 @@ def parse_config(config: type[C], argv: list[str] | None, prog: str, description
         if value is None and field.default_factory is not dataclasses.MISSING:
             value = field.default_factory()
         values[field.name] = value
-    return config(**values)
+    parsed = config(**values)
+    if argv is None and hasattr(parsed, "progress") and sys.stderr.isatty() \
+            and "--no-progress" not in sys.argv:
+        parsed.progress = True
+    return parsed
 
 
 def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...]) -> int:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 
 from workbench.build.source import DEFAULT_TABLES
 from workbench.build.tables import TableError
@@ -16,8 +15,6 @@ def main(argv: list[str] | None = None) -> int:
     config = parse_config(CalibrateConfig, argv, "ostrich-calibrate",
                           "Calibrate muscle length ranges by sampling joint poses within their "
                           "limits and refining each extreme with the tendon Jacobian.")
-    if argv is None and sys.stderr.isatty():
-        config.progress = True
 
     def calibrate():
         result = run(config)

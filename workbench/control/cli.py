@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 
 import numpy as np
 
@@ -14,8 +13,6 @@ from workbench.control.rollout import RolloutConfig, run
 def rollout_main(argv: list[str] | None = None) -> int:
     config = parse_config(RolloutConfig, argv, "ostrich-rollout",
                           "Run a policy on a task, render it offscreen and record excitations.")
-    if argv is None and sys.stderr.isatty():
-        config.progress = True
 
     def main():
         result = run(config)
@@ -35,8 +32,6 @@ def static_opt_main(argv: list[str] | None = None) -> int:
     config = parse_config(StaticOptimizationConfig, argv, "ostrich-static-opt",
                           "Muscle activations and excitations from a motion clip by static "
                           "optimisation (inverse dynamics + QP with foot contact forces).")
-    if argv is None and sys.stderr.isatty():
-        config.progress = True
 
     def main():
         result = solve(config)
