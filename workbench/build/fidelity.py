@@ -14,6 +14,8 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 
+from workbench.kinematics import dense_tendon_jacobian
+
 
 @dataclass
 class FidelityReport:
@@ -53,16 +55,6 @@ def _common(a: dict, b: dict, what: str) -> list[str]:
         only = sorted(set(a) ^ set(b))[:5]
         raise ValueError(f"the models differ in their {what}: {only}")
     return list(a)
-
-
-def dense_tendon_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """Tendon Jacobian d(length)/d(qvel), shape (ntendon, nv), in metres per
-    unit of each dof (moment arms for hinge dofs). Needs a position stage."""
-    dense = np.zeros((model.ntendon, model.nv))
-    if model.ntendon:
-        mujoco.mju_sparse2dense(dense, data.ten_J, model.ten_J_rownnz, model.ten_J_rowadr,
-                                model.ten_J_colind)
-    return dense
 
 
 def random_poses(model: mujoco.MjModel, count: int, seed: int = 0) -> np.ndarray:

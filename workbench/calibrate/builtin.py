@@ -7,6 +7,8 @@ recorded, not raised.
 
 from __future__ import annotations
 
+import copy
+
 import math
 import time
 from dataclasses import dataclass
@@ -30,23 +32,17 @@ def builtin_length_range(model: mujoco.MjModel, actuator: int) -> BuiltinRange:
     Works on a copy of ``model``; MuJoCo's warnings about instability are
     expected here and say nothing about the model in normal use.
     """
-    copy = _copy(model)
-    data = mujoco.MjData(copy)
+    scratch = copy.deepcopy(model)
+    data = mujoco.MjData(scratch)
     options = mujoco.MjSpec().compiler.LRopt
     options.useexisting = 0
     name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator)
     start = time.perf_counter()
     try:
-        mujoco.mj_setLengthRange(copy, data, actuator, options)
-        low, high = (float(v) for v in copy.actuator_lengthrange[actuator])
+        mujoco.mj_setLengthRange(scratch, data, actuator, options)
+        low, high = (float(v) for v in scratch.actuator_lengthrange[actuator])
         error = "" if high > low else f"inverted range ({low:.4f}, {high:.4f})"
     except Exception as failure:  # MuJoCo raises a plain Exception subclass
         low = high = math.nan
         error = " ".join(str(failure).split())
     return BuiltinRange(name, low, high, time.perf_counter() - start, error)
-
-
-def _copy(model: mujoco.MjModel) -> mujoco.MjModel:
-    import copy
-
-    return copy.deepcopy(model)

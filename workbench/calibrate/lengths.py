@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from scipy.optimize import minimize
 
-from workbench.build.fidelity import dense_tendon_jacobian
+from workbench.kinematics import dense_tendon_jacobian
 
 
 class LengthModel:

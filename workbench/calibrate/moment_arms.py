@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.build.fidelity import dense_tendon_jacobian
+from workbench.kinematics import dense_tendon_jacobian
 from workbench.calibrate.anatomy import MuscleJoints
 
 

@@ -7,6 +7,8 @@ newtons, radians; positions in the world frame (z up, x forward).
 
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 from dm_control import mujoco as dm_mujoco
@@ -24,7 +26,7 @@ class OstrichPhysics(dm_mujoco.Physics):
     @classmethod
     def from_built(cls, model: mujoco.MjModel) -> "OstrichPhysics":
         """Wrap a model from ``workbench.build.build_model`` (it is copied)."""
-        return cls.from_model(core.MjModel(_copy(model)))
+        return cls.from_model(core.MjModel(copy.deepcopy(model)))
 
     # Muscles -----------------------------------------------------------
     def muscle_ids(self) -> np.ndarray:
@@ -131,9 +133,3 @@ class CassiePhysics(OstrichPhysics):
     """The Cassie biped's Physics: same quantities, Cassie's body names."""
 
     ROOT_BODY, PELVIS_SITE, FEET = "cassie", None, ("right-foot", "left-foot")
-
-
-def _copy(model: mujoco.MjModel) -> mujoco.MjModel:
-    import copy
-
-    return copy.deepcopy(model)

@@ -29,7 +29,7 @@ import numpy as np
 from scipy import sparse
 from scipy.signal import savgol_filter
 
-from workbench.build.fidelity import dense_tendon_jacobian
+from workbench.kinematics import dense_tendon_jacobian
 from workbench.config import option, path_field
 from workbench.emg.gait import contact_from_kinematics
 from workbench.mocap.clips import Clip
