@@ -78,6 +78,15 @@ def parse_config(config: type[C], argv: list[str] | None, prog: str, description
     return parsed
 
 
+def explicit_options(config: type, argv: list[str] | None) -> set[str]:
+    """Names of the fields of ``config`` given on the command line ``argv``."""
+    parser = arg_parser(config, "explicit", "")
+    for action in parser._actions:
+        action.default = argparse.SUPPRESS
+    parser.exit_on_error = False
+    return set(vars(parser.parse_known_args(argv)[0]))
+
+
 def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...]) -> int:
     """Run ``main``; print an expected error as one line on stderr and return 2."""
     try:

@@ -44,3 +44,66 @@ def static_opt_main(argv: list[str] | None = None) -> int:
             print(f"wrote {config.out}")
 
     return run_cli(main, (ValueError, FileNotFoundError))
+
+
+def _train_config(argv: list[str] | None):
+    """The TrainConfig of ``argv``; with --resume, the run's saved config updated by the
+    options given explicitly."""
+    import dataclasses
+
+    from workbench.config import explicit_options
+    from workbench.control.training import TrainConfig, saved_config
+
+    config = parse_config(TrainConfig, argv, "ostrich-train",
+                          "Train a policy with TD4 (or TD3, D4PG) on a task; resumable.")
+    if not config.resume or config.out is None:
+        return config
+    given = explicit_options(TrainConfig, argv)
+    saved = saved_config(config.out)
+    given |= {"resume", "progress"}
+    return dataclasses.replace(saved, **{name: getattr(config, name) for name in given})
+
+
+def train_main(argv: list[str] | None = None) -> int:
+    from workbench.control.checkpoints import CheckpointError
+
+    def main():
+        from workbench.control.training import run as train
+
+        config = _train_config(argv)
+        result = train(config)
+        last = result.log.iloc[-1] if len(result.log) else {}
+        start = f" (resumed at {result.resumed_from})" if result.resumed_from is not None else ""
+        print(f"{config.task}: {result.steps} steps{start}, test return "
+              f"{last.get('test_return', float('nan')):.3f}, wrote {result.out}")
+
+    return run_cli(main, (ValueError, FileNotFoundError, CheckpointError, NotADirectoryError))
+
+
+def evaluate_main(argv: list[str] | None = None) -> int:
+    from workbench.control.policy import EvaluateConfig, evaluate
+
+    config = parse_config(EvaluateConfig, argv, "ostrich-evaluate",
+                          "Run a trained policy for whole episodes; one CSV row per episode.")
+
+    def main():
+        table = evaluate(config)
+        success = table["success"].mean()
+        speed = table["mean_forward_velocity_m_s"].mean()
+        print(f"{config.task}: {len(table)} episodes, mean return {table['return'].mean():.3f}, "
+              f"success {success:.2f}, forward velocity {speed:.2f} m/s; wrote {config.out}")
+
+    return run_cli(main, (ValueError, FileNotFoundError))
+
+
+def curves_main(argv: list[str] | None = None) -> int:
+    from workbench.control.policy import CurvesConfig, plot_curves
+
+    config = parse_config(CurvesConfig, argv, "ostrich-curves",
+                          "Learning curves of one or several runs (mean ± sd over runs).")
+
+    def main():
+        plot_curves(config)
+        print(f"wrote {config.out}")
+
+    return run_cli(main, (ValueError, FileNotFoundError))

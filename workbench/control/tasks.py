@@ -26,6 +26,8 @@ class OstrichTask(base.Task):
     """Documented bounds of the per-step reward."""
     may_diverge = False
     """Whether random actions are known to make the simulation diverge at times."""
+    locomotion = True
+    """Whether the bird moves over the ground (forward speed is reported)."""
 
     def __init__(self, action_mapping: Mapping = "affine", random=None):
         super().__init__(random=random)
@@ -179,9 +181,14 @@ class NeckReach(OstrichTask):
     def get_reward(self, physics):
         return -float(np.linalg.norm(physics.beak_to_target()))
 
+    locomotion = False
+
+    def success(self, physics) -> bool:
+        """The beak is within ``success_distance`` (0.05 m) of the target."""
+        return bool(np.linalg.norm(physics.beak_to_target()) < self.success_distance)
+
     def get_termination(self, physics):
-        reached = np.linalg.norm(physics.beak_to_target()) < self.success_distance
-        return 0.0 if reached else None
+        return 0.0 if self.success(physics) else None
 
 
 def make_environment(physics: OstrichPhysics, task: OstrichTask, time_limit: float,

@@ -104,6 +104,10 @@ class MocapTracking(OstrichTask):
         return tracking_reward(self.clip.xipos[frame], self.clip.ximat[frame],
                                physics.data.xipos[ids], physics.data.ximat[ids].reshape(-1, 3, 3))
 
+    def success(self, physics) -> bool:
+        """The episode reached the clip's last frame (it did not fall off the clip)."""
+        return self.frame(physics) >= self.clip.frames - 1
+
     def get_termination(self, physics):
         if self.mode != "play" and self.get_reward(physics) < self.min_reward:
             return 0.0

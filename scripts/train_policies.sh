@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The exact commands that trained the shipped policies under policies/ (run in the background:
+# `nohup bash scripts/train_policies.sh TASK > policies/TASK/train.out 2>&1 &`). Each one resumes its
+# run when policies/TASK already holds a checkpoint, so the same line continues training; raise
+# STEPS to train further.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+TRAIN=.venv/bin/ostrich-train
+run() {  # run NAME STEPS OPTIONS...
+  local name=$1 steps=$2; shift 2
+  if [ -f "policies/$name/checkpoints/latest" ]; then
+    exec "$TRAIN" --out "policies/$name" --resume --steps "$steps"
+  fi
+  exec "$TRAIN" --out "policies/$name" --steps "$steps" "$@"
+}
+case "${1:?usage: train_policies.sh neck_reach|run_torque|mocap_tracking_cyclic|run}" in
+  # Returns are discounted sums of -distance (m): at most 100 x 1.6 m below zero.
+  neck_reach) run neck_reach "${STEPS:-3000000}" --task ostrich/neck_reach \
+      --value-min -150 --value-max 0 --checkpoint-every 50000 ;;
+  # Forward speed (m/s) per step: returns between -100 (backwards) and 500 (5 m/s for ever).
+  run_torque) run run_torque "${STEPS:-3000000}" --task ostrich/run_torque \
+      --value-min -100 --value-max 500 --checkpoint-every 50000 ;;
+  run) run run "${STEPS:-3000000}" --task ostrich/run \
+      --value-min -100 --value-max 500 --checkpoint-every 50000 ;;
+  # Tracking reward in [0, 1] per step: returns between 0 and 100.
+  mocap_tracking_cyclic) run mocap_tracking_cyclic "${STEPS:-3000000}" --task ostrich/mocap_tracking \
+      --clip cyclic --value-min 0 --value-max 100 --checkpoint-every 50000 \
+      ${WARM_START:+--init-from-static-opt "$WARM_START"} ;;
+  *) echo "unknown policy $1" >&2; exit 2 ;;
+esac

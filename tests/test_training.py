@@ -1,0 +1,112 @@
+"""ostrich-train end to end with tiny budgets: logs, checkpoints, resume after SIGKILL, bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from workbench.control.cli import evaluate_main, train_main
+from workbench.control.training import TrainConfig, run
+
+TINY = ["--task", "ostrich/neck_reach", "--initial-random-steps", "100", "--learning-starts",
+        "200", "--epoch-steps", "200", "--test-episodes", "1", "--replay-size", "20000",
+        "--hidden-sizes", "32,32"]
+
+
+def tiny_config(out: Path, **overrides) -> TrainConfig:
+    values = dict(task="ostrich/neck_reach", steps=600, out=out, initial_random_steps=100,
+                  learning_starts=200, epoch_steps=200, checkpoint_every=400, test_episodes=1,
+                  replay_size=20000, hidden_sizes="32,32", workers=0)
+    values.update(overrides)
+    return TrainConfig(**values)
+
+
+def test_training_logs_tests_and_checkpoints(tmp_path):
+    result = run(tiny_config(tmp_path / "run", workers=1, envs_per_worker=2))
+    log = pd.read_csv(tmp_path / "run" / "log.csv")
+    assert list(log["steps"]) == [200, 400, 600] and result.steps == 600
+    # 400 steps after learning starts at 200, one update per step: 400 updates in all
+    assert log["updates"].iloc[-1] == 400
+    assert log["train_episode_length"].notna().any() or log["train_episodes"].sum() == 0
+    assert set(log["test_success_rate"].dropna()) <= {0.0, 1.0}
+    for name in ("config.json", "policy.pt", "learning_curve.png"):
+        assert (tmp_path / "run" / name).is_file()
+    assert (tmp_path / "run" / "checkpoints" / "latest").read_text().strip() == "step-0000000600"
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert saved["envs_per_worker"] == 2 and saved["agent"] == "td4"
+
+
+def test_resumed_run_continues_exactly_where_its_checkpoint_stopped(tmp_path):
+    out = tmp_path / "run"
+    run(tiny_config(out, steps=400))
+    result = run(tiny_config(out, steps=800, resume=True))
+    log = pd.read_csv(out / "log.csv")
+    assert result.resumed_from == 400 and list(log["steps"]) == [200, 400, 600, 800]
+    assert log["updates"].iloc[-1] == 600  # updates carried over: 200 + 400
+
+
+def _latest_step(out: Path) -> int:
+    pointer = out / "checkpoints" / "latest"
+    return int(pointer.read_text().split("-")[1]) if pointer.exists() else 0
+
+
+def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    command = [sys.executable, "-c", "from workbench.control.cli import train_main; "
+               "raise SystemExit(train_main())", "--out", str(out), "--steps", "4000",
+               "--checkpoint-every", "400", "--workers", "1", *TINY]
+    process = subprocess.Popen(command, start_new_session=True)
+    deadline = time.time() + 240
+    while _latest_step(out) < 800 and time.time() < deadline and process.poll() is None:
+        time.sleep(0.2)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    killed_at = _latest_step(out)
+    assert 800 <= killed_at < 4000
+    assert train_main(["--out", str(out), "--resume", "--steps", str(killed_at + 400)]) == 0
+    log = pd.read_csv(out / "log.csv")
+    steps = list(log["steps"])
+    assert steps == list(range(200, killed_at + 401, 200))  # no row duplicated or missing
+    assert list(log["epoch"]) == list(range(1, len(steps) + 1))
+
+
+def test_bad_training_input_is_one_line_and_overwrites_nothing(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert train_main(["--out", str(out), "--task", "ostrich/fly", *TINY[2:]]) == 2
+    assert "unknown task ostrich/fly" in capsys.readouterr().err
+    assert train_main(["--out", str(out), "--steps", "0"]) == 2
+    assert "--steps must be positive" in capsys.readouterr().err
+    assert train_main(["--out", str(tmp_path / "none"), "--resume"]) == 2
+    assert "no run to resume" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train_main(["--out", str(out), "--agent", "ppo"])
+    run(tiny_config(out, steps=200))
+    before = (out / "log.csv").read_bytes()
+    assert train_main(["--out", str(out), *TINY]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert train_main(["--out", str(out), "--resume", "--discount", "0.5"]) == 2
+    assert "--discount differ" in capsys.readouterr().err
+    (out / "checkpoints" / "step-0000000200" / "state.pt").write_bytes(b"not a checkpoint")
+    assert train_main(["--out", str(out), "--resume", "--steps", "400"]) == 2
+    assert "cannot read checkpoint" in capsys.readouterr().err
+    assert (out / "log.csv").read_bytes() == before
+
+
+def test_evaluate_writes_one_row_per_episode(tmp_path, capsys):
+    run(tiny_config(tmp_path / "run", steps=200))
+    table_path = tmp_path / "episodes.csv"
+    assert evaluate_main(["--policy", str(tmp_path / "run"), "--episodes", "2",
+                          "--out", str(table_path)]) == 0
+    table = pd.read_csv(table_path)
+    assert list(table.columns) == ["episode", "return", "steps", "success",
+                                   "mean_forward_velocity_m_s"]
+    assert len(table) == 2 and table["success"].isin([0, 1]).all()
+    assert table["mean_forward_velocity_m_s"].isna().all()  # neck reaching is not locomotion
+    assert np.all(table["return"] < 0)

@@ -1,0 +1,127 @@
+"""The agent: actor, critics, target networks, exploration and updates wired together.
+
+``make_agent(config, observation_size, action_size, environments)`` builds
+TD4 (twin distributional critics, delayed actor updates, target-action
+noise), TD3 (twin deterministic critics) or D4PG (one distributional critic,
+n-step returns, no delay or target noise) from one :class:`AgentConfig`;
+fields left ``None`` take the agent's own defaults from ``AGENTS``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from workbench.control.agents.config import AGENTS, AgentConfig  # noqa: F401 (re-exported)
+from workbench.control.agents.distributional import atoms as make_atoms
+from workbench.control.agents.networks import Actor, Critic, Normalizer
+from workbench.control.agents.noise import make_noise
+from workbench.control.agents.replay import Replay
+from workbench.control.agents.updaters import ActorUpdater, CriticUpdater, polyak
+
+class Agent:
+    """An off-policy actor-critic agent (see module docstring)."""
+
+    def __init__(self, config: AgentConfig, observation_size: int, action_size: int,
+                 environments: int, seed: int):
+        self.config = config = config.agent_fields().resolved()
+        self.observation_size, self.action_size = observation_size, action_size
+        self.rng = np.random.default_rng(seed)
+        self.generator = torch.Generator().manual_seed(seed)
+        torch.manual_seed(seed)
+        hidden = config.hidden()
+        self.normalizer = Normalizer(observation_size)
+        self.actor = Actor(self.normalizer, observation_size, action_size, hidden)
+        self.target_actor = Actor(self.normalizer, observation_size, action_size, hidden)
+        atoms = config.critic_atoms or None
+        count = 2 if config.twin_critics else 1
+        self.critics = [Critic(self.normalizer, observation_size, action_size, hidden, atoms)
+                        for _ in range(count)]
+        self.target_critics = [Critic(self.normalizer, observation_size, action_size, hidden, atoms)
+                               for _ in range(count)]
+        for target, source in zip([self.target_actor] + self.target_critics,
+                                  [self.actor] + self.critics):
+            target.load_state_dict(source.state_dict())
+        self.support = make_atoms(config.value_min, config.value_max, atoms) if atoms else None
+        self.actor_optimizer = torch.optim.Adam(self.actor.body.parameters(),
+                                                lr=config.actor_learning_rate, foreach=True)
+        critic_parameters = [p for critic in self.critics for p in critic.body.parameters()]
+        self.critic_optimizer = torch.optim.Adam(critic_parameters, lr=config.critic_learning_rate,
+                                                 foreach=True)
+        self.update_critics = CriticUpdater(
+            self.critics, self.target_critics, self.target_actor, self.critic_optimizer,
+            self.support, config.target_action_noise, config.target_action_noise_clip,
+            self.generator)
+        self.update_actor = ActorUpdater(self.actor, self.critics[0], self.actor_optimizer,
+                                         self.support)
+        self.noise = make_noise(config.exploration, config.exploration_scale, action_size,
+                                environments, self.rng, config.ou_theta, config.ou_dt)
+        self.replay = Replay(config.replay_size, observation_size, action_size, environments,
+                             self.rng)
+        self.updates = 0
+
+    # Acting ------------------------------------------------------------
+    def test_actions(self, observations: np.ndarray) -> np.ndarray:
+        """The deterministic policy's actions, (N, action_size) in [-1, 1]."""
+        with torch.no_grad():
+            return self.actor(torch.as_tensor(observations, dtype=torch.float32)).numpy()
+
+    def explore(self, observations: np.ndarray) -> np.ndarray:
+        """Policy actions plus exploration noise, clipped to [-1, 1]."""
+        return np.clip(self.test_actions(observations) + self.noise(), -1.0, 1.0)
+
+    def random_actions(self, count: int) -> np.ndarray:
+        """Uniform actions in [-1, 1] (the initial random steps)."""
+        return self.rng.uniform(-1.0, 1.0, (count, self.action_size))
+
+    def episodes_started(self, mask: np.ndarray) -> None:
+        self.noise.reset(mask)
+
+    # Learning ----------------------------------------------------------
+    def update(self) -> dict[str, float]:
+        """One critic update, and an actor + target update every ``actor_delay`` of them."""
+        config = self.config
+        sample = self.replay.sample(config.batch_size, config.return_steps, config.discount)
+        batch = {k: torch.as_tensor(v) for k, v in sample.items()}
+        losses = {"critic_loss": self.update_critics(batch)}
+        self.updates += 1
+        if self.updates % config.actor_delay == 0:
+            losses["actor_loss"] = self.update_actor(batch)
+            for target, source in zip([self.target_actor] + self.target_critics,
+                                      [self.actor] + self.critics):
+                polyak(target, source, config.target_update_rate)
+        return losses
+
+    # State -------------------------------------------------------------
+    def networks(self) -> dict[str, torch.nn.Module]:
+        named = {"actor": self.actor, "target_actor": self.target_actor}
+        for index, (critic, target) in enumerate(zip(self.critics, self.target_critics)):
+            named[f"critic{index}"], named[f"target_critic{index}"] = critic, target
+        return named
+
+    def state_dict(self) -> dict:
+        """Networks, optimisers, normaliser, noise, RNG states and the update count."""
+        return {"networks": {k: v.state_dict() for k, v in self.networks().items()},
+                "actor_optimizer": self.actor_optimizer.state_dict(),
+                "critic_optimizer": self.critic_optimizer.state_dict(),
+                "noise": self.noise.state_dict(), "updates": self.updates,
+                "numpy_rng": self.rng.bit_generator.state,
+                "torch_generator": self.generator.get_state(),
+                "torch_rng": torch.get_rng_state()}
+
+    def load_state_dict(self, state: dict) -> None:
+        for name, module in self.networks().items():
+            module.load_state_dict(state["networks"][name])
+        self.actor_optimizer.load_state_dict(state["actor_optimizer"])
+        self.critic_optimizer.load_state_dict(state["critic_optimizer"])
+        self.noise.load_state_dict(state["noise"])
+        self.updates = int(state["updates"])
+        self.rng.bit_generator.state = state["numpy_rng"]
+        self.generator.set_state(state["torch_generator"])
+        torch.set_rng_state(state["torch_rng"])
+
+
+def make_agent(config: AgentConfig, observation_size: int, action_size: int, environments: int,
+               seed: int) -> Agent:
+    """An :class:`Agent` for ``config`` (TD4, TD3 or D4PG)."""
+    return Agent(config, observation_size, action_size, environments, seed)

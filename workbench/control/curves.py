@@ -1,0 +1,72 @@
+"""Learning curves: test (and train) return against steps, mean ± sd over runs.
+
+``curve_png(logs, title)`` draws one or several runs' ``log.csv`` tables;
+several runs are interpolated onto common steps and drawn as mean ± sd.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pandas as pd
+
+
+def mean_and_sd(logs: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Steps common to all runs, and the mean and sd of ``column`` over the runs there."""
+    usable = [log.dropna(subset=[column]) for log in logs]
+    usable = [log for log in usable if len(log)]
+    if not usable:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    end = min(log["steps"].max() for log in usable)
+    steps = np.unique(np.concatenate([log["steps"].to_numpy() for log in usable]))
+    steps = steps[steps <= end]
+    values = np.array([np.interp(steps, log["steps"], log[column]) for log in usable])
+    return steps, values.mean(axis=0), values.std(axis=0)
+
+
+def curve_figure(logs: list[pd.DataFrame], title: str, labels: list[str] | None = None):
+    """A matplotlib Figure: test return (and success rate where defined) against steps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    groups = {"": logs} if labels is None else {}
+    for log, label in zip(logs, labels or []):
+        groups.setdefault(label, []).append(log)
+    success = any(log["test_success_rate"].notna().any() for log in logs
+                  if "test_success_rate" in log)
+    figure, axes = pyplot.subplots(1, 2 if success else 1, figsize=(11 if success else 6, 4),
+                                   squeeze=False)
+    panels = [("test_return", "test return"), ("train_return", "train return")]
+    for label, group in groups.items():
+        for column, name in panels:
+            steps, mean, sd = mean_and_sd(group, column)
+            line, = axes[0, 0].plot(steps, mean, label=f"{label} {name}".strip(),
+                                    linestyle="-" if column == "test_return" else ":")
+            if len(group) > 1:
+                axes[0, 0].fill_between(steps, mean - sd, mean + sd, alpha=0.2,
+                                        color=line.get_color())
+        if success:
+            steps, mean, sd = mean_and_sd(group, "test_success_rate")
+            axes[0, 1].plot(steps, mean, label=label or "test")
+            if len(group) > 1:
+                axes[0, 1].fill_between(steps, mean - sd, mean + sd, alpha=0.2)
+    axes[0, 0].set(xlabel="steps", ylabel="episode return", title=title)
+    axes[0, 0].legend(fontsize=8)
+    if success:
+        axes[0, 1].set(xlabel="steps", ylabel="test success rate", ylim=(-0.02, 1.02))
+    figure.tight_layout()
+    return figure
+
+
+def curve_png(logs: list[pd.DataFrame], title: str, labels: list[str] | None = None) -> bytes:
+    """PNG bytes of :func:`curve_figure`."""
+    from matplotlib import pyplot
+
+    figure = curve_figure(logs, title, labels)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=100)
+    pyplot.close(figure)
+    return buffer.getvalue()

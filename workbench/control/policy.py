@@ -1,0 +1,129 @@
+"""Trained policies: loading, evaluation (``ostrich-evaluate``) and learning curves.
+
+``load_policy(DIR)`` reads ``DIR/policy.pt`` (written by ``ostrich-train``)
+and gives a :class:`Policy`: flat float32 observations (N, size) -> actions
+(N, actions) in [-1, 1], deterministic (no exploration noise).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from workbench.build.tables import write_files_atomically
+from workbench.config import option, path_field
+
+
+class Policy:
+    """A deterministic actor with its observation normaliser (see module docstring)."""
+
+    def __init__(self, folder: Path):
+        import torch
+
+        from workbench.control.agents.config import AgentConfig
+        from workbench.control.agents.networks import Actor, Normalizer
+
+        path = Path(folder) / "policy.pt"
+        if not path.is_file():
+            raise FileNotFoundError(f"{folder} holds no policy.pt (train one with ostrich-train)")
+        try:
+            saved = torch.load(path, weights_only=False)
+            self.config = saved["config"]
+            hidden = AgentConfig(hidden_sizes=self.config["hidden_sizes"]).hidden()
+            self.observation_size, self.action_size = saved["observation_size"], saved["action_size"]
+            self.actor = Actor(Normalizer(self.observation_size), self.observation_size,
+                               self.action_size, hidden)
+            self.actor.load_state_dict(saved["actor"])
+        except (KeyError, RuntimeError, EOFError, ValueError) as error:
+            raise ValueError(f"{path} is not a policy written by ostrich-train: {error}") from error
+        self.actor.eval()
+        self.task = self.config["task"]
+        self.task_kwargs = {k: self.config[k] for k in ("clip", "mode") if self.config.get(k)}
+
+    def __call__(self, observations: np.ndarray) -> np.ndarray:
+        import torch
+
+        observations = np.asarray(observations, dtype=np.float32)
+        if observations.shape[-1] != self.observation_size:
+            raise ValueError(f"the policy expects {self.observation_size} observation values, "
+                             f"got {observations.shape[-1]} (trained on {self.task})")
+        with torch.no_grad():
+            return self.actor(torch.as_tensor(observations)).numpy()
+
+
+def load_policy(folder: Path) -> Policy:
+    """The policy trained in ``folder`` (see module docstring)."""
+    return Policy(Path(folder))
+
+
+@dataclass
+class EvaluateConfig:
+    """What ``ostrich-evaluate`` runs."""
+
+    task: str | None = option("task as DOMAIN/TASK (default: the one the policy was trained on)",
+                              None)
+    policy: Path | None = path_field("directory of a trained policy (policy.pt)")
+    episodes: int = option("episodes to run", 100)
+    seed: int = option("seed of the task", 0)
+    clip: str | None = option("clip of a mocap tracking task (default: the policy's)", None)
+    mode: str | None = option("mode of a mocap tracking task (default: test)", None)
+    out: Path | None = path_field("write the per-episode CSV here")
+
+
+def evaluate(config: EvaluateConfig) -> pd.DataFrame:
+    """One row per episode (see ``workbench.control.evaluation``); written to ``out``."""
+    from workbench.control.evaluation import run_episodes
+    from workbench.control.workers import load_task
+
+    if config.policy is None:
+        raise ValueError("--policy is required")
+    if config.episodes < 1:
+        raise ValueError(f"--episodes must be positive, got {config.episodes}")
+    policy = load_policy(config.policy)
+    task = config.task or policy.task
+    kwargs = dict(policy.task_kwargs)
+    if "mode" in kwargs or config.mode:
+        kwargs["mode"] = config.mode or "test"
+    if config.clip:
+        kwargs["clip"] = config.clip
+    table = run_episodes(load_task(task, config.seed, kwargs), policy, config.episodes)
+    if config.out:
+        write_files_atomically({Path(config.out): table.to_csv(index=False)})
+    return table
+
+
+@dataclass
+class CurvesConfig:
+    """What ``ostrich-curves`` draws."""
+
+    runs: list[str] = option("a run directory (repeatable; runs with the same --label are "
+                             "averaged)", [])
+    label: list[str] = option("label of each run, in --runs order (repeatable)", [])
+    title: str = option("figure title", "learning curve")
+    out: Path | None = path_field("write the PNG here")
+
+
+def plot_curves(config: CurvesConfig) -> None:
+    """Learning curves of ``runs`` (mean ± sd per label) as a PNG."""
+    from workbench.control.curves import curve_png
+
+    if not config.runs or config.out is None:
+        raise ValueError("give at least one --runs DIR and --out PNG")
+    if config.label and len(config.label) != len(config.runs):
+        raise ValueError(f"{len(config.label)} --label for {len(config.runs)} --runs")
+    logs = []
+    for run in config.runs:
+        path = Path(run) / "log.csv"
+        if not path.is_file():
+            raise FileNotFoundError(f"{run} holds no log.csv")
+        logs.append(pd.read_csv(path))
+    write_files_atomically({Path(config.out): curve_png(logs, config.title, config.label or None)})
+
+
+def run_config(folder: Path) -> dict:
+    """The training config saved beside a policy."""
+    return json.loads((Path(folder) / "config.json").read_text())

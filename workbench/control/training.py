@@ -1,0 +1,324 @@
+"""Training: ``run(TrainConfig(...)) -> TrainResult`` (``ostrich-train`` is its CLI).
+
+The loop acts in every environment, hands the actions to the worker
+processes, performs the learner's updates while they simulate, and stores
+the step in the replay buffer. Updates start after ``learning_starts``
+steps: ``batch_iterations`` updates per ``update_every`` environment steps,
+spread over those steps so the learner works while the simulation runs.
+Every ``epoch_steps`` the deterministic policy is tested, a row is added to
+``DIR/log.csv`` and the learning curve is redrawn; every
+``checkpoint_every`` steps (and at the end) a checkpoint is written (see
+``workbench.control.checkpoints``). ``DIR/config.json`` holds the full
+config; ``DIR/policy.pt`` the latest policy.
+
+Steps count control steps summed over all environments. On ``--resume``
+the run continues from its last checkpoint with fresh episodes (the
+episodes in progress when it stopped are not restored) and the log is
+restored to the checkpoint's rows, so no row is duplicated or missing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
+
+from workbench.build.tables import write_files_atomically
+from workbench.config import option, path_field
+from workbench.control.agents.config import AgentConfig
+from workbench.control.checkpoints import (CheckpointError, latest_checkpoint, load_checkpoint,
+                                           policy_bytes, save_checkpoint)
+from workbench.control.evaluation import run_episodes
+from workbench.control.workers import Environments, flat_observation, load_task
+
+RESUMABLE_CHANGES = ("steps", "resume", "progress", "checkpoint_every", "test_episodes",
+                     "workers", "torch_threads")
+"""Fields that may differ from the saved config when a run is resumed."""
+
+
+@dataclass
+class TrainConfig(AgentConfig):
+    """What ``ostrich-train`` trains, for how long, and where it writes."""
+
+    task: str = option("task as DOMAIN/TASK, e.g. ostrich/neck_reach", "ostrich/neck_reach")
+    steps: int = option("training budget in control steps (all environments together)",
+                        1_000_000)
+    seed: int = option("seed of the networks, the exploration and the environments", 0)
+    out: Path | None = path_field("output directory of the run")
+    resume: bool = option("continue the run in --out from its last checkpoint", False)
+    checkpoint_every: int = option("steps between checkpoints", 100_000)
+    keep_replay: bool = option("store the replay buffer in checkpoints (exact resume)", True)
+    epoch_steps: int = option("steps between test episodes and log rows", 20_000)
+    test_episodes: int = option("deterministic test episodes per epoch", 5)
+    workers: int = option("environment worker processes (0: in the learner's process)", 1)
+    envs_per_worker: int = option("sequential environments per worker", 1)
+    initial_random_steps: int = option("steps with uniform random actions at the start", 10_000)
+    learning_starts: int = option("steps before the first update", 50_000)
+    update_every: int = option("environment steps per block of updates", 50)
+    batch_iterations: int = option("updates per block", 50)
+    clip: str | None = option("clip of a mocap tracking task", None)
+    mode: str | None = option("mode of a mocap tracking task (train, test, play)", None)
+    init_from_static_opt: Path | None = path_field(
+        "pretrain the actor on this static-optimisation .npz of the task's clip")
+    pretrain_epochs: int = option("epochs of actor pretraining on --init-from-static-opt", 200)
+    torch_threads: int = option("threads of the learner's torch", 1)
+    progress: bool = option("show a progress bar", False)
+
+    def task_kwargs(self) -> dict:
+        return {k: v for k, v in (("clip", self.clip), ("mode", self.mode)) if v is not None}
+
+    def validate(self) -> None:
+        """ValueError naming the option for a bad value."""
+        if self.out is None:
+            raise ValueError("--out is required")
+        for name in ("steps", "checkpoint_every", "epoch_steps", "update_every", "batch_size",
+                     "replay_size"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"--{name.replace('_', '-')} must be positive, got "
+                                 f"{getattr(self, name)}")
+        for name in ("test_episodes", "workers", "initial_random_steps", "learning_starts",
+                     "batch_iterations"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got "
+                                 f"{getattr(self, name)}")
+        if self.envs_per_worker < 1:
+            raise ValueError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
+        self.agent_fields().resolved()
+        self.hidden()
+
+    def to_json(self) -> dict:
+        return {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(self).items()}
+
+
+@dataclass
+class TrainResult:
+    steps: int
+    log: pd.DataFrame
+    out: Path
+    resumed_from: int | None
+
+
+def saved_config(out: Path) -> TrainConfig:
+    """The config stored in ``out/config.json`` (for ``--resume``)."""
+    path = Path(out) / "config.json"
+    if not path.is_file():
+        raise CheckpointError(f"{out} holds no run to resume (no config.json)")
+    try:
+        values = json.loads(path.read_text())
+        for name in ("out", "init_from_static_opt"):
+            values[name] = Path(values[name]) if values.get(name) else None
+        return TrainConfig(**values)
+    except (ValueError, TypeError) as error:
+        raise CheckpointError(f"{path} is not a training config: {error}") from error
+
+
+def _check_output(config: TrainConfig) -> None:
+    out = Path(config.out)
+    if config.resume:
+        saved = saved_config(out)
+        changed = [f.name for f in dataclasses.fields(TrainConfig)
+                   if f.name not in RESUMABLE_CHANGES + ("out",)
+                   and getattr(saved, f.name) != getattr(config, f.name)]
+        if changed:
+            raise ValueError(f"--resume: {', '.join('--' + c.replace('_', '-') for c in changed)} "
+                             f"differ from the run's saved config in {out}")
+        if latest_checkpoint(out) is None:
+            raise CheckpointError(f"{out} holds no checkpoint to resume from")
+    elif out.exists() and (out.is_file() or any(out.iterdir())):
+        raise ValueError(f"{out} is not empty; use --resume to continue its run or another --out")
+
+
+def _probe(config: TrainConfig) -> tuple[int, int]:
+    """Observation and action sizes of the task (ValueError for an unknown task)."""
+    if "/" not in config.task:
+        raise ValueError(f"--task must be DOMAIN/TASK, e.g. ostrich/neck_reach, got {config.task!r}")
+    env = load_task(config.task, config.seed, config.task_kwargs())
+    observation = flat_observation(env.reset().observation)
+    return observation.size, int(env.action_spec().shape[0])
+
+
+class _Episodes:
+    """Returns, lengths and successes of the training episodes that ended recently."""
+
+    def __init__(self, environments: int):
+        self.returns, self.lengths = np.zeros(environments), np.zeros(environments, int)
+        self.finished: deque = deque(maxlen=100)
+        self.epoch: list[tuple[float, int, float]] = []
+
+    def step(self, rewards: np.ndarray, ended: np.ndarray, success: np.ndarray) -> None:
+        self.returns += rewards
+        self.lengths += 1
+        for index in np.flatnonzero(ended):
+            record = (float(self.returns[index]), int(self.lengths[index]), float(success[index]))
+            self.finished.append(record)
+            self.epoch.append(record)
+        self.returns[ended], self.lengths[ended] = 0.0, 0
+
+    def summary(self) -> dict:
+        rows, self.epoch = self.epoch, []
+        if not rows:
+            return {"train_return": np.nan, "train_episode_length": np.nan,
+                    "train_success_rate": np.nan, "train_episodes": 0}
+        values = np.array(rows)
+        success = values[:, 2]
+        return {"train_return": values[:, 0].mean(), "train_episode_length": values[:, 1].mean(),
+                "train_success_rate": np.nan if np.isnan(success).all() else np.nanmean(success),
+                "train_episodes": len(rows)}
+
+
+class Trainer:
+    """The training loop of one run (see module docstring)."""
+
+    def __init__(self, config: TrainConfig):
+        import torch
+
+        from workbench.control.agents.agent import make_agent
+
+        config.validate()
+        _check_output(config)
+        torch.set_num_threads(max(1, config.torch_threads))
+        self.config, self.out = config, Path(config.out)
+        self.observation_size, self.action_size = _probe(config)
+        self.environments = max(config.workers, 1) * config.envs_per_worker
+        self.agent = make_agent(config, self.observation_size, self.action_size,
+                                self.environments, config.seed)
+        self.steps, self.epoch, self.wall_s, self.sim_s, self.learner_s = 0, 0, 0.0, 0.0, 0.0
+        self.updates_due, self.log, self.resumed_from = 0.0, pd.DataFrame(), None
+        if config.resume:
+            self._restore()
+        self.last_checkpoint = self.steps
+        if not config.resume and config.init_from_static_opt:
+            from workbench.control.warm_start import pretrain_actor
+
+            self.pretraining = pretrain_actor(self.agent, config)
+
+    def _restore(self) -> None:
+        folder = latest_checkpoint(self.out)
+        state, self.log = load_checkpoint(folder)
+        sizes = (state.get("observation_size"), state.get("action_size"))
+        if sizes != (self.observation_size, self.action_size):
+            raise CheckpointError(f"checkpoint {folder} is for observation/action sizes {sizes}, "
+                                  f"task {self.config.task} has "
+                                  f"{(self.observation_size, self.action_size)}")
+        self.agent.load_state_dict(state["agent"])
+        for name in ("steps", "epoch", "wall_s", "sim_s", "learner_s", "updates_due"):
+            setattr(self, name, state[name])
+        if self.config.keep_replay and (folder / "replay_head.npy").exists():
+            self.agent.replay.load(folder)
+        self.resumed_from = self.steps
+
+    def _state(self) -> dict:
+        state = {name: getattr(self, name) for name in
+                 ("steps", "epoch", "wall_s", "sim_s", "learner_s", "updates_due")}
+        return {**state, "agent": self.agent.state_dict(),
+                "observation_size": self.observation_size, "action_size": self.action_size}
+
+    def _write_run_files(self) -> None:
+        files: dict[Path, bytes | str] = {
+            self.out / "config.json": json.dumps(self.config.to_json(), indent=2) + "\n",
+            self.out / "policy.pt": policy_bytes(self.agent, self.config.to_json()),
+            self.out / "log.csv": self.log.to_csv(index=False)}
+        if len(self.log):
+            from workbench.control.curves import curve_png
+
+            files[self.out / "learning_curve.png"] = curve_png([self.log], self.config.task)
+        write_files_atomically(files)
+
+    def _checkpoint(self) -> None:
+        replay = self.agent.replay if self.config.keep_replay else None
+        save_checkpoint(self.out, self.steps, self._state(), self.log, replay)
+
+    def _learn(self) -> None:
+        config = self.config
+        if self.steps < config.learning_starts or len(self.agent.replay) == 0:
+            return
+        self.updates_due += self.environments * config.batch_iterations / config.update_every
+        count = int(self.updates_due)
+        if count:
+            self.agent.normalizer.apply_statistics()
+        for _ in range(count):
+            self.agent.update()
+        self.updates_due -= count
+
+    def _act(self, observations: np.ndarray) -> np.ndarray:
+        if self.steps < self.config.initial_random_steps:
+            return self.agent.random_actions(len(observations))
+        return self.agent.explore(observations)
+
+    def _epoch_end(self, episodes: _Episodes, test_env, started: float) -> None:
+        self.epoch += 1
+        self.wall_s += time.perf_counter() - started
+        test = run_episodes(test_env, self.agent.test_actions, self.config.test_episodes)
+        row = {"epoch": self.epoch, "steps": self.steps, "wall_time_s": round(self.wall_s, 2),
+               **episodes.summary(),
+               "test_return": test["return"].mean() if len(test) else np.nan,
+               "test_episode_length": test["steps"].mean() if len(test) else np.nan,
+               "test_success_rate": test["success"].mean() if len(test) else np.nan,
+               "sim_s": round(self.sim_s, 2), "learner_s": round(self.learner_s, 2),
+               "updates": self.agent.updates}
+        self.log = pd.concat([self.log, pd.DataFrame([row])], ignore_index=True)
+        self._write_run_files()
+
+    def run(self) -> TrainResult:
+        config = self.config
+        self.out.mkdir(parents=True, exist_ok=True)
+        self._write_run_files()
+        envs = Environments(config.task, config.seed * 1_000_003 + self.steps, config.workers,
+                            config.envs_per_worker, config.task_kwargs())
+        test_env = load_task(config.task, config.seed + 10 ** 6 + self.steps, config.task_kwargs())
+        try:
+            self._loop(envs, test_env)
+        finally:
+            envs.close()
+        return TrainResult(self.steps, self.log, self.out, self.resumed_from)
+
+    def _loop(self, envs: Environments, test_env) -> None:
+        config, episodes = self.config, _Episodes(self.environments)
+        observations = envs.start()
+        self.agent.episodes_started(np.ones(self.environments, bool))
+        started = time.perf_counter()
+        bar = tqdm(total=config.steps, initial=self.steps, desc=config.task, unit="step",
+                   disable=not config.progress)
+        with bar:
+            while self.steps < config.steps:
+                actions = self._act(observations)
+                clock = time.perf_counter()
+                envs.send(actions)
+                self._learn()
+                learned = time.perf_counter()
+                step = envs.receive()
+                self.learner_s += learned - clock
+                self.sim_s += time.perf_counter() - learned
+                self.agent.replay.add(observations, actions, step.rewards, step.next_observations,
+                                      step.terminal, step.ended)
+                self.agent.normalizer.record(step.next_observations)
+                episodes.step(step.rewards, step.ended, step.success)
+                self.agent.episodes_started(step.ended)
+                observations = step.observations
+                self.steps += self.environments
+                bar.update(self.environments)
+                if self.steps // config.epoch_steps > self.epoch or self.steps >= config.steps:
+                    self._epoch_end(episodes, test_env, started)
+                    started = time.perf_counter()
+                    if episodes.finished:
+                        bar.set_postfix(recent_return=f"{np.mean([r for r, _, _ in episodes.finished]):.2f}")
+                    if self._checkpoint_due() or self.steps >= config.steps:
+                        self._checkpoint()
+
+    def _checkpoint_due(self) -> bool:
+        if self.steps - self.last_checkpoint >= self.config.checkpoint_every:
+            self.last_checkpoint = self.steps
+            return True
+        return False
+
+
+def run(config: TrainConfig) -> TrainResult:
+    """Train (or resume) the run of ``config`` (see module docstring)."""
+    return Trainer(config).run()
