@@ -13,7 +13,7 @@ run() {  # run NAME STEPS OPTIONS...
   fi
   exec "$TRAIN" --out "policies/$name" --steps "$steps" "$@"
 }
-case "${1:?usage: train_policies.sh neck_reach|run_torque|mocap_tracking_cyclic|run}" in
+case "${1:?usage: train_policies.sh neck_reach|run_torque|mocap_tracking_cyclic|mocap_tracking_cyclic_cold|run}" in
   # Returns are discounted sums of -distance (m): at most 100 x 1.6 m below zero.
   neck_reach) run neck_reach "${STEPS:-3000000}" --task ostrich/neck_reach \
       --value-min -150 --value-max 0 --checkpoint-every 50000 ;;
@@ -22,9 +22,16 @@ case "${1:?usage: train_policies.sh neck_reach|run_torque|mocap_tracking_cyclic|
       --value-min -100 --value-max 500 --checkpoint-every 50000 ;;
   run) run run "${STEPS:-3000000}" --task ostrich/run \
       --value-min -100 --value-max 500 --checkpoint-every 50000 ;;
-  # Tracking reward in [0, 1] per step: returns between 0 and 100.
-  mocap_tracking_cyclic) run mocap_tracking_cyclic "${STEPS:-3000000}" --task ostrich/mocap_tracking \
-      --clip cyclic --value-min 0 --value-max 100 --checkpoint-every 50000 \
-      ${WARM_START:+--init-from-static-opt "$WARM_START"} ;;
+  # Tracking reward in [0, 1] per step: returns between 0 and 100. The shipped policy starts from
+  # the actor pretrained on static optimisation of the same clip and explores around it from the
+  # first step; mocap_tracking_cyclic_cold is the same run without the warm start, for comparison.
+  mocap_tracking_cyclic)
+    [ -f runs/cyclic_static_opt.npz ] || .venv/bin/ostrich-static-opt --clip cyclic --out runs/cyclic_static_opt.npz
+    run mocap_tracking_cyclic "${STEPS:-3000000}" --task ostrich/mocap_tracking --clip cyclic \
+      --value-min 0 --value-max 100 --checkpoint-every 50000 \
+      --init-from-static-opt runs/cyclic_static_opt.npz --initial-random-steps 0 ;;
+  mocap_tracking_cyclic_cold) run mocap_tracking_cyclic_cold "${STEPS:-150000}" \
+      --task ostrich/mocap_tracking --clip cyclic --value-min 0 --value-max 100 \
+      --checkpoint-every 50000 ;;
   *) echo "unknown policy $1" >&2; exit 2 ;;
 esac

@@ -110,3 +110,19 @@ def test_evaluate_writes_one_row_per_episode(tmp_path, capsys):
     assert len(table) == 2 and table["success"].isin([0, 1]).all()
     assert table["mean_forward_velocity_m_s"].isna().all()  # neck reaching is not locomotion
     assert np.all(table["return"] < 0)
+
+
+def test_rollout_runs_a_trained_policy(tmp_path):
+    from workbench.control.rollout import RolloutConfig
+    from workbench.control.rollout import run as rollout
+
+    run(tiny_config(tmp_path / "run", steps=200))
+    result = rollout(RolloutConfig(task="ostrich/neck_reach", policy=str(tmp_path / "run"),
+                                   steps=30, excitations=tmp_path / "r.npz"))
+    with np.load(tmp_path / "r.npz") as data:
+        assert data["excitations"].shape == (30, 52)
+        assert data["muscle_forces_n"].shape == (30, 52) and np.all(data["muscle_forces_n"] <= 0)
+        assert np.all((data["excitations"] >= 0) & (data["excitations"] <= 1))
+    assert len(result.rewards) == 30
+    with pytest.raises(ValueError, match="has 52 actions"):
+        rollout(RolloutConfig(task="ostrich/run_torque", policy=str(tmp_path / "run"), steps=5))

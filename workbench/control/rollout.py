@@ -1,9 +1,10 @@
 """Rollouts: run a policy on a task, record excitations, render video and a strip.
 
 ``run(RolloutConfig(...)) -> RolloutResult``. The recorded excitations file
-(``.npz``: ``time_s``, ``qpos``, ``qvel``, ``excitations``, ``activations``,
-``rewards``, ``foot_forces`` (N) and ``stance`` per foot, ``actuator_names``,
-``joint_names``) is per control step, the format ``ostrich-emg-report`` reads.
+(``.npz``: ``time_s``, ``qpos``, ``qvel``, ``excitations`` (the controls
+applied), ``activations``, ``rewards``, ``foot_forces`` (N) and ``stance`` per
+foot, ``muscle_forces_n``, ``muscle_lengths_m``, ``muscle_velocities_m_s``,
+``actuator_names``, ``joint_names``) is per control step, the format ``ostrich-emg-report`` reads.
 Rendering is offscreen on the CPU (about 0.5 s per 640x480 frame of the full
 model without shadows); in mocap tracking the clip's reference pose is drawn
 beside the model (``reference_offset_m`` ahead of it).
@@ -35,7 +36,8 @@ class RolloutConfig:
     """What ``ostrich-rollout`` runs and records."""
 
     task: str = option("task as DOMAIN/TASK, e.g. ostrich/run, ostrich/mocap_tracking", "ostrich/run")
-    policy: str = option("policy: random (uniform in [-1, 1]) or zero", "random")
+    policy: str = option("policy: random (uniform in [-1, 1]), zero, or the directory of a "
+                         "trained policy (ostrich-train --out)", "random")
     steps: int = option("control steps (0.025 s each)", 200)
     seed: int = option("seed of the task and of the random policy", 0)
     clip: str | None = option("clip for ostrich/mocap_tracking", None)
@@ -111,32 +113,55 @@ def render_frame(env, width: int = 640, height: int = 480, camera: str = "side")
     return _Painter(env, RolloutConfig(width=width, height=height, camera=camera))(env.physics)
 
 
+def choose_policy(config: RolloutConfig, spec):
+    """A function of the time step giving the action: random, zero or a trained policy."""
+    if config.policy == "random":
+        rng = np.random.default_rng(config.seed)
+        return lambda timestep: rng.uniform(-1, 1, spec.shape)
+    if config.policy == "zero":
+        return lambda timestep: np.zeros(spec.shape)
+    if not Path(config.policy).is_dir():
+        raise ValueError(f"unknown policy {config.policy!r}; use random, zero or the directory "
+                         "of a trained policy")
+    from workbench.control.policy import load_policy
+    from workbench.control.workers import flat_observation
+
+    policy = load_policy(Path(config.policy))
+    if policy.action_size != spec.shape[0]:
+        raise ValueError(f"policy {config.policy} has {policy.action_size} actions; "
+                         f"{config.task} has {spec.shape[0]}")
+    return lambda timestep: policy(flat_observation(timestep.observation)[None])[0]
+
+
+def _record_step(record: dict, physics, reward) -> None:
+    for key, value in (("time_s", physics.data.time), ("qpos", physics.data.qpos),
+                       ("qvel", physics.data.qvel), ("excitations", physics.data.ctrl),
+                       ("activations", physics.data.act), ("rewards", reward or 0.0),
+                       ("foot_forces", physics.feet_contact_forces()),
+                       ("muscle_forces_n", physics.muscle_forces()),
+                       ("muscle_lengths_m", physics.muscle_lengths()),
+                       ("muscle_velocities_m_s", physics.muscle_velocities())):
+        record.setdefault(key, []).append(np.array(value, dtype=float, copy=True))
+
+
 def run(config: RolloutConfig) -> RolloutResult:
     """Run ``config.policy`` on ``config.task`` for ``config.steps`` control steps."""
     domain, _, task = config.task.partition("/")
     env = load(domain, task, _task_kwargs(config))
-    if config.policy not in ("random", "zero"):
-        raise ValueError(f"unknown policy {config.policy!r}; use random or zero")
-    spec, rng = env.action_spec(), np.random.default_rng(config.seed)
+    act = choose_policy(config, env.action_spec())
     painter = _Painter(env, config) if config.video or config.strip else None
-    record = {k: [] for k in ("time_s", "qpos", "qvel", "excitations", "activations", "rewards",
-                              "foot_forces")}
+    record: dict[str, list] = {}
     frames, episodes = [], 1
     timestep = env.reset()
     for _ in tqdm(range(config.steps), desc=config.task, disable=not config.progress):
-        action = rng.uniform(-1, 1, spec.shape) if config.policy == "random" else np.zeros(spec.shape)
-        timestep = env.step(action)
+        timestep = env.step(act(timestep))
         physics = env.physics
-        for key, value in (("time_s", physics.data.time), ("qpos", physics.data.qpos),
-                           ("qvel", physics.data.qvel), ("excitations", physics.data.ctrl),
-                           ("activations", physics.data.act), ("rewards", timestep.reward or 0.0),
-                           ("foot_forces", physics.feet_contact_forces())):
-            record[key].append(np.array(value, dtype=float, copy=True))
+        _record_step(record, physics, timestep.reward)
         if painter:
             frames.append(painter(physics))
         if timestep.last():
             episodes += 1
-            env.reset()
+            timestep = env.reset()
     arrays = {k: np.array(v) for k, v in record.items()}
     arrays["stance"] = arrays["foot_forces"] > STANCE_FORCE_N  # as the EMG report expects
     arrays["actuator_names"] = np.array([env.physics.model.id2name(i, "actuator")

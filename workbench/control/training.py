@@ -191,6 +191,7 @@ class Trainer:
                                 self.environments, config.seed)
         self.steps, self.epoch, self.wall_s, self.sim_s, self.learner_s = 0, 0, 0.0, 0.0, 0.0
         self.updates_due, self.log, self.resumed_from = 0.0, pd.DataFrame(), None
+        self.pretraining: dict | None = None
         if config.resume:
             self._restore()
         self.last_checkpoint = self.steps
@@ -225,6 +226,8 @@ class Trainer:
             self.out / "config.json": json.dumps(self.config.to_json(), indent=2) + "\n",
             self.out / "policy.pt": policy_bytes(self.agent, self.config.to_json()),
             self.out / "log.csv": self.log.to_csv(index=False)}
+        if self.pretraining is not None:
+            files[self.out / "warm_start.json"] = json.dumps(self.pretraining, indent=2) + "\n"
         if len(self.log):
             from workbench.control.curves import curve_png
 
