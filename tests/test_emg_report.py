@@ -133,3 +133,31 @@ def test_a_labs_c3d_file_with_events(tmp_path, capsys):
     metrics = pd.read_csv(out / "metrics.csv")
     lab = metrics[(metrics.source == "EMG_c3d") & (metrics.model_muscle == "r_gl")].iloc[0]
     assert lab.jaccard > 0.7 and lab.pearson_r > 0.8
+
+
+def test_several_excitation_files_side_by_side(tmp_path, capsys):
+    early = _synthetic(tmp_path)
+    phase = (np.arange(FRAMES) * 0.01 % CYCLE_S) / CYCLE_S
+    late = np.zeros((FRAMES, 2))
+    late[:, 0] = np.where((phase >= 0.6) & (phase < 0.8), 0.8, 0.0)  # r_gl in swing
+    swing = _synthetic(tmp_path, "swing.npz", excitations=late)
+    out = tmp_path / "report"
+    assert report_main(["--excitations", f"policy={swing}", "--excitations", f"static={early}",
+                        "--out", str(out)]) == 0
+    timing = pd.read_csv(out / "timing.csv")
+    gl = timing[timing.muscle == "r_gl"].set_index("source")
+    # swing 60-80 % of the stride -> 50 + (20..40)/60*50 = 66.7..83.3 % of the cycle
+    assert gl.loc["policy", "onset_pct"] == pytest.approx(66.7, abs=1.01)
+    assert gl.loc["static", "onset_pct"] == pytest.approx(12.5, abs=1.01)
+    metrics = pd.read_csv(out / "metrics.csv")
+    assert set(metrics.simulation) == {"policy", "static"}
+    gatesy = metrics[(metrics.model_muscle == "r_gl")
+                     & (metrics.source == "EMG_Gatesy1999_guineafowl_1.0ms")].set_index("simulation")
+    assert gatesy.loc["policy", "jaccard"] != gatesy.loc["static", "jaccard"]
+    summary = pd.read_csv(out / "summary.csv")
+    assert "jaccard (policy)" in summary.columns and "jaccard (static)" in summary.columns
+    printed = capsys.readouterr().out
+    assert "policy: mean Jaccard" in printed and "static: mean Jaccard" in printed
+    assert report_main(["--excitations", f"a={early}", "--excitations", f"a={swing}",
+                        "--out", str(tmp_path / "other")]) == 2
+    assert "given twice" in capsys.readouterr().err and not (tmp_path / "other").exists()

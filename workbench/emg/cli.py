@@ -13,7 +13,9 @@ from workbench.config import option, parse_config, path_field, run_cli
 class EmgReportConfig:
     """What ``ostrich-emg-report`` reads and writes."""
 
-    excitations: Path = path_field("per-frame excitations (.npz from ostrich-static-opt or a rollout)")
+    excitations: list[str] = option("per-frame excitations (.npz from ostrich-static-opt or a "
+                                    "rollout), as FILE or LABEL=FILE; repeat to compare several",
+                                    [])
     out: Path = path_field("folder for report.html, timing.csv, metrics.csv and figures/",
                            Path("out/emg_report"))
     on: float = option("an excitation counts as on above this", 0.1)
@@ -33,29 +35,50 @@ def main(argv: list[str] | None = None) -> int:
                           "Compare simulated excitations with bird EMG timing; write a report.")
 
     def report():
-        from workbench.emg.compare import ExcitationFileError, compare, load_excitations, peer_metrics
+        from workbench.emg.compare import combine, compare, load_excitations, peer_metrics
         from workbench.emg.reference import load_muscle_map
         from workbench.emg.report import write_report
 
         from workbench.emg.reference import load_reference_timing
 
-        if config.excitations is None:
-            raise ExcitationFileError("--excitations FILE is required")
+        sources = excitation_sources(config.excitations)
         reference, envelopes = load_reference_timing(), {}
         if config.emg_csv or config.emg_events or config.emg_c3d:
             reference, envelopes = _with_lab_emg(reference, config)
-        comparison = compare(load_excitations(config.excitations), config.on, config.off,
-                             reference=reference, mapping=load_muscle_map(config.muscle_map),
-                             envelopes=envelopes)
+        mapping = load_muscle_map(config.muscle_map)
+        comparison = combine([compare(load_excitations(path), config.on, config.off,
+                                      reference=reference, mapping=mapping, envelopes=envelopes,
+                                      source=label) for label, path in sources.items()])
         write_report(comparison, peer_metrics(), config.out)
         emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
-        print(f"{comparison.strides} strides; mean Jaccard with EMG {emg.jaccard.mean():.2f}, "
-              f"mean onset error {emg.onset_error_pct.mean():.1f} % of the cycle")
+        for label in sources:
+            mine = emg[emg.simulation == label]
+            print(f"{label}: mean Jaccard with EMG {mine.jaccard.mean():.2f}, mean onset error "
+                  f"{mine.onset_error_pct.mean():.1f} % of the cycle")
+        print(f"{comparison.strides} strides of the first file")
         for ref, missing in comparison.unmapped.items():
             print(f"unmapped: {ref} -> {' '.join(missing)} (not in the model)")
         print(f"wrote {config.out}/report.html")
 
     return run_cli(report, (ValueError, FileNotFoundError, TableError))
+
+
+def excitation_sources(values) -> dict[str, Path]:
+    """``FILE`` or ``LABEL=FILE`` entries -> {label: path}; one unlabelled file is "this
+    model", several are labelled by their file names."""
+    from workbench.emg.compare import SIMULATED_SOURCE, ExcitationFileError
+
+    values = [values] if isinstance(values, (str, Path)) else list(values or [])
+    if not values:
+        raise ExcitationFileError("--excitations FILE is required")
+    sources: dict[str, Path] = {}
+    for value in map(str, values):
+        label, _, path = value.rpartition("=") if "=" in value else ("", "", value)
+        label = label or (SIMULATED_SOURCE if len(values) == 1 else Path(path).stem)
+        if label in sources:
+            raise ExcitationFileError(f"--excitations: label {label!r} given twice")
+        sources[label] = Path(path)
+    return sources
 
 
 def _with_lab_emg(reference, config: EmgReportConfig):

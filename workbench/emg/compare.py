@@ -41,6 +41,13 @@ class Comparison:
     """reference muscle, model muscle, source, Jaccard, mean |onset|/|offset| error (% cycle)."""
     unmapped: dict[str, list[str]]
     mapping: dict[str, list[str]]
+    simulations: dict[str, tuple[pd.DataFrame, pd.DataFrame]] | None = None
+    """Per simulated source label: (mean, sd) over its strides; None: only ``mean``/``sd``
+    under ``SIMULATED_SOURCE``."""
+
+    def simulated(self) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
+        """Every simulated source with its (mean, sd) excitations."""
+        return self.simulations or {SIMULATED_SOURCE: (self.mean, self.sd)}
 
 
 def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
@@ -69,11 +76,13 @@ def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
 def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
             foot: int = 0, reference: pd.DataFrame | None = None,
             mapping: dict[str, list[str]] | None = None,
-            envelopes: dict[str, pd.DataFrame] | None = None) -> Comparison:
+            envelopes: dict[str, pd.DataFrame] | None = None,
+            source: str = SIMULATED_SOURCE) -> Comparison:
     """Normalise the excitations over ``foot``'s strides and compare their timing.
 
     ``envelopes``: per extra EMG source, its mean normalised envelopes (see
     ``workbench.emg.raw``); their Pearson r at the best shift joins the metrics.
+    ``source``: the name of these excitations in the timing and metric tables.
     """
     reference = load_reference_timing() if reference is None else reference
     mapping = load_muscle_map() if mapping is None else mapping
@@ -89,9 +98,10 @@ def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
     for ref, muscles in mapping.items():
         for muscle in (m for m in muscles if m in names):
             simulated = on_intervals(cycle, mean[muscle].to_numpy(), on, off)
-            timing_rows += [{"muscle": muscle, "source": SIMULATED_SOURCE, "burst": i,
+            timing_rows += [{"muscle": muscle, "source": source, "burst": i,
                              "onset_pct": a, "offset_pct": b} for i, (a, b) in enumerate(simulated, 1)]
-            metric_rows += _metrics(ref, muscle, simulated, reference)
+            metric_rows += [{"simulation": source, **row}
+                            for row in _metrics(ref, muscle, simulated, reference)]
             for source, envelope in (envelopes or {}).items():
                 if ref in envelope:
                     r, shift = best_shift_correlation(
@@ -101,7 +111,24 @@ def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
                             row.update(pearson_r=r, best_shift_pct=shift)
     timing = pd.concat([reference, pd.DataFrame(timing_rows)], ignore_index=True)
     return Comparison(cycle, mean, sd, len(strides.strikes), strides.dropped, timing,
-                      pd.DataFrame(metric_rows), unmapped, mapping)
+                      pd.DataFrame(metric_rows), unmapped, mapping, {source: (mean, sd)})
+
+
+def combine(comparisons: list[Comparison]) -> Comparison:
+    """Several simulations' comparisons (made with distinct ``source`` names against the same
+    reference) as one: their timing and metrics side by side; strides are the first's."""
+    first = comparisons[0]
+    labels = [label for c in comparisons for label in c.simulated()]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"excitation labels must differ, got {', '.join(labels)}")
+    simulated = set(labels)
+    reference = first.timing[~first.timing.source.isin(simulated)]
+    timing = pd.concat([reference] + [c.timing[c.timing.source.isin(set(c.simulated()))]
+                                      for c in comparisons], ignore_index=True)
+    metrics = pd.concat([c.metrics for c in comparisons], ignore_index=True)
+    simulations = {label: pair for c in comparisons for label, pair in c.simulated().items()}
+    return Comparison(first.cycle_pct, first.mean, first.sd, first.strides, first.dropped_strides,
+                      timing, metrics, first.unmapped, first.mapping, simulations)
 
 
 def _metrics(ref: str, muscle: str, simulated, reference: pd.DataFrame) -> list[dict]:

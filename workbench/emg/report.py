@@ -15,11 +15,12 @@ import numpy as np
 import pandas as pd
 
 from workbench.build.tables import write_files_atomically
-from workbench.emg.compare import SIMULATED_SOURCE, Comparison
+from workbench.emg.compare import Comparison
 
 COLOURS = {"EMG_Gatesy1999_guineafowl_1.0ms": "0.2", "EMG_Marsh2004_guineafowl_1.5ms": "0.5",
-           "SIM_Rankin2016_RSO": "tab:green", "SIM_Rankin2016_RCMCC": "tab:blue",
-           SIMULATED_SOURCE: "tab:red"}
+           "SIM_Rankin2016_RSO": "tab:green", "SIM_Rankin2016_RCMCC": "tab:blue"}
+SIMULATION_COLOURS = ("tab:red", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+"""Colours of this workbench's simulated sources, in the order they are given."""
 
 
 def _bars(axis, intervals, row: float, colour) -> None:
@@ -27,6 +28,29 @@ def _bars(axis, intervals, row: float, colour) -> None:
         spans = [(onset, offset)] if offset >= onset else [(onset, 100.0), (0.0, offset)]
         for start, end in spans:
             axis.broken_barh([(start, end - start)], (row - 0.35, 0.7), color=colour)
+
+
+def _muscle_panel(axis, comparison: Comparison, ref: str, colours: dict) -> None:
+    """One reference muscle: each simulation's mean ± sd excitation above the on-bars."""
+    sources, simulations, timing = list(colours), comparison.simulated(), comparison.timing
+    model_muscles = [m for m in comparison.mapping[ref] if m in comparison.mean.columns]
+    for label, (mean, sd) in simulations.items():
+        for muscle in model_muscles:
+            base, scale = len(sources) + 0.5, 2.5
+            axis.plot(comparison.cycle_pct, base + scale * mean[muscle], color=colours[label], lw=1)
+            axis.fill_between(comparison.cycle_pct, base + scale * (mean[muscle] - sd[muscle]),
+                              base + scale * (mean[muscle] + sd[muscle]), color=colours[label],
+                              alpha=0.15, lw=0)
+    for row, source in enumerate(sources):
+        rows = timing[(timing.source == source) & (timing.muscle.isin(model_muscles)
+                                                   if source in simulations else
+                                                   (timing.muscle == ref))]
+        _bars(axis, zip(rows.onset_pct, rows.offset_pct), len(sources) - 1 - row, colours[source])
+    axis.axvline(50, color="k", lw=0.6, ls="--")
+    axis.set_yticks([])
+    axis.set_ylabel(f"{ref}\n{' '.join(model_muscles) or 'unmapped'}", rotation=0, ha="right",
+                    va="center", fontsize=7)
+    axis.set_xlim(0, 100)
 
 
 def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, bytes]:
@@ -38,27 +62,12 @@ def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, b
 
     muscles = list(comparison.mapping)
     figure, axes = plt.subplots(len(muscles), 1, figsize=(8, 1.15 * len(muscles) + 1), sharex=True)
-    timing = comparison.timing
-    extra = [s for s in dict.fromkeys(timing.source) if s not in COLOURS]  # a lab's own EMG
-    colours = {**{s: "tab:purple" for s in extra}, **COLOURS}
-    sources = list(colours)
+    timing, simulations = comparison.timing, comparison.simulated()
+    extra = [s for s in dict.fromkeys(timing.source) if s not in COLOURS and s not in simulations]
+    colours = {**{s: "tab:purple" for s in extra}, **COLOURS,
+               **dict(zip(simulations, SIMULATION_COLOURS * 3))}
     for axis, ref in zip(np.atleast_1d(axes), muscles):
-        model_muscles = [m for m in comparison.mapping[ref] if m in comparison.mean.columns]
-        for muscle in model_muscles:
-            mean, sd = comparison.mean[muscle], comparison.sd[muscle]
-            axis.plot(comparison.cycle_pct, len(sources) + 2.5 * mean, color="tab:red", lw=1)
-            axis.fill_between(comparison.cycle_pct, len(sources) + 2.5 * (mean - sd),
-                              len(sources) + 2.5 * (mean + sd), color="tab:red", alpha=0.2, lw=0)
-        for row, source in enumerate(sources):
-            name = ref if source != SIMULATED_SOURCE else None
-            rows = timing[(timing.source == source) & ((timing.muscle == name) if name else
-                                                       timing.muscle.isin(model_muscles))]
-            _bars(axis, zip(rows.onset_pct, rows.offset_pct), len(sources) - 1 - row, colours[source])
-        axis.axvline(50, color="k", lw=0.6, ls="--")
-        axis.set_yticks([])
-        axis.set_ylabel(f"{ref}\n{' '.join(model_muscles) or 'unmapped'}", rotation=0, ha="right",
-                        va="center", fontsize=7)
-        axis.set_xlim(0, 100)
+        _muscle_panel(axis, comparison, ref, colours)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colours.values()]
     figure.legend(handles, list(colours), loc="upper center", ncol=3, fontsize=7)
     np.atleast_1d(axes)[-1].set_xlabel("gait cycle (%): stance 0–50, swing 50–100")
@@ -73,27 +82,43 @@ def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, b
 
 
 def _summary(comparison: Comparison, peers: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    """Per reference muscle: each simulation's mean agreement with the EMG sources, and the
+    peers'. A single simulation keeps the plain column names (jaccard, onset/offset errors)."""
     emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
-    ours = emg.groupby("reference_muscle")[["jaccard", "onset_error_pct", "offset_error_pct"]].mean()
+    columns = ["jaccard", "onset_error_pct", "offset_error_pct"]
+    labels = list(comparison.simulated())
+    parts = []
+    for label in labels:
+        part = emg[emg.simulation == label].groupby("reference_muscle")[columns].mean()
+        parts.append(part if len(labels) == 1 else part.add_suffix(f" ({label})"))
     theirs = peers.groupby(["reference_muscle", "simulation"]).jaccard.mean().unstack()
-    table = ours.join(theirs.add_prefix("jaccard_"), how="left")
-    worst = table.sort_values("jaccard").head(4).index.tolist()
+    table = pd.concat(parts, axis=1).join(theirs.add_prefix("jaccard_"), how="left")
+    first = emg[emg.simulation == labels[0]].groupby("reference_muscle").jaccard.mean()
+    worst = first.sort_values().head(4).index.tolist()
     return table, worst
 
 
-def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: pd.DataFrame) -> str:
+def _agreement_sentence(comparison: Comparison, peers: pd.DataFrame) -> str:
     emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
+    ours = "; ".join(f"{html.escape(label)} {emg[emg.simulation == label].jaccard.mean():.2f} "
+                     f"(mean onset error {emg[emg.simulation == label].onset_error_pct.mean():.1f} "
+                     f"% of the cycle)" for label in comparison.simulated())
+    return (f"Mean Jaccard overlap with the guinea-fowl EMG: {ours}; Rankin et al.'s RSO "
+            f"{peers[peers.simulation == 'SIM_Rankin2016_RSO'].jaccard.mean():.2f} and RCMCC "
+            f"{peers[peers.simulation == 'SIM_Rankin2016_RCMCC'].jaccard.mean():.2f}.")
+
+
+def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: pd.DataFrame) -> str:
     lines = ["<html><head><meta charset='utf-8'><title>EMG comparison</title></head><body>",
              "<h1>Simulated excitations against bird EMG</h1>",
              f"<p>{comparison.strides} strides of the right foot"
              + (f" ({len(comparison.dropped_strides)} dropped for lasting beyond ±2 sd)"
                 if comparison.dropped_strides else "") +
-             "; stance normalised to 0–50 % and swing to 50–100 %. Mean Jaccard overlap with the "
-             f"guinea-fowl EMG: this model {emg.jaccard.mean():.2f}, Rankin et al.'s RSO "
-             f"{peers[peers.simulation == 'SIM_Rankin2016_RSO'].jaccard.mean():.2f} and RCMCC "
-             f"{peers[peers.simulation == 'SIM_Rankin2016_RCMCC'].jaccard.mean():.2f}. Mean onset "
-             f"error: this model {emg.onset_error_pct.mean():.1f} % of the cycle.</p>",
-             f"<p>The muscles that disagree most with the EMG: {html.escape(', '.join(worst))}.</p>"]
+             "; stance normalised to 0–50 % and swing to 50–100 %. "
+             + _agreement_sentence(comparison, peers) + "</p>",
+             f"<p>The muscles that disagree most with the EMG"
+             f" ({html.escape(next(iter(comparison.simulated())))}): "
+             f"{html.escape(', '.join(worst))}.</p>"]
     if comparison.unmapped:
         lines.append("<p>Reference muscles not found in the model (check muscle_map.csv): "
                      + html.escape(", ".join(f"{k} → {' '.join(v)}" for k, v in comparison.unmapped.items()))
