@@ -1,6 +1,7 @@
 # Two commands do everything on a fresh machine:
-#   make demo   set up, build every model variant and draw it, run static optimisation on
-#               the cyclic running clip and write the EMG report (out/emg_report/report.html)
+#   make demo   set up, build every model variant and draw it, run static optimisation and the
+#               shipped TD4 tracking policy on the cyclic running clip and write the EMG report
+#               of both (out/emg_report/report.html)
 #   make test   set up, then run the test suite (also what CI runs)
 PYTHON ?= python3
 VENV   := .venv
@@ -15,20 +16,23 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml scripts/install_system_deps.sh
 	bash scripts/install_system_deps.sh
 	$(PYTHON) -m venv $(VENV)
+	# PyTorch's CPU build first, so the project's torch requirement never pulls a CUDA build.
+	$(BIN)/pip install --quiet torch==2.13.0
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-# PyTorch (for the RL stages): the CPU build first, so the project never pulls a CUDA build.
-setup-rl: setup
-	$(BIN)/pip install --quiet torch==2.13.0
-	$(BIN)/pip install --quiet -e '.[rl,test]'
+setup-rl: setup  # kept for old instructions: torch is now part of the plain setup
 
 demo: setup
 	@for variant in $(VARIANTS); do \
 	  $(BIN)/ostrich-build --variant $$variant --out out/$$variant --render out/$$variant.png || exit 1; \
 	done
 	$(BIN)/ostrich-static-opt --clip cyclic --out out/cyclic_static_opt.npz
-	$(BIN)/ostrich-emg-report --excitations out/cyclic_static_opt.npz --out out/emg_report
+	$(BIN)/ostrich-rollout --task ostrich/mocap_tracking --clip cyclic --mode test \
+	  --policy policies/mocap_tracking_cyclic --steps 1000 --first-episode \
+	  --excitations out/cyclic_td4_policy.npz
+	$(BIN)/ostrich-emg-report --excitations static_optimisation=out/cyclic_static_opt.npz \
+	  --excitations td4_policy=out/cyclic_td4_policy.npz --out out/emg_report
 
 test: setup
 	$(BIN)/python -m pytest --nbmake tests examples
@@ -37,6 +41,7 @@ benchmark: setup
 	$(BIN)/python benchmarks/build_and_step.py
 	$(BIN)/python benchmarks/calibrate_convergence.py
 	$(BIN)/python benchmarks/task_steps.py
+	$(BIN)/python benchmarks/training_throughput.py
 
 fidelity: setup
 	$(BIN)/python scripts/compare_with_published.py

@@ -161,3 +161,19 @@ def test_several_excitation_files_side_by_side(tmp_path, capsys):
     assert report_main(["--excitations", f"a={early}", "--excitations", f"a={swing}",
                         "--out", str(tmp_path / "other")]) == 2
     assert "given twice" in capsys.readouterr().err and not (tmp_path / "other").exists()
+
+
+def test_a_file_without_a_stride_is_left_out_of_a_report_over_several(tmp_path, capsys):
+    whole = _synthetic(tmp_path)
+    with np.load(whole) as data:  # the first 0.6 s: one strike only
+        arrays = {k: (data[k][:60] if k != "actuator_names" else data[k]) for k in data.files}
+    short = tmp_path / "short.npz"
+    np.savez(short, **arrays)
+    out = tmp_path / "report"
+    assert report_main(["--excitations", f"fell={short}", "--excitations", f"static={whole}",
+                        "--out", str(out)]) == 0
+    assert "left out: fell" in capsys.readouterr().out
+    assert set(pd.read_csv(out / "metrics.csv").simulation) == {"static"}
+    assert "Left out: fell" in (out / "report.html").read_text()
+    assert report_main(["--excitations", str(short), "--out", str(tmp_path / "alone")]) == 2
+    assert "no complete stride" in capsys.readouterr().err and not (tmp_path / "alone").exists()

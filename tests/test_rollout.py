@@ -67,3 +67,10 @@ def test_rollout_file_is_what_the_emg_report_reads(tmp_path, capsys):
     # 0.2 s of standing holds no complete stride: a clear message, no report.
     assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r")]) == 2
     assert "no complete stride" in capsys.readouterr().err and not (tmp_path / "r").exists()
+
+
+def test_first_episode_stops_the_recording_where_the_episode_ends():
+    result = run(RolloutConfig(task="ostrich/run", policy="zero", steps=400, first_episode=True))
+    # without excitation the bird collapses well within 10 s: one episode, cut where it fell
+    assert result.episodes == 1 and 0 < len(result.rewards) < 400
+    assert np.all(np.diff(result.record["time_s"]) > 0)

@@ -107,3 +107,20 @@ def curves_main(argv: list[str] | None = None) -> int:
         print(f"wrote {config.out}")
 
     return run_cli(main, (ValueError, FileNotFoundError))
+
+
+def sweep_main(argv: list[str] | None = None) -> int:
+    from workbench.control.checkpoints import CheckpointError
+    from workbench.control.sweep import SweepConfig
+    from workbench.control.sweep import run as sweep
+
+    config = parse_config(SweepConfig, argv, "ostrich-sweep",
+                          "Train tasks x seeds x hyperparameter grids, each run resumable, on Ray "
+                          "(--ray local or a cluster address) or in turn.")
+
+    def main():
+        table = sweep(config)
+        print(table.to_string(index=False))
+        print(f"wrote {config.out}/sweep.csv")
+
+    return run_cli(main, (ValueError, FileNotFoundError, CheckpointError))

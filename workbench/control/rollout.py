@@ -51,6 +51,8 @@ class RolloutConfig:
     strip_frames: int = option("frames in the PNG strip", 6)
     reference_offset_m: float = option("forward offset of the drawn clip reference (mocap tasks)", 1.2)
     full_quality: bool = option("render shadows and reflections (about 3x slower)", False)
+    first_episode: bool = option("stop when the first episode ends (one continuous "
+                                 "recording, as the EMG report needs)", False)
     progress: bool = option("show a progress bar", False)
 
 
@@ -160,6 +162,8 @@ def run(config: RolloutConfig) -> RolloutResult:
         if painter:
             frames.append(painter(physics))
         if timestep.last():
+            if config.first_episode:
+                break
             episodes += 1
             timestep = env.reset()
     arrays = {k: np.array(v) for k, v in record.items()}

@@ -192,6 +192,8 @@ class Trainer:
         self.steps, self.epoch, self.wall_s, self.sim_s, self.learner_s = 0, 0, 0.0, 0.0, 0.0
         self.updates_due, self.log, self.resumed_from = 0.0, pd.DataFrame(), None
         self.pretraining: dict | None = None
+        self.learning_began: tuple[float, int, float, float] | None = None
+        """(clock, steps, sim_s, learner_s) at the first update of this process."""
         if config.resume:
             self._restore()
         self.last_checkpoint = self.steps
@@ -246,6 +248,8 @@ class Trainer:
         count = int(self.updates_due)
         if count:
             self.agent.normalizer.apply_statistics()
+            if self.learning_began is None:  # for throughput measurements
+                self.learning_began = (time.perf_counter(), self.steps, self.sim_s, self.learner_s)
         for _ in range(count):
             self.agent.update()
         self.updates_due -= count

@@ -36,6 +36,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def report():
         from workbench.emg.compare import combine, compare, load_excitations, peer_metrics
+        from workbench.emg.gait import NoStrideError
         from workbench.emg.reference import load_muscle_map
         from workbench.emg.report import write_report
 
@@ -46,10 +47,23 @@ def main(argv: list[str] | None = None) -> int:
         if config.emg_csv or config.emg_events or config.emg_c3d:
             reference, envelopes = _with_lab_emg(reference, config)
         mapping = load_muscle_map(config.muscle_map)
-        comparison = combine([compare(load_excitations(path), config.on, config.off,
-                                      reference=reference, mapping=mapping, envelopes=envelopes,
-                                      source=label) for label, path in sources.items()])
-        write_report(comparison, peer_metrics(), config.out)
+        comparisons, left_out = [], []
+        for label, path in sources.items():
+            arrays = load_excitations(path)
+            try:
+                comparisons.append(compare(arrays, config.on, config.off, reference=reference,
+                                           mapping=mapping, envelopes=envelopes, source=label))
+            except NoStrideError as error:
+                if len(sources) == 1:
+                    raise NoStrideError(f"{path}: {error}") from error
+                left_out.append(f"{label} ({path}, {arrays['time_s'][-1]:.2f} s): {error}")
+        for note in left_out:
+            print(f"left out: {note}")
+        if not comparisons:
+            raise NoStrideError("no --excitations file has a complete stride")
+        comparison = combine(comparisons)
+        write_report(comparison, peer_metrics(), config.out,
+                     notes=[f"Left out: {note}." for note in left_out])
         emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
         for label in sources:
             mine = emg[emg.simulation == label]

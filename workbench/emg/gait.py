@@ -47,6 +47,10 @@ def contact_from_kinematics(height_m: np.ndarray, speed_m_s: np.ndarray, max_hei
     return (np.asarray(height_m) < max_height_m) & (np.asarray(speed_m_s) < max_speed_m_s)
 
 
+class NoStrideError(ValueError):
+    """A recording without one complete stride (strike, toe-off, next strike)."""
+
+
 def segment_strides(strikes: np.ndarray, toe_offs: np.ndarray, max_sd: float = 2.0) -> Strides:
     """Strides between consecutive strikes that contain a toe-off; those lasting
     beyond ``max_sd`` standard deviations of the mean duration are dropped."""
@@ -59,7 +63,7 @@ def segment_strides(strikes: np.ndarray, toe_offs: np.ndarray, max_sd: float = 2
             ends.append(end)
     starts, offs, ends = map(np.array, (starts, offs, ends))
     if not starts.size:
-        raise ValueError("no complete stride (strike, toe-off, next strike) was detected")
+        raise NoStrideError("no complete stride (strike, toe-off, next strike) was detected")
     durations = ends - starts
     keep = np.abs(durations - durations.mean()) <= max_sd * durations.std() if durations.size > 2 \
         else np.ones(durations.size, dtype=bool)

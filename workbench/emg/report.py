@@ -108,7 +108,8 @@ def _agreement_sentence(comparison: Comparison, peers: pd.DataFrame) -> str:
             f"{peers[peers.simulation == 'SIM_Rankin2016_RCMCC'].jaccard.mean():.2f}.")
 
 
-def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: pd.DataFrame) -> str:
+def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: pd.DataFrame,
+          notes: list[str] = ()) -> str:
     lines = ["<html><head><meta charset='utf-8'><title>EMG comparison</title></head><body>",
              "<h1>Simulated excitations against bird EMG</h1>",
              f"<p>{comparison.strides} strides of the right foot"
@@ -123,6 +124,7 @@ def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: 
         lines.append("<p>Reference muscles not found in the model (check muscle_map.csv): "
                      + html.escape(", ".join(f"{k} → {' '.join(v)}" for k, v in comparison.unmapped.items()))
                      + "</p>")
+    lines += [f"<p>{html.escape(note)}</p>" for note in notes]
     lines.append("<img src='figures/timing.png' width='100%'><p>PDF: figures/timing.pdf</p>")
     lines.append("<h2>Agreement per muscle (mean over EMG sources)</h2>" +
                  table.to_html(float_format="%.2f"))
@@ -130,10 +132,11 @@ def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: 
     return "\n".join(lines) + "</body></html>\n"
 
 
-def report_files(comparison: Comparison, peers: pd.DataFrame, out: Path) -> dict[Path, bytes | str]:
+def report_files(comparison: Comparison, peers: pd.DataFrame, out: Path,
+                 notes: list[str] = ()) -> dict[Path, bytes | str]:
     table, worst = _summary(comparison, peers)
     figures = timing_figure(comparison)
-    return {out / "report.html": _html(comparison, table, worst, peers),
+    return {out / "report.html": _html(comparison, table, worst, peers, notes),
             out / "timing.csv": comparison.timing[["muscle", "source", "burst", "onset_pct",
                                                    "offset_pct"]].to_csv(index=False),
             out / "metrics.csv": comparison.metrics.to_csv(index=False),
@@ -143,7 +146,9 @@ def report_files(comparison: Comparison, peers: pd.DataFrame, out: Path) -> dict
             out / "figures" / "timing.pdf": figures["pdf"]}
 
 
-def write_report(comparison: Comparison, peers: pd.DataFrame, out: Path | str) -> list[Path]:
-    files = report_files(comparison, peers, Path(out))
+def write_report(comparison: Comparison, peers: pd.DataFrame, out: Path | str,
+                 notes: list[str] = ()) -> list[Path]:
+    """Write the report (see module docstring); ``notes``: sentences added to its text."""
+    files = report_files(comparison, peers, Path(out), notes)
     write_files_atomically(files)
     return list(files)
