@@ -178,3 +178,24 @@ def test_sampling_never_starts_at_an_observation_without_action():
 def test_replay_of_the_full_bird_fits_in_three_gigabytes():
     replay = Replay(1_000_000, 596, 120, 2, np.random.default_rng(0))  # allocated lazily
     assert replay.nbytes < 3e9
+
+
+def test_learning_curves_average_runs_on_common_steps(tmp_path):
+    import pandas as pd
+
+    from workbench.control.cli import curves_main
+    from workbench.control.curves import mean_and_sd
+
+    first = pd.DataFrame({"steps": [100, 200, 300], "test_return": [1.0, 2.0, 3.0]})
+    second = pd.DataFrame({"steps": [100, 200], "test_return": [3.0, 6.0]})
+    steps, mean, sd = mean_and_sd([first, second], "test_return")
+    assert list(steps) == [100, 200] and list(mean) == [2.0, 4.0] and list(sd) == [1.0, 2.0]
+    for name, log in (("a", first), ("b", second)):
+        (tmp_path / name).mkdir()
+        log.assign(train_return=log.test_return, test_success_rate=np.nan).to_csv(
+            tmp_path / name / "log.csv", index=False)
+    out = tmp_path / "curves.png"
+    assert curves_main(["--runs", str(tmp_path / "a"), "--runs", str(tmp_path / "b"),
+                        "--out", str(out)]) == 0
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    assert curves_main(["--runs", str(tmp_path / "none"), "--out", str(out)]) == 2
