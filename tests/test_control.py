@@ -185,3 +185,20 @@ def test_motor_run_tasks_end_on_a_fall_and_reward_velocity(domain):
     with physics.reset_context():
         physics.named.data.qpos["root_z"] = 0.6 - physics.pelvis_height() - 0.01
     assert physics.pelvis_height() < 0.6 and env.task.get_termination(physics) == 0.0
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"time_limit": -1}, "time_limit must be a positive number"),
+    ({"action_mapping": "bogus"}, "unknown action mapping 'bogus'"),
+    ({"random": "abc"}, "random must be an integer seed"),
+])
+def test_bad_task_arguments_are_refused_when_the_task_is_made(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        load("ostrich", "neck_reach", kwargs)
+
+
+def test_a_wrong_action_shape_names_both_shapes():
+    env = load("ostrich", "neck_reach", {"random": 0})
+    env.reset()
+    with pytest.raises(ValueError, match=r"action has shape \(3,\), expected \(52,\)"):
+        env.step(np.zeros(3))

@@ -30,6 +30,12 @@ class OstrichTask(base.Task):
     """Whether the bird moves over the ground (forward speed is reported)."""
 
     def __init__(self, action_mapping: Mapping = "affine", random=None):
+        if action_mapping not in ("affine", "published"):
+            raise ValueError(f"unknown action mapping {action_mapping!r}; use 'affine' or "
+                             "'published'")
+        if random is not None and not isinstance(random, (int, np.integer, np.random.RandomState)):
+            raise ValueError(f"random must be an integer seed or a numpy RandomState, got "
+                             f"{random!r}")
         super().__init__(random=random)
         self.action_mapping = action_mapping
 
@@ -37,6 +43,9 @@ class OstrichTask(base.Task):
         return specs.BoundedArray((physics.model.nu,), np.float64, -1.0, 1.0, name="action")
 
     def before_step(self, action, physics):
+        action = np.asarray(action, dtype=float)
+        if action.shape != (physics.model.nu,):
+            raise ValueError(f"action has shape {action.shape}, expected ({physics.model.nu},)")
         muscles = np.zeros(physics.model.nu, dtype=bool)
         muscles[physics.muscle_ids()] = True
         limited = physics.model.actuator_ctrllimited.astype(bool)
@@ -193,5 +202,7 @@ class NeckReach(OstrichTask):
 
 def make_environment(physics: OstrichPhysics, task: OstrichTask, time_limit: float,
                      environment_class=control.Environment, **environment_kwargs):
+    if not (isinstance(time_limit, (int, float)) and np.isfinite(time_limit) and time_limit > 0):
+        raise ValueError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
     return environment_class(physics, task, time_limit=time_limit,
                              control_timestep=CONTROL_TIMESTEP, **environment_kwargs)
