@@ -17,13 +17,13 @@ from workbench.control.training import TrainConfig, run
 
 TINY = ["--task", "ostrich/neck_reach", "--initial-random-steps", "100", "--learning-starts",
         "200", "--epoch-steps", "200", "--test-episodes", "1", "--replay-size", "20000",
-        "--hidden-sizes", "32,32"]
+        "--hidden-sizes", "32,32", "--time-limit", "2"]
 
 
 def tiny_config(out: Path, **overrides) -> TrainConfig:
     values = dict(task="ostrich/neck_reach", steps=600, out=out, initial_random_steps=100,
                   learning_starts=200, epoch_steps=200, checkpoint_every=400, test_episodes=1,
-                  replay_size=20000, hidden_sizes="32,32", workers=0)
+                  replay_size=20000, hidden_sizes="32,32", workers=0, time_limit=2.0)
     values.update(overrides)
     return TrainConfig(**values)
 
@@ -93,6 +93,11 @@ def test_bad_training_input_is_one_line_and_overwrites_nothing(tmp_path, capsys)
     assert "not empty" in capsys.readouterr().err
     assert train_main(["--out", str(out), "--resume", "--discount", "0.5"]) == 2
     assert "--discount differ" in capsys.readouterr().err
+    saved = json.loads((out / "config.json").read_text())
+    (out / "config.json").write_text(json.dumps({**saved, "task": "ostrich/run_torque"}))
+    assert train_main(["--out", str(out), "--resume", "--steps", "400"]) == 2
+    assert "observation/action sizes (289, 52)" in capsys.readouterr().err
+    (out / "config.json").write_text(json.dumps(saved))
     (out / "checkpoints" / "step-0000000200" / "state.pt").write_bytes(b"not a checkpoint")
     assert train_main(["--out", str(out), "--resume", "--steps", "400"]) == 2
     assert "cannot read checkpoint" in capsys.readouterr().err

@@ -42,7 +42,8 @@ class Policy:
             raise ValueError(f"{path} is not a policy written by ostrich-train: {error}") from error
         self.actor.eval()
         self.task = self.config["task"]
-        self.task_kwargs = {k: self.config[k] for k in ("clip", "mode") if self.config.get(k)}
+        self.task_kwargs = {k: self.config[k] for k in ("clip", "mode", "time_limit")
+                            if self.config.get(k)}
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         import torch

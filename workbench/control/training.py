@@ -63,6 +63,7 @@ class TrainConfig(AgentConfig):
     learning_starts: int = option("steps before the first update", 50_000)
     update_every: int = option("environment steps per block of updates", 50)
     batch_iterations: int = option("updates per block", 50)
+    time_limit: float | None = option("episode length in seconds (default: the task's)", None)
     clip: str | None = option("clip of a mocap tracking task", None)
     mode: str | None = option("mode of a mocap tracking task (train, test, play)", None)
     init_from_static_opt: Path | None = path_field(
@@ -72,7 +73,8 @@ class TrainConfig(AgentConfig):
     progress: bool = option("show a progress bar", False)
 
     def task_kwargs(self) -> dict:
-        return {k: v for k, v in (("clip", self.clip), ("mode", self.mode)) if v is not None}
+        return {k: v for k, v in (("clip", self.clip), ("mode", self.mode),
+                                  ("time_limit", self.time_limit)) if v is not None}
 
     def validate(self) -> None:
         """ValueError naming the option for a bad value."""
