@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -177,3 +179,23 @@ def test_a_file_without_a_stride_is_left_out_of_a_report_over_several(tmp_path, 
     assert "Left out: fell" in (out / "report.html").read_text()
     assert report_main(["--excitations", str(short), "--out", str(tmp_path / "alone")]) == 2
     assert "no complete stride" in capsys.readouterr().err and not (tmp_path / "alone").exists()
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"time_s": np.where(np.arange(FRAMES) == 5, np.nan, np.arange(FRAMES) * 0.01)},
+     "time_s must hold at least two finite times"),
+    ({"excitations": np.full((FRAMES, 2), 1.5)}, "is 1.5 at frame 0, outside"),
+    ({"excitations": np.zeros((FRAMES, 3))}, "expected \\(400 frames, 2 actuators\\)"),
+])
+def test_bad_excitation_files_are_one_line_and_write_nothing(tmp_path, capsys, changes, message):
+    path = _synthetic(tmp_path, **changes)
+    assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r")]) == 2
+    error = capsys.readouterr().err
+    assert len(error.strip().splitlines()) == 1
+    assert re.search(message, error) and not (tmp_path / "r").exists()
+
+
+def test_an_emg_fraction_outside_zero_one_is_refused(tmp_path, capsys):
+    assert report_main(["--excitations", str(_synthetic(tmp_path)), "--emg-fraction", "3",
+                        "--out", str(tmp_path / "r")]) == 2
+    assert "--emg-fraction must lie between 0 and 1" in capsys.readouterr().err

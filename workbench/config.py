@@ -88,12 +88,16 @@ def explicit_options(config: type, argv: list[str] | None) -> set[str]:
 
 
 def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...]) -> int:
-    """Run ``main``; print an expected error as one line on stderr and return 2."""
+    """Run ``main``; print an expected error as one line on stderr and return 2; on Ctrl-C
+    say so and return 130 (outputs are written whole or not at all, so nothing is left)."""
     try:
         main()
     except errors as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted; nothing written", file=sys.stderr)
+        return 130
     return 0
 
 

@@ -146,8 +146,17 @@ def _record_step(record: dict, physics, reward) -> None:
         record.setdefault(key, []).append(np.array(value, dtype=float, copy=True))
 
 
+def check(config: RolloutConfig) -> None:
+    """ValueError naming the option for a count or size that cannot work."""
+    for name in ("steps", "width", "height", "strip_frames"):
+        if getattr(config, name) < 1:
+            raise ValueError(f"--{name.replace('_', '-')} must be at least 1, got "
+                             f"{getattr(config, name)}")
+
+
 def run(config: RolloutConfig) -> RolloutResult:
     """Run ``config.policy`` on ``config.task`` for ``config.steps`` control steps."""
+    check(config)
     domain, _, task = config.task.partition("/")
     env = load(domain, task, _task_kwargs(config))
     act = choose_policy(config, env.action_spec())

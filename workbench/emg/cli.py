@@ -42,6 +42,8 @@ def main(argv: list[str] | None = None) -> int:
 
         from workbench.emg.reference import load_reference_timing
 
+        if not 0 < config.emg_fraction < 1:
+            raise ValueError(f"--emg-fraction must lie between 0 and 1, got {config.emg_fraction}")
         sources = excitation_sources(config.excitations)
         reference, envelopes = load_reference_timing(), {}
         if config.emg_csv or config.emg_events or config.emg_c3d:

@@ -61,10 +61,20 @@ def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
         if key not in arrays:
             raise ExcitationFileError(f"{path}: no '{key}' array")
     excitations, time = arrays["excitations"], arrays["time_s"]
+    if time.ndim != 1 or len(time) < 2 or not np.all(np.isfinite(time)):
+        raise ExcitationFileError(f"{path}: time_s must hold at least two finite times")
+    if excitations.shape != (len(time), len(arrays["actuator_names"])):
+        raise ExcitationFileError(f"{path}: excitations have shape {excitations.shape}, expected "
+                                  f"({len(time)} frames, {len(arrays['actuator_names'])} actuators)")
     if not np.all(np.isfinite(excitations)):
         bad = np.argwhere(~np.isfinite(excitations))[0]
         raise ExcitationFileError(f"{path}: excitation of {arrays['actuator_names'][bad[1]]} is "
                                   f"not finite at frame {bad[0]} (t = {time[bad[0]]:.3f} s)")
+    outside = np.argwhere((excitations < 0) | (excitations > 1))
+    if outside.size:
+        frame, column = outside[0]
+        raise ExcitationFileError(f"{path}: excitation of {arrays['actuator_names'][column]} is "
+                                  f"{excitations[frame, column]:.3g} at frame {frame}, outside [0, 1]")
     steps = np.diff(time)
     if steps.size and (np.any(steps <= 0) or steps.max() > 1.5 * np.median(steps)):
         frame = int(np.argmax(steps)) + 1
