@@ -2,12 +2,22 @@
 # The exact commands that trained the shipped policies under policies/ (run in the background:
 # `nohup bash scripts/train_policies.sh TASK > policies/TASK/train.out 2>&1 &`). Each one resumes its
 # run when policies/TASK already holds a checkpoint, so the same line continues training; raise
-# STEPS to train further.
+# STEPS to train further. In a fresh clone, where only the light checkpoints under
+# policies/NAME/resume/ exist (networks, optimisers, normaliser, counters; no replay buffer, see
+# scripts/keep_resume_points.sh), training resumes from those.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 TRAIN=.venv/bin/ostrich-train
 run() {  # run NAME STEPS OPTIONS...
   local name=$1 steps=$2; shift 2
+  local light="policies/$name/resume"
+  if [ ! -f "policies/$name/checkpoints/latest" ] && [ -f "$light/state.pt" ]; then
+    # A fresh clone has only the shipped light checkpoint (no replay buffer): start from it.
+    local step; step=$(cat "$light/step")
+    mkdir -p "policies/$name/checkpoints/$step"
+    cp "$light/state.pt" "$light/log.csv" "policies/$name/checkpoints/$step/"
+    echo "$step" > "policies/$name/checkpoints/latest"
+  fi
   if [ -f "policies/$name/checkpoints/latest" ]; then
     exec "$TRAIN" --out "policies/$name" --resume --steps "$steps"
   fi

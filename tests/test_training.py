@@ -131,3 +131,12 @@ def test_rollout_runs_a_trained_policy(tmp_path):
     assert len(result.rewards) == 30
     with pytest.raises(ValueError, match="has 52 actions"):
         rollout(RolloutConfig(task="ostrich/run_torque", policy=str(tmp_path / "run"), steps=5))
+
+
+def test_resume_without_a_replay_buffer_waits_for_fresh_transitions(tmp_path):
+    out = tmp_path / "run"
+    run(tiny_config(out, steps=400, keep_replay=False))
+    assert not list((out / "checkpoints").glob("*/replay_*.npy"))
+    result = run(tiny_config(out, steps=800, resume=True, keep_replay=False))
+    # 200 updates before the stop; after it, none until 200 fresh transitions, then 200
+    assert 398 <= result.log["updates"].iloc[-1] <= 401

@@ -14,7 +14,7 @@ import pandas as pd
 
 def mean_and_sd(logs: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Steps common to all runs, and the mean and sd of ``column`` over the runs there."""
-    usable = [log.dropna(subset=[column]) for log in logs]
+    usable = [log.dropna(subset=[column]) for log in logs if column in log]
     usable = [log for log in usable if len(log)]
     if not usable:
         return np.zeros(0), np.zeros(0), np.zeros(0)
@@ -41,18 +41,22 @@ def curve_figure(logs: list[pd.DataFrame], title: str, labels: list[str] | None 
                                    squeeze=False)
     panels = [("test_return", "test return"), ("train_return", "train return")]
     for label, group in groups.items():
+        colour = None
         for column, name in panels:
             steps, mean, sd = mean_and_sd(group, column)
-            line, = axes[0, 0].plot(steps, mean, label=f"{label} {name}".strip(),
+            if not len(steps):
+                continue
+            line, = axes[0, 0].plot(steps, mean, label=f"{label} {name}".strip(), color=colour,
                                     linestyle="-" if column == "test_return" else ":")
+            colour = line.get_color()
             if len(group) > 1:
                 axes[0, 0].fill_between(steps, mean - sd, mean + sd, alpha=0.2,
                                         color=line.get_color())
         if success:
             steps, mean, sd = mean_and_sd(group, "test_success_rate")
-            axes[0, 1].plot(steps, mean, label=label or "test")
+            axes[0, 1].plot(steps, mean, label=label or "test", color=colour)
             if len(group) > 1:
-                axes[0, 1].fill_between(steps, mean - sd, mean + sd, alpha=0.2)
+                axes[0, 1].fill_between(steps, mean - sd, mean + sd, alpha=0.2, color=colour)
     axes[0, 0].set(xlabel="steps", ylabel="episode return", title=title)
     axes[0, 0].legend(fontsize=8)
     if success:

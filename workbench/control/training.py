@@ -14,7 +14,11 @@ config; ``DIR/policy.pt`` the latest policy.
 Steps count control steps summed over all environments. On ``--resume``
 the run continues from its last checkpoint with fresh episodes (the
 episodes in progress when it stopped are not restored) and the log is
-restored to the checkpoint's rows, so no row is duplicated or missing.
+restored to the checkpoint's rows, so no row is duplicated or missing. A
+checkpoint without its replay buffer (``--no-keep-replay``, or the light
+checkpoints shipped under ``policies/*/resume/``) resumes with an empty
+buffer: updates wait until it holds min(learning_starts, 10,000) fresh
+transitions again.
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ from workbench.control.evaluation import run_episodes
 from workbench.control.workers import Environments, flat_observation, load_task
 
 RESUMABLE_CHANGES = ("steps", "resume", "progress", "checkpoint_every", "test_episodes",
-                     "workers", "torch_threads")
+                     "workers", "torch_threads", "keep_replay")
 """Fields that may differ from the saved config when a run is resumed."""
 
 
@@ -244,7 +248,9 @@ class Trainer:
 
     def _learn(self) -> None:
         config = self.config
-        if self.steps < config.learning_starts or len(self.agent.replay) == 0:
+        # After a resume without its replay buffer, wait for fresh transitions as at the start.
+        if self.steps < config.learning_starts or \
+                len(self.agent.replay) < max(1, min(config.learning_starts, 10_000)):
             return
         self.updates_due += self.environments * config.batch_iterations / config.update_every
         count = int(self.updates_due)
