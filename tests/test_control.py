@@ -202,3 +202,15 @@ def test_a_wrong_action_shape_names_both_shapes():
     env.reset()
     with pytest.raises(ValueError, match=r"action has shape \(3,\), expected \(52,\)"):
         env.step(np.zeros(3))
+
+
+def test_options_a_task_does_not_take_are_named():
+    with pytest.raises(ValueError, match="task ostrich/neck_reach takes no 'clip'; it takes"):
+        load("ostrich", "neck_reach", {"clip": "cyclic"})
+
+
+def test_a_clip_name_cannot_reach_into_another_folder():
+    from workbench.mocap import load_clip
+
+    with pytest.raises(ValueError, match="must be a plain name"):
+        load_clip("../cassie/0001")

@@ -249,6 +249,10 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     from workbench.build import build_model
     from workbench.mocap.clips import load_clip
 
+    for name in ("residual_weight", "reserve_weight", "stance_height_m", "stance_speed_m_s"):
+        value = getattr(config, name)
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"--{name.replace('_', '-')} must be a positive number, got {value}")
     clip = load_clip(config.clip)
     with tqdm(total=clip.frames, desc=f"static optimisation {clip.name}",
               disable=not config.progress) as bar:

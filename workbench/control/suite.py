@@ -8,6 +8,7 @@ to dm_control's suite).
 from __future__ import annotations
 
 import functools
+import inspect
 from pathlib import Path
 
 import mujoco
@@ -119,4 +120,11 @@ def load(domain: str, task: str, task_kwargs: dict | None = None,
     if domain not in DOMAINS or task not in DOMAINS[domain]:
         known = ", ".join(f"{d}/{t}" for d, t in registered())
         raise ValueError(f"unknown task {domain}/{task}; known: {known}")
-    return DOMAINS[domain][task](environment_kwargs=environment_kwargs, **(task_kwargs or {}))
+    factory = DOMAINS[domain][task]
+    accepted = [name for name in inspect.signature(factory).parameters
+                if name != "environment_kwargs"]
+    unknown = sorted(set(task_kwargs or {}) - set(accepted))
+    if unknown:
+        raise ValueError(f"task {domain}/{task} takes no {', '.join(map(repr, unknown))}; it "
+                         f"takes {', '.join(accepted)}")
+    return factory(environment_kwargs=environment_kwargs, **(task_kwargs or {}))

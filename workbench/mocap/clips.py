@@ -56,6 +56,8 @@ def list_clips(model_name: str = "ostrich", folder: Path | None = None) -> list[
 
 def load_clip(name: str, model_name: str = "ostrich", folder: Path | None = None) -> Clip:
     """Load ``clips/<model_name>/<name>.npz``."""
+    if not name or Path(name).name != name or name.startswith("."):
+        raise ValueError(f"clip name {name!r} must be a plain name (no folders); see list_clips()")
     path = (folder or CLIPS_DIR) / model_name / f"{name}.npz"
     if not path.is_file():
         known = ", ".join(list_clips(model_name, folder)) or "none"
