@@ -57,3 +57,14 @@ def test_stance_and_swing_are_resampled_separately():
     assert observed[0][40] == pytest.approx(0.6)  # duty factor 0.4: toe-off at 40 %
     _, columns = normalise(TIME, np.stack([TIME, 2 * TIME], axis=1), strides)
     assert columns.shape == (3, 101, 2) and columns[0, 50, 1] == pytest.approx(1.2)
+
+
+def test_contact_flicker_is_no_stride():
+    from workbench.emg.gait import NoStrideError, segment_strides
+
+    # a foot bouncing every 0.1 s: six "strides", none plausible
+    strikes, toe_offs = np.arange(0, 0.7, 0.1), np.arange(0.05, 0.7, 0.1)
+    with pytest.raises(NoStrideError, match="at least 0.25 s"):
+        segment_strides(strikes, toe_offs)
+    kept = segment_strides(np.array([0.0, 0.1, 0.9, 1.7]), np.array([0.05, 0.4, 1.2]))
+    assert list(kept.strikes) == [0.1, 0.9] and list(kept.ends) == [0.9, 1.7]

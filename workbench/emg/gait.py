@@ -51,19 +51,28 @@ class NoStrideError(ValueError):
     """A recording without one complete stride (strike, toe-off, next strike)."""
 
 
-def segment_strides(strikes: np.ndarray, toe_offs: np.ndarray, max_sd: float = 2.0) -> Strides:
-    """Strides between consecutive strikes that contain a toe-off; those lasting
-    beyond ``max_sd`` standard deviations of the mean duration are dropped."""
+MIN_STRIDE_S = 0.25
+"""Shortest plausible stride, s: a running ostrich strides at about 0.7–0.9 s and even guinea
+fowl, the smallest bird of the reference EMG, take over 0.3 s; shorter "strides" are contact
+flicker (a foot bouncing or dragging)."""
+
+
+def segment_strides(strikes: np.ndarray, toe_offs: np.ndarray, max_sd: float = 2.0,
+                    min_duration_s: float = MIN_STRIDE_S) -> Strides:
+    """Strides between consecutive strikes that contain a toe-off and last at least
+    ``min_duration_s``; those lasting beyond ``max_sd`` standard deviations of the mean
+    duration are dropped. NoStrideError when no plausible stride remains."""
     starts, offs, ends = [], [], []
     for start, end in zip(strikes[:-1], strikes[1:]):
         inside = toe_offs[(toe_offs > start) & (toe_offs < end)]
-        if inside.size:
+        if inside.size and end - start >= min_duration_s:
             starts.append(start)
             offs.append(inside[0])
             ends.append(end)
     starts, offs, ends = map(np.array, (starts, offs, ends))
     if not starts.size:
-        raise NoStrideError("no complete stride (strike, toe-off, next strike) was detected")
+        raise NoStrideError(f"no complete stride (strike, toe-off, next strike) of at least "
+                            f"{min_duration_s} s was detected")
     durations = ends - starts
     keep = np.abs(durations - durations.mean()) <= max_sd * durations.std() if durations.size > 2 \
         else np.ones(durations.size, dtype=bool)
