@@ -84,6 +84,9 @@ def evaluate(config: EvaluateConfig) -> pd.DataFrame:
         raise ValueError("--policy is required")
     if config.episodes < 1:
         raise ValueError(f"--episodes must be positive, got {config.episodes}")
+    from workbench.outputs import check_output
+
+    check_output(config.out)
     policy = load_policy(config.policy)
     task = config.task or policy.task
     kwargs = dict(policy.task_kwargs)

@@ -148,6 +148,10 @@ def _record_step(record: dict, physics, reward) -> None:
 
 def check(config: RolloutConfig) -> None:
     """ValueError naming the option for a count or size that cannot work."""
+    from workbench.outputs import check_output
+
+    for option_name in ("video", "strip", "excitations"):
+        check_output(getattr(config, option_name), option=f"--{option_name}")
     for name in ("steps", "width", "height", "strip_frames"):
         if getattr(config, name) < 1:
             raise ValueError(f"--{name.replace('_', '-')} must be at least 1, got "

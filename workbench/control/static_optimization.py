@@ -249,6 +249,9 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     from workbench.build import build_model
     from workbench.mocap.clips import load_clip
 
+    from workbench.outputs import check_output
+
+    check_output(config.out)
     for name in ("residual_weight", "reserve_weight", "stance_height_m", "stance_speed_m_s"):
         value = getattr(config, name)
         if not (np.isfinite(value) and value > 0):

@@ -84,6 +84,9 @@ class TrainConfig(AgentConfig):
         """ValueError naming the option for a bad value."""
         if self.out is None:
             raise ValueError("--out is required")
+        from workbench.outputs import check_output
+
+        check_output(self.out, directory=True)
         for name in ("steps", "checkpoint_every", "epoch_steps", "update_every", "batch_size",
                      "replay_size"):
             if getattr(self, name) <= 0:

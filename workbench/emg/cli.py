@@ -44,6 +44,9 @@ def main(argv: list[str] | None = None) -> int:
 
         if not 0 < config.emg_fraction < 1:
             raise ValueError(f"--emg-fraction must lie between 0 and 1, got {config.emg_fraction}")
+        from workbench.outputs import check_output
+
+        check_output(config.out, directory=True)
         sources = excitation_sources(config.excitations)
         reference, envelopes = load_reference_timing(), {}
         if config.emg_csv or config.emg_events or config.emg_c3d:

@@ -1,0 +1,49 @@
+"""Output paths of every command are checked before any computation: one line, exit 2."""
+
+import os
+
+import pytest
+
+from workbench.control.cli import evaluate_main, rollout_main, static_opt_main, train_main
+from workbench.emg.cli import main as report_main
+from workbench.outputs import OutputError, check_output
+
+
+def test_check_output_by_hand(tmp_path):
+    afile = tmp_path / "file.txt"
+    afile.write_text("x")
+    check_output(tmp_path / "new" / "deeper" / "out.npz")  # folders are made later
+    with pytest.raises(OutputError, match="is a directory, expected a file"):
+        check_output(tmp_path)
+    with pytest.raises(OutputError, match="exists and is not a directory"):
+        check_output(afile, directory=True)
+    with pytest.raises(OutputError, match="is not a directory"):
+        check_output(afile / "inside.npz")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if os.access(locked, os.W_OK):  # root may write anywhere; the check agrees with the OS
+            check_output(locked / "out.npz")
+        else:
+            with pytest.raises(OutputError, match="is not writable"):
+                check_output(locked / "out.npz")
+    finally:
+        locked.chmod(0o700)
+
+
+@pytest.mark.parametrize("command, argv", [
+    (static_opt_main, ["--clip", "cyclic", "--out", "{file}/x.npz"]),
+    (rollout_main, ["--task", "ostrich/neck_reach", "--steps", "5", "--excitations", "{dir}"]),
+    (train_main, ["--task", "ostrich/neck_reach", "--out", "{file}"]),
+    (evaluate_main, ["--policy", "{dir}", "--out", "{dir}"]),
+    (report_main, ["--excitations", "{dir}/x.npz", "--out", "{file}"]),
+])
+def test_commands_refuse_unwritable_outputs_at_once(tmp_path, capsys, command, argv):
+    afile = tmp_path / "file.txt"
+    afile.write_text("keep")
+    argv = [a.format(file=afile, dir=tmp_path) for a in argv]
+    assert command(argv) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("error: --") and len(error.splitlines()) == 1
+    assert afile.read_text() == "keep"
