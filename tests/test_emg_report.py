@@ -159,7 +159,7 @@ def test_several_excitation_files_side_by_side(tmp_path, capsys):
     summary = pd.read_csv(out / "summary.csv")
     assert "jaccard (policy)" in summary.columns and "jaccard (static)" in summary.columns
     printed = capsys.readouterr().out
-    assert "policy: mean Jaccard" in printed and "static: mean Jaccard" in printed
+    assert "policy: 2 strides, mean Jaccard" in printed and "static: 2 strides" in printed
     assert report_main(["--excitations", f"a={early}", "--excitations", f"a={swing}",
                         "--out", str(tmp_path / "other")]) == 2
     assert "given twice" in capsys.readouterr().err and not (tmp_path / "other").exists()

@@ -70,11 +70,10 @@ def main(argv: list[str] | None = None) -> int:
         write_report(comparison, peer_metrics(), config.out,
                      notes=[f"Left out: {note}." for note in left_out])
         emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
-        for label in sources:
+        for label, strides in comparison.stride_counts.items():
             mine = emg[emg.simulation == label]
-            print(f"{label}: mean Jaccard with EMG {mine.jaccard.mean():.2f}, mean onset error "
-                  f"{mine.onset_error_pct.mean():.1f} % of the cycle")
-        print(f"{comparison.strides} strides of the first file")
+            print(f"{label}: {strides} strides, mean Jaccard with EMG {mine.jaccard.mean():.2f}, "
+                  f"mean onset error {mine.onset_error_pct.mean():.1f} % of the cycle")
         for ref, missing in comparison.unmapped.items():
             print(f"unmapped: {ref} -> {' '.join(missing)} (not in the model)")
         print(f"wrote {config.out}/report.html")

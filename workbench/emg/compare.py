@@ -45,6 +45,9 @@ class Comparison:
     """Per simulated source label: (mean, sd) over its strides; None: only ``mean``/``sd``
     under ``SIMULATED_SOURCE``."""
 
+    stride_counts: dict[str, int] | None = None
+    """Strides behind each simulated source's mean."""
+
     def simulated(self) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
         """Every simulated source with its (mean, sd) excitations."""
         return self.simulations or {SIMULATED_SOURCE: (self.mean, self.sd)}
@@ -121,7 +124,8 @@ def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
                             row.update(pearson_r=r, best_shift_pct=shift)
     timing = pd.concat([reference, pd.DataFrame(timing_rows)], ignore_index=True)
     return Comparison(cycle, mean, sd, len(strides.strikes), strides.dropped, timing,
-                      pd.DataFrame(metric_rows), unmapped, mapping, {source: (mean, sd)})
+                      pd.DataFrame(metric_rows), unmapped, mapping, {source: (mean, sd)},
+                      {source: len(strides.strikes)})
 
 
 def combine(comparisons: list[Comparison]) -> Comparison:
@@ -137,8 +141,9 @@ def combine(comparisons: list[Comparison]) -> Comparison:
                                       for c in comparisons], ignore_index=True)
     metrics = pd.concat([c.metrics for c in comparisons], ignore_index=True)
     simulations = {label: pair for c in comparisons for label, pair in c.simulated().items()}
+    counts = {label: count for c in comparisons for label, count in (c.stride_counts or {}).items()}
     return Comparison(first.cycle_pct, first.mean, first.sd, first.strides, first.dropped_strides,
-                      timing, metrics, first.unmapped, first.mapping, simulations)
+                      timing, metrics, first.unmapped, first.mapping, simulations, counts)
 
 
 def _metrics(ref: str, muscle: str, simulated, reference: pd.DataFrame) -> list[dict]:

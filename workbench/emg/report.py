@@ -100,9 +100,11 @@ def _summary(comparison: Comparison, peers: pd.DataFrame) -> tuple[pd.DataFrame,
 
 def _agreement_sentence(comparison: Comparison, peers: pd.DataFrame) -> str:
     emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
+    counts = comparison.stride_counts or {}
     ours = "; ".join(f"{html.escape(label)} {emg[emg.simulation == label].jaccard.mean():.2f} "
                      f"(mean onset error {emg[emg.simulation == label].onset_error_pct.mean():.1f} "
-                     f"% of the cycle)" for label in comparison.simulated())
+                     f"% of the cycle, {counts.get(label, comparison.strides)} strides)"
+                     for label in comparison.simulated())
     return (f"Mean Jaccard overlap with the guinea-fowl EMG: {ours}; Rankin et al.'s RSO "
             f"{peers[peers.simulation == 'SIM_Rankin2016_RSO'].jaccard.mean():.2f} and RCMCC "
             f"{peers[peers.simulation == 'SIM_Rankin2016_RCMCC'].jaccard.mean():.2f}.")
