@@ -28,6 +28,28 @@ def _keep_one_point(frame):
     return frame.drop(index=drop)
 
 
+def _repeat_column(name):
+    def change(frame):
+        frame.insert(len(frame.columns), f"{name}.1", frame[name])
+        return frame
+    return change
+
+
+def _zero_quaternion(frame):
+    frame.loc[0, ["quat_w", "quat_x", "quat_y", "quat_z"]] = "0.0"
+    return frame
+
+
+def _zero_axis(frame):
+    frame.loc[10, ["axis_x", "axis_y", "axis_z"]] = "0.0"
+    return frame
+
+
+def _lengthrange_reversed(frame):
+    frame.loc[0, ["lengthrange_lo_m", "lengthrange_hi_m"]] = ["0.9", "0.5"]
+    return frame
+
+
 CASES = {
     "missing column": ("muscle_tables/muscles.csv", lambda f: f.drop(columns=["fmax_n"]),
                        ["muscles.csv", "column 'fmax_n'", "missing"]),
@@ -51,6 +73,22 @@ CASES = {
                            ["joints.csv", "line 12", "column 'body'", "unknown body 'wing'"]),
     "bad variant": ("specs/geoms.csv", _set(0, "variants", "full tail"),
                     ["geoms.csv", "line 2 (floor)", "unknown variant 'tail'"]),
+    "repeated header column": ("muscle_tables/muscles.csv", _repeat_column("fmax_n"),
+                               ["muscles.csv", "column 'fmax_n'", "repeats column fmax_n"]),
+    "zero quaternion": ("specs/bodies.csv", _zero_quaternion,
+                        ["bodies.csv", "line 2 (ostrich)", "column 'quat_w'", "zero quaternion"]),
+    "joint range reversed": ("specs/joints.csv", _set(10, "range_lo", "2.0"),
+                             ["joints.csv", "line 12", "column 'range_lo'", "exceeds range_hi"]),
+    "zero joint axis": ("specs/joints.csv", _zero_axis,
+                        ["joints.csv", "line 12", "column 'axis_x'", "zero vector"]),
+    "negative body mass": ("specs/bodies.csv", _set(0, "mass_kg", "-1"),
+                           ["bodies.csv", "line 2 (ostrich)", "column 'mass_kg'", "negative"]),
+    "muscle range reversed": ("muscle_tables/muscles.csv", _set(0, "range_lo", "1.7"),
+                              ["muscles.csv", "line 2 (r_ic)", "column 'range_lo'"]),
+    "lmin above one": ("muscle_tables/muscles.csv", _set(0, "lmin", "1.2"),
+                       ["muscles.csv", "line 2 (r_ic)", "column 'lmin'", "bracket"]),
+    "length range reversed": ("muscle_tables/muscles.csv", _lengthrange_reversed,
+                              ["muscles.csv", "line 2 (r_ic)", "column 'lengthrange_lo_m'"]),
 }
 
 

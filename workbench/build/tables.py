@@ -123,8 +123,61 @@ def parse_cell(value: Any, column: Column) -> Any:
     return text
 
 
+def _finite_values(record: dict, names: list[str]) -> list[float] | None:
+    values = [record.get(name) for name in names]
+    if any(not isinstance(v, float) or not math.isfinite(v) for v in values):
+        return None
+    return values
+
+
+def _pair_problem(record: dict, names: set[str]) -> tuple[str, str] | None:
+    for low in (n for n in names if "_lo" in n and n.replace("_lo", "_hi") in names):
+        high = low.replace("_lo", "_hi")
+        pair = _finite_values(record, [low, high])
+        if pair and pair[0] > pair[1]:
+            return low, f"{low} = {pair[0]} exceeds {high} = {pair[1]}"
+    return None
+
+
+def _vector_problem(record: dict, names: set[str]) -> tuple[str, str] | None:
+    for prefix in ("quat", "inertia_quat"):
+        group = [f"{prefix}_{c}" for c in "wxyz"]
+        values = _finite_values(record, group) if set(group) <= names else None
+        if values is not None and not any(values):
+            return group[0], f"{prefix} is the zero quaternion; use 1 0 0 0 for no rotation"
+    axis = ["axis_x", "axis_y", "axis_z"]
+    values = _finite_values(record, axis) if set(axis) <= names else None
+    if values is not None and not any(values):
+        return "axis_x", "the joint axis is the zero vector"
+    return None
+
+
+def row_problem(record: dict, names: set[str]) -> tuple[str, str] | None:
+    """(column, message) of the first cross-column rule a parsed row breaks, or None:
+    lo <= hi pairs, muscle range lo < hi and lmin < 1 < lmax, non-zero quaternions and
+    joint axes, non-negative masses."""
+    problem = _pair_problem(record, names) or _vector_problem(record, names)
+    if problem:
+        return problem
+    mass = record.get("mass_kg")
+    if isinstance(mass, float) and math.isfinite(mass) and mass < 0:
+        return "mass_kg", f"mass_kg = {mass} is negative"
+    if {"lmin", "lmax", "fmax_n"} <= names:  # a muscle
+        if record["range_lo"] >= record["range_hi"]:
+            return "range_lo", f"muscle range_lo = {record['range_lo']} must be below range_hi"
+        if not record["lmin"] < 1 < record["lmax"]:
+            return "lmin", (f"lmin = {record['lmin']} and lmax = {record['lmax']} must bracket "
+                            "the optimal length 1")
+    return None
+
+
 def validate_frame(frame: pd.DataFrame, columns: list[Column], source: str) -> list[dict]:
     """Check a table's columns and cells; return its rows as typed dicts."""
+    repeated = sorted({str(c) for c in frame.columns if str(c).rpartition(".")[2].isdigit()
+                       and str(c).rpartition(".")[0] in frame.columns})
+    if repeated:
+        original = repeated[0].rpartition(".")[0]
+        raise TableError(source, f"the header repeats column {original}", column=original)
     missing = [c.name for c in columns if c.name not in frame.columns]
     if missing:
         raise TableError(source, f"missing column(s) {', '.join(missing)}", column=missing[0])
@@ -138,6 +191,9 @@ def validate_frame(frame: pd.DataFrame, columns: list[Column], source: str) -> l
                 record[column.name] = parse_cell(raw[column.name], column)
             except ValueError as error:
                 raise TableError(source, str(error), line, column.name, row_name) from None
+        problem = row_problem(record, {c.name for c in columns})
+        if problem:
+            raise TableError(source, problem[1], line, problem[0], row_name)
         record["_line"] = line
         records.append(record)
     return records
