@@ -119,3 +119,10 @@ def test_missing_table_file_is_named(table_copy, capsys):
     assert build_main(["--tables", str(table_copy / "muscle_tables"),
                        "--specs", str(table_copy / "specs")]) == 2
     assert "wrapping.csv: file not found" in capsys.readouterr().err
+
+
+def test_model_yaml_that_is_not_a_mapping_is_named(table_copy, capsys):
+    (table_copy / "specs" / "model.yaml").write_text("- just\n- a list\n")
+    assert build_main(["--tables", str(table_copy / "muscle_tables"),
+                       "--specs", str(table_copy / "specs")]) == 2
+    assert "model.yaml: must hold a mapping of settings at its top level" in capsys.readouterr().err

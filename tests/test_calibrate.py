@@ -209,3 +209,13 @@ def test_cli_writes_report_and_tables(table_copy, capsys):
     assert {"min_length_m", "table_min_m", "builtin_min_m", "builtin_seconds",
             "builtin_error"} <= set(comparison.columns)
     assert "mj_setLengthRange failed on" in (out / "report.html").read_text()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--samples", "0"], "--samples must be at least 1"),
+    (["--moment-arm-points", "0"], "--moment-arm-points must be at least 2"),
+    (["--write-tables"], "--write-tables edits muscles.csv: name its folder with --tables"),
+])
+def test_calibrate_refuses_values_that_cannot_work(tmp_path, capsys, argv, message):
+    assert calibrate_main([*argv, "--out", str(tmp_path / "c")]) == 2
+    assert message in capsys.readouterr().err and not (tmp_path / "c").exists()

@@ -64,5 +64,18 @@ def test_import_cli_writes_tables(tmp_path, capsys):
 
 
 def test_import_cli_missing_file(tmp_path, capsys):
-    assert import_main(["mjcf", str(tmp_path / "nothing.xml")]) == 2
+    assert import_main(["mjcf", str(tmp_path / "nothing.xml"), "--tables", str(tmp_path / "t"),
+                        "--specs", str(tmp_path / "s")]) == 2
     assert "no such model file" in capsys.readouterr().err
+
+
+def test_import_must_be_told_where_to_write_and_keeps_existing_tables(tmp_path, capsys):
+    assert import_main(["mjcf", str(ARM)]) == 2
+    assert "give --tables and --specs" in capsys.readouterr().err
+    target = ["--tables", str(tmp_path / "t"), "--specs", str(tmp_path / "s")]
+    assert import_main(["mjcf", str(ARM), "--name", "arm", *target]) == 0
+    before = (tmp_path / "t" / "muscles.csv").read_bytes()
+    assert import_main(["mjcf", str(ARM), "--name", "arm", *target]) == 2
+    assert "already holds tables; add --force" in capsys.readouterr().err
+    assert import_main(["mjcf", str(ARM), "--name", "arm", *target, "--force"]) == 0
+    assert (tmp_path / "t" / "muscles.csv").read_bytes() == before

@@ -57,6 +57,9 @@ def load_source(tables_dir: Path | str | None = None,
         settings = yaml.safe_load(settings_path.read_text()) or {}
     except yaml.YAMLError as error:
         raise TableError(str(settings_path), f"not valid YAML ({error})") from None
+    if not isinstance(settings, dict):
+        raise TableError(str(settings_path), "must hold a mapping of settings at its top level, "
+                         f"not a {type(settings).__name__}")
     if not isinstance(settings.get("variants"), dict) or not settings["variants"]:
         raise TableError(str(settings_path), "needs a 'variants' mapping with at least one variant")
     tables, origin = {}, {}

@@ -76,9 +76,10 @@ class ImportConfig:
     variant: list[str] = option("another variant of the same model, as NAME=PATH", [])
     group: list[str] = option("muscle group of a body subtree, as BODY=GROUP "
                               "(a muscle whose path touches BODY's subtree gets GROUP)", [])
-    tables: Path = path_field("folder for the muscle tables", DEFAULT_TABLES)
-    specs: Path = path_field("folder for the skeleton specs and meshes", DEFAULT_SPECS)
+    tables: Path | None = path_field("folder for the muscle tables (required)")
+    specs: Path | None = path_field("folder for the skeleton specs and meshes (required)")
     header: str = option("comment written at the top of model.yaml (provenance)", "")
+    force: bool = option("overwrite tables and specs already in --tables / --specs", False)
 
 
 def _pairs(items: list[str], what: str) -> dict[str, str]:
@@ -93,6 +94,13 @@ def _pairs(items: list[str], what: str) -> dict[str, str]:
 
 def run_import(config: ImportConfig) -> tuple[ImportedModel, list[Path]]:
     """Import the base model and its variants; write tables, specs and meshes."""
+    if config.tables is None or config.specs is None:
+        raise ValueError("give --tables and --specs: the folders the imported tables are written "
+                         "to (nothing is written into the project's own unless you name them)")
+    existing = [p for p in (Path(config.tables), Path(config.specs)) if p.is_dir()
+                and any(p.glob("*.csv"))]
+    if existing and not config.force:
+        raise ValueError(f"{existing[0]} already holds tables; add --force to overwrite them")
     paths = {config.name: config.path, **_pairs(config.variant, "--variant")}
     for name, path in paths.items():
         if not Path(path).is_file():

@@ -150,8 +150,24 @@ def _builtin(model, muscles: list[MuscleJoints], names: list[str], bar) -> pd.Da
     return pd.DataFrame(rows)
 
 
+def check_config(config: CalibrateConfig) -> None:
+    """ValueError naming the option for a value that cannot work."""
+    for name, least in (("samples", 1), ("starts", 0), ("max_iterations", 1), ("workers", 1),
+                        ("moment_arm_points", 2)):
+        if getattr(config, name) < least:
+            raise ValueError(f"--{name.replace('_', '-')} must be at least {least}, got "
+                             f"{getattr(config, name)}")
+    if config.write_tables and config.tables is None:
+        raise ValueError("--write-tables edits muscles.csv: name its folder with --tables "
+                         "(the project's own is muscle_tables/)")
+    from workbench.outputs import check_output
+
+    check_output(config.out, directory=True)
+
+
 def run(config: CalibrateConfig) -> CalibrationResult:
     """Calibrate every muscle's length range (see ``workbench.calibrate``)."""
+    check_config(config)
     source = load_source(config.tables, config.specs)
     model = build_model(config.variant, source)
     muscles = muscle_joints(model)
