@@ -47,3 +47,32 @@ def test_commands_refuse_unwritable_outputs_at_once(tmp_path, capsys, command, a
     error = capsys.readouterr().err.strip()
     assert error.startswith("error: --") and len(error.splitlines()) == 1
     assert afile.read_text() == "keep"
+
+
+def test_replace_directory_swaps_whole_outputs_and_spares_other_folders(tmp_path):
+    from workbench.outputs import replace_directory
+
+    out = tmp_path / "report"
+    replace_directory(out, {out / "report.html": "old", out / "figures" / "old.pdf": b"%PDF"},
+                      marker="report.html")
+    replace_directory(out, {out / "report.html": "new", out / "metrics.csv": "a,b"},
+                      marker="report.html")
+    assert sorted(p.name for p in out.rglob("*")) == ["metrics.csv", "report.html"]
+    assert (out / "report.html").read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["report"]  # no staging folder left
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("precious")
+    with pytest.raises(OutputError, match="holds other files"):
+        replace_directory(mine, {mine / "report.html": "x"}, marker="report.html")
+    assert (mine / "thesis.tex").read_text() == "precious"
+
+
+def test_a_new_emg_report_leaves_no_file_of_the_old_one(tmp_path, capsys):
+    from tests.test_emg_report import _synthetic
+
+    out = tmp_path / "report"
+    assert report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out)]) == 0
+    (out / "figures" / "stale.pdf").write_bytes(b"old")
+    assert report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out)]) == 0
+    assert not (out / "figures" / "stale.pdf").exists() and (out / "report.html").exists()

@@ -33,3 +33,53 @@ def check_output(path: Path | str | None, directory: bool = False, option: str =
         raise OutputError(f"{option} {path}: {parent} is not a directory")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{option} {path}: {parent} is not writable")
+
+
+def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: str) -> None:
+    """Make ``out`` hold exactly ``files`` (paths under ``out``), all at once.
+
+    ``out`` is replaced only if it is missing, empty, or an earlier output of
+    the same command (it holds ``marker``, e.g. ``report.html``); a folder of
+    other files is refused with OutputError, so no user file is removed.
+
+    The files are written into a staging folder beside ``out``, which then
+    takes ``out``'s place by two renames; the old contents are removed after.
+    An interruption leaves either the old folder or the new one whole (or,
+    between the two renames, the old one under ``.NAME.old-*`` beside it),
+    never a mixture of old and new files.
+    """
+    import shutil
+    import tempfile
+
+    out = Path(out)
+    if out.is_dir() and any(out.iterdir()) and not (out / marker).exists():
+        raise OutputError(f"--out {out} holds other files (no {marker}); choose an empty or "
+                          "new folder")
+    for path in files:
+        if out not in Path(path).parents:
+            raise ValueError(f"{path} is not inside {out}")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.new-"))
+    try:
+        for path, content in files.items():
+            target = staging / Path(path).relative_to(out)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(content.encode() if isinstance(content, str) else content)
+        os.chmod(staging, 0o777 & ~_umask())
+        old = None
+        if out.exists():
+            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.old-"))
+            os.rmdir(old)
+            os.replace(out, old)
+        os.replace(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -14,7 +14,6 @@ from workbench.build.importer import ImportedModel, import_mjcf
 from workbench.build.render import render_image, write_png
 from workbench.build.source import DEFAULT_SPECS, DEFAULT_TABLES, load_source
 from workbench.build.writer import model_files, write_import
-from workbench.build.tables import write_files_atomically
 from workbench.config import option, path_field
 
 Variant = Literal["full", "neck", "legs-torque"]
@@ -60,7 +59,10 @@ def run(config: BuildConfig) -> BuildResult:
     if config.render:
         camera = -1 if config.camera == "free" else config.camera
         picture = render_image(model, camera, config.width, config.height)
-    write_files_atomically(files)
+    if files:
+        from workbench.outputs import replace_directory
+
+        replace_directory(config.out, files, marker="ostrich.xml")
     result = BuildResult(model, spec, seconds, config.out / "ostrich.xml" if config.out else None)
     if picture is not None:
         result.render_path = write_png(picture, config.render)

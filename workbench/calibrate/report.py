@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.build.tables import write_files_atomically
 from workbench.calibrate.stage import CalibrationResult
 
 
@@ -143,6 +142,8 @@ def output_files(result: CalibrationResult, out: Path, figures: bool = True) -> 
 
 
 def write_outputs(result: CalibrationResult, out: Path | str, figures: bool = True) -> list[Path]:
+    from workbench.outputs import replace_directory
+
     files = output_files(result, Path(out), figures)
-    write_files_atomically(files)
+    replace_directory(Path(out), files, marker="length_ranges.csv")
     return list(files)

@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.build.tables import write_files_atomically
 from workbench.emg.compare import Comparison
 
 COLOURS = {"EMG_Gatesy1999_guineafowl_1.0ms": "0.2", "EMG_Marsh2004_guineafowl_1.5ms": "0.5",
@@ -151,6 +150,8 @@ def report_files(comparison: Comparison, peers: pd.DataFrame, out: Path,
 def write_report(comparison: Comparison, peers: pd.DataFrame, out: Path | str,
                  notes: list[str] = ()) -> list[Path]:
     """Write the report (see module docstring); ``notes``: sentences added to its text."""
+    from workbench.outputs import replace_directory
+
     files = report_files(comparison, peers, Path(out), notes)
-    write_files_atomically(files)
+    replace_directory(Path(out), files, marker="report.html")
     return list(files)
