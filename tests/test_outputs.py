@@ -76,3 +76,22 @@ def test_a_new_emg_report_leaves_no_file_of_the_old_one(tmp_path, capsys):
     (out / "figures" / "stale.pdf").write_bytes(b"old")
     assert report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out)]) == 0
     assert not (out / "figures" / "stale.pdf").exists() and (out / "report.html").exists()
+
+
+def test_ctrl_c_during_static_optimisation_stops_it_and_writes_nothing(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "so.npz"
+    process = subprocess.Popen(
+        [sys.executable, "-c", "from workbench.control.cli import static_opt_main; "
+         "raise SystemExit(static_opt_main())", "--clip", "cyclic", "--out", str(out)],
+        stderr=subprocess.PIPE, text=True)
+    time.sleep(6)  # into the per-frame solves (imports and model build take ~3 s)
+    process.send_signal(signal.SIGINT)
+    _, error = process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert error.strip().splitlines()[-1] == "interrupted; nothing written"
+    assert not out.exists() and not list(tmp_path.iterdir())

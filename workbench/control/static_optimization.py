@@ -141,6 +141,8 @@ def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weigh
                   lower, upper, verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000,
                   polishing=True)
     result = problem.solve(raise_error=False)
+    if "interrupt" in str(result.info.status).lower():  # OSQP catches Ctrl-C itself
+        raise KeyboardInterrupt
     solved = result.info.status in ("solved", "solved inaccurate")
     return result.x, not solved
 
