@@ -107,7 +107,7 @@ def test_a_bad_lab_emg_file_is_named(tmp_path, capsys):
     code = report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(tmp_path / "r"),
                         "--emg-csv", str(tmp_path / "emg.csv"), "--emg-events",
                         str(tmp_path / "events.csv")])
-    assert code == 2 and "emg.csv, column 'GL': contains empty or non-finite values" in capsys.readouterr().err
+    assert code == 2 and "emg.csv, line 3, column 'GL': 'nan' is empty or not a finite number" in capsys.readouterr().err
 
 
 def test_a_labs_c3d_file_with_events(tmp_path, capsys):
@@ -199,3 +199,38 @@ def test_an_emg_fraction_outside_zero_one_is_refused(tmp_path, capsys):
     assert report_main(["--excitations", str(_synthetic(tmp_path)), "--emg-fraction", "3",
                         "--out", str(tmp_path / "r")]) == 2
     assert "--emg-fraction must lie between 0 and 1" in capsys.readouterr().err
+
+
+def _lab_files(tmp_path, emg: pd.DataFrame, events=None):
+    emg.to_csv(tmp_path / "emg.csv", index=False)
+    events = events if events is not None else [("strike", t) for t in range(4)] + \
+        [("toe_off", t + 0.4) for t in range(4)]
+    pd.DataFrame(events, columns=["event", "time_s"]).to_csv(tmp_path / "events.csv", index=False)
+    return ["--emg-csv", str(tmp_path / "emg.csv"), "--emg-events", str(tmp_path / "events.csv")]
+
+
+@pytest.mark.parametrize("case, message", [
+    ("text", "emg.csv, line 4, column 'GL': 'loud' is empty or not a finite number"),
+    ("unsorted", "emg.csv, line 4, column 'time_s': time_s must increase"),
+    ("unmapped", "EMG channel(s) WING name no muscle of the muscle map"),
+    ("no stride", "events.csv: no complete stride"),
+])
+def test_bad_lab_emg_is_one_line_naming_the_input(tmp_path, capsys, case, message):
+    time = np.arange(4000) / 1000
+    emg = pd.DataFrame({"time_s": time, "GL": np.sin(time * 50)})
+    events = None
+    if case == "text":
+        emg = emg.astype(object)
+        emg.loc[2, "GL"] = "loud"
+    elif case == "unsorted":
+        emg.loc[1, "time_s"] = 5.0
+    elif case == "unmapped":
+        emg = emg.rename(columns={"GL": "WING"})
+    else:
+        events = [("strike", 0.0), ("toe_off", 0.4)]
+    out = tmp_path / "report"
+    argv = ["--excitations", str(_synthetic(tmp_path)), "--out", str(out),
+            *_lab_files(tmp_path, emg, events)]
+    assert report_main(argv) == 2
+    error = capsys.readouterr().err.strip()
+    assert message in error and len(error.splitlines()) == 1 and not out.exists()

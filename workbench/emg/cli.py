@@ -111,5 +111,18 @@ def _with_lab_emg(reference, config: EmgReportConfig):
     else:
         time, channels = load_emg_csv(config.emg_csv)
         strikes, toe_offs = load_events_csv(config.emg_events)
-    timing, mean = emg_timing(time, channels, strikes, toe_offs, config.emg_name, config.emg_fraction)
+    from workbench.emg.gait import NoStrideError
+    from workbench.emg.reference import load_muscle_map
+
+    source = config.emg_c3d or config.emg_csv
+    known = set(load_muscle_map(config.muscle_map))
+    unknown = [str(c) for c in channels.columns if str(c) not in known]
+    if unknown:
+        raise ValueError(f"{source}: EMG channel(s) {', '.join(unknown)} name no muscle of the "
+                         f"muscle map; use one of {', '.join(sorted(known))}")
+    try:
+        timing, mean = emg_timing(time, channels, strikes, toe_offs, config.emg_name,
+                                  config.emg_fraction)
+    except NoStrideError as error:
+        raise NoStrideError(f"{config.emg_c3d or config.emg_events}: {error}") from error
     return pd.concat([reference, timing], ignore_index=True), {config.emg_name: mean}

@@ -25,10 +25,19 @@ def load_emg_csv(path: Path | str) -> tuple[np.ndarray, pd.DataFrame]:
     frame = pd.read_csv(path)
     if "time_s" not in frame.columns or frame.shape[1] < 2:
         raise TableError(str(path), "needs a time_s column and at least one channel", column="time_s")
-    bad = frame.columns[~np.isfinite(frame.to_numpy(dtype=float)).all(axis=0)]
+    numbers = frame.apply(pd.to_numeric, errors="coerce")
+    bad = np.argwhere(~np.isfinite(numbers.to_numpy(dtype=float)))
     if len(bad):
-        raise TableError(str(path), "contains empty or non-finite values", column=str(bad[0]))
-    return frame["time_s"].to_numpy(), frame.drop(columns="time_s")
+        row, column = bad[0]
+        raise TableError(str(path), f"{str(frame.iat[row, column])!r} is empty or not a finite "
+                         "number",
+                         line=int(row) + 2, column=str(frame.columns[column]))
+    time = numbers["time_s"].to_numpy()
+    backwards = np.flatnonzero(np.diff(time) <= 0)
+    if backwards.size:
+        raise TableError(str(path), "time_s must increase from row to row",
+                         line=int(backwards[0]) + 3, column="time_s")
+    return time, numbers.drop(columns="time_s")
 
 
 def load_events_csv(path: Path | str) -> tuple[np.ndarray, np.ndarray]:
