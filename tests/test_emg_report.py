@@ -234,3 +234,12 @@ def test_bad_lab_emg_is_one_line_naming_the_input(tmp_path, capsys, case, messag
     assert report_main(argv) == 2
     error = capsys.readouterr().err.strip()
     assert message in error and len(error.splitlines()) == 1 and not out.exists()
+
+
+def test_a_recording_of_two_episodes_is_named_at_the_frame_where_time_restarts(tmp_path, capsys):
+    time = np.r_[np.arange(150) * 0.01, np.arange(250) * 0.01]  # a reset after 150 frames
+    path = _synthetic(tmp_path, time_s=time)
+    assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r")]) == 2
+    error = capsys.readouterr().err
+    assert "time goes backwards at frame 150 (t = 0.000 s after 1.490 s)" in error
+    assert "--first-episode" in error

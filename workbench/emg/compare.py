@@ -79,10 +79,17 @@ def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
         raise ExcitationFileError(f"{path}: excitation of {arrays['actuator_names'][column]} is "
                                   f"{excitations[frame, column]:.3g} at frame {frame}, outside [0, 1]")
     steps = np.diff(time)
-    if steps.size and (np.any(steps <= 0) or steps.max() > 1.5 * np.median(steps)):
-        frame = int(np.argmax(steps)) + 1
-        raise ExcitationFileError(f"{path}: time has a gap or goes backwards at frame {frame} "
-                                  f"(t = {time[frame]:.3f} s)")
+    backwards = np.flatnonzero(steps <= 0)
+    if backwards.size:
+        frame = int(backwards[0]) + 1
+        raise ExcitationFileError(f"{path}: time goes backwards at frame {frame} (t = "
+                                  f"{time[frame]:.3f} s after {time[frame - 1]:.3f} s): several "
+                                  "episodes? record one (ostrich-rollout --first-episode)")
+    gaps = np.flatnonzero(steps > 1.5 * np.median(steps))
+    if gaps.size:
+        frame = int(gaps[0]) + 1
+        raise ExcitationFileError(f"{path}: time has a gap at frame {frame} (t = "
+                                  f"{time[frame]:.3f} s after {time[frame - 1]:.3f} s)")
     return arrays
 
 
