@@ -38,6 +38,7 @@ test: setup
 	$(BIN)/python -m pytest --nbmake tests examples
 
 benchmark: setup
+	$(BIN)/pip install --quiet -e '.[compare]'
 	$(BIN)/python benchmarks/build_and_step.py
 	$(BIN)/python benchmarks/calibrate_convergence.py
 	$(BIN)/python benchmarks/task_steps.py
