@@ -243,3 +243,31 @@ def test_a_recording_of_two_episodes_is_named_at_the_frame_where_time_restarts(t
     error = capsys.readouterr().err
     assert "time goes backwards at frame 150 (t = 0.000 s after 1.490 s)" in error
     assert "--first-episode" in error
+
+
+@pytest.mark.parametrize("case, message", [
+    ("npy", "a single array (.npy)"),
+    ("truncated", "not a readable .npz file"),
+    ("text", "not a readable .npz file"),
+    ("flat stance", "stance has shape (400,)"),
+    ("c3d", "not a readable C3D file"),
+])
+def test_files_that_are_not_what_they_claim_are_named(tmp_path, capsys, case, message):
+    whole = _synthetic(tmp_path)
+    path, extra = tmp_path / "bad.npz", []
+    if case == "npy":
+        np.save(tmp_path / "bad.npy", np.zeros(3))
+        path = tmp_path / "bad.npy"
+    elif case == "truncated":
+        path.write_bytes(whole.read_bytes()[:200])
+    elif case == "text":
+        path.write_text("time_s,excitations\n")
+    elif case == "flat stance":
+        path = _synthetic(tmp_path, "flat.npz", stance=np.ones(FRAMES, bool))
+    else:
+        path = whole
+        (tmp_path / "bird.c3d").write_text("not a c3d")
+        extra = ["--emg-c3d", str(tmp_path / "bird.c3d")]
+    assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r"), *extra]) == 2
+    error = capsys.readouterr().err.strip()
+    assert message in error and len(error.splitlines()) == 1

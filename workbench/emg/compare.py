@@ -8,6 +8,7 @@ are of the right leg); stance maps onto 0–50 % and swing onto 50–100 %.
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,11 +59,24 @@ def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
     path = Path(path)
     if not path.is_file():
         raise ExcitationFileError(f"{path}: file not found")
-    with np.load(path) as data:
-        arrays = {k: data[k] for k in data.files}
+    try:
+        loaded = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise ExcitationFileError(f"{path}: not a readable .npz file ({error})") from None
+    if not isinstance(loaded, np.lib.npyio.NpzFile):
+        raise ExcitationFileError(f"{path}: a single array (.npy), expected an .npz of "
+                                  "time_s, excitations, actuator_names and stance")
+    try:
+        with loaded as data:
+            arrays = {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise ExcitationFileError(f"{path}: truncated or damaged .npz ({error})") from None
     for key in ("time_s", "excitations", "actuator_names", "stance"):
         if key not in arrays:
             raise ExcitationFileError(f"{path}: no '{key}' array")
+    if arrays["stance"].ndim != 2 or len(arrays["stance"]) != len(arrays["time_s"]):
+        raise ExcitationFileError(f"{path}: stance has shape {arrays['stance'].shape}, expected "
+                                  f"({len(arrays['time_s'])} frames, feet)")
     excitations, time = arrays["excitations"], arrays["time_s"]
     if time.ndim != 1 or len(time) < 2 or not np.all(np.isfinite(time)):
         raise ExcitationFileError(f"{path}: time_s must hold at least two finite times")

@@ -80,7 +80,10 @@ def load_emg_c3d(path: Path | str, side: str = "Right") -> tuple[np.ndarray, pd.
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: file not found")
-    c3d = ezc3d.c3d(str(path))
+    try:
+        c3d = ezc3d.c3d(str(path))
+    except Exception as error:  # ezc3d raises plain RuntimeError/IOError on foreign files
+        raise TableError(str(path), f"not a readable C3D file ({error})") from None
     rate = float(c3d["header"]["analogs"]["frame_rate"])
     analogs = np.asarray(c3d["data"]["analogs"])[0]  # channels x samples
     labels = [str(label).strip() for label in c3d["parameters"]["ANALOG"]["LABELS"]["value"]]
