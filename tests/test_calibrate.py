@@ -219,3 +219,16 @@ def test_cli_writes_report_and_tables(table_copy, capsys):
 def test_calibrate_refuses_values_that_cannot_work(tmp_path, capsys, argv, message):
     assert calibrate_main([*argv, "--out", str(tmp_path / "c")]) == 2
     assert message in capsys.readouterr().err and not (tmp_path / "c").exists()
+
+
+def test_write_back_keeps_the_files_bom_and_line_endings(tiny_run, table_copy):
+    path = table_copy / "muscle_tables" / "muscles.csv"
+    lines = path.read_text().splitlines()
+    path.write_bytes(b"\xef\xbb\xbf" + "\r\n".join(lines).encode() + b"\r\n")
+    diff = write_back(tiny_run.ranges, path)
+    raw = path.read_bytes()
+    assert raw.startswith(b"\xef\xbb\xbf") and raw.count(b"\r\n") == len(lines)
+    new_lines = raw[3:].decode().split("\r\n")[:-1]
+    assert new_lines[0] == lines[0]  # header unchanged
+    changed = {line.split(",")[0] for old, line in zip(lines, new_lines) if old != line}
+    assert changed == {entry.split(":")[0] for entry in diff}  # only rows with a diff line

@@ -204,7 +204,8 @@ def read_csv(path: Path) -> pd.DataFrame:
     if not path.is_file():
         raise TableError(str(path), "file not found")
     try:
-        return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
+        return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True,
+                           encoding="utf-8-sig")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
         raise TableError(str(path), f"not a readable CSV table ({error})") from None
 

@@ -37,5 +37,9 @@ def write_back(ranges: pd.DataFrame, muscles_csv: Path | str) -> list[str]:
     path = Path(muscles_csv)
     updated, diff = table_updates(ranges, read_csv(path))
     if diff:
-        write_files_atomically({path: updated.to_csv(index=False)})
+        raw = path.read_bytes()
+        bom = b"\xef\xbb\xbf" if raw.startswith(b"\xef\xbb\xbf") else b""
+        ending = "\r\n" if b"\r\n" in raw else "\n"
+        text = updated.to_csv(index=False, lineterminator=ending)
+        write_files_atomically({path: bom + text.encode()})  # the file's own BOM and line ends
     return diff
