@@ -95,3 +95,18 @@ def test_ctrl_c_during_static_optimisation_stops_it_and_writes_nothing(tmp_path)
     assert process.returncode == 130
     assert error.strip().splitlines()[-1] == "interrupted; nothing written"
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_build_checks_its_outputs_before_building(tmp_path, capsys):
+    from workbench.build.cli import build_main
+
+    afile = tmp_path / "file.txt"
+    afile.write_text("keep")
+    assert build_main(["--variant", "neck", "--out", str(afile)]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert build_main(["--variant", "neck", "--render", str(tmp_path), "--width", "10"]) == 2
+    assert "--render" in capsys.readouterr().err
+    assert build_main(["--variant", "neck", "--render", str(tmp_path / "p.png"),
+                       "--width", "0"]) == 2
+    assert "--width and --height must be at least 1" in capsys.readouterr().err
+    assert afile.read_text() == "keep" and not (tmp_path / "p.png").exists()

@@ -50,6 +50,13 @@ def run(config: BuildConfig) -> BuildResult:
 
     Nothing is written unless the whole build (and render) succeeds.
     """
+    from workbench.outputs import check_output
+
+    check_output(config.out, directory=True)
+    check_output(config.render, option="--render")
+    if config.render and min(config.width, config.height) < 1:
+        raise ValueError(f"--width and --height must be at least 1, got {config.width} x "
+                         f"{config.height}")
     start = time.perf_counter()
     spec = build_spec(config.variant, load_source(config.tables, config.specs))
     model = spec.compile()
