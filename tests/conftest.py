@@ -41,3 +41,25 @@ def table_copy(tmp_path: Path) -> Path:
     shutil.copytree(DEFAULT_SPECS, specs, ignore=shutil.ignore_patterns("meshes"))
     (specs / "meshes").symlink_to(DEFAULT_SPECS / "meshes")
     return tmp_path
+
+
+@pytest.fixture()
+def refused(capsys):
+    """``refused(code, *fragments)``: the command exited 2 with one ``error:`` line holding
+    every fragment."""
+
+    def check(code: int, *fragments: str) -> str:
+        error = capsys.readouterr().err.strip()
+        assert code == 2, error
+        assert error.startswith("error: ") and len(error.splitlines()) == 1, error
+        for fragment in fragments:
+            assert fragment in error, f"{fragment!r} not in {error!r}"
+        return error
+
+    return check
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` with its bytes (to show an earlier output is intact)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file()}

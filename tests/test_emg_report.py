@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import re
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from workbench.emg.cli import main as report_main
-from workbench.emg.compare import ExcitationFileError, compare, load_excitations, peer_metrics
+from workbench.emg.compare import compare, load_excitations, peer_metrics
 
 CYCLE_S, FRAMES = 1.0, 400
 
@@ -62,25 +61,6 @@ def test_cli_writes_the_whole_report(tmp_path, capsys):
     assert "disagree most" in (out / "report.html").read_text()
 
 
-@pytest.mark.parametrize("change,message", [
-    ({"excitations": np.full((FRAMES, 2), np.nan)}, "not finite at frame 0"),
-    ({"time_s": np.r_[np.arange(200) * 0.01, 3.0 + np.arange(200) * 0.01]}, "gap"),
-    ({"stance": np.zeros((FRAMES, 2), dtype=bool)}, "no complete stride"),
-])
-def test_bad_excitation_files_fail_clearly_and_write_nothing(tmp_path, capsys, change, message):
-    out = tmp_path / "report"
-    code = report_main(["--excitations", str(_synthetic(tmp_path, **change)), "--out", str(out)])
-    assert code == 2 and message in capsys.readouterr().err
-    assert not out.exists()
-
-
-def test_missing_array_is_named(tmp_path):
-    path = tmp_path / "bare.npz"
-    np.savez(path, time_s=np.arange(3.0))
-    with pytest.raises(ExcitationFileError, match="no 'excitations' array"):
-        load_excitations(path)
-
-
 def test_a_labs_raw_emg_joins_the_comparison(tmp_path, capsys):
     rate, seconds = 1000, 4
     time = np.arange(seconds * rate) / rate
@@ -99,15 +79,6 @@ def test_a_labs_raw_emg_joins_the_comparison(tmp_path, capsys):
     lab = metrics[(metrics.source == "EMG_our_lab") & (metrics.model_muscle == "r_gl")].iloc[0]
     assert lab.jaccard > 0.7 and lab.pearson_r > 0.8 and abs(lab.best_shift_pct) <= 3
     assert "EMG_our_lab" in set(pd.read_csv(out / "timing.csv").source)
-
-
-def test_a_bad_lab_emg_file_is_named(tmp_path, capsys):
-    pd.DataFrame({"time_s": [0.0, 0.001], "GL": [1.0, np.nan]}).to_csv(tmp_path / "emg.csv", index=False)
-    pd.DataFrame({"event": ["strike"], "time_s": [0.0]}).to_csv(tmp_path / "events.csv", index=False)
-    code = report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(tmp_path / "r"),
-                        "--emg-csv", str(tmp_path / "emg.csv"), "--emg-events",
-                        str(tmp_path / "events.csv")])
-    assert code == 2 and "emg.csv, line 3, column 'GL': 'nan' is empty or not a finite number" in capsys.readouterr().err
 
 
 def test_a_labs_c3d_file_with_events(tmp_path, capsys):
@@ -179,95 +150,3 @@ def test_a_file_without_a_stride_is_left_out_of_a_report_over_several(tmp_path, 
     assert "Left out: fell" in (out / "report.html").read_text()
     assert report_main(["--excitations", str(short), "--out", str(tmp_path / "alone")]) == 2
     assert "no complete stride" in capsys.readouterr().err and not (tmp_path / "alone").exists()
-
-
-@pytest.mark.parametrize("changes, message", [
-    ({"time_s": np.where(np.arange(FRAMES) == 5, np.nan, np.arange(FRAMES) * 0.01)},
-     "time_s must hold at least two finite times"),
-    ({"excitations": np.full((FRAMES, 2), 1.5)}, "is 1.5 at frame 0, outside"),
-    ({"excitations": np.zeros((FRAMES, 3))}, "expected \\(400 frames, 2 actuators\\)"),
-])
-def test_bad_excitation_files_are_one_line_and_write_nothing(tmp_path, capsys, changes, message):
-    path = _synthetic(tmp_path, **changes)
-    assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r")]) == 2
-    error = capsys.readouterr().err
-    assert len(error.strip().splitlines()) == 1
-    assert re.search(message, error) and not (tmp_path / "r").exists()
-
-
-def test_an_emg_fraction_outside_zero_one_is_refused(tmp_path, capsys):
-    assert report_main(["--excitations", str(_synthetic(tmp_path)), "--emg-fraction", "3",
-                        "--out", str(tmp_path / "r")]) == 2
-    assert "--emg-fraction must lie between 0 and 1" in capsys.readouterr().err
-
-
-def _lab_files(tmp_path, emg: pd.DataFrame, events=None):
-    emg.to_csv(tmp_path / "emg.csv", index=False)
-    events = events if events is not None else [("strike", t) for t in range(4)] + \
-        [("toe_off", t + 0.4) for t in range(4)]
-    pd.DataFrame(events, columns=["event", "time_s"]).to_csv(tmp_path / "events.csv", index=False)
-    return ["--emg-csv", str(tmp_path / "emg.csv"), "--emg-events", str(tmp_path / "events.csv")]
-
-
-@pytest.mark.parametrize("case, message", [
-    ("text", "emg.csv, line 4, column 'GL': 'loud' is empty or not a finite number"),
-    ("unsorted", "emg.csv, line 4, column 'time_s': time_s must increase"),
-    ("unmapped", "EMG channel(s) WING name no muscle of the muscle map"),
-    ("no stride", "events.csv: no complete stride"),
-])
-def test_bad_lab_emg_is_one_line_naming_the_input(tmp_path, capsys, case, message):
-    time = np.arange(4000) / 1000
-    emg = pd.DataFrame({"time_s": time, "GL": np.sin(time * 50)})
-    events = None
-    if case == "text":
-        emg = emg.astype(object)
-        emg.loc[2, "GL"] = "loud"
-    elif case == "unsorted":
-        emg.loc[1, "time_s"] = 5.0
-    elif case == "unmapped":
-        emg = emg.rename(columns={"GL": "WING"})
-    else:
-        events = [("strike", 0.0), ("toe_off", 0.4)]
-    out = tmp_path / "report"
-    argv = ["--excitations", str(_synthetic(tmp_path)), "--out", str(out),
-            *_lab_files(tmp_path, emg, events)]
-    assert report_main(argv) == 2
-    error = capsys.readouterr().err.strip()
-    assert message in error and len(error.splitlines()) == 1 and not out.exists()
-
-
-def test_a_recording_of_two_episodes_is_named_at_the_frame_where_time_restarts(tmp_path, capsys):
-    time = np.r_[np.arange(150) * 0.01, np.arange(250) * 0.01]  # a reset after 150 frames
-    path = _synthetic(tmp_path, time_s=time)
-    assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r")]) == 2
-    error = capsys.readouterr().err
-    assert "time goes backwards at frame 150 (t = 0.000 s after 1.490 s)" in error
-    assert "--first-episode" in error
-
-
-@pytest.mark.parametrize("case, message", [
-    ("npy", "a single array (.npy)"),
-    ("truncated", "not a readable .npz file"),
-    ("text", "not a readable .npz file"),
-    ("flat stance", "stance has shape (400,)"),
-    ("c3d", "not a readable C3D file"),
-])
-def test_files_that_are_not_what_they_claim_are_named(tmp_path, capsys, case, message):
-    whole = _synthetic(tmp_path)
-    path, extra = tmp_path / "bad.npz", []
-    if case == "npy":
-        np.save(tmp_path / "bad.npy", np.zeros(3))
-        path = tmp_path / "bad.npy"
-    elif case == "truncated":
-        path.write_bytes(whole.read_bytes()[:200])
-    elif case == "text":
-        path.write_text("time_s,excitations\n")
-    elif case == "flat stance":
-        path = _synthetic(tmp_path, "flat.npz", stance=np.ones(FRAMES, bool))
-    else:
-        path = whole
-        (tmp_path / "bird.c3d").write_text("not a c3d")
-        extra = ["--emg-c3d", str(tmp_path / "bird.c3d")]
-    assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r"), *extra]) == 2
-    error = capsys.readouterr().err.strip()
-    assert message in error and len(error.splitlines()) == 1

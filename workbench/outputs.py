@@ -67,11 +67,17 @@ def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: s
             target.write_bytes(content.encode() if isinstance(content, str) else content)
         os.chmod(staging, 0o777 & ~_umask())
         old = None
-        if out.exists():
-            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.old-"))
-            os.rmdir(old)
-            os.replace(out, old)
-        os.replace(staging, out)
+        try:
+            if out.exists():
+                old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.old-"))
+                os.rmdir(old)
+                os.replace(out, old)
+            os.replace(staging, out)
+        except OSError as error:  # another run put its output there in the meantime
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+            raise OutputError(f"--out {out} was written by another run at the same time "
+                              f"({error.strerror}); its output is kept") from None
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
