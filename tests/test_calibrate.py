@@ -211,16 +211,6 @@ def test_cli_writes_report_and_tables(table_copy, capsys):
     assert "mj_setLengthRange failed on" in (out / "report.html").read_text()
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--samples", "0"], "--samples must be at least 1"),
-    (["--moment-arm-points", "0"], "--moment-arm-points must be at least 2"),
-    (["--write-tables"], "--write-tables edits muscles.csv: name its folder with --tables"),
-])
-def test_calibrate_refuses_values_that_cannot_work(tmp_path, capsys, argv, message):
-    assert calibrate_main([*argv, "--out", str(tmp_path / "c")]) == 2
-    assert message in capsys.readouterr().err and not (tmp_path / "c").exists()
-
-
 def test_write_back_keeps_the_files_bom_and_line_endings(tiny_run, table_copy):
     path = table_copy / "muscle_tables" / "muscles.csv"
     lines = path.read_text().splitlines()

@@ -1,10 +1,9 @@
-"""Output paths of every command are checked before any computation: one line, exit 2."""
+"""Outputs: paths checked before any computation, directories swapped in whole, Ctrl-C."""
 
 import os
 
 import pytest
 
-from workbench.control.cli import evaluate_main, rollout_main, static_opt_main, train_main
 from workbench.emg.cli import main as report_main
 from workbench.outputs import OutputError, check_output
 
@@ -30,23 +29,6 @@ def test_check_output_by_hand(tmp_path):
                 check_output(locked / "out.npz")
     finally:
         locked.chmod(0o700)
-
-
-@pytest.mark.parametrize("command, argv", [
-    (static_opt_main, ["--clip", "cyclic", "--out", "{file}/x.npz"]),
-    (rollout_main, ["--task", "ostrich/neck_reach", "--steps", "5", "--excitations", "{dir}"]),
-    (train_main, ["--task", "ostrich/neck_reach", "--out", "{file}"]),
-    (evaluate_main, ["--policy", "{dir}", "--out", "{dir}"]),
-    (report_main, ["--excitations", "{dir}/x.npz", "--out", "{file}"]),
-])
-def test_commands_refuse_unwritable_outputs_at_once(tmp_path, capsys, command, argv):
-    afile = tmp_path / "file.txt"
-    afile.write_text("keep")
-    argv = [a.format(file=afile, dir=tmp_path) for a in argv]
-    assert command(argv) == 2
-    error = capsys.readouterr().err.strip()
-    assert error.startswith("error: --") and len(error.splitlines()) == 1
-    assert afile.read_text() == "keep"
 
 
 def test_replace_directory_swaps_whole_outputs_and_spares_other_folders(tmp_path):

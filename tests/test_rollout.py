@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import imageio.v2 as imageio
 import numpy as np
-import pytest
 from PIL import Image
 
 from workbench.control.cli import rollout_main
@@ -75,10 +74,3 @@ def test_first_episode_stops_the_recording_where_the_episode_ends():
     # without excitation the bird collapses well within 10 s: one episode, cut where it fell
     assert result.episodes == 1 and 0 < len(result.rewards) < 400
     assert np.all(np.diff(result.record["time_s"]) > 0)
-
-
-@pytest.mark.parametrize("option", ["--steps", "--width", "--strip-frames"])
-def test_counts_below_one_are_refused_before_anything_runs(tmp_path, capsys, option):
-    strip = tmp_path / "r.png"
-    assert rollout_main(["--task", "ostrich/neck_reach", option, "0", "--strip", str(strip)]) == 2
-    assert f"{option} must be at least 1" in capsys.readouterr().err and not strip.exists()

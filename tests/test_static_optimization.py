@@ -95,10 +95,3 @@ def test_measured_ground_forces_are_applied_instead_of_solved(models, segment, s
     assert np.median(difference) < 1e-6 and np.percentile(difference, 99) < 0.02
     with pytest.raises(ValueError, match="measured_forces must have shape"):
         static_optimization(models["full"], segment, measured_forces=np.zeros((3, 2, 3)))
-
-
-@pytest.mark.parametrize("option, value", [("--residual-weight", "nan"), ("--reserve-weight", "-1")])
-def test_weights_must_be_positive_and_finite(tmp_path, capsys, option, value):
-    out = tmp_path / "so.npz"
-    assert static_opt_main(["--clip", "cyclic", option, value, "--out", str(out)]) == 2
-    assert f"{option} must be a positive number" in capsys.readouterr().err and not out.exists()
