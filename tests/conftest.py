@@ -63,3 +63,14 @@ def snapshot(folder: Path) -> dict[str, bytes]:
     """Every file under ``folder`` with its bytes (to show an earlier output is intact)."""
     return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
             if p.is_file()}
+
+
+def assert_writes_nothing(command, argv: list[str], tmp_path: Path, refused, message: str) -> None:
+    """Run ``command`` on ``argv`` ({tmp}: the test folder, {keep}: a file there) and check the
+    refusal: exit 2, one line with ``message``, no new file, ``keep`` untouched."""
+    keep = tmp_path / "keep.txt"
+    keep.write_text("keep")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    argv = [a.format(tmp=tmp_path, keep=keep) for a in argv]
+    refused(command(argv), message)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before and keep.read_text() == "keep"

@@ -1,0 +1,24 @@
+"""ostrich-static-opt: every bad input exits 2 with one line naming the option or file, writing nothing."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.conftest import assert_writes_nothing
+from workbench.control.cli import static_opt_main
+
+CASES = {
+    "nan residual weight": (["--residual-weight", "nan", "--out", "{tmp}/s.npz"],
+                            "--residual-weight must be a positive number"),
+    "negative reserve weight": (["--reserve-weight", "-1", "--out", "{tmp}/s.npz"],
+                                "--reserve-weight must be a positive number"),
+    "unknown clip": (["--clip", "none", "--out", "{tmp}/s.npz"], "no clip 'none'"),
+    "clip in another folder": (["--clip", "../cassie/0001"], "must be a plain name"),
+    "out is a folder": (["--out", "{tmp}"], "is a directory"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_input_is_one_line_and_writes_nothing(case, tmp_path, refused):
+    argv, message = CASES[case]
+    assert_writes_nothing(static_opt_main, argv, tmp_path, refused, message)
