@@ -14,7 +14,6 @@ installed. ``OUT/sweep.csv`` lists the runs and their final numbers.
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import typing
 from dataclasses import dataclass

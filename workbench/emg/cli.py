@@ -35,37 +35,20 @@ def main(argv: list[str] | None = None) -> int:
                           "Compare simulated excitations with bird EMG timing; write a report.")
 
     def report():
-        from workbench.emg.compare import combine, compare, load_excitations, peer_metrics
-        from workbench.emg.gait import NoStrideError
-        from workbench.emg.reference import load_muscle_map
+        from workbench.emg.compare import combine, peer_metrics
+        from workbench.emg.reference import load_muscle_map, load_reference_timing
         from workbench.emg.report import write_report
-
-        from workbench.emg.reference import load_reference_timing
+        from workbench.outputs import check_output
 
         if not 0 < config.emg_fraction < 1:
             raise ValueError(f"--emg-fraction must lie between 0 and 1, got {config.emg_fraction}")
-        from workbench.outputs import check_output
-
         check_output(config.out, directory=True)
         sources = excitation_sources(config.excitations)
         reference, envelopes = load_reference_timing(), {}
         if config.emg_csv or config.emg_events or config.emg_c3d:
             reference, envelopes = _with_lab_emg(reference, config)
-        mapping = load_muscle_map(config.muscle_map)
-        comparisons, left_out = [], []
-        for label, path in sources.items():
-            arrays = load_excitations(path)
-            try:
-                comparisons.append(compare(arrays, config.on, config.off, reference=reference,
-                                           mapping=mapping, envelopes=envelopes, source=label))
-            except NoStrideError as error:
-                if len(sources) == 1:
-                    raise NoStrideError(f"{path}: {error}") from error
-                left_out.append(f"{label} ({path}, {arrays['time_s'][-1]:.2f} s): {error}")
-        for note in left_out:
-            print(f"left out: {note}")
-        if not comparisons:
-            raise NoStrideError("no --excitations file has a complete stride")
+        comparisons, left_out = _compare_each(sources, config, reference,
+                                              load_muscle_map(config.muscle_map), envelopes)
         comparison = combine(comparisons)
         write_report(comparison, peer_metrics(), config.out,
                      notes=[f"Left out: {note}." for note in left_out])
@@ -79,6 +62,29 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {config.out}/report.html")
 
     return run_cli(report, (ValueError, FileNotFoundError, TableError))
+
+
+def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, envelopes):
+    """Each file's comparison; files without a stride are left out (named) when there are
+    several, and are an error alone."""
+    from workbench.emg.compare import compare, load_excitations
+    from workbench.emg.gait import NoStrideError
+
+    comparisons, left_out = [], []
+    for label, path in sources.items():
+        arrays = load_excitations(path)
+        try:
+            comparisons.append(compare(arrays, config.on, config.off, reference=reference,
+                                       mapping=mapping, envelopes=envelopes, source=label))
+        except NoStrideError as error:
+            if len(sources) == 1:
+                raise NoStrideError(f"{path}: {error}") from error
+            left_out.append(f"{label} ({path}, {arrays['time_s'][-1]:.2f} s): {error}")
+    for note in left_out:
+        print(f"left out: {note}")
+    if not comparisons:
+        raise NoStrideError("no --excitations file has a complete stride")
+    return comparisons, left_out
 
 
 def excitation_sources(values) -> dict[str, Path]:

@@ -54,11 +54,7 @@ class Comparison:
         return self.simulations or {SIMULATED_SOURCE: (self.mean, self.sd)}
 
 
-def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
-    """Read and check a per-frame file (.npz); raise ExcitationFileError."""
-    path = Path(path)
-    if not path.is_file():
-        raise ExcitationFileError(f"{path}: file not found")
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
     try:
         loaded = np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
@@ -68,29 +64,36 @@ def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
                                   "time_s, excitations, actuator_names and stance")
     try:
         with loaded as data:
-            arrays = {k: data[k] for k in data.files}
+            return {k: data[k] for k in data.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
         raise ExcitationFileError(f"{path}: truncated or damaged .npz ({error})") from None
+
+
+def _check_shapes(path: Path, arrays: dict[str, np.ndarray]) -> None:
     for key in ("time_s", "excitations", "actuator_names", "stance"):
         if key not in arrays:
             raise ExcitationFileError(f"{path}: no '{key}' array")
-    if arrays["stance"].ndim != 2 or len(arrays["stance"]) != len(arrays["time_s"]):
+    time, excitations = arrays["time_s"], arrays["excitations"]
+    if arrays["stance"].ndim != 2 or len(arrays["stance"]) != len(time):
         raise ExcitationFileError(f"{path}: stance has shape {arrays['stance'].shape}, expected "
-                                  f"({len(arrays['time_s'])} frames, feet)")
-    excitations, time = arrays["excitations"], arrays["time_s"]
+                                  f"({len(time)} frames, feet)")
     if time.ndim != 1 or len(time) < 2 or not np.all(np.isfinite(time)):
         raise ExcitationFileError(f"{path}: time_s must hold at least two finite times")
     if excitations.shape != (len(time), len(arrays["actuator_names"])):
         raise ExcitationFileError(f"{path}: excitations have shape {excitations.shape}, expected "
                                   f"({len(time)} frames, {len(arrays['actuator_names'])} actuators)")
+
+
+def _check_values(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    excitations, time, names = arrays["excitations"], arrays["time_s"], arrays["actuator_names"]
     if not np.all(np.isfinite(excitations)):
         bad = np.argwhere(~np.isfinite(excitations))[0]
-        raise ExcitationFileError(f"{path}: excitation of {arrays['actuator_names'][bad[1]]} is "
+        raise ExcitationFileError(f"{path}: excitation of {names[bad[1]]} is "
                                   f"not finite at frame {bad[0]} (t = {time[bad[0]]:.3f} s)")
     outside = np.argwhere((excitations < 0) | (excitations > 1))
     if outside.size:
         frame, column = outside[0]
-        raise ExcitationFileError(f"{path}: excitation of {arrays['actuator_names'][column]} is "
+        raise ExcitationFileError(f"{path}: excitation of {names[column]} is "
                                   f"{excitations[frame, column]:.3g} at frame {frame}, outside [0, 1]")
     steps = np.diff(time)
     backwards = np.flatnonzero(steps <= 0)
@@ -104,6 +107,16 @@ def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
         frame = int(gaps[0]) + 1
         raise ExcitationFileError(f"{path}: time has a gap at frame {frame} (t = "
                                   f"{time[frame]:.3f} s after {time[frame - 1]:.3f} s)")
+
+
+def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
+    """Read and check a per-frame file (.npz); raise ExcitationFileError naming the problem."""
+    path = Path(path)
+    if not path.is_file():
+        raise ExcitationFileError(f"{path}: file not found")
+    arrays = _read_npz(path)
+    _check_shapes(path, arrays)
+    _check_values(path, arrays)
     return arrays
 
 
