@@ -12,7 +12,7 @@ import mujoco
 from workbench.build.builder import build_spec
 from workbench.build.importer import ImportedModel, import_mjcf
 from workbench.build.render import render_image, write_png
-from workbench.build.source import DEFAULT_SPECS, DEFAULT_TABLES, load_source
+from workbench.build.source import load_source
 from workbench.build.writer import model_files, write_import
 from workbench.config import option, path_field
 
