@@ -126,3 +126,19 @@ def test_model_yaml_that_is_not_a_mapping_is_named(table_copy, capsys):
     assert build_main(["--tables", str(table_copy / "muscle_tables"),
                        "--specs", str(table_copy / "specs")]) == 2
     assert "model.yaml: must hold a mapping of settings at its top level" in capsys.readouterr().err
+
+
+def test_a_failing_render_leaves_neither_model_nor_picture(tmp_path, refused):
+    out, picture = tmp_path / "out", tmp_path / "picture.png"
+    refused(build_main(["--variant", "neck", "--out", str(out), "--render", str(picture),
+                        "--camera", "no_such_camera"]), "no camera 'no_such_camera'")
+    assert not out.exists() and not picture.exists()
+
+
+def test_a_new_build_replaces_the_old_folder_whole(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert build_main(["--variant", "full", "--out", str(out)]) == 0
+    meshes = len(list((out / "meshes").iterdir()))
+    assert build_main(["--variant", "legs-torque", "--out", str(out)]) == 0
+    # the legs-only model uses fewer meshes: none of the full model's stays behind
+    assert len(list((out / "meshes").iterdir())) < meshes
