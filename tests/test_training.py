@@ -140,3 +140,29 @@ def test_resume_without_a_replay_buffer_waits_for_fresh_transitions(tmp_path):
     result = run(tiny_config(out, steps=800, resume=True, keep_replay=False))
     # 200 updates before the stop; after it, none until 200 fresh transitions, then 200
     assert 398 <= result.log["updates"].iloc[-1] <= 401
+
+
+def test_sigterm_checkpoints_the_steps_reached_and_exits_130(tmp_path):
+    out = tmp_path / "run"
+    command = [sys.executable, "-c", "from workbench.control.cli import train_main; "
+               "raise SystemExit(train_main())", "--out", str(out), "--steps", "100000",
+               "--checkpoint-every", "100000", "--workers", "0", *TINY]
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 240
+    def epochs() -> int:
+        try:
+            return len(pd.read_csv(out / "log.csv"))
+        except (FileNotFoundError, pd.errors.EmptyDataError):  # not yet, or no row yet
+            return 0
+
+    while epochs() < 2:
+        assert time.time() < deadline and process.poll() is None
+        time.sleep(0.2)
+    process.terminate()
+    _, error = process.communicate(timeout=120)
+    assert process.returncode == 130 and "interrupted" in error
+    stopped_at = _latest_step(out)
+    assert stopped_at >= 400  # not only the epochs: the steps reached when it was stopped
+    assert train_main(["--out", str(out), "--resume", "--steps", str(stopped_at + 200)]) == 0
+    steps = list(pd.read_csv(out / "log.csv")["steps"])
+    assert steps == sorted(set(steps)) and steps[-1] == stopped_at + 200

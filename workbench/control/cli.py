@@ -68,8 +68,14 @@ def train_main(argv: list[str] | None = None) -> int:
     from workbench.control.checkpoints import CheckpointError
 
     def main():
+        import signal
+
         from workbench.control.training import run as train
 
+        def stop(signum, frame):
+            raise KeyboardInterrupt
+
+        signal.signal(signal.SIGTERM, stop)  # `kill` stops a run as Ctrl-C does: checkpointed
         config = _train_config(argv)
         result = train(config)
         last = result.log.iloc[-1] if len(result.log) else {}

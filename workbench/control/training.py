@@ -14,7 +14,9 @@ config; ``DIR/policy.pt`` the latest policy.
 Steps count control steps summed over all environments. On ``--resume``
 the run continues from its last checkpoint with fresh episodes (the
 episodes in progress when it stopped are not restored) and the log is
-restored to the checkpoint's rows, so no row is duplicated or missing. A
+restored to the checkpoint's rows, so no row is duplicated or missing. An
+interrupted run (Ctrl-C, or SIGTERM through ``ostrich-train``) writes a
+checkpoint at the step it reached before it stops. A
 checkpoint without its replay buffer (``--no-keep-replay``, or the light
 checkpoints shipped under ``policies/*/resume/``) resumes with an empty
 buffer: updates wait until it holds min(learning_starts, 10,000) fresh
@@ -293,6 +295,10 @@ class Trainer:
         test_env = load_task(config.task, config.seed + 10 ** 6 + self.steps, config.task_kwargs())
         try:
             self._loop(envs, test_env)
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM (see the CLI): keep what was trained
+            if self.steps > self.last_checkpoint:
+                self._checkpoint()
+            raise
         finally:
             envs.close()
         return TrainResult(self.steps, self.log, self.out, self.resumed_from)
