@@ -1,14 +1,23 @@
 #!/usr/bin/env bash
-# Evaluate every shipped policy under policies/ (test episodes, deterministic actions) into
-# policies/NAME/evaluation.csv: one row per episode (return, steps, success, forward speed).
+# Evaluate every shipped policy under policies/ with deterministic actions into
+# policies/NAME/evaluation.csv (one row per episode: return, steps, success, forward speed).
+# Tracking policies: test mode (clip start, no noise) is one deterministic episode, written to
+# evaluation_test_mode.csv; evaluation.csv holds 100 train-mode episodes (random start frames and
+# joint noise), the spread a user sees.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 EPISODES=${EPISODES:-100}
 for dir in policies/*/; do
-  name=$(basename "$dir")
+  dir=${dir%/}
   [ -f "$dir/policy.pt" ] || continue
-  mode=()
-  case "$name" in mocap_tracking*) mode=(--mode test) ;; esac
-  .venv/bin/ostrich-evaluate --policy "$dir" --episodes "$EPISODES" --seed 12345 "${mode[@]}" \
-      --out "$dir/evaluation.csv"
+  case "$(basename "$dir")" in
+    mocap_tracking*)
+      .venv/bin/ostrich-evaluate --policy "$dir" --episodes 1 --mode test --seed 12345 \
+          --out "$dir/evaluation_test_mode.csv"
+      .venv/bin/ostrich-evaluate --policy "$dir" --episodes "$EPISODES" --mode train \
+          --seed 12345 --out "$dir/evaluation.csv" ;;
+    *)
+      .venv/bin/ostrich-evaluate --policy "$dir" --episodes "$EPISODES" --seed 12345 \
+          --out "$dir/evaluation.csv" ;;
+  esac
 done

@@ -64,10 +64,12 @@ def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
                "--checkpoint-every", "400", "--workers", "1", *TINY]
     process = subprocess.Popen(command, start_new_session=True)
     deadline = time.time() + 240
-    while _latest_step(out) < 800 and time.time() < deadline and process.poll() is None:
-        time.sleep(0.2)
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
+    try:
+        while _latest_step(out) < 800 and time.time() < deadline and process.poll() is None:
+            time.sleep(0.2)
+    finally:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
     killed_at = _latest_step(out)
     assert 800 <= killed_at < 4000
     assert train_main(["--out", str(out), "--resume", "--steps", str(killed_at + 400)]) == 0
@@ -155,11 +157,15 @@ def test_sigterm_checkpoints_the_steps_reached_and_exits_130(tmp_path):
         except (FileNotFoundError, pd.errors.EmptyDataError):  # not yet, or no row yet
             return 0
 
-    while epochs() < 2:
-        assert time.time() < deadline and process.poll() is None
-        time.sleep(0.2)
-    process.terminate()
-    _, error = process.communicate(timeout=120)
+    try:
+        while epochs() < 2:
+            assert time.time() < deadline and process.poll() is None
+            time.sleep(0.2)
+        process.terminate()
+        _, error = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:  # a failed check must not leave the run training
+            process.kill()
     assert process.returncode == 130 and "interrupted" in error
     stopped_at = _latest_step(out)
     assert stopped_at >= 400  # not only the epochs: the steps reached when it was stopped
