@@ -96,7 +96,7 @@ def evaluate_main(argv: list[str] | None = None) -> int:
         table = evaluate(config)
         success = table["success"].mean()
         speed = table["mean_forward_velocity_m_s"].mean()
-        print(f"{config.task}: {len(table)} episodes, mean return {table['return'].mean():.3f}, "
+        print(f"{table.attrs['task']}: {len(table)} episodes, mean return {table['return'].mean():.3f}, "
               f"success {success:.2f}, forward velocity {speed:.2f} m/s; wrote {config.out}")
 
     return run_cli(main, (ValueError, FileNotFoundError))

@@ -95,6 +95,7 @@ def evaluate(config: EvaluateConfig) -> pd.DataFrame:
     if config.clip:
         kwargs["clip"] = config.clip
     table = run_episodes(load_task(task, config.seed, kwargs), policy, config.episodes)
+    table.attrs["task"] = task
     if config.out:
         write_files_atomically({Path(config.out): table.to_csv(index=False)})
     return table
