@@ -17,7 +17,7 @@ from typing import Any, Callable, Literal, TypeVar
 C = TypeVar("C")
 
 
-def _unwrap_optional(kind: Any) -> Any:
+def unwrap_optional(kind: Any) -> Any:
     args = [a for a in typing.get_args(kind) if a is not type(None)]
     if typing.get_origin(kind) in (typing.Union, getattr(__import__("types"), "UnionType", None)) \
             and len(args) == 1:
@@ -33,7 +33,7 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
     default = field.default if field.default is not dataclasses.MISSING else (
         field.default_factory() if field.default_factory is not dataclasses.MISSING else None)
     options: dict[str, Any] = {"help": f"{help_text} (default: {default})", "default": default}
-    kind = _unwrap_optional(kind)
+    kind = unwrap_optional(kind)
     if kind is bool:
         options["action"] = argparse.BooleanOptionalAction
     elif typing.get_origin(kind) is Literal:

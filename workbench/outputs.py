@@ -3,12 +3,14 @@
 ``check_output(path)`` for a file, ``check_output(path, directory=True)`` for a
 folder: raises :class:`OutputError` (one line naming the path) when the path
 is of the wrong kind or its nearest existing folder is not writable. Every
-stage uses it, so it lives below them.
+stage uses it, so it lives below them, with ``write_files_atomically`` (single
+files) and ``replace_directory`` (whole folders).
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 
@@ -49,7 +51,6 @@ def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: s
     never a mixture of old and new files.
     """
     import shutil
-    import tempfile
 
     out = Path(out)
     if out.is_dir() and any(out.iterdir()) and not (out / marker).exists():
@@ -89,3 +90,23 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def write_files_atomically(files: dict[Path, bytes | str]) -> None:
+    """Write every file, each through a temporary file and a rename.
+
+    All contents are prepared by the caller before this is called, so a
+    failure while preparing leaves nothing behind.
+    """
+    for path, content in files.items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        data = content.encode() if isinstance(content, str) else content
+        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+        try:
+            with os.fdopen(handle, "wb") as stream:
+                stream.write(data)
+            os.chmod(temporary, 0o666 & ~_umask())
+            os.replace(temporary, path)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise

@@ -13,7 +13,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 
 WRAPPING_GROUP = 5
 MISSING_GL_HELP = (

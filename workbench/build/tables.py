@@ -10,8 +10,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -234,29 +232,3 @@ def csv_text(records: Iterable[dict], columns: list[Column]) -> str:
     for record in records:
         writer.writerow([format_cell(record[c.name]) for c in columns])
     return buffer.getvalue()
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def write_files_atomically(files: dict[Path, bytes | str]) -> None:
-    """Write every file, each through a temporary file and a rename.
-
-    All contents are prepared by the caller before this is called, so a
-    failure while preparing leaves nothing behind.
-    """
-    for path, content in files.items():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        data = content.encode() if isinstance(content, str) else content
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-        try:
-            with os.fdopen(handle, "wb") as stream:
-                stream.write(data)
-            os.chmod(temporary, 0o666 & ~_umask())
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise

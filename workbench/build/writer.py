@@ -19,7 +19,8 @@ import yaml
 from workbench.build.importer import ImportedModel
 from workbench.build.schema import MUSCLE_TABLES, SPEC_TABLES
 from workbench.build.source import SETTINGS_FILE
-from workbench.build.tables import csv_text, write_files_atomically
+from workbench.build.tables import csv_text
+from workbench.outputs import write_files_atomically
 
 MODEL_FILE = "ostrich.xml"
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 
 
 class CheckpointError(ValueError):

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 from workbench.config import option, path_field
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from workbench.build.render import offscreen_renderer, scene_camera
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 from workbench.config import option, path_field
 from workbench.control.suite import load
 

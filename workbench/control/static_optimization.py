@@ -223,7 +223,7 @@ def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
 def write_result(result: StaticOptimizationResult, path: Path | str) -> Path:
     import io
 
-    from workbench.build.tables import write_files_atomically
+    from workbench.outputs import write_files_atomically
 
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **result_arrays(result))

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 from workbench.config import option, path_field
 
 
@@ -47,9 +47,9 @@ def _convert(name: str, text: str):
     hints = typing.get_type_hints(TrainConfig)
     if name not in hints:
         raise ValueError(f"--grid: ostrich-train has no option --{name.replace('_', '-')}")
-    from workbench.config import _unwrap_optional
+    from workbench.config import unwrap_optional
 
-    kind = _unwrap_optional(hints[name])
+    kind = unwrap_optional(hints[name])
     if typing.get_origin(kind) is typing.Literal:
         kind = str
     try:

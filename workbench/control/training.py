@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 from workbench.config import option, path_field
 from workbench.control.agents.config import AgentConfig
 from workbench.control.checkpoints import (CheckpointError, latest_checkpoint, load_checkpoint,

@@ -73,9 +73,6 @@ class _Group:
 
 
 def _serve(connection, task: str, seeds: list[int], task_kwargs: dict | None) -> None:
-    import torch  # noqa: F401  (torch is not used here; keep its threads off this core)
-
-    torch.set_num_threads(1)
     group = _Group(task, seeds, task_kwargs)
     connection.send(group.start())
     while True:

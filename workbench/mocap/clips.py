@@ -22,7 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 
 CLIPS_DIR = Path(__file__).resolve().parents[2] / "clips"
 
