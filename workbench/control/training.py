@@ -47,6 +47,8 @@ from workbench.control.workers import Environments, flat_observation, load_task
 RESUMABLE_CHANGES = ("steps", "resume", "progress", "checkpoint_every", "test_episodes",
                      "workers", "torch_threads", "keep_replay")
 """Fields that may differ from the saved config when a run is resumed."""
+COUNTERS = ("steps", "epoch", "wall_s", "sim_s", "learner_s", "updates_due")
+"""The trainer's counters, saved in and restored from checkpoints."""
 
 
 @dataclass
@@ -222,15 +224,14 @@ class Trainer:
                                   f"task {self.config.task} has "
                                   f"{(self.observation_size, self.action_size)}")
         self.agent.load_state_dict(state["agent"])
-        for name in ("steps", "epoch", "wall_s", "sim_s", "learner_s", "updates_due"):
+        for name in COUNTERS:
             setattr(self, name, state[name])
         if self.config.keep_replay and (folder / "replay_head.npy").exists():
             self.agent.replay.load(folder)
         self.resumed_from = self.steps
 
     def _state(self) -> dict:
-        state = {name: getattr(self, name) for name in
-                 ("steps", "epoch", "wall_s", "sim_s", "learner_s", "updates_due")}
+        state = {name: getattr(self, name) for name in COUNTERS}
         return {**state, "agent": self.agent.state_dict(),
                 "observation_size": self.observation_size, "action_size": self.action_size}
 
