@@ -24,8 +24,9 @@ ENVIRONMENTS = {
 }
 
 
-def flatten(observation: dict) -> np.ndarray:
-    return np.concatenate([np.asarray(v, dtype=np.float64).ravel() for v in observation.values()])
+def flatten(observation: dict, dtype=np.float64) -> np.ndarray:
+    """The observation's arrays, raveled and concatenated in the spec's order."""
+    return np.concatenate([np.asarray(v, dtype=dtype).ravel() for v in observation.values()])
 
 
 class DmControlEnv(gymnasium.Env):

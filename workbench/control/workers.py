@@ -40,7 +40,10 @@ def load_task(task: str, seed: int, task_kwargs: dict | None = None):
 
 
 def flat_observation(observation: dict) -> np.ndarray:
-    return np.concatenate([np.asarray(v, dtype=np.float32).ravel() for v in observation.values()])
+    """The observation as the agents see it: the Gymnasium adapter's flattening, in float32."""
+    from workbench.control.gym import flatten
+
+    return flatten(observation, np.float32)
 
 
 def episode_success(env) -> float:
