@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 
 
 def train(algorithm: str, task: str, steps: int, seed: int, out: Path, epoch_steps: int,

@@ -15,7 +15,7 @@ from pathlib import Path
 import mujoco
 
 from workbench.build import build_model, compare_models
-from workbench.build.tables import write_files_atomically
+from workbench.outputs import write_files_atomically
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_PUBLISHED = ROOT.parent / "shared" / "reference" / "ostrichrl" / "models" / "ostrich"

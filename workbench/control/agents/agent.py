@@ -44,10 +44,10 @@ class Agent:
             target.load_state_dict(source.state_dict())
         self.support = make_atoms(config.value_min, config.value_max, atoms) if atoms else None
         self.actor_optimizer = torch.optim.Adam(self.actor.body.parameters(),
-                                                lr=config.actor_learning_rate, foreach=True)
+                                                lr=config.actor_learning_rate, fused=True)
         critic_parameters = [p for critic in self.critics for p in critic.body.parameters()]
         self.critic_optimizer = torch.optim.Adam(critic_parameters, lr=config.critic_learning_rate,
-                                                 foreach=True)
+                                                 fused=True)
         self.update_critics = CriticUpdater(
             self.critics, self.target_critics, self.target_actor, self.critic_optimizer,
             self.support, config.target_action_noise, config.target_action_noise_clip,
@@ -112,8 +112,11 @@ class Agent:
     def load_state_dict(self, state: dict) -> None:
         for name, module in self.networks().items():
             module.load_state_dict(state["networks"][name])
-        self.actor_optimizer.load_state_dict(state["actor_optimizer"])
-        self.critic_optimizer.load_state_dict(state["critic_optimizer"])
+        for optimizer, name in ((self.actor_optimizer, "actor_optimizer"),
+                                (self.critic_optimizer, "critic_optimizer")):
+            optimizer.load_state_dict(state[name])
+            for group in optimizer.param_groups:  # checkpoints before 2026-12-14 used foreach
+                group.update(fused=True, foreach=None)
         self.noise.load_state_dict(state["noise"])
         self.updates = int(state["updates"])
         self.rng.bit_generator.state = state["numpy_rng"]

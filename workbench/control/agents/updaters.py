@@ -20,8 +20,7 @@ from workbench.control.agents.distributional import expectation, project
 def polyak(target: nn.Module, source: nn.Module, rate: float) -> None:
     """target <- (1 - rate) * target + rate * source, over parameters."""
     with torch.no_grad():
-        for mine, theirs in zip(target.parameters(), source.parameters()):
-            mine.mul_(1.0 - rate).add_(theirs, alpha=rate)
+        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), rate)
 
 
 def smoothed_actions(actor: nn.Module, observations: torch.Tensor, scale: float, clip: float,
@@ -90,6 +89,7 @@ class ActorUpdater:
     def __init__(self, actor: nn.Module, critic: nn.Module, optimizer: torch.optim.Optimizer,
                  support: torch.Tensor | None):
         self.actor, self.critic, self.optimizer, self.support = actor, critic, optimizer, support
+        self.parameters = [p for group in optimizer.param_groups for p in group["params"]]
 
     def __call__(self, batch: dict[str, torch.Tensor]) -> float:
         observations = batch["observations"]
@@ -98,6 +98,7 @@ class ActorUpdater:
             torch.softmax(output, dim=-1), self.support)
         loss = -values.mean()
         self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
+        # Gradients for the actor's parameters only: the critic's would be discarded.
+        loss.backward(inputs=self.parameters)
         self.optimizer.step()
         return float(loss.detach())
