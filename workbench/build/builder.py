@@ -20,8 +20,15 @@ from workbench.build.tables import TableError
 MUSCLE_CTRLRANGE = (0.0, 1.0)
 
 
+INERTIA_SOURCES = ("tabulated", "computed")
+
+
 class _Builder:
-    def __init__(self, checked: CheckedSource, variant: str):
+    def __init__(self, checked: CheckedSource, variant: str, inertia: str = "tabulated"):
+        if inertia not in INERTIA_SOURCES:
+            raise ValueError(f"unknown inertia source {inertia!r}; known: "
+                             f"{', '.join(INERTIA_SOURCES)}")
+        self.inertia, self.notes = inertia, []
         if variant not in checked.settings["variants"]:
             raise ValueError(f"unknown variant {variant!r}; known: "
                            f"{', '.join(checked.settings['variants'])}")
@@ -40,6 +47,8 @@ class _Builder:
         spec.meshdir = str(self.checked.mesh_dir)
         self.add_meshes()
         self.add_bodies()
+        if self.inertia == "computed":
+            self.add_computed_inertia()
         for table, add in (("joints", "add_joint"), ("geoms", "add_geom"), ("sites", "add_site"),
                            ("cameras", "add_camera"), ("lights", "add_light")):
             for row in self.rows(table):
@@ -65,6 +74,16 @@ class _Builder:
             apply_row(body, row, SPEC_TABLES["bodies"])
             body.explicitinertial = not math.isnan(row["mass_kg"])
             self.bodies[row["name"]] = body
+
+    def add_computed_inertia(self) -> None:
+        """Mass, COM and principal inertia from each marked body's flesh envelope."""
+        for row, result in computed_inertia(self.checked, self.variant).items():
+            moments, quat = result.principal()
+            body = self.bodies[row]
+            body.mass, body.ipos, body.iquat = result.mass, result.com.tolist(), quat.tolist()
+            body.inertia = moments.tolist()
+            body.explicitinertial = True
+            self.notes += result.notes
 
     def add_muscles(self) -> None:
         points: dict[str, list[dict]] = {}
@@ -117,15 +136,44 @@ class _Builder:
             apply_row(self.spec.add_sensor(name=row["name"]), row, SPEC_TABLES["sensors"])
 
 
-def build_spec(variant: str = "full", source: ModelSource | None = None) -> mujoco.MjSpec:
-    """An uncompiled ``MjSpec`` of ``variant`` (default source: the project's tables)."""
+def computed_inertia(checked: CheckedSource, variant: str) -> dict:
+    """Body name -> :class:`~workbench.build.inertia.SegmentInertia` for the bodies of
+    ``variant`` that ``inertia.csv`` marks as computed."""
+    from workbench.build.inertia import segment_inertia
+
+    files = {m["name"]: m["file"] for m in checked.settings.get("meshes", [])}
+    bodies = {r["name"] for r in checked.in_variant("bodies", variant)}
+    out = {}
+    for row in checked.rows["inertia"]:
+        if row["body"] in bodies:
+            parts = [(checked.mesh_dir / files[g["mesh"]], g["mesh"],
+                      [g[f"pos_{a}_m"] for a in "xyz"], [g[f"quat_{c}"] for c in "wxyz"])
+                     for g in row["_geoms"]]
+            out[row["body"]] = segment_inertia(parts, row)
+    return out
+
+
+def build_spec(variant: str = "full", source: ModelSource | None = None,
+               inertia: str = "tabulated", notes: list[str] | None = None) -> mujoco.MjSpec:
+    """An uncompiled ``MjSpec`` of ``variant`` (default source: the project's tables).
+
+    ``inertia``: 'tabulated' (the bodies table's values) or 'computed' (flesh envelopes
+    around the bone meshes, for the bodies ``inertia.csv`` lists; the others tabulated).
+    What was repaired or noticed on the way (e.g. open bone meshes) is appended to ``notes``.
+    """
     checked = check(source if source is not None else load_source())
-    return _Builder(checked, variant).build()
+    builder = _Builder(checked, variant, inertia)
+    spec = builder.build()
+    if notes is not None:
+        notes += builder.notes
+    return spec
 
 
-def build_model(variant: str = "full", source: ModelSource | None = None) -> mujoco.MjModel:
+def build_model(variant: str = "full", source: ModelSource | None = None,
+                inertia: str = "tabulated") -> mujoco.MjModel:
     """Build and compile ``variant`` ('full', 'neck' or 'legs-torque').
 
-    Units: SI (m, kg, s, N, rad). Raises :class:`TableError` on bad tables.
+    Units: SI (m, kg, s, N, rad). Raises :class:`TableError` on bad tables and
+    :class:`~workbench.build.inertia.MeshError` on bad bone meshes.
     """
-    return build_spec(variant, source).compile()
+    return build_spec(variant, source, inertia).compile()

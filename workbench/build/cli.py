@@ -5,12 +5,13 @@ from __future__ import annotations
 import sys
 
 from workbench.build.importer import UnsupportedModelError
+from workbench.build.inertia import MeshError
 from workbench.build.render import RenderError
 from workbench.build.stage import BuildConfig, ImportConfig, run, run_import
 from workbench.build.tables import TableError
 from workbench.config import parse_config, run_cli
 
-ERRORS = (TableError, UnsupportedModelError, RenderError, FileNotFoundError, ValueError)
+ERRORS = (TableError, MeshError, UnsupportedModelError, RenderError, FileNotFoundError, ValueError)
 
 
 def build_main(argv: list[str] | None = None) -> int:
@@ -22,6 +23,8 @@ def build_main(argv: list[str] | None = None) -> int:
         model = result.model
         print(f"built {config.variant}: {model.nbody - 1} bodies, {model.njnt} joints, "
               f"{model.nu} actuators, {model.body_mass.sum():.2f} kg in {result.build_seconds:.2f} s")
+        for note in result.notes:
+            print(f"note: {note}")
         if result.xml_path:
             print(f"wrote {result.xml_path}")
         if result.render_path:

@@ -170,8 +170,19 @@ WRAPPING = [
     Column("side_site", "ref"),
 ]
 
+# Bodies whose inertia ``--inertia computed`` takes from a flesh envelope around their bone
+# meshes (workbench.build.inertia); optional: a specs folder without the file has none.
+INERTIA = [
+    BODY, Column("method", "str"), Column("meshes", "ref"),
+    Column("density_kg_m3", "positive"), Column("expansion", "positive"),
+    Column("radial_scale", "positive"), Column("axial_scale", "positive"),
+    Column("offset_m", "nonneg"), Column("basis", "ref"),
+]
+
 SPEC_TABLES = {
     "bodies": BODIES, "joints": JOINTS, "geoms": GEOMS, "sites": SITES,
     "cameras": CAMERAS, "lights": LIGHTS, "sensors": SENSORS, "motors": MOTORS,
+    "inertia": INERTIA,
 }
+OPTIONAL_TABLES = {"inertia"}
 MUSCLE_TABLES = {"muscles": MUSCLES, "path_points": PATH_POINTS, "wrapping": WRAPPING}

@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from workbench.build.schema import ALL_VARIANTS, MUSCLE_TABLES, SPEC_TABLES, Column
+from workbench.build.schema import ALL_VARIANTS, MUSCLE_TABLES, OPTIONAL_TABLES, SPEC_TABLES, Column
 from workbench.build.tables import TableError, read_csv, to_frame, validate_frame
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
@@ -67,6 +67,9 @@ def load_source(tables_dir: Path | str | None = None,
         folder = specs_dir if name in SPEC_TABLES else tables_dir
         path = folder / f"{name}.csv"
         origin[name] = str(path)
+        if name in OPTIONAL_TABLES and not path.exists():
+            tables[name] = to_frame([], columns)
+            continue
         tables[name] = to_frame(validate_frame(read_csv(path), columns, str(path)), columns)
     return ModelSource(tables, settings, specs_dir / "meshes", origin)
 
@@ -139,6 +142,7 @@ class _References:
             self._refs(table)
         self._paths()
         self._wraps()
+        self._inertia()
 
     def _all_variants(self) -> set:
         return set().union(*(r["_variants"] for t in self.rows.values() for r in t), set())
@@ -226,3 +230,30 @@ class _References:
                           f"must lie between 1 and {count[row['muscle']] - 1}")
             if row["side_site"]:
                 self._require("wrapping", row, "side_site", "sites", row["side_site"])
+
+    def _inertia(self) -> None:
+        from workbench.build.inertia import METHODS
+
+        meshes = defaultdict(dict)
+        for geom in self.rows["geoms"]:
+            if geom["type"] == "mesh":
+                meshes[geom["body"]][geom["name"]] = geom
+        seen = set()
+        for row in self.rows["inertia"]:
+            row["name"] = row["body"]
+            if row["body"] in seen:
+                self.fail("inertia", row, "body", f"body {row['body']!r} is given twice")
+            seen.add(row["body"])
+            if row["body"] not in self.index["bodies"]:
+                self.fail("inertia", row, "body", f"unknown body {row['body']!r}")
+            if row["method"] not in METHODS:
+                self.fail("inertia", row, "method", f"unknown method {row['method']!r}; "
+                          f"known: {', '.join(METHODS)}")
+            names = row["meshes"].split() or list(meshes[row["body"]])
+            if not names:
+                self.fail("inertia", row, "meshes", f"body {row['body']!r} has no mesh geom")
+            unknown = [n for n in names if n not in meshes[row["body"]]]
+            if unknown:
+                self.fail("inertia", row, "meshes",
+                          f"{unknown[0]!r} is not a mesh geom of body {row['body']!r}")
+            row["_geoms"] = [meshes[row["body"]][n] for n in names]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
@@ -28,6 +28,10 @@ class BuildConfig:
     out: Path | None = path_field("folder for the self-contained ostrich.xml and its meshes")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
+    inertia: Literal["tabulated", "computed"] = option(
+        "segment inertia: tabulated (the bodies table, the published values) or computed "
+        "(flesh envelopes around the bone meshes for the bodies specs/inertia.csv lists)",
+        "tabulated")
     render: Path | None = path_field("also draw the model offscreen into this PNG file")
     camera: str = option("camera for --render: a camera name of the model, or 'free' for a free view from the side", "free")
     width: int = option("picture width in pixels", 960)
@@ -43,6 +47,7 @@ class BuildResult:
     build_seconds: float
     xml_path: Path | None = None
     render_path: Path | None = None
+    notes: list[str] = field(default_factory=list)
 
 
 def run(config: BuildConfig) -> BuildResult:
@@ -58,7 +63,9 @@ def run(config: BuildConfig) -> BuildResult:
         raise ValueError(f"--width and --height must be at least 1, got {config.width} x "
                          f"{config.height}")
     start = time.perf_counter()
-    spec = build_spec(config.variant, load_source(config.tables, config.specs))
+    notes: list[str] = []
+    spec = build_spec(config.variant, load_source(config.tables, config.specs), config.inertia,
+                      notes)
     model = spec.compile()
     seconds = time.perf_counter() - start
     files = model_files(spec, config.out) if config.out else {}
@@ -70,7 +77,8 @@ def run(config: BuildConfig) -> BuildResult:
         from workbench.outputs import replace_directory
 
         replace_directory(config.out, files, marker="ostrich.xml")
-    result = BuildResult(model, spec, seconds, config.out / "ostrich.xml" if config.out else None)
+    result = BuildResult(model, spec, seconds, config.out / "ostrich.xml" if config.out else None,
+                         notes=notes)
     if picture is not None:
         result.render_path = write_png(picture, config.render)
     return result
