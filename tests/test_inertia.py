@@ -162,3 +162,40 @@ def test_inertia_table_errors_name_row_and_column(table_copy, refused):
     frame.to_csv(path, index=False)
     refused(build_main(argv), "inertia.csv", "line 3", "column 'meshes'",
             "not a mesh geom of body 'r_femur'")
+
+
+def test_osim_bodies_as_opensim_reads_them_match_the_file():
+    import xml.etree.ElementTree as ElementTree
+
+    from workbench.build.inertia_report import RANKIN_OSIM
+    from workbench.build.osim import read_osim_bodies
+
+    frame = read_osim_bodies(RANKIN_OSIM).set_index("body")
+    written = {body.get("name"): float(body.find("mass").text)
+               for body in ElementTree.parse(RANKIN_OSIM).iter("Body")}
+    assert set(frame.index) == set(written) and len(written) == 9
+    for name, mass in written.items():
+        assert frame.loc[name, "mass_kg"] == pytest.approx(mass, rel=1e-12)
+    assert frame.mass_kg.sum() == pytest.approx(78.64, abs=0.01)
+
+
+def test_inertia_report_compares_every_listed_segment(tmp_path, capsys):
+    from workbench.build.cli import inertia_report_main
+
+    out = tmp_path / "report"
+    assert inertia_report_main(["--out", str(out)]) == 0
+    assert "whole model -0.31 %" in capsys.readouterr().out
+    table = pd.read_csv(out / "inertia.csv")
+    bodies = pd.read_csv(DEFAULT_SPECS / "bodies.csv").set_index("name")
+    segments = table[~table.body.isin(["total (listed bodies)", "whole model"])]
+    assert list(segments.body) == list(pd.read_csv(DEFAULT_SPECS / "inertia.csv").body)
+    for _, row in segments.iterrows():
+        assert row.published_mass_kg == pytest.approx(bodies.loc[row.body, "mass_kg"])
+        assert abs(row.mass_error_pct) < 10
+    femur = segments.set_index("body").loc["r_femur"]
+    assert femur.osim_body == "R_femur" and femur.osim_mass_kg == pytest.approx(7.833844)
+    assert (out / "inertia.png").read_bytes()[:4] == b"\x89PNG"
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("mine")
+    assert inertia_report_main(["--out", str(tmp_path / "mine"), "--osim", "none"]) == 2
+    assert (tmp_path / "mine" / "notes.txt").read_text() == "mine"

@@ -51,3 +51,32 @@ def import_main(argv: list[str] | None = None) -> int:
         print(f"wrote {len(written)} files under {config.tables} and {config.specs}")
 
     return run_cli(main, ERRORS)
+
+
+def inertia_report_main(argv: list[str] | None = None) -> int:
+    from workbench.build.inertia_report import InertiaReportConfig, run as run_report
+    from workbench.build.osim import OsimError
+
+    config = parse_config(InertiaReportConfig, argv, "ostrich-inertia-report",
+                          "Compare segment inertia from the bone meshes with the published "
+                          "MuJoCo model and an OpenSim model.")
+
+    def main():
+        from workbench.outputs import check_output, replace_directory
+
+        if config.out is None:
+            raise ValueError("give --out: the folder for inertia.csv and inertia.png")
+        check_output(config.out, directory=True)
+        report = run_report(config)
+        files = {config.out / "inertia.csv": report.table.to_csv(index=False, float_format="%.9g"),
+                 config.out / "inertia.png": report.figure_png}
+        replace_directory(config.out, files, marker="inertia.csv")
+        for note in report.notes:
+            print(f"note: {note}")
+        segments = report.table.iloc[:-2]
+        worst = segments.loc[segments.mass_error_pct.abs().idxmax()]
+        whole = report.table.iloc[-1]
+        print(f"{len(segments)} segments: mass error at most {worst.mass_error_pct:+.1f} % "
+              f"({worst.body}); whole model {whole.mass_error_pct:+.2f} %; wrote {config.out}")
+
+    return run_cli(main, ERRORS + (OsimError,))
