@@ -63,3 +63,45 @@ def tensor(row) -> np.ndarray:
     """The 3 x 3 inertia tensor of a :func:`read_osim_bodies` row."""
     xx, yy, zz, xy, xz, yz = (row[f"inertia_{a}_kg_m2"] for a in ("xx", "yy", "zz", "xy", "xz", "yz"))
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], float)
+
+
+def read_mot(path: Path | str, translational: set[str] | frozenset = frozenset()) -> pd.DataFrame:
+    """An OpenSim motion (``.mot``/``.sto``): ``time_s`` and one column per coordinate, angles in
+    rad (converted when the header says ``inDegrees=yes``), the ``translational`` coordinates in m.
+    Column names like ``/jointset/hip/hip_flexion/value`` become ``hip_flexion``."""
+    path = Path(path)
+    if not path.is_file():
+        raise OsimError(f"{path}: file not found")
+    lines = path.read_text().splitlines()
+    try:
+        end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
+    except StopIteration:
+        raise OsimError(f"{path}: no 'endheader' line; not an OpenSim motion file") from None
+    header = {k.strip().lower(): v.strip() for k, _, v in
+              (line.partition("=") for line in lines[:end]) if v}
+    degrees = header.get("indegrees", "no").lower() == "yes"
+    names = lines[end + 1].split()
+    if not names or names[0].lower() != "time":
+        raise OsimError(f"{path}, line {end + 2}: the first column must be 'time'")
+    rows = [line.split() for line in lines[end + 2:] if line.strip()]
+    for number, row in enumerate(rows, start=end + 3):
+        if len(row) != len(names):
+            raise OsimError(f"{path}, line {number}: {len(row)} values for {len(names)} columns")
+    try:
+        values = np.array(rows, float)
+    except ValueError as error:
+        raise OsimError(f"{path}: a value is not a number ({error})") from None
+    columns = ["time_s"] + [_coordinate_name(n) for n in names[1:]]
+    frame = pd.DataFrame(values, columns=columns)
+    if degrees:
+        for name in columns[1:]:
+            if name not in translational:
+                frame[name] = np.radians(frame[name])
+    return frame
+
+
+def _coordinate_name(column: str) -> str:
+    parts = [p for p in column.split("/") if p]
+    if len(parts) >= 2 and parts[-1] in ("value", "speed"):
+        return parts[-2] if parts[-1] == "value" else f"{parts[-2]}_speed"
+    return parts[-1] if parts else column

@@ -1,0 +1,373 @@
+"""An OpenSim 4 model as a ``mujoco.MjSpec`` (``ostrich-import osim``), through OpenSim itself.
+
+Construction, exact where MuJoCo has the same element:
+
+- frames: each MuJoCo body frame is its OpenSim body's frame; gravity is
+  OpenSim's vector (y up stays y up), so every position converts unchanged;
+- joints: a CustomJoint's coordinate-driven translations become slide joints,
+  then its rotations hinge joints (in OpenSim's order, body-fixed, about the
+  joint's child frame); each joint is named after its coordinate, with the
+  coordinate's range (``limited`` when OpenSim clamps it). PinJoint, SliderJoint
+  and WeldJoint are CustomJoints with fewer axes. Constant translations and a
+  constant rotation before the first driven one go into the body's placement;
+- bodies: mass, centre of mass and the full inertia tensor (as principal
+  moments and axes); markers become sites;
+- muscles (any OpenSim Muscle: Millard2012, Thelen2003, ...): a spatial tendon
+  through a site per path point and a MuJoCo muscle with the max isometric
+  force and the activation/deactivation time constants; the architecture
+  (optimal fibre and tendon slack lengths, pennation) is returned for the
+  tables' architecture columns;
+- wrap objects: cylinders and spheres as MuJoCo wrap geoms, with a side site
+  for a quadrant; each path wrap goes on the segment of its range whose straight
+  line passes closest to the object at the default pose.
+
+Approximated, one note per element: ellipsoids (a cylinder along the long axis when
+elongated, else a sphere of the mean semi-axis), tori (left out: the path runs straight through
+the ring, or a via point at the centre),
+moving path points (fixed where they are at the default pose), conditional
+path points (always on). CoordinateActuators become motors. Not represented, one note per
+element: other forces, inactive wrap objects, constraints (e.g. coordinate couplers), display geometry, and any
+coordinate function that is not the identity (these raise instead when they
+drive a rotation, because the kinematics would be wrong).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from workbench.build.osim import load_osim
+from workbench.build.spec_rows import UnsupportedModelError
+
+SIDE_SITE_DISTANCE = 1.5  # side sites sit this many radii from the wrap axis
+ELONGATED = 2.0  # an ellipsoid this elongated is wrapped as a cylinder
+WRAP_GROUP, MARKER_GROUP = 5, 4
+
+
+@dataclass
+class OsimModel:
+    """A converted model: the spec, the muscles' architecture and the notes."""
+
+    spec: mujoco.MjSpec
+    architecture: dict[str, dict[str, float]] = field(default_factory=dict)
+    coordinates: dict[str, str] = field(default_factory=dict)  # coordinate -> MuJoCo joint
+    notes: list[str] = field(default_factory=list)
+
+
+def _vec(vector) -> np.ndarray:
+    return np.array([float(vector.get(i)) for i in range(3)])
+
+
+def _pose(transform) -> tuple[np.ndarray, np.ndarray]:
+    """(position, rotation matrix) of a SimTK Transform."""
+    rotation = transform.R()
+    matrix = np.array([[rotation.get(i, j) for j in range(3)] for i in range(3)])
+    return _vec(transform.p()), matrix
+
+
+def _quat(matrix: np.ndarray) -> list[float]:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(matrix, float).ravel())
+    return quat.tolist()
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    quat = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(quat, axis / np.linalg.norm(axis), angle)
+    matrix = np.zeros(9)
+    mujoco.mju_quat2Mat(matrix, quat)
+    return matrix.reshape(3, 3)
+
+
+def _xyz_body_fixed(angles: np.ndarray) -> np.ndarray:
+    out = np.eye(3)
+    for axis, angle in zip(np.eye(3), angles):
+        out = out @ _axis_rotation(axis, float(angle))
+    return out
+
+
+@dataclass
+class _Axis:
+    kind: str  # "rotation" or "translation"
+    axis: np.ndarray
+    coordinate: str | None  # None: constant
+    value: float  # the constant, or the function's value at 0
+
+
+def _transform_axes(joint, opensim, locked: dict[str, float]) -> list[_Axis]:
+    """The spatial transform's six axes (CustomJoint) or the joint type's own."""
+    name = joint.getConcreteClassName()
+    if name == "CustomJoint":
+        transform = opensim.CustomJoint.safeDownCast(joint).getSpatialTransform()
+        axes = [_custom_axis(joint, transform.getTransformAxis(k), k, opensim) for k in range(6)]
+        return [_Axis(a.kind, a.axis, None, locked[a.coordinate]) if a.coordinate in locked else a
+                for a in axes]
+    coordinates = [joint.get_coordinates(i).getName() for i in range(joint.numCoordinates())]
+    if name == "PinJoint":
+        return [_Axis("rotation", np.array([0.0, 0.0, 1.0]), coordinates[0], 0.0)]
+    if name == "SliderJoint":
+        return [_Axis("translation", np.array([1.0, 0.0, 0.0]), coordinates[0], 0.0)]
+    if name == "WeldJoint":
+        return []
+    raise UnsupportedModelError(f"joint {joint.getName()!r}: {name} is not supported "
+                                "(CustomJoint, PinJoint, SliderJoint and WeldJoint are)")
+
+
+def _custom_axis(joint, transform_axis, index: int, opensim) -> _Axis:
+    kind = "rotation" if index < 3 else "translation"
+    axis = _vec(transform_axis.getAxis())
+    names = transform_axis.getCoordinateNamesInArray()
+    coordinates = [names.get(i) for i in range(names.getSize())]
+    function = transform_axis.get_function()
+    form = function.getConcreteClassName()
+    if form == "Constant" or not coordinates:
+        value = opensim.Constant.safeDownCast(function).getValue() if form == "Constant" else 0.0
+        return _Axis(kind, axis, None, float(value))
+    if form == "LinearFunction" and len(coordinates) == 1:
+        linear = opensim.LinearFunction.safeDownCast(function)
+        if linear.getSlope() == 1.0 and linear.getIntercept() == 0.0:
+            return _Axis(kind, axis, coordinates[0], 0.0)
+    raise UnsupportedModelError(
+        f"joint {joint.getName()!r}, {transform_axis.getName()}: a {form} of "
+        f"{', '.join(coordinates)} is not the identity; coupled coordinates are not supported yet")
+
+
+def _constant_rotations(joint, rotations: list[_Axis]) -> tuple[np.ndarray, np.ndarray]:
+    """The constant rotations before the first and after the last driven one, as matrices;
+    a constant rotation between driven ones would need a body of its own (refused)."""
+    driven = [i for i, a in enumerate(rotations) if a.coordinate is not None]
+    first, last = (driven[0], driven[-1]) if driven else (len(rotations), len(rotations))
+    leading, trailing = np.eye(3), np.eye(3)
+    for index, item in enumerate(rotations):
+        if item.coordinate is not None or item.value == 0.0:
+            continue
+        if first < index < last:
+            raise UnsupportedModelError(f"joint {joint.getName()!r}: a constant rotation between "
+                                        "driven ones is not supported")
+        turn = _axis_rotation(item.axis, item.value)
+        if index < first:
+            leading = leading @ turn
+        else:
+            trailing = trailing @ turn
+    return leading, trailing
+
+
+class _Converter:
+    def __init__(self, path: Path | str, torus_via_points: bool = False):
+        import opensim
+
+        self.opensim = opensim
+        self.model = load_osim(path)
+        self.state = self.model.initSystem()
+        self.spec = mujoco.MjSpec()
+        self.spec.modelname = self.model.getName()
+        self.spec.compiler.degree = False
+        self.spec.compiler.balanceinertia = True
+        self.spec.option.gravity = _vec(self.model.getGravity()).tolist()
+        self.bodies = {"ground": self.spec.worldbody}
+        self.out = OsimModel(self.spec)
+        self.tori: dict[str, tuple[str, np.ndarray]] = {}  # torus -> (body, centre)
+        self.torus_via_points = torus_via_points
+        self.locked = {c.getName(): float(c.getDefaultValue()) for c in self.model.getCoordinateSet()
+                       if c.get_locked()}
+        for name, value in self.locked.items():
+            self.out.notes.append(f"coordinate {name!r}: locked in OpenSim at {value:g}; built in "
+                                  "as a fixed offset (no MuJoCo joint)")
+
+    def convert(self) -> OsimModel:
+        for joint in self._joints_parent_first():
+            self.add_body(joint)
+        for body in self.model.getBodySet():
+            self.add_wrap_objects(body)
+            if body.getPropertyByName("attached_geometry").size():
+                self.out.notes.append(f"body {body.getName()!r}: display geometry not imported")
+        for marker in self.model.getMarkerSet():
+            self.add_marker(marker)
+        self.add_muscles()
+        self.note_unrepresented()
+        return self.out
+
+    def _joints_parent_first(self) -> list:
+        joints = list(self.model.getJointSet())
+        ordered, placed = [], {"ground"}
+        while joints:
+            ready = [j for j in joints if j.getParentFrame().findBaseFrame().getName() in placed]
+            if not ready:
+                raise UnsupportedModelError("joints do not form a tree from ground: "
+                                            + ", ".join(j.getName() for j in joints))
+            for joint in ready:
+                ordered.append(joint)
+                placed.add(joint.getChildFrame().findBaseFrame().getName())
+                joints.remove(joint)
+        return ordered
+
+    def add_body(self, joint) -> None:
+        parent_pos, parent_rot = _pose(joint.getParentFrame().findTransformInBaseFrame())
+        child_pos, child_rot = _pose(joint.getChildFrame().findTransformInBaseFrame())
+        axes = _transform_axes(joint, self.opensim, self.locked)
+        offset = sum((a.value * a.axis for a in axes if a.kind == "translation"
+                      and a.coordinate is None), np.zeros(3))
+        leading, trailing = _constant_rotations(joint, [a for a in axes if a.kind == "rotation"])
+        # Constant rotations fold into the frames: F' = F R_leading, C'^-1 = R_trailing C^-1.
+        frame_rot, child_rot = parent_rot @ leading, child_rot @ trailing.T
+        rot = frame_rot @ child_rot.T  # the body's orientation in its parent at q = 0
+        pos = parent_pos + parent_rot @ offset - rot @ child_pos
+        child = joint.getChildFrame().findBaseFrame()
+        body = self.bodies[joint.getParentFrame().findBaseFrame().getName()].add_body(
+            name=child.getName(), pos=pos.tolist(), quat=_quat(rot))
+        self.bodies[child.getName()] = body
+        self.set_inertia(body, self.opensim.Body.safeDownCast(child))
+        for item in axes:  # slides first: OpenSim translates in F, then rotates
+            if item.kind == "translation" and item.coordinate is not None:
+                self.add_joint(body, item, child_pos, child_rot @ leading.T @ item.axis)
+        for item in axes:  # each rotation axis is fixed in the frame the previous ones turned
+            if item.kind == "rotation" and item.coordinate is not None:
+                self.add_joint(body, item, child_pos, child_rot @ item.axis)
+
+    def add_joint(self, body, item: _Axis, anchor, axis) -> None:
+        coordinate = self.model.getCoordinateSet().get(item.coordinate)
+        kind = mujoco.mjtJoint.mjJNT_HINGE if item.kind == "rotation" else mujoco.mjtJoint.mjJNT_SLIDE
+        lo, hi = coordinate.getRangeMin(), coordinate.getRangeMax()
+        mj = body.add_joint(name=item.coordinate, type=kind, pos=np.asarray(anchor).tolist(),
+                            axis=np.asarray(axis).tolist(), range=[lo, hi])
+        mj.limited = mujoco.mjtLimited.mjLIMITED_TRUE if coordinate.get_clamped() \
+            else mujoco.mjtLimited.mjLIMITED_FALSE
+        self.out.coordinates[item.coordinate] = item.coordinate
+        if coordinate.getDefaultValue() != 0.0:
+            self.out.notes.append(f"coordinate {item.coordinate!r}: default value "
+                                  f"{coordinate.getDefaultValue():g} not kept (MuJoCo starts at 0)")
+
+    def set_inertia(self, body, source) -> None:
+        from workbench.build.inertia import SegmentInertia
+        from workbench.build.osim import tensor
+
+        inertia = source.getInertia()
+        moments, products = _vec(inertia.getMoments()), _vec(inertia.getProducts())
+        row = dict(zip([f"inertia_{a}_kg_m2" for a in ("xx", "yy", "zz", "xy", "xz", "yz")],
+                       [*moments, *products]))
+        principal, quat = SegmentInertia(source.getMass(), _vec(source.getMassCenter()),
+                                         tensor(row)).principal()
+        body.mass, body.ipos = float(source.getMass()), _vec(source.getMassCenter()).tolist()
+        body.inertia, body.iquat = np.maximum(principal, 1e-12).tolist(), quat.tolist()
+        body.explicitinertial = True
+
+    def add_wrap_objects(self, body) -> None:
+        holder = self.bodies[body.getName()]
+        for wrap in body.getWrapObjectSet():
+            kind, name = wrap.getConcreteClassName(), wrap.getName()
+            if not wrap.get_active():
+                self.out.notes.append(f"wrap {name!r}: inactive in OpenSim; left out")
+                continue
+            pos = _vec(wrap.get_translation()).tolist()
+            quat = _quat(_xyz_body_fixed(_vec(wrap.get_xyz_body_rotation())))
+            if kind == "WrapCylinder":
+                cylinder = self.opensim.WrapCylinder.safeDownCast(wrap)
+                size = [cylinder.get_radius(), cylinder.get_length() / 2, 0.0]
+                shape = mujoco.mjtGeom.mjGEOM_CYLINDER
+            elif kind == "WrapSphere":
+                radius = self.opensim.WrapSphere.safeDownCast(wrap).get_radius()
+                size, shape = [radius, 0.0, 0.0], mujoco.mjtGeom.mjGEOM_SPHERE
+            elif kind == "WrapEllipsoid":
+                dimensions = _vec(self.opensim.WrapEllipsoid.safeDownCast(wrap).get_dimensions())
+                shape, size, quat = self.ellipsoid_stand_in(name, dimensions, quat)
+            elif kind == "WrapTorus" and self.torus_via_points:
+                self.tori[name] = (body.getName(), np.asarray(pos))
+                self.out.notes.append(f"wrap {name!r}: torus approximated by a via point at its "
+                                      "centre (paths pass through the ring)")
+                continue
+            else:
+                self.out.notes.append(f"wrap {name!r}: {kind} not represented; paths through it "
+                                      "go straight")
+                continue
+            holder.add_geom(name=name, type=shape, size=size, pos=pos, quat=quat, contype=0,
+                            conaffinity=0, group=WRAP_GROUP, rgba=[0, 0, 0.8, 0.5])
+            self.add_side_site(holder, name, wrap.get_quadrant(), pos, quat, size[0])
+
+    def ellipsoid_stand_in(self, name: str, dimensions: np.ndarray, quat: list[float]):
+        """MuJoCo cannot wrap ellipsoids: an elongated one (longest semi-axis >= 2 x the
+        middle one) becomes a cylinder along its long axis with the mean of the other two as
+        radius, a rounder one a sphere of the mean semi-axis."""
+        order = np.argsort(dimensions)[::-1]
+        if dimensions[order[0]] >= ELONGATED * dimensions[order[1]]:
+            radius = float(dimensions[order[1:]].mean())
+            # turn the cylinder's z axis onto the ellipsoid's long axis
+            turn = {0: _axis_rotation(np.array([0.0, 1.0, 0.0]), np.pi / 2),
+                    1: _axis_rotation(np.array([1.0, 0.0, 0.0]), -np.pi / 2), 2: np.eye(3)}
+            matrix = np.zeros(9)
+            mujoco.mju_quat2Mat(matrix, np.asarray(quat))
+            quat = _quat(matrix.reshape(3, 3) @ turn[int(order[0])])
+            length = float(dimensions[order[0]])
+            self.out.notes.append(f"wrap {name!r}: ellipsoid {dimensions.round(4).tolist()} "
+                                  f"approximated by a cylinder of radius {radius:.4f} m along "
+                                  f"its {'xyz'[order[0]]} axis")
+            return mujoco.mjtGeom.mjGEOM_CYLINDER, [radius, length, 0.0], quat
+        radius = float(dimensions.mean())
+        self.out.notes.append(f"wrap {name!r}: ellipsoid {dimensions.round(4).tolist()} "
+                              f"approximated by a sphere of radius {radius:.4f} m")
+        return mujoco.mjtGeom.mjGEOM_SPHERE, [radius, 0.0, 0.0], quat
+
+    def add_side_site(self, holder, name: str, quadrant: str, pos, quat, radius: float) -> None:
+        quadrant = quadrant.strip().lower()
+        if quadrant in ("", "all"):
+            return
+        sign = -1.0 if quadrant.startswith("-") else 1.0
+        local = np.zeros(3)
+        local["xyz".index(quadrant[-1])] = sign * SIDE_SITE_DISTANCE * radius
+        matrix = np.zeros(9)
+        mujoco.mju_quat2Mat(matrix, np.asarray(quat))
+        site_pos = np.asarray(pos) + matrix.reshape(3, 3) @ local
+        holder.add_site(name=f"{name}_side", pos=site_pos.tolist(), size=[0.002, 0, 0],
+                        group=WRAP_GROUP)
+
+    def add_marker(self, marker) -> None:
+        frame = marker.getParentFrame()
+        pos, rot = _pose(frame.findTransformInBaseFrame())
+        location = pos + rot @ _vec(marker.get_location())
+        self.bodies[frame.findBaseFrame().getName()].add_site(
+            name=marker.getName(), pos=location.tolist(), size=[0.01, 0, 0], group=MARKER_GROUP,
+            rgba=[1, 0.5, 0, 1])
+
+    def note_unrepresented(self) -> None:
+        muscles = {m.getName() for m in self.model.getMuscles()}
+        for force in self.model.getForceSet():
+            if force.getConcreteClassName() == "CoordinateActuator":
+                self.add_motor(self.opensim.CoordinateActuator.safeDownCast(force))
+            elif force.getName() not in muscles:
+                self.out.notes.append(f"force {force.getName()!r} ({force.getConcreteClassName()}) "
+                                      "not represented")
+        for constraint in self.model.getConstraintSet():
+            self.out.notes.append(f"constraint {constraint.getName()!r} "
+                                  f"({constraint.getConcreteClassName()}) not represented")
+
+    def add_motor(self, actuator) -> None:
+        """A CoordinateActuator: a MuJoCo motor on the coordinate's joint, gear = optimal force."""
+        coordinate = actuator.get_coordinate()
+        if coordinate not in self.out.coordinates:
+            self.out.notes.append(f"force {actuator.getName()!r}: coordinate {coordinate!r} has "
+                                  "no MuJoCo joint (locked); not represented")
+            return
+        motor = self.spec.add_actuator(name=actuator.getName(), target=coordinate,
+                                       trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        motor.gear = [actuator.getOptimalForce(), 0, 0, 0, 0, 0]
+        low, high = actuator.getMinControl(), actuator.getMaxControl()
+        if np.isfinite(low) and np.isfinite(high):
+            motor.ctrllimited, motor.ctrlrange = mujoco.mjtLimited.mjLIMITED_TRUE, [low, high]
+        else:
+            motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+
+    def add_muscles(self) -> None:
+        from workbench.build.osim_paths import add_muscle
+
+        for muscle in self.model.getMuscles():
+            add_muscle(self, muscle)
+
+
+def osim_to_spec(path: Path | str, torus_via_points: bool = False) -> OsimModel:
+    """Convert the OpenSim model at ``path`` (see the module docstring). A torus (an ansa the
+    path runs through) is left out (the path goes straight), or with ``torus_via_points``
+    replaced by a via point at its centre; on Rankin et al.'s ostrich leaving it out is closer
+    to OpenSim (ILFBp 14 vs 56 mm RMS over the walk)."""
+    return _Converter(path, torus_via_points).convert()

@@ -1,0 +1,135 @@
+"""OpenSim muscle paths as MuJoCo spatial tendons and muscles (used by ``osim_import``).
+
+Path points become sites on their base bodies (a point on an offset frame is
+moved onto the frame's body). A path wrap (OpenSim: an object and a range of
+path points) goes between the two consecutive points of its range whose
+straight segment passes closest to the wrap object at the default pose; two
+wraps on one segment keep the first (noted).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+DEFAULT_TIME_CONSTANTS_S = (0.01, 0.04)  # MuJoCo's, where a muscle type has none
+# MuJoCo's default muscle curve (operating range in L0, force-length and -velocity shape);
+# the calibrator's architecture path replaces ``range`` from the architecture columns.
+MUJOCO_MUSCLE = {"range": [0.75, 1.05], "scale": 200.0, "lmin": 0.5, "lmax": 1.6, "vmax": 1.5,
+                 "fpmax": 1.3, "fvmax": 1.2}
+
+
+def _vec(vector) -> np.ndarray:
+    return np.array([float(vector.get(i)) for i in range(3)])
+
+
+def _property(component, name: str, opensim) -> float | None:
+    if not component.hasProperty(name):
+        return None
+    return float(opensim.PropertyHelper.getValueDouble(component.getPropertyByName(name)))
+
+
+def _point_site(converter, muscle_name: str, point, index: int) -> tuple[str, np.ndarray]:
+    """Add the site of one path point; return its name and its ground position."""
+    opensim, state = converter.opensim, converter.state
+    kind = point.getConcreteClassName()
+    if kind == "MovingPathPoint":
+        converter.out.notes.append(f"muscle {muscle_name!r}, point {point.getName()!r}: moving "
+                                   "path point fixed at its default-pose location")
+    elif kind == "ConditionalPathPoint":
+        converter.out.notes.append(f"muscle {muscle_name!r}, point {point.getName()!r}: "
+                                   "conditional path point kept on at every pose")
+    frame = point.getParentFrame()
+    transform = frame.findTransformInBaseFrame()
+    local = transform.shiftFrameStationToBase(point.getLocation(state))
+    body = frame.findBaseFrame().getName()
+    name = point.getName() or f"{muscle_name}-P{index + 1}"
+    converter.bodies[body].add_site(name=name, pos=_vec(local).tolist(), size=[0.003, 0, 0],
+                                    group=3, rgba=[0.8, 0.2, 0.2, 1])
+    ground = point.getLocationInGround(state)
+    return name, _vec(ground)
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
+    ab = b - a
+    t = np.clip(np.dot(c - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0)
+    return float(np.linalg.norm(a + t * ab - c))
+
+
+def _wrap_segments(converter, muscle, points: list[np.ndarray]) -> dict[int, tuple[str, str]]:
+    """Segment index (after point k, 0-based) -> (wrap geom, side site) for the muscle, or
+    ("", torus) for a torus's via point."""
+    state, placed = converter.state, {}
+    geoms = {g.name for g in converter.spec.geoms}
+    sites = {s.name for s in converter.spec.sites}
+    wraps = muscle.getGeometryPath().getWrapSet()
+    for index in range(wraps.getSize()):
+        wrap = wraps.get(index)
+        name = wrap.getWrapObjectName()
+        if name not in geoms and name not in converter.tori:
+            continue  # not represented (already noted): the path goes straight
+        first = max(wrap.getStartPoint(), 1) - 1
+        last = (len(points) if wrap.getEndPoint() < 1 else wrap.getEndPoint()) - 1
+        obj = wrap.getWrapObject()
+        centre = _vec(obj.getFrame().findStationLocationInGround(state, obj.get_translation()))
+        candidates = range(first, max(first + 1, last))
+        segment = min(candidates, key=lambda k: _segment_distance(points[k], points[k + 1], centre))
+        if segment in placed:
+            converter.out.notes.append(f"muscle {muscle.getName()!r}: wrap {name!r} shares a "
+                                       f"segment with {placed[segment][0]!r}; left out")
+            continue
+        if name in converter.tori:
+            placed[segment] = ("", name)
+            continue
+        side = f"{name}_side" if f"{name}_side" in sites else ""
+        placed[segment] = (name, side)
+    return placed
+
+
+def add_muscle(converter, muscle) -> None:
+    """Sites, tendon and MuJoCo muscle for one OpenSim muscle; its architecture recorded."""
+    opensim, spec = converter.opensim, converter.spec
+    name = muscle.getName()
+    path = muscle.getGeometryPath().getPathPointSet()
+    sites, points = [], []
+    for index in range(path.getSize()):
+        site, ground = _point_site(converter, name, path.get(index), index)
+        sites.append(site)
+        points.append(ground)
+    wraps = _wrap_segments(converter, muscle, points)
+    tendon = spec.add_tendon(name=f"{name}_tendon")
+    tendon.width = 0.004
+    for index, site in enumerate(sites):
+        tendon.wrap_site(site)
+        if index in wraps:
+            geom, side = wraps[index]
+            if geom:
+                tendon.wrap_geom(geom, side)
+            else:  # a torus: through a via point at its centre
+                body, centre = converter.tori[side]
+                via = f"{name}_{side}_via"
+                converter.bodies[body].add_site(name=via, pos=centre.tolist(), size=[0.003, 0, 0],
+                                                group=3, rgba=[0.8, 0.2, 0.2, 1])
+                tendon.wrap_site(via)
+    activation = _property(muscle, "activation_time_constant", opensim)
+    deactivation = _property(muscle, "deactivation_time_constant", opensim)
+    if activation is None or deactivation is None:
+        converter.out.notes.append(f"muscle {name!r}: no activation time constants; MuJoCo's "
+                                   f"defaults {DEFAULT_TIME_CONSTANTS_S} s used")
+        activation, deactivation = DEFAULT_TIME_CONSTANTS_S
+    actuator = spec.add_actuator(name=name, target=tendon.name, trntype=mujoco.mjtTrn.mjTRN_TENDON)
+    actuator.set_to_muscle(timeconst=[activation, deactivation], tausmooth=0.0,
+                           force=float(muscle.getMaxIsometricForce()), **MUJOCO_MUSCLE)
+    actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    actuator.ctrlrange = [0.0, 1.0]
+    converter.out.architecture[name] = {
+        "optimal_fiber_length_m": float(muscle.getOptimalFiberLength()),
+        "tendon_slack_length_m": float(muscle.getTendonSlackLength()),
+        "pennation_angle_rad": float(muscle.getPennationAngleAtOptimalFiberLength()),
+        "fmax_n": float(muscle.getMaxIsometricForce()),
+        "type": muscle.getConcreteClassName(),
+    }
+    if not math.isfinite(converter.out.architecture[name]["optimal_fiber_length_m"]):
+        converter.out.notes.append(f"muscle {name!r}: no optimal fibre length")

@@ -1,0 +1,107 @@
+"""Validation of an imported OpenSim model against OpenSim's own computation.
+
+At the same coordinate values, OpenSim (``opensim`` package) and MuJoCo (the
+converted model) give body origins in ground, muscle–tendon lengths and moment
+arms about every coordinate. Moment arms follow OpenSim's sign convention
+(``-dL/dq``; MuJoCo's ``-ten_J``). Lengths in m, moment arms in m per rad (per m
+for translations).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pandas as pd
+
+from workbench.kinematics import dense_tendon_jacobian
+
+MOMENT_ARM_FLOOR_M = 1e-4  # a coordinate is crossed where a moment arm exceeds this anywhere
+
+
+def random_poses(osim_model, coordinates: list[str], count: int, seed: int = 0) -> pd.DataFrame:
+    """``count`` poses, each coordinate uniform in its OpenSim range (clipped to ±π), rad or m;
+    translations of a free root stay at 0."""
+    rng = np.random.default_rng(seed)
+    values = {}
+    coordinate_set = osim_model.getCoordinateSet()
+    for name in coordinates:
+        coordinate = coordinate_set.get(name)
+        if coordinate.getMotionType() == 2:  # translational: keep the root still
+            values[name] = np.zeros(count)
+            continue
+        low, high = max(coordinate.getRangeMin(), -np.pi), min(coordinate.getRangeMax(), np.pi)
+        values[name] = rng.uniform(low, high, count)
+    return pd.DataFrame(values)
+
+
+def _mujoco_pose(model, data, pose: pd.Series) -> None:
+    data.qpos[:] = 0.0
+    for name, value in pose.items():
+        data.qpos[model.jnt_qposadr[model.joint(name).id]] = value
+    mujoco.mj_fwdPosition(model, data)
+
+
+def _opensim_pose(osim_model, state, pose: pd.Series) -> None:
+    coordinates = osim_model.getCoordinateSet()
+    for name, value in pose.items():
+        coordinates.get(name).setValue(state, float(value), False)
+    osim_model.realizePosition(state)
+
+
+def compare(osim_model, model: mujoco.MjModel, poses: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per pose and body: origin distance (m); per muscle and coordinate: length and moment
+    arm, OpenSim and MuJoCo side by side (long tables)."""
+    state = osim_model.initSystem()
+    data = mujoco.MjData(model)
+    bodies = [b for b in osim_model.getBodySet()]
+    muscles = [m for m in osim_model.getMuscles()]
+    dofs = {name: model.jnt_dofadr[model.joint(name).id] for name in poses.columns}
+    body_rows, muscle_rows = [], []
+    for index, pose in poses.iterrows():
+        _opensim_pose(osim_model, state, pose)
+        _mujoco_pose(model, data, pose)
+        for body in bodies:
+            ours = data.xpos[model.body(body.getName()).id]
+            theirs = body.getPositionInGround(state)
+            theirs = np.array([theirs.get(i) for i in range(3)])
+            body_rows.append({"pose": index, "body": body.getName(),
+                              "error_m": float(np.linalg.norm(ours - theirs))})
+        jacobian = dense_tendon_jacobian(model, data)
+        for muscle in muscles:
+            tendon = model.tendon(f"{muscle.getName()}_tendon").id
+            path = muscle.getGeometryPath()
+            row = {"pose": index, "muscle": muscle.getName(),
+                   "opensim_length_m": path.getLength(state),
+                   "mujoco_length_m": float(data.ten_length[tendon])}
+            for name, dof in dofs.items():
+                coordinate = osim_model.getCoordinateSet().get(name)
+                row[f"opensim_arm:{name}"] = path.computeMomentArm(state, coordinate)
+                row[f"mujoco_arm:{name}"] = float(-jacobian[tendon, dof])
+            muscle_rows.append(row)
+    return pd.DataFrame(body_rows), pd.DataFrame(muscle_rows)
+
+
+def summarise(muscles: pd.DataFrame) -> pd.DataFrame:
+    """Per muscle: RMS and max length error (mm), and over its crossed coordinates the RMS and
+    max moment-arm error (mm), with the worst coordinate."""
+    rows = []
+    for name, group in muscles.groupby("muscle", sort=False):
+        length = 1000 * (group.mujoco_length_m - group.opensim_length_m)
+        row = {"muscle": name, "length_rms_mm": float(np.sqrt((length ** 2).mean())),
+               "length_max_mm": float(length.abs().max())}
+        worst, worst_value, errors = "", 0.0, []
+        for column in [c for c in group.columns if c.startswith("opensim_arm:")]:
+            coordinate = column.split(":", 1)[1]
+            theirs, ours = group[column], group[f"mujoco_arm:{coordinate}"]
+            if max(theirs.abs().max(), ours.abs().max()) < MOMENT_ARM_FLOOR_M:
+                continue
+            error = 1000 * (ours - theirs)
+            errors.append(error.to_numpy())
+            if error.abs().max() > worst_value:
+                worst, worst_value = coordinate, float(error.abs().max())
+        every = np.concatenate(errors) if errors else np.zeros(1)
+        row.update({"moment_arm_rms_mm": float(np.sqrt((every ** 2).mean())),
+                    "moment_arm_max_mm": float(np.abs(every).max()), "worst_coordinate": worst,
+                    "crossed_coordinates": len(errors)})
+        rows.append(row)
+    return pd.DataFrame(rows)
