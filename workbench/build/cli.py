@@ -35,9 +35,11 @@ def build_main(argv: list[str] | None = None) -> int:
 
 def import_main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "osim":
+        return _import_osim(argv[1:])
     if not argv or argv[0] != "mjcf":
-        print("usage: ostrich-import mjcf PATH [options]  (see ostrich-import mjcf --help)",
-              file=sys.stderr)
+        print("usage: ostrich-import mjcf|osim PATH [options]  (see ostrich-import mjcf --help, "
+              "ostrich-import osim --help)", file=sys.stderr)
         return 2
     config = parse_config(ImportConfig, argv[1:], "ostrich-import mjcf",
                           "Import a MuJoCo musculoskeletal model into tables and specs.")
@@ -78,5 +80,23 @@ def inertia_report_main(argv: list[str] | None = None) -> int:
         whole = report.table.iloc[-1]
         print(f"{len(segments)} segments: mass error at most {worst.mass_error_pct:+.1f} % "
               f"({worst.body}); whole model {whole.mass_error_pct:+.2f} %; wrote {config.out}")
+
+    return run_cli(main, ERRORS + (OsimError,))
+
+
+def _import_osim(argv: list[str]) -> int:
+    from workbench.build.osim import OsimError
+    from workbench.build.stage import OsimImportConfig, run_osim_import
+
+    config = parse_config(OsimImportConfig, argv, "ostrich-import osim",
+                          "Import an OpenSim 4 model into tables and specs (through OpenSim).")
+
+    def main():
+        imported, written = run_osim_import(config)
+        counts = ", ".join(f"{len(rows)} {name}" for name, rows in imported.rows.items() if rows)
+        print(f"imported {counts}")
+        for note in imported.notes:
+            print(f"note: {note}")
+        print(f"wrote {len(written)} files under {config.tables} and {config.specs}")
 
     return run_cli(main, ERRORS + (OsimError,))

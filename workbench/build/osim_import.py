@@ -371,3 +371,29 @@ def osim_to_spec(path: Path | str, torus_via_points: bool = False) -> OsimModel:
     replaced by a via point at its centre; on Rankin et al.'s ostrich leaving it out is closer
     to OpenSim (ILFBp 14 vs 56 mm RMS over the walk)."""
     return _Converter(path, torus_via_points).convert()
+
+
+def set_length_ranges(spec: mujoco.MjSpec, samples: int = 2000, seed: int = 0) -> None:
+    """Each muscle's ``lengthrange``: the shortest and longest tendon length (m) over the zero
+    pose and ``samples`` random poses, each joint uniform in its range (clipped to ±π; slides of
+    a free root held at 0). MuJoCo's own search is left off (it does not settle on such models)."""
+    mode = spec.compiler.LRopt.mode
+    spec.compiler.LRopt.mode = mujoco.mjtLRMode.mjLRMODE_NONE
+    model = spec.compile()
+    spec.compiler.LRopt.mode = mode  # with lengthrange set, MuJoCo keeps it (useexisting)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(seed)
+    low = np.clip(model.jnt_range[:, 0], -np.pi, np.pi)
+    high = np.clip(model.jnt_range[:, 1], -np.pi, np.pi)
+    angular = model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE
+    lengths = np.empty((samples + 1, model.ntendon))
+    for k in range(samples + 1):
+        data.qpos[:] = 0.0
+        if k:
+            data.qpos[model.jnt_qposadr] = np.where(angular, rng.uniform(low, high), 0.0)
+        mujoco.mj_fwdPosition(model, data)
+        lengths[k] = data.ten_length
+    for index, actuator in enumerate(spec.actuators):
+        if actuator.trntype == mujoco.mjtTrn.mjTRN_TENDON:
+            tendon = model.tendon(actuator.target).id
+            actuator.lengthrange = [float(lengths[:, tendon].min()), float(lengths[:, tendon].max())]

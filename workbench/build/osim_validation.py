@@ -105,3 +105,64 @@ def summarise(muscles: pd.DataFrame) -> pd.DataFrame:
                     "crossed_coordinates": len(errors)})
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def validation_report(osim_path, model: mujoco.MjModel, coordinates: list[str],
+                      motions: dict[str, pd.DataFrame], random_count: int, seed: int = 0):
+    """Per muscle and pose set (each motion, and ``random_count`` random poses): length and
+    moment-arm errors against OpenSim (:func:`summarise`), the worst body-origin error, and a
+    figure (PNG bytes)."""
+    from workbench.build.osim import load_osim
+
+    osim_model = load_osim(osim_path)
+    sets = {name: frame[coordinates] for name, frame in motions.items()}
+    if random_count:
+        sets[f"random in the coordinate ranges ({random_count})"] = random_poses(
+            osim_model, coordinates, random_count, seed)
+    if random_count and motions:
+        every = pd.concat(list(sets.values())[:len(motions)])
+        rng = np.random.default_rng(seed + 1)
+        sets[f"random within the motions ({random_count})"] = pd.DataFrame(
+            {c: rng.uniform(every[c].min(), every[c].max(), random_count) for c in coordinates})
+    tables = []
+    for name, poses in sets.items():
+        bodies, muscles = compare(osim_model, model, poses)
+        table = summarise(muscles)
+        table.insert(0, "poses", name)
+        table["body_origin_error_max_m"] = float(bodies.error_m.max())
+        tables.append(table)
+    table = pd.concat(tables, ignore_index=True)
+    return table, _figure(table)
+
+
+def _figure(table: pd.DataFrame) -> bytes:
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sets = list(dict.fromkeys(table.poses))
+    muscles = list(dict.fromkeys(table.muscle))
+    x = np.arange(len(muscles))
+    width = 0.8 / len(sets)
+    fig, axes = plt.subplots(2, 1, figsize=(12, 7), sharex=True)
+    for k, name in enumerate(sets):
+        rows = table[table.poses == name].set_index("muscle").reindex(muscles)
+        axes[0].bar(x + k * width, rows.length_rms_mm, width, label=name)
+        axes[1].bar(x + k * width, rows.moment_arm_rms_mm, width, label=name)
+    for axis, what in zip(axes, ("length", "moment arm")):
+        axis.set_yscale("symlog", linthresh=1.0)
+        axis.axhline(1.0, color="green", lw=0.8, ls="--")
+        axis.axhline(5.0, color="orange", lw=0.8, ls="--")
+        axis.set_ylabel(f"{what} RMS error (mm)")
+    axes[0].legend(fontsize=8)
+    axes[1].set_xticks(x + 0.4 - width / 2, muscles, rotation=70, fontsize=8)
+    fig.suptitle("MuJoCo (imported) vs OpenSim: muscle-tendon lengths and moment arms "
+                 "(goals: 1 mm without wrapping, 5 mm with)")
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110)
+    plt.close(fig)
+    return buffer.getvalue()

@@ -111,13 +111,7 @@ def _pairs(items: list[str], what: str) -> dict[str, str]:
 
 def run_import(config: ImportConfig) -> tuple[ImportedModel, list[Path]]:
     """Import the base model and its variants; write tables, specs and meshes."""
-    if config.tables is None or config.specs is None:
-        raise ValueError("give --tables and --specs: the folders the imported tables are written "
-                         "to (nothing is written into the project's own unless you name them)")
-    existing = [p for p in (Path(config.tables), Path(config.specs)) if p.is_dir()
-                and any(p.glob("*.csv"))]
-    if existing and not config.force:
-        raise ValueError(f"{existing[0]} already holds tables; add --force to overwrite them")
+    _refuse_existing(config.tables, config.specs, config.force)
     paths = {config.name: config.path, **_pairs(config.variant, "--variant")}
     for name, path in paths.items():
         if not Path(path).is_file():
@@ -126,3 +120,79 @@ def run_import(config: ImportConfig) -> tuple[ImportedModel, list[Path]]:
     header = config.header or f"Imported by ostrich-import from {Path(config.path).name}"
     written = write_import(imported, config.tables, config.specs, header)
     return imported, written
+
+
+@dataclass
+class OsimImportConfig:
+    """What ``ostrich-import osim`` reads and where it writes tables and specs."""
+
+    path: Path = path_field("OpenSim 4 model (.osim) to import", positional=True)
+    name: str = option("variant name of the imported model", "full")
+    group: list[str] = option("muscle group of a body subtree, as BODY=GROUP", [])
+    tables: Path | None = path_field("folder for the muscle tables (required)")
+    specs: Path | None = path_field("folder for the skeleton specs (required)")
+    torus_via_points: bool = option("replace each wrap torus by a via point at its centre "
+                                    "(default: leave tori out, the path runs straight)", False)
+    length_samples: int = option("random poses that set each muscle's MuJoCo lengthrange", 2000)
+    report: Path | None = path_field("also check lengths and moment arms against OpenSim and "
+                                     "write validation.csv and validation.png here")
+    motion: list[Path] = option("an OpenSim motion (.mot) whose frames the --report checks "
+                                "(repeatable)", [])
+    random_poses: int = option("random poses the --report checks, within the coordinate ranges",
+                               100)
+    force: bool = option("overwrite tables and specs already in --tables / --specs", False)
+
+
+def _refuse_existing(tables: Path | None, specs: Path | None, force: bool) -> None:
+    if tables is None or specs is None:
+        raise ValueError("give --tables and --specs: the folders the imported tables are written "
+                         "to (nothing is written into the project's own unless you name them)")
+    existing = [p for p in (Path(tables), Path(specs)) if p.is_dir() and any(p.glob("*.csv"))]
+    if existing and not force:
+        raise ValueError(f"{existing[0]} already holds tables; add --force to overwrite them")
+
+
+def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]]:
+    """Import an OpenSim model into tables and specs (see ``workbench.build.osim_import``)."""
+    from workbench.build.importer import import_specs
+    from workbench.build.osim_import import osim_to_spec, set_length_ranges
+
+    _refuse_existing(config.tables, config.specs, config.force)
+    converted = osim_to_spec(config.path, config.torus_via_points)
+    set_length_ranges(converted.spec, config.length_samples)
+    imported = import_specs({config.name: (converted.spec, Path(config.path).parent)},
+                            _pairs(config.group, "--group"))
+    for row in imported.rows["muscles"]:
+        for column, value in converted.architecture[row["name"]].items():
+            if column in row and column != "fmax_n":
+                row[column] = value
+    imported.notes = converted.notes + imported.notes
+    report = _osim_report(config, converted) if config.report else {}
+    header = f"Imported by ostrich-import osim from {Path(config.path).name}"
+    written = write_import(imported, config.tables, config.specs, header)
+    if report:
+        from workbench.outputs import replace_directory
+
+        replace_directory(config.report, report, marker="validation.csv")
+        written += list(report)
+    return imported, written
+
+
+def _osim_report(config: OsimImportConfig, converted) -> dict[Path, bytes | str]:
+    from workbench.build.osim import load_osim, read_mot
+    from workbench.build.osim_validation import validation_report
+    from workbench.outputs import check_output
+
+    check_output(config.report, directory=True, option="--report")
+    osim_model = load_osim(config.path)
+    translational = {c.getName() for c in osim_model.getCoordinateSet() if c.getMotionType() == 2}
+    motions = {Path(m).stem: read_mot(m, translational) for m in config.motion}
+    coordinates = list(converted.coordinates)
+    for name, frame in motions.items():
+        missing = [c for c in coordinates if c not in frame.columns]
+        if missing:
+            raise ValueError(f"--motion {name}: no column for coordinate {missing[0]!r}")
+    table, figure = validation_report(config.path, converted.spec.compile(), coordinates,
+                                      motions, config.random_poses)
+    return {config.report / "validation.csv": table.to_csv(index=False, float_format="%.6g"),
+            config.report / "validation.png": figure}
