@@ -45,7 +45,9 @@ def _point_site(converter, muscle_name: str, point, index: int) -> tuple[str, np
     transform = frame.findTransformInBaseFrame()
     local = transform.shiftFrameStationToBase(point.getLocation(state))
     body = frame.findBaseFrame().getName()
-    name = point.getName() or f"{muscle_name}-P{index + 1}"
+    name = point.getName() or f"P{index + 1}"
+    if not name.startswith(muscle_name):  # site names are global in MuJoCo
+        name = f"{muscle_name}-{name}"
     converter.bodies[body].add_site(name=name, pos=_vec(local).tolist(), size=[0.003, 0, 0],
                                     group=3, rgba=[0.8, 0.2, 0.2, 1])
     ground = point.getLocationInGround(state)

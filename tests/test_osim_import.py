@@ -1,0 +1,183 @@
+"""The OpenSim bridge against OpenSim itself: small models built here with the opensim API,
+and Rankin et al.'s (2016) ostrich with its walking kinematics."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import opensim
+import pandas as pd
+import pytest
+
+from workbench.build import build_model, load_source
+from workbench.build.cli import import_main
+from workbench.build.inertia_report import RANKIN_OSIM
+from workbench.build.osim import OsimError, load_osim, read_mot
+from workbench.build.osim_import import osim_to_spec, set_length_ranges
+from workbench.build.osim_validation import compare, random_poses, summarise
+from workbench.build.spec_rows import UnsupportedModelError
+
+WALK = RANKIN_OSIM.parent / "Ostrich_Walk.mot"
+
+
+def _limb(path: Path, wrap: str | None = "cylinder", moving: bool = False) -> Path:
+    """A two-segment limb: a pin hip on ground, a CustomJoint knee (flexion and a locked
+    varus), a muscle from thigh to shank wrapped around a knee cylinder or sphere."""
+    model = opensim.Model()
+    model.setName("limb")
+    thigh = opensim.Body("thigh", 2.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.02, 0.002, 0.02))
+    shank = opensim.Body("shank", 1.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.01, 0.001, 0.01))
+    model.addBody(thigh)
+    model.addBody(shank)
+    model.addJoint(opensim.PinJoint("hip", model.getGround(), opensim.Vec3(0, 1, 0),
+                                    opensim.Vec3(0.1, 0.2, 0.3), thigh, opensim.Vec3(0, 0, 0),
+                                    opensim.Vec3(0, 0, 0)))
+    transform = opensim.SpatialTransform()
+    flexion, varus = opensim.ArrayStr(), opensim.ArrayStr()
+    flexion.append("knee_flexion")
+    varus.append("knee_varus")
+    transform.updTransformAxis(0).setCoordinateNames(flexion)
+    transform.updTransformAxis(0).set_function(opensim.LinearFunction(1.0, 0.0))
+    transform.updTransformAxis(1).setCoordinateNames(varus)
+    transform.updTransformAxis(1).set_function(opensim.LinearFunction(1.0, 0.0))
+    knee = opensim.CustomJoint("knee", thigh, opensim.Vec3(0, -0.4, 0), opensim.Vec3(0, 0, 0.1),
+                               shank, opensim.Vec3(0, 0.02, 0), opensim.Vec3(0.05, 0, 0), transform)
+    model.addJoint(knee)
+    knee.upd_coordinates(0).setRangeMin(-2.0)
+    knee.upd_coordinates(0).setRangeMax(0.2)
+    knee.upd_coordinates(1).setDefaultValue(0.1)
+    knee.upd_coordinates(1).setDefaultLocked(True)
+    muscle = opensim.Millard2012EquilibriumMuscle("extensor", 1500.0, 0.12, 0.25, 0.1)
+    muscle.addNewPathPoint("origin", thigh, opensim.Vec3(0.05, -0.1, 0.0))
+    muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.04, -0.08, 0.0))
+    if wrap == "cylinder":
+        obstacle = opensim.WrapCylinder()
+        obstacle.set_radius(0.04)
+        obstacle.set_length(0.3)
+    elif wrap == "sphere":
+        obstacle = opensim.WrapSphere()
+        obstacle.set_radius(0.04)
+    if wrap:
+        obstacle.setName("knee_wrap")
+        obstacle.set_translation(opensim.Vec3(0.0, -0.4, 0.0))
+        obstacle.set_quadrant("+x")
+        thigh.addWrapObject(obstacle)
+        muscle.getGeometryPath().addPathWrap(obstacle)
+    model.addForce(muscle)
+    flexor = opensim.Thelen2003Muscle("flexor", 800.0, 0.1, 0.2, 0.0)
+    flexor.addNewPathPoint("origin", thigh, opensim.Vec3(-0.04, -0.05, 0.01))
+    flexor.addNewPathPoint("via", thigh, opensim.Vec3(-0.05, -0.3, 0.0))
+    flexor.addNewPathPoint("insertion", shank, opensim.Vec3(-0.03, -0.06, 0.0))
+    model.addForce(flexor)
+    model.finalizeConnections()
+    model.printToXML(str(path))
+    return path
+
+
+def _converted(path: Path):
+    converted = osim_to_spec(path)
+    set_length_ranges(converted.spec, 200)
+    return converted, converted.spec.compile()
+
+
+@pytest.mark.parametrize("wrap", ["cylinder", "sphere", None])
+def test_small_limb_matches_opensim(tmp_path, wrap):
+    path = _limb(tmp_path / "limb.osim", wrap)
+    converted, model = _converted(path)
+    osim_model = load_osim(path)
+    poses = random_poses(osim_model, list(converted.coordinates), 30, seed=1)
+    bodies, muscles = compare(osim_model, model, poses)
+    assert bodies.error_m.max() < 1e-9  # the kinematics are exact
+    summary = summarise(muscles).set_index("muscle")
+    assert summary.loc["flexor", "length_max_mm"] < 1e-3  # no wrapping: exact
+    assert summary.loc["flexor", "moment_arm_max_mm"] < 1e-3
+    goal = 1e-3 if wrap is None else 5.0
+    assert summary.loc["extensor", "length_rms_mm"] < goal
+    assert summary.loc["extensor", "moment_arm_rms_mm"] < goal
+    assert any("knee_varus" in n and "locked" in n for n in converted.notes)
+    assert "knee_flexion" in converted.coordinates and "knee_varus" not in converted.coordinates
+
+
+def test_architecture_comes_from_opensim(tmp_path):
+    converted, model = _converted(_limb(tmp_path / "limb.osim"))
+    extensor = converted.architecture["extensor"]
+    assert extensor["optimal_fiber_length_m"] == pytest.approx(0.12)
+    assert extensor["tendon_slack_length_m"] == pytest.approx(0.25)
+    assert extensor["pennation_angle_rad"] == pytest.approx(0.1)
+    assert model.actuator("extensor").gainprm[2] == pytest.approx(1500.0)
+    assert model.actuator("flexor").gainprm[2] == pytest.approx(800.0)
+
+
+def test_a_coupled_coordinate_is_refused_by_name(tmp_path):
+    path = _limb(tmp_path / "limb.osim", None)
+    text = path.read_text().replace("<coefficients> 1 0</coefficients>",
+                                    "<coefficients> 0.5 0</coefficients>", 1)
+    path.write_text(text)
+    with pytest.raises(UnsupportedModelError, match=r"joint 'knee'.*not the identity"):
+        osim_to_spec(path)
+
+
+def test_rankin_imports_into_tables_that_build_and_match_opensim(tmp_path, capsys):
+    tables, specs, report = tmp_path / "tables", tmp_path / "specs", tmp_path / "report"
+    assert import_main(["osim", str(RANKIN_OSIM), "--tables", str(tables), "--specs", str(specs),
+                        "--group", "R_femur=leg", "--length-samples", "200", "--report",
+                        str(report), "--motion", str(WALK), "--random-poses", "5"]) == 0
+    out = capsys.readouterr().out
+    for fragment in ("34 muscles", "9 motors", "WrapTorus", "ellipsoid", "moving path point",
+                     "locked in OpenSim"):
+        assert fragment in out
+    model = build_model("full", load_source(tables, specs))
+    assert model.nu == 43 and model.body_mass.sum() == pytest.approx(78.64, abs=0.01)
+    muscles = pd.read_csv(tables / "muscles.csv").set_index("name")
+    written = {m.get("name"): float(m.find("optimal_fiber_length").text)
+               for m in ElementTree.parse(RANKIN_OSIM).iter("Millard2012EquilibriumMuscle")
+               if m.get("name") != "default"}  # <defaults> holds a template
+    for name, length in written.items():
+        assert muscles.loc[name, "optimal_fiber_length_m"] == pytest.approx(length)
+    # the model built from the written tables, against OpenSim over part of the walk
+    osim_model = load_osim(RANKIN_OSIM)
+    translational = {c.getName() for c in osim_model.getCoordinateSet() if c.getMotionType() == 2}
+    joints = [model.joint(i).name for i in range(model.njnt)]
+    poses = read_mot(WALK, translational)[joints].iloc[::30]
+    bodies, lengths = compare(osim_model, model, poses)
+    assert bodies.error_m.max() < 1e-9
+    summary = summarise(lengths).set_index("muscle")
+    unwrapped = [m.getName() for m in osim_model.getMuscles()
+                 if m.getGeometryPath().getWrapSet().getSize() == 0
+                 and m.getName() != "R_FCM"]  # R_FCM's moving points are fixed (noted)
+    assert len(unwrapped) >= 5
+    assert summary.loc[unwrapped, "length_rms_mm"].max() < 1.0
+    assert summary.loc[unwrapped, "moment_arm_rms_mm"].max() < 1.0
+    wrapped_within_goal = (summary.drop(index=unwrapped).length_rms_mm < 5.0).sum()
+    assert wrapped_within_goal >= 22  # of 29 (measured: 24; tori, ellipsoids, R_FCM miss)
+    validation = pd.read_csv(report / "validation.csv")
+    assert set(validation.poses) >= {"Ostrich_Walk"} and len(validation.muscle.unique()) == 34
+    assert (report / "validation.png").exists()
+
+
+def test_read_mot_converts_degrees_and_names_bad_files(tmp_path):
+    frame = read_mot(WALK, {"pelvis_tx", "pelvis_ty", "pelvis_tz"})
+    raw = pd.read_csv(WALK, sep=r"\s+", skiprows=6)
+    assert np.allclose(frame.R_knee_angle, np.radians(raw.R_knee_angle))
+    assert np.allclose(frame.pelvis_ty, raw.pelvis_ty)
+    bad = tmp_path / "bad.mot"
+    bad.write_text("name\nendheader\ntime\ta\n0.0\t1.0\n0.1\n")
+    with pytest.raises(OsimError, match=r"bad.mot, line 5: 1 values for 2 columns"):
+        read_mot(bad)
+    bad.write_text("no header here\n")
+    with pytest.raises(OsimError, match="endheader"):
+        read_mot(bad)
+
+
+def test_import_osim_refuses_bad_input_and_writes_nothing(tmp_path, refused):
+    tables, specs = tmp_path / "tables", tmp_path / "specs"
+    refused(import_main(["osim", str(tmp_path / "none.osim"), "--tables", str(tables),
+                         "--specs", str(specs)]), "none.osim: file not found")
+    (tmp_path / "junk.osim").write_text("<OpenSimDocument><Model>")
+    refused(import_main(["osim", str(tmp_path / "junk.osim"), "--tables", str(tables),
+                         "--specs", str(specs)]), "junk.osim: OpenSim cannot load it")
+    refused(import_main(["osim", str(RANKIN_OSIM)]), "give --tables and --specs")
+    assert not tables.exists() and not specs.exists()
