@@ -181,3 +181,33 @@ def test_import_osim_refuses_bad_input_and_writes_nothing(tmp_path, refused):
                          "--specs", str(specs)]), "junk.osim: OpenSim cannot load it")
     refused(import_main(["osim", str(RANKIN_OSIM)]), "give --tables and --specs")
     assert not tables.exists() and not specs.exists()
+
+
+def test_an_opensim_motion_becomes_a_clip_whose_bodies_match_opensim(tmp_path, capsys):
+    tables, specs = tmp_path / "tables", tmp_path / "specs"
+    assert import_main(["osim", str(RANKIN_OSIM), "--tables", str(tables), "--specs", str(specs),
+                        "--length-samples", "50"]) == 0
+    clip_path = tmp_path / "walk.npz"
+    assert import_main(["mot", str(WALK), "--tables", str(tables), "--specs", str(specs),
+                        "--out", str(clip_path)]) == 0
+    assert "frames at 40 Hz" in capsys.readouterr().out
+    with np.load(clip_path) as clip:
+        qpos, xipos, names = clip["qpos"], clip["xipos"], list(clip["body_names"])
+        joints, timestep = list(clip["joint_names"]), float(clip["timestep_s"])
+    assert timestep == 0.025
+    osim_model = load_osim(RANKIN_OSIM)
+    state = osim_model.initSystem()
+    motion = read_mot(WALK, {"pelvis_tx", "pelvis_ty", "pelvis_tz"})
+    for frame in (0, 10, 30):
+        row = motion.iloc[(motion.time_s - (motion.time_s.iloc[0] + frame * timestep)).abs().argmin()]
+        assert np.allclose(qpos[frame], row[joints].to_numpy(float), atol=1e-9)
+        for joint in joints:
+            osim_model.getCoordinateSet().get(joint).setValue(state, float(row[joint]), False)
+        osim_model.realizePosition(state)
+        for body in osim_model.getBodySet():
+            com = body.findStationLocationInGround(state, body.getMassCenter())
+            assert np.allclose(xipos[frame, names.index(body.getName())],
+                               [com.get(i) for i in range(3)], atol=1e-9)
+    # never over an existing clip
+    assert import_main(["mot", str(WALK), "--tables", str(tables), "--specs", str(specs),
+                        "--out", str(clip_path)]) == 2

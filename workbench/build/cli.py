@@ -37,9 +37,11 @@ def import_main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "osim":
         return _import_osim(argv[1:])
+    if argv and argv[0] == "mot":
+        return _import_motion(argv[1:])
     if not argv or argv[0] != "mjcf":
-        print("usage: ostrich-import mjcf|osim PATH [options]  (see ostrich-import mjcf --help, "
-              "ostrich-import osim --help)", file=sys.stderr)
+        print("usage: ostrich-import mjcf|osim|mot PATH [options]  (see ostrich-import KIND "
+              "--help)", file=sys.stderr)
         return 2
     config = parse_config(ImportConfig, argv[1:], "ostrich-import mjcf",
                           "Import a MuJoCo musculoskeletal model into tables and specs.")
@@ -98,5 +100,20 @@ def _import_osim(argv: list[str]) -> int:
         for note in imported.notes:
             print(f"note: {note}")
         print(f"wrote {len(written)} files under {config.tables} and {config.specs}")
+
+    return run_cli(main, ERRORS + (OsimError,))
+
+
+def _import_motion(argv: list[str]) -> int:
+    from workbench.build.osim import OsimError
+    from workbench.build.stage import MotionImportConfig, run_motion_import
+
+    config = parse_config(MotionImportConfig, argv, "ostrich-import mot",
+                          "Turn an OpenSim motion into a clip of an imported model.")
+
+    def main():
+        clip = run_motion_import(config)
+        print(f"clip {clip.name}: {clip.frames} frames at {1 / clip.timestep_s:g} Hz "
+              f"({clip.duration_s:.2f} s) of {len(clip.joint_names)} joints; wrote {config.out}")
 
     return run_cli(main, ERRORS + (OsimError,))

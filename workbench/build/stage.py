@@ -196,3 +196,40 @@ def _osim_report(config: OsimImportConfig, converted) -> dict[Path, bytes | str]
                                       motions, config.random_poses)
     return {config.report / "validation.csv": table.to_csv(index=False, float_format="%.6g"),
             config.report / "validation.png": figure}
+
+
+@dataclass
+class MotionImportConfig:
+    """What ``ostrich-import mot`` reads and where it writes the clip."""
+
+    path: Path = path_field("OpenSim motion (.mot or .sto; degrees or radians as its header "
+                            "says)", positional=True)
+    tables: Path | None = path_field("muscle tables of the model the motion drives (required)")
+    specs: Path | None = path_field("skeleton specs of that model (required)")
+    variant: str = option("model variant", "full")
+    out: Path | None = path_field("clip file to write (.npz, required; not overwritten)")
+    name: str = option("clip name (default: the motion file's name)", "")
+    timestep_s: float = option("seconds between clip frames (the tasks use 0.025)", 0.025)
+
+
+def run_motion_import(config: MotionImportConfig):
+    """Resample an OpenSim motion into a clip of the model built from ``tables``/``specs``."""
+    from workbench.build.builder import build_model
+    from workbench.build.osim import read_mot
+    from workbench.mocap.clips import clip_bytes, motion_clip
+    from workbench.outputs import OutputError, check_output, write_files_atomically
+
+    if config.tables is None or config.specs is None or config.out is None:
+        raise ValueError("give --tables, --specs (the model) and --out (the clip file)")
+    check_output(config.out)
+    if Path(config.out).exists():
+        raise OutputError(f"--out {config.out} exists; choose a new file name")
+    if not config.timestep_s > 0:
+        raise ValueError(f"--timestep-s must be positive, got {config.timestep_s}")
+    model = build_model(config.variant, load_source(config.tables, config.specs))
+    slides = {model.joint(i).name for i in range(model.njnt)
+              if model.jnt_type[i] == mujoco.mjtJoint.mjJNT_SLIDE}
+    motion = read_mot(config.path, slides)
+    clip = motion_clip(model, motion, config.name or Path(config.path).stem, config.timestep_s)
+    write_files_atomically({Path(config.out): clip_bytes(clip)})
+    return clip

@@ -135,3 +135,34 @@ def import_ostrichrl_clips(folder: Path | str, model: mujoco.MjModel, out: Path 
         names.append(name)
     write_files_atomically(files)
     return names
+
+
+def motion_clip(model: mujoco.MjModel, motion, name: str, timestep_s: float = 0.025) -> Clip:
+    """A clip of ``model`` from a coordinate motion (a DataFrame with ``time_s`` and one column
+    per joint, m or rad, e.g. from ``workbench.build.osim.read_mot``), resampled by cubic
+    splines at ``timestep_s`` (40 Hz by default); velocities are the splines' derivatives.
+    Every joint of the model needs a column (hinge and slide joints only)."""
+    from scipy.interpolate import CubicSpline
+
+    if model.nq != model.njnt:
+        raise ValueError("a motion clip needs a model of hinge and slide joints only")
+    joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    missing = [j for j in joints if j not in motion.columns]
+    if missing:
+        raise ValueError(f"the motion has no column for joint {missing[0]!r} "
+                         f"({len(missing)} of {len(joints)} missing)")
+    time = motion["time_s"].to_numpy(float)
+    if len(time) < 4 or np.any(np.diff(time) <= 0):
+        raise ValueError("the motion needs at least 4 frames at increasing times")
+    spline = CubicSpline(time, motion[list(joints)].to_numpy(float), axis=0)
+    grid = np.arange(time[0], time[-1] + 1e-9, timestep_s)
+    qpos, qvel = spline(grid), spline(grid, 1)
+    data = mujoco.MjData(model)
+    xipos = np.empty((len(grid), model.nbody - 1, 3))
+    ximat = np.empty((len(grid), model.nbody - 1, 3, 3))
+    for frame, values in enumerate(qpos):
+        data.qpos[:] = values
+        mujoco.mj_kinematics(model, data)
+        xipos[frame], ximat[frame] = data.xipos[1:], data.ximat[1:].reshape(-1, 3, 3)
+    bodies = _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)[1:]
+    return Clip(name, qpos, qvel, joints, bodies, xipos, ximat, timestep_s)
