@@ -27,6 +27,7 @@ def load_osim(path: Path | str):
     except ImportError:  # pragma: no cover - the 'opensim' extra is part of the test install
         raise OsimError("reading .osim models needs the opensim package: "
                         "pip install 'ostrichrl-workbench[opensim]'") from None
+    opensim.Logger.removeFileSink()  # no opensim.log in the user's working directory
     opensim.Logger.setLevelString("error")  # its [info] lines would mix into our output
     try:
         model = opensim.Model(str(path))
