@@ -21,6 +21,7 @@ from workbench.build.osim_validation import compare, random_poses, summarise
 from workbench.build.spec_rows import UnsupportedModelError
 
 WALK = RANKIN_OSIM.parent / "Ostrich_Walk.mot"
+opensim.Logger.removeFileSink()  # no opensim.log in the working directory
 
 
 def _limb(path: Path, wrap: str | None = "cylinder", moving: bool = False) -> Path:
