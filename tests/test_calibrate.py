@@ -162,21 +162,36 @@ def test_bad_muscles_are_named_and_the_others_calibrated(table_copy):
     assert status["l_ic"] == "ok" and (status == "ok").sum() > 90
 
 
+def _set_architecture(path, muscle, values):
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    frame.loc[frame["name"] == muscle,
+              ["optimal_fiber_length_m", "tendon_slack_length_m", "pennation_angle_rad"]] = values
+    frame.to_csv(path, index=False)
+
+
 def test_architecture_columns_reach_the_model(table_copy):
     path = table_copy / "muscle_tables" / "muscles.csv"
-    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
-    row = frame["name"] == "r_fmtm"
-    frame.loc[row, ["optimal_fiber_length_m", "tendon_slack_length_m", "pennation_angle_rad"]] = \
-        ["0.02", "0.125", "0.2"]
-    frame.to_csv(path, index=False)
-    result = run(CalibrateConfig(tables=table_copy / "muscle_tables", specs=table_copy / "specs", **TINY))
-    mine = result.ranges.set_index("muscle").loc["r_fmtm"]
-    effective = 0.02 * math.cos(0.2)
-    assert mine.range_lo == pytest.approx((mine.min_length_m - 0.125) / effective)
+    config = CalibrateConfig(tables=table_copy / "muscle_tables", specs=table_copy / "specs", **TINY)
+    lengths = run(config).ranges.set_index("muscle").loc["r_fmtm"]
+    # architecture chosen by hand so that the muscle spans 0.8-1.4 L0 over its length range
+    effective = (lengths.max_length_m - lengths.min_length_m) / 0.6
+    slack, pennation = lengths.min_length_m - 0.8 * effective, 0.2
+    _set_architecture(path, "r_fmtm", [repr(float(effective / math.cos(pennation))),
+                                       repr(float(slack)), "0.2"])
+    mine = run(config).ranges.set_index("muscle").loc["r_fmtm"]
+    assert mine.range_lo == pytest.approx(0.8) and mine.range_hi == pytest.approx(1.4)
+    assert mine.range_plausible
+    # an implausible one (1.6 L0 exceeded) is reported, never written
+    _set_architecture(path, "r_ic", ["0.02", "0.1", "0.0"])
+    result = run(config)
+    assert not result.ranges.set_index("muscle").loc["r_ic"].range_plausible
+    assert any(p.startswith("r_ic: operating range") for p in result.problems)
     write_back(result.ranges, path)
     model = build_model("full", load_source(table_copy / "muscle_tables", table_copy / "specs"))
     actuator = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "r_fmtm")
     assert list(model.actuator_gainprm[actuator, :2]) == [mine.range_lo, mine.range_hi]
+    r_ic = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "r_ic")
+    assert list(model.actuator_gainprm[r_ic, :2]) == [0.75, 1.05]  # the published range kept
 
 
 def test_builtin_method_failure_is_recorded(models):

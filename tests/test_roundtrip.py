@@ -29,8 +29,15 @@ def test_import_of_built_specs_gives_the_committed_tables_back(source):
     specs = {v: (build_spec(v, source), source.mesh_dir) for v in source.variants}
     imported = import_specs(specs, GROUPS)
     committed = check(source)
+    # Table-only data that no MuJoCo model carries: the envelope parameters of --inertia
+    # computed, and the OpenSim architecture (it sets ranges through the calibrator).
+    assert imported.rows["inertia"] == []
+    table_only = {"optimal_fiber_length_m", "tendon_slack_length_m", "pennation_angle_rad"}
     for table, rows in committed.rows.items():
-        plain = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
+        if table == "inertia":
+            continue
+        plain = [{k: (math.nan if k in table_only else v) for k, v in r.items()
+                  if not k.startswith("_")} for r in rows]
         assert len(imported.rows[table]) == len(plain), table
         different = [i for i, (a, b) in enumerate(zip(plain, imported.rows[table])) if not _same(a, b)]
         assert different == [], f"{table}: rows {different[:5]} changed in the round trip"

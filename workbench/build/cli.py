@@ -39,8 +39,10 @@ def import_main(argv: list[str] | None = None) -> int:
         return _import_osim(argv[1:])
     if argv and argv[0] == "mot":
         return _import_motion(argv[1:])
+    if argv and argv[0] == "architecture":
+        return _import_architecture(argv[1:])
     if not argv or argv[0] != "mjcf":
-        print("usage: ostrich-import mjcf|osim|mot PATH [options]  (see ostrich-import KIND "
+        print("usage: ostrich-import mjcf|osim|mot|architecture PATH [options]  (see ostrich-import KIND "
               "--help)", file=sys.stderr)
         return 2
     config = parse_config(ImportConfig, argv[1:], "ostrich-import mjcf",
@@ -115,5 +117,31 @@ def _import_motion(argv: list[str]) -> int:
         clip = run_motion_import(config)
         print(f"clip {clip.name}: {clip.frames} frames at {1 / clip.timestep_s:g} Hz "
               f"({clip.duration_s:.2f} s) of {len(clip.joint_names)} joints; wrote {config.out}")
+
+    return run_cli(main, ERRORS + (OsimError,))
+
+
+def _import_architecture(argv: list[str]) -> int:
+    from workbench.build.architecture import import_architecture
+    from workbench.build.osim import OsimError
+    from workbench.build.stage import ArchitectureImportConfig
+
+    config = parse_config(ArchitectureImportConfig, argv, "ostrich-import architecture",
+                          "Fill muscles.csv's architecture columns from an OpenSim model.")
+
+    def main():
+        if config.tables is None:
+            raise ValueError("give --tables: the folder whose muscles.csv is edited (the "
+                             "project's own is muscle_tables/)")
+        result = import_architecture(config.path, config.tables, config.map)
+        print(f"architecture of {len(result.merged)} muscles written into "
+              f"{config.tables}/muscles.csv")
+        if result.unmapped_table:
+            shown = ", ".join(result.unmapped_table[:6])
+            more = f" and {len(result.unmapped_table) - 6} more" if len(result.unmapped_table) > 6 else ""
+            print(f"{len(result.unmapped_table)} muscles not in the map (left as they were): "
+                  f"{shown}{more}")
+        if result.unused_opensim:
+            print(f"OpenSim muscles no row maps: {', '.join(result.unused_opensim)}")
 
     return run_cli(main, ERRORS + (OsimError,))

@@ -233,3 +233,17 @@ def run_motion_import(config: MotionImportConfig):
     clip = motion_clip(model, motion, config.name or Path(config.path).stem, config.timestep_s)
     write_files_atomically({Path(config.out): clip_bytes(clip)})
     return clip
+
+
+@dataclass
+class ArchitectureImportConfig:
+    """What ``ostrich-import architecture`` reads and which muscle table it edits."""
+
+    path: Path = path_field("OpenSim model (.osim) whose muscles' architecture is merged",
+                            positional=True)
+    tables: Path | None = path_field("muscle tables folder whose muscles.csv is edited in place "
+                                     "(required)")
+    map: Path = path_field("name map CSV (opensim_muscle, mujoco_muscle); default: Rankin 2016 "
+                           "onto the ostrich, both legs",
+                           default=Path(__file__).resolve().parents[2] / "reference_data"
+                           / "rankin2016" / "muscle_map.csv")

@@ -129,7 +129,7 @@ def _muscle_row(model, muscle: MuscleJoints, extremes, samples: int) -> tuple[di
 def _architecture(ranges: pd.DataFrame, muscles_table: pd.DataFrame, problems: list[str]) -> None:
     """Add MuJoCo ``range`` columns computed from OpenSim architecture, where given."""
     table = muscles_table.drop_duplicates("name").set_index("name")
-    low, high = [], []
+    low, high, plausible = [], [], []
     for row in ranges.itertuples():
         entry = table.loc[row.muscle] if row.muscle in table.index else None
         computed = None if entry is None or row.status != "ok" else range_from_architecture(
@@ -137,8 +137,10 @@ def _architecture(ranges: pd.DataFrame, muscles_table: pd.DataFrame, problems: l
             entry["tendon_slack_length_m"], entry["pennation_angle_rad"])
         low.append(computed.range_lo if computed else math.nan)
         high.append(computed.range_hi if computed else math.nan)
+        plausible.append(bool(computed) and not computed.problems)
         problems += computed.problems if computed else []
     ranges["range_lo"], ranges["range_hi"] = low, high
+    ranges["range_plausible"] = plausible  # --write-tables writes only plausible ranges
 
 
 def _builtin(model, muscles: list[MuscleJoints], names: list[str], bar) -> pd.DataFrame:

@@ -22,10 +22,11 @@ def table_updates(ranges: pd.DataFrame, table: pd.DataFrame) -> tuple[pd.DataFra
     for position, name in enumerate(updated["name"]):
         if name not in calibrated.index:
             continue
+        plausible = bool(calibrated.loc[name].get("range_plausible", True))
         for source, column in COLUMNS.items():
             value = float(calibrated.loc[name, source])
-            if math.isnan(value):
-                continue
+            if math.isnan(value) or (source.startswith("range_") and not plausible):
+                continue  # an implausible architecture range is reported, never written
             old, new = updated.iat[position, updated.columns.get_loc(column)], format_cell(value)
             if old == "" or float(old) != value:
                 updated.iat[position, updated.columns.get_loc(column)] = new
