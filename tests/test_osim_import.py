@@ -24,9 +24,10 @@ WALK = RANKIN_OSIM.parent / "Ostrich_Walk.mot"
 opensim.Logger.removeFileSink()  # no opensim.log in the working directory
 
 
-def _limb(path: Path, wrap: str | None = "cylinder", moving: bool = False) -> Path:
+def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False) -> Path:
     """A two-segment limb: a pin hip on ground, a CustomJoint knee (flexion and a locked
-    varus), a muscle from thigh to shank wrapped around a knee cylinder or sphere."""
+    varus), a muscle from thigh to shank wrapped around a knee cylinder or sphere. ``coupled``:
+    the knee also slides along x by a spline of the flexion and turns about y by 0.3 x it."""
     model = opensim.Model()
     model.setName("limb")
     thigh = opensim.Body("thigh", 2.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.02, 0.002, 0.02))
@@ -44,13 +45,22 @@ def _limb(path: Path, wrap: str | None = "cylinder", moving: bool = False) -> Pa
     transform.updTransformAxis(0).set_function(opensim.LinearFunction(1.0, 0.0))
     transform.updTransformAxis(1).setCoordinateNames(varus)
     transform.updTransformAxis(1).set_function(opensim.LinearFunction(1.0, 0.0))
+    if coupled:
+        spline = opensim.SimmSpline()
+        for x in np.linspace(-2.0, 0.2, 12):
+            spline.addPoint(float(x), float(0.01 * np.sin(x) + 0.004 * x * x + 0.002))
+        transform.updTransformAxis(3).setCoordinateNames(flexion)
+        transform.updTransformAxis(3).set_function(spline)
+        transform.updTransformAxis(2).setCoordinateNames(flexion)
+        transform.updTransformAxis(2).set_function(opensim.LinearFunction(0.3, 0.0))
     knee = opensim.CustomJoint("knee", thigh, opensim.Vec3(0, -0.4, 0), opensim.Vec3(0, 0, 0.1),
                                shank, opensim.Vec3(0, 0.02, 0), opensim.Vec3(0.05, 0, 0), transform)
     model.addJoint(knee)
     knee.upd_coordinates(0).setRangeMin(-2.0)
     knee.upd_coordinates(0).setRangeMax(0.2)
     knee.upd_coordinates(1).setDefaultValue(0.1)
-    knee.upd_coordinates(1).setDefaultLocked(True)
+    knee.upd_coordinates(1).setDefaultLocked(not coupled)  # a locked axis between driven ones
+    # would need a body of its own
     muscle = opensim.Millard2012EquilibriumMuscle("extensor", 1500.0, 0.12, 0.25, 0.1)
     muscle.addNewPathPoint("origin", thigh, opensim.Vec3(0.05, -0.1, 0.0))
     muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.04, -0.08, 0.0))
@@ -112,12 +122,32 @@ def test_architecture_comes_from_opensim(tmp_path):
     assert model.actuator("flexor").gainprm[2] == pytest.approx(800.0)
 
 
-def test_a_coupled_coordinate_is_refused_by_name(tmp_path):
+def test_a_coupled_knee_is_coupled_by_joint_equalities(tmp_path, capsys):
+    path = _limb(tmp_path / "limb.osim", None, coupled=True)
+    converted, model = _converted(path)
+    assert model.neq == 2 and any("fitted by a quartic" in n for n in converted.notes)
+    assert any("exact (linear)" in n for n in converted.notes)
+    osim_model = load_osim(path)
+    poses = random_poses(osim_model, list(converted.coordinates), 30, seed=2)
+    bodies, muscles = compare(osim_model, model, poses)
+    assert bodies.error_m.max() < 1e-4  # the spline's quartic fit
+    summary = summarise(muscles).set_index("muscle")
+    assert summary.length_max_mm.max() < 0.1
+    # through the tables: the couplings survive the import and the build
+    tables, specs = tmp_path / "tables", tmp_path / "specs"
+    assert import_main(["osim", str(path), "--tables", str(tables), "--specs", str(specs),
+                        "--length-samples", "50"]) == 0
+    built = build_model("full", load_source(tables, specs))
+    assert built.neq == 2 and np.allclose(built.eq_data, model.eq_data)
+    assert "coupled to 'knee_flexion'" in capsys.readouterr().out
+
+
+def test_a_function_of_two_coordinates_is_refused_by_name(tmp_path):
     path = _limb(tmp_path / "limb.osim", None)
-    text = path.read_text().replace("<coefficients> 1 0</coefficients>",
-                                    "<coefficients> 0.5 0</coefficients>", 1)
+    text = path.read_text().replace("<coordinates>knee_varus</coordinates>",
+                                    "<coordinates>knee_varus knee_flexion</coordinates>", 1)
     path.write_text(text)
-    with pytest.raises(UnsupportedModelError, match=r"joint 'knee'.*not the identity"):
+    with pytest.raises(UnsupportedModelError, match=r"joint 'knee'.*2 coordinates"):
         osim_to_spec(path)
 
 

@@ -14,3 +14,18 @@ def dense_tendon_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndar
         mujoco.mju_sparse2dense(dense, data.ten_J, model.ten_J_rownnz, model.ten_J_rowadr,
                                 model.ten_J_colind)
     return dense
+
+
+def apply_joint_couplings(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
+    """``qpos`` with every joint that a joint equality couples (its ``joint1``) set to the
+    polynomial of its driving joint, as the constraint asks (MuJoCo enforces it only softly,
+    in dynamics). Returns the same array, changed in place."""
+    for index in range(model.neq):
+        if model.eq_type[index] != mujoco.mjtEq.mjEQ_JOINT or not model.eq_active0[index]:
+            continue
+        first, second = model.eq_obj1id[index], model.eq_obj2id[index]
+        coefficients = model.eq_data[index, :5]
+        a, b = model.jnt_qposadr[first], model.jnt_qposadr[second]
+        driver = qpos[b] - model.qpos0[b]
+        qpos[a] = model.qpos0[a] + np.polynomial.polynomial.polyval(driver, coefficients)
+    return qpos

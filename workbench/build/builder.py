@@ -54,9 +54,18 @@ class _Builder:
             for row in self.rows(table):
                 element = getattr(self.bodies[row["body"]], add)(name=row["name"])
                 apply_row(element, row, SPEC_TABLES[table])
+        self.add_equalities()
         self.add_muscles()
         self.add_motors_and_sensors()
         return spec
+
+    def add_equalities(self) -> None:
+        for row in self.rows("equalities"):
+            equality = self.spec.add_equality(name=row["name"], type=mujoco.mjtEq.mjEQ_JOINT)
+            apply_row(equality, row, SPEC_TABLES["equalities"])
+            data = list(equality.data)
+            data[:5] = [row[f"poly{k}"] for k in range(5)]
+            equality.data = data
 
     def add_meshes(self) -> None:
         used = {r["mesh"] for r in self.rows("geoms") if r["type"] == "mesh"}

@@ -90,8 +90,18 @@ class _Extractor:
             check_supported(sensor, self.defaults["sensor"], "sensor",
                             {c.attr for c in SPEC_TABLES["sensors"]})
             out["sensors"].append(element_row(sensor, SPEC_TABLES["sensors"], name=sensor.name))
+        for equality in self.spec.equalities:
+            out["equalities"].append(self.equality_row(equality))
         self.actuator_rows(out)
         return out
+
+    def equality_row(self, equality) -> dict:
+        if equality.type != mujoco.mjtEq.mjEQ_JOINT:
+            raise UnsupportedModelError(f"equality {equality.name!r}: only joint couplings "
+                                        f"are supported, not {equality.type.name}")
+        row = element_row(equality, SPEC_TABLES["equalities"], name=equality.name)
+        row.update({f"poly{k}": float(equality.data[k]) for k in range(5)})
+        return row
 
     def body_row(self, body) -> dict:
         stored = {c.attr for c in SPEC_TABLES["bodies"]} | {"fullinertia", "ipos", "iquat"}

@@ -40,6 +40,7 @@ import mujoco
 import numpy as np
 
 from workbench.build.osim import load_osim
+from workbench.build.osim_joints import Axis, axis_rotation, constant_rotations, transform_axes
 from workbench.build.spec_rows import UnsupportedModelError
 
 SIDE_SITE_DISTANCE = 1.5  # side sites sit this many radii from the wrap axis
@@ -74,12 +75,7 @@ def _quat(matrix: np.ndarray) -> list[float]:
     return quat.tolist()
 
 
-def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    quat = np.zeros(4)
-    mujoco.mju_axisAngle2Quat(quat, axis / np.linalg.norm(axis), angle)
-    matrix = np.zeros(9)
-    mujoco.mju_quat2Mat(matrix, quat)
-    return matrix.reshape(3, 3)
+_axis_rotation = axis_rotation
 
 
 def _xyz_body_fixed(angles: np.ndarray) -> np.ndarray:
@@ -87,72 +83,6 @@ def _xyz_body_fixed(angles: np.ndarray) -> np.ndarray:
     for axis, angle in zip(np.eye(3), angles):
         out = out @ _axis_rotation(axis, float(angle))
     return out
-
-
-@dataclass
-class _Axis:
-    kind: str  # "rotation" or "translation"
-    axis: np.ndarray
-    coordinate: str | None  # None: constant
-    value: float  # the constant, or the function's value at 0
-
-
-def _transform_axes(joint, opensim, locked: dict[str, float]) -> list[_Axis]:
-    """The spatial transform's six axes (CustomJoint) or the joint type's own."""
-    name = joint.getConcreteClassName()
-    if name == "CustomJoint":
-        transform = opensim.CustomJoint.safeDownCast(joint).getSpatialTransform()
-        axes = [_custom_axis(joint, transform.getTransformAxis(k), k, opensim) for k in range(6)]
-        return [_Axis(a.kind, a.axis, None, locked[a.coordinate]) if a.coordinate in locked else a
-                for a in axes]
-    coordinates = [joint.get_coordinates(i).getName() for i in range(joint.numCoordinates())]
-    if name == "PinJoint":
-        return [_Axis("rotation", np.array([0.0, 0.0, 1.0]), coordinates[0], 0.0)]
-    if name == "SliderJoint":
-        return [_Axis("translation", np.array([1.0, 0.0, 0.0]), coordinates[0], 0.0)]
-    if name == "WeldJoint":
-        return []
-    raise UnsupportedModelError(f"joint {joint.getName()!r}: {name} is not supported "
-                                "(CustomJoint, PinJoint, SliderJoint and WeldJoint are)")
-
-
-def _custom_axis(joint, transform_axis, index: int, opensim) -> _Axis:
-    kind = "rotation" if index < 3 else "translation"
-    axis = _vec(transform_axis.getAxis())
-    names = transform_axis.getCoordinateNamesInArray()
-    coordinates = [names.get(i) for i in range(names.getSize())]
-    function = transform_axis.get_function()
-    form = function.getConcreteClassName()
-    if form == "Constant" or not coordinates:
-        value = opensim.Constant.safeDownCast(function).getValue() if form == "Constant" else 0.0
-        return _Axis(kind, axis, None, float(value))
-    if form == "LinearFunction" and len(coordinates) == 1:
-        linear = opensim.LinearFunction.safeDownCast(function)
-        if linear.getSlope() == 1.0 and linear.getIntercept() == 0.0:
-            return _Axis(kind, axis, coordinates[0], 0.0)
-    raise UnsupportedModelError(
-        f"joint {joint.getName()!r}, {transform_axis.getName()}: a {form} of "
-        f"{', '.join(coordinates)} is not the identity; coupled coordinates are not supported yet")
-
-
-def _constant_rotations(joint, rotations: list[_Axis]) -> tuple[np.ndarray, np.ndarray]:
-    """The constant rotations before the first and after the last driven one, as matrices;
-    a constant rotation between driven ones would need a body of its own (refused)."""
-    driven = [i for i, a in enumerate(rotations) if a.coordinate is not None]
-    first, last = (driven[0], driven[-1]) if driven else (len(rotations), len(rotations))
-    leading, trailing = np.eye(3), np.eye(3)
-    for index, item in enumerate(rotations):
-        if item.coordinate is not None or item.value == 0.0:
-            continue
-        if first < index < last:
-            raise UnsupportedModelError(f"joint {joint.getName()!r}: a constant rotation between "
-                                        "driven ones is not supported")
-        turn = _axis_rotation(item.axis, item.value)
-        if index < first:
-            leading = leading @ turn
-        else:
-            trailing = trailing @ turn
-    return leading, trailing
 
 
 class _Converter:
@@ -173,6 +103,8 @@ class _Converter:
         self.torus_via_points = torus_via_points
         self.locked = {c.getName(): float(c.getDefaultValue()) for c in self.model.getCoordinateSet()
                        if c.get_locked()}
+        self.ranges = {c.getName(): (c.getRangeMin(), c.getRangeMax())
+                       for c in self.model.getCoordinateSet()}
         for name, value in self.locked.items():
             self.out.notes.append(f"coordinate {name!r}: locked in OpenSim at {value:g}; built in "
                                   "as a fixed offset (no MuJoCo joint)")
@@ -188,6 +120,10 @@ class _Converter:
             self.add_marker(marker)
         self.add_muscles()
         self.note_unrepresented()
+        orphans = [e.name2 for e in self.spec.equalities if e.name2 not in self.out.coordinates]
+        if orphans:
+            raise UnsupportedModelError(f"coordinate {orphans[0]!r} drives only coupled axes; "
+                                        "it needs an identity axis somewhere to be a MuJoCo joint")
         return self.out
 
     def _joints_parent_first(self) -> list:
@@ -207,10 +143,10 @@ class _Converter:
     def add_body(self, joint) -> None:
         parent_pos, parent_rot = _pose(joint.getParentFrame().findTransformInBaseFrame())
         child_pos, child_rot = _pose(joint.getChildFrame().findTransformInBaseFrame())
-        axes = _transform_axes(joint, self.opensim, self.locked)
+        axes = transform_axes(joint, self.opensim, self.locked, self.ranges)
         offset = sum((a.value * a.axis for a in axes if a.kind == "translation"
-                      and a.coordinate is None), np.zeros(3))
-        leading, trailing = _constant_rotations(joint, [a for a in axes if a.kind == "rotation"])
+                      and (a.coordinate is None or a.polynomial is not None)), np.zeros(3))
+        leading, trailing = constant_rotations(joint, [a for a in axes if a.kind == "rotation"])
         # Constant rotations fold into the frames: F' = F R_leading, C'^-1 = R_trailing C^-1.
         frame_rot, child_rot = parent_rot @ leading, child_rot @ trailing.T
         rot = frame_rot @ child_rot.T  # the body's orientation in its parent at q = 0
@@ -222,12 +158,14 @@ class _Converter:
         self.set_inertia(body, self.opensim.Body.safeDownCast(child))
         for item in axes:  # slides first: OpenSim translates in F, then rotates
             if item.kind == "translation" and item.coordinate is not None:
-                self.add_joint(body, item, child_pos, child_rot @ leading.T @ item.axis)
+                self.add_joint(body, joint, item, child_pos, child_rot @ leading.T @ item.axis)
         for item in axes:  # each rotation axis is fixed in the frame the previous ones turned
             if item.kind == "rotation" and item.coordinate is not None:
-                self.add_joint(body, item, child_pos, child_rot @ item.axis)
+                self.add_joint(body, joint, item, child_pos, child_rot @ item.axis)
 
-    def add_joint(self, body, item: _Axis, anchor, axis) -> None:
+    def add_joint(self, body, joint, item: Axis, anchor, axis) -> None:
+        if item.polynomial is not None:
+            return self.add_coupled_joint(body, joint, item, anchor, axis)
         coordinate = self.model.getCoordinateSet().get(item.coordinate)
         kind = mujoco.mjtJoint.mjJNT_HINGE if item.kind == "rotation" else mujoco.mjtJoint.mjJNT_SLIDE
         lo, hi = coordinate.getRangeMin(), coordinate.getRangeMax()
@@ -239,6 +177,26 @@ class _Converter:
         if coordinate.getDefaultValue() != 0.0:
             self.out.notes.append(f"coordinate {item.coordinate!r}: default value "
                                   f"{coordinate.getDefaultValue():g} not kept (MuJoCo starts at 0)")
+
+    def add_coupled_joint(self, body, joint, item: Axis, anchor, axis) -> None:
+        """A joint for a coupled axis, tied to its coordinate's joint by a joint equality."""
+        kind = mujoco.mjtJoint.mjJNT_HINGE if item.kind == "rotation" else mujoco.mjtJoint.mjJNT_SLIDE
+        name = f"{joint.getName()}_{item.name}"
+        low, high = self.ranges[item.coordinate]
+        x = np.linspace(max(low, -np.pi), min(high, np.pi), 101)
+        values = np.polynomial.polynomial.polyval(x, item.polynomial)
+        body.add_joint(name=name, type=kind, pos=np.asarray(anchor).tolist(),
+                       axis=np.asarray(axis).tolist(), range=[float(values.min()),
+                                                              float(values.max()) + 1e-9])
+        equality = self.spec.add_equality(name=f"{name}_coupling", type=mujoco.mjtEq.mjEQ_JOINT,
+                                          name1=name, name2=item.coordinate)
+        data = list(equality.data)
+        data[:5] = item.polynomial.tolist()
+        equality.data = data
+        how = "exact (linear)" if item.fit_error == 0.0 else \
+            f"fitted by a quartic, largest error {item.fit_error:.2e}"
+        self.out.notes.append(f"joint {joint.getName()!r}, {item.name}: coupled to "
+                              f"{item.coordinate!r} by joint {name!r} and a joint equality; {how}")
 
     def set_inertia(self, body, source) -> None:
         from workbench.build.inertia import SegmentInertia

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.kinematics import dense_tendon_jacobian
+from workbench.kinematics import apply_joint_couplings, dense_tendon_jacobian
 
 MOMENT_ARM_FLOOR_M = 1e-4  # a coordinate is crossed where a moment arm exceeds this anywhere
 
@@ -38,6 +38,7 @@ def _mujoco_pose(model, data, pose: pd.Series) -> None:
     data.qpos[:] = 0.0
     for name, value in pose.items():
         data.qpos[model.jnt_qposadr[model.joint(name).id]] = value
+    apply_joint_couplings(model, data.qpos)
     mujoco.mj_fwdPosition(model, data)
 
 

@@ -179,10 +179,18 @@ INERTIA = [
     Column("offset_m", "nonneg"), Column("basis", "ref"),
 ]
 
+# Joint couplings (MuJoCo joint equality constraints): joint1 = polynomial of joint2 (both at
+# their zero reference), e.g. an OpenSim coordinate-coupled knee translation. Optional.
+EQUALITIES = [
+    NAME, VARIANTS, Column("joint1", "str", "name1"), Column("joint2", "str", "name2"),
+    *[Column(f"poly{k}", "float") for k in range(5)],
+    _vec("solref", "solref", 2), _vec("solimp", "solimp", 5),
+]
+
 SPEC_TABLES = {
     "bodies": BODIES, "joints": JOINTS, "geoms": GEOMS, "sites": SITES,
     "cameras": CAMERAS, "lights": LIGHTS, "sensors": SENSORS, "motors": MOTORS,
-    "inertia": INERTIA,
+    "inertia": INERTIA, "equalities": EQUALITIES,
 }
-OPTIONAL_TABLES = {"inertia"}
+OPTIONAL_TABLES = {"inertia", "equalities"}
 MUSCLE_TABLES = {"muscles": MUSCLES, "path_points": PATH_POINTS, "wrapping": WRAPPING}

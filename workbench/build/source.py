@@ -133,7 +133,7 @@ class _References:
 
     def check_all(self) -> None:
         for table in ("bodies", "joints", "geoms", "sites", "cameras", "lights", "sensors",
-                      "motors", "muscles"):
+                      "motors", "muscles", "equalities"):
             self.index[table] = self._unique(table)
         self.index["bodies"].setdefault("world", set()).update(self._all_variants())
         self._muscle_variants()
@@ -143,6 +143,9 @@ class _References:
         self._paths()
         self._wraps()
         self._inertia()
+        for row in self.rows["equalities"]:
+            for column in ("joint1", "joint2"):
+                self._require("equalities", row, column, "joints", row[column])
 
     def _all_variants(self) -> set:
         return set().union(*(r["_variants"] for t in self.rows.values() for r in t), set())

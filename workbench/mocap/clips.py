@@ -141,12 +141,20 @@ def motion_clip(model: mujoco.MjModel, motion, name: str, timestep_s: float = 0.
     """A clip of ``model`` from a coordinate motion (a DataFrame with ``time_s`` and one column
     per joint, m or rad, e.g. from ``workbench.build.osim.read_mot``), resampled by cubic
     splines at ``timestep_s`` (40 Hz by default); velocities are the splines' derivatives.
-    Every joint of the model needs a column (hinge and slide joints only)."""
+    Every joint of the model needs a column (hinge and slide joints only), except joints that
+    a joint equality couples to another: they follow their driver."""
     from scipy.interpolate import CubicSpline
 
     if model.nq != model.njnt:
         raise ValueError("a motion clip needs a model of hinge and slide joints only")
+    from workbench.kinematics import apply_joint_couplings
+
     joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    coupled = {joints[model.eq_obj1id[i]] for i in range(model.neq)
+               if model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT}
+    motion = motion.copy()
+    for joint in coupled - set(motion.columns):
+        motion[joint] = 0.0  # set from its driver below
     missing = [j for j in joints if j not in motion.columns]
     if missing:
         raise ValueError(f"the motion has no column for joint {missing[0]!r} "
@@ -154,7 +162,10 @@ def motion_clip(model: mujoco.MjModel, motion, name: str, timestep_s: float = 0.
     time = motion["time_s"].to_numpy(float)
     if len(time) < 4 or np.any(np.diff(time) <= 0):
         raise ValueError("the motion needs at least 4 frames at increasing times")
-    spline = CubicSpline(time, motion[list(joints)].to_numpy(float), axis=0)
+    values = motion[list(joints)].to_numpy(float)
+    for row in values:
+        apply_joint_couplings(model, row)
+    spline = CubicSpline(time, values, axis=0)
     grid = np.arange(time[0], time[-1] + 1e-9, timestep_s)
     qpos, qvel = spline(grid), spline(grid, 1)
     data = mujoco.MjData(model)

@@ -1,0 +1,119 @@
+"""OpenSim joints' transform axes, for ``osim_import``.
+
+Each axis of a CustomJoint's SpatialTransform (or of a Pin/Slider/Weld joint)
+is constant, the identity of one coordinate (a MuJoCo joint named after it),
+or a function of one coordinate: a *coupled* axis, which becomes a MuJoCo joint
+of its own tied to the coordinate's joint by a joint equality constraint,
+``q_axis = p(q_coordinate) - f(0)`` with ``p`` a polynomial of degree <= 4 fitted
+to the function over the coordinate's range (exact for a LinearFunction; the
+fit error is noted otherwise) and ``f(0)`` built into the body's placement.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from workbench.build.spec_rows import UnsupportedModelError
+
+FIT_POINTS = 201
+FIT_DEGREE = 4  # MuJoCo's joint coupling is a quartic
+
+
+def axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    quat = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(quat, axis / np.linalg.norm(axis), angle)
+    matrix = np.zeros(9)
+    mujoco.mju_quat2Mat(matrix, quat)
+    return matrix.reshape(3, 3)
+
+
+@dataclass
+class Axis:
+    kind: str  # "rotation" or "translation"
+    axis: np.ndarray
+    coordinate: str | None  # None: constant
+    value: float  # the constant, or a coupled function's value at 0
+    name: str = ""  # the transform axis (rotation1 ... translation3)
+    polynomial: np.ndarray | None = None  # coupled: coefficients a0..a4, a0 = p(0) - f(0)
+    fit_error: float = 0.0
+
+
+def _vec(vector) -> np.ndarray:
+    return np.array([float(vector.get(i)) for i in range(3)])
+
+
+def transform_axes(joint, opensim, locked: dict[str, float], ranges: dict) -> list[Axis]:
+    """The joint's axes (see module docstring); a locked coordinate counts as a constant."""
+    name = joint.getConcreteClassName()
+    if name == "CustomJoint":
+        transform = opensim.CustomJoint.safeDownCast(joint).getSpatialTransform()
+        axes = [_custom_axis(joint, transform.getTransformAxis(k), k, opensim, ranges)
+                for k in range(6)]
+        return [Axis(a.kind, a.axis, None, locked[a.coordinate], a.name)
+                if a.coordinate in locked and a.polynomial is None else a for a in axes]
+    coordinates = [joint.get_coordinates(i).getName() for i in range(joint.numCoordinates())]
+    if name == "PinJoint":
+        return [Axis("rotation", np.array([0.0, 0.0, 1.0]), coordinates[0], 0.0, "rotation1")]
+    if name == "SliderJoint":
+        return [Axis("translation", np.array([1.0, 0.0, 0.0]), coordinates[0], 0.0, "translation1")]
+    if name == "WeldJoint":
+        return []
+    raise UnsupportedModelError(f"joint {joint.getName()!r}: {name} is not supported "
+                                "(CustomJoint, PinJoint, SliderJoint and WeldJoint are)")
+
+
+def _custom_axis(joint, transform_axis, index: int, opensim, ranges: dict) -> Axis:
+    kind = "rotation" if index < 3 else "translation"
+    axis, label = _vec(transform_axis.getAxis()), transform_axis.getName()
+    names = transform_axis.getCoordinateNamesInArray()
+    coordinates = [names.get(i) for i in range(names.getSize())]
+    function = transform_axis.get_function()
+    form = function.getConcreteClassName()
+    if form == "Constant" or not coordinates:
+        value = opensim.Constant.safeDownCast(function).getValue() if form == "Constant" else 0.0
+        return Axis(kind, axis, None, float(value), label)
+    if len(coordinates) != 1:
+        raise UnsupportedModelError(f"joint {joint.getName()!r}, {label}: a function of "
+                                    f"{len(coordinates)} coordinates is not supported")
+    if form == "LinearFunction":
+        linear = opensim.LinearFunction.safeDownCast(function)
+        slope, intercept = linear.getSlope(), linear.getIntercept()
+        if slope == 1.0 and intercept == 0.0:
+            return Axis(kind, axis, coordinates[0], 0.0, label)
+        return Axis(kind, axis, coordinates[0], intercept, label,
+                    np.array([0.0, slope, 0.0, 0.0, 0.0]))
+    low, high = ranges[coordinates[0]]
+    x = np.linspace(max(low, -np.pi), min(high, np.pi), FIT_POINTS)
+    y = np.array([function.calcValue(opensim.Vector(1, float(v))) for v in x])
+    at_zero = float(function.calcValue(opensim.Vector(1, 0.0)))
+    coefficients = np.polynomial.polynomial.polyfit(x, y, FIT_DEGREE)
+    error = float(np.abs(np.polynomial.polynomial.polyval(x, coefficients) - y).max())
+    coefficients[0] -= at_zero
+    return Axis(kind, axis, coordinates[0], at_zero, label, coefficients, error)
+
+
+def constant_rotations(joint, rotations: list[Axis]) -> tuple[np.ndarray, np.ndarray]:
+    """The constant rotations before the first and after the last driven one, as matrices;
+    a constant rotation between driven ones would need a body of its own (refused), as would a
+    coupled rotation that is not zero at zero."""
+    driven = [i for i, a in enumerate(rotations) if a.coordinate is not None]
+    first, last = (driven[0], driven[-1]) if driven else (len(rotations), len(rotations))
+    leading, trailing = np.eye(3), np.eye(3)
+    for index, item in enumerate(rotations):
+        if item.coordinate is not None and item.polynomial is not None and item.value != 0.0:
+            raise UnsupportedModelError(f"joint {joint.getName()!r}, {item.name}: a coupled "
+                                        "rotation that is not 0 at 0 is not supported")
+        if item.coordinate is not None or item.value == 0.0:
+            continue
+        if first < index < last:
+            raise UnsupportedModelError(f"joint {joint.getName()!r}: a constant rotation between "
+                                        "driven ones is not supported")
+        turn = axis_rotation(item.axis, item.value)
+        if index < first:
+            leading = leading @ turn
+        else:
+            trailing = trailing @ turn
+    return leading, trailing
