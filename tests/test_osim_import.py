@@ -84,7 +84,13 @@ def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False) -> P
     flexor.addNewPathPoint("insertion", shank, opensim.Vec3(-0.03, -0.06, 0.0))
     model.addForce(flexor)
     model.finalizeConnections()
-    model.printToXML(str(path))
+    # Every property written: OpenSim fills unwritten ones from the <defaults> of any model
+    # loaded before in the process (Rankin's raise minimum_activation above 0.01).
+    opensim.OpenSimObject.setSerializeAllDefaults(True)
+    try:
+        model.printToXML(str(path))
+    finally:
+        opensim.OpenSimObject.setSerializeAllDefaults(False)
     return path
 
 
