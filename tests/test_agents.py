@@ -199,3 +199,9 @@ def test_learning_curves_average_runs_on_common_steps(tmp_path):
                         "--out", str(out)]) == 0
     assert out.read_bytes()[:4] == b"\x89PNG"
     assert curves_main(["--runs", str(tmp_path / "none"), "--out", str(out)]) == 2
+    from workbench.control.policy import load_logs
+
+    cut = load_logs([str(tmp_path / "a"), str(tmp_path / "b")], max_steps=150)
+    assert [list(log.steps) for log in cut] == [[100], [100]]
+    assert curves_main(["--runs", str(tmp_path / "a"), "--max-steps", "200", "--out",
+                        str(tmp_path / "cut.png")]) == 0

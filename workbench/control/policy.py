@@ -109,7 +109,21 @@ class CurvesConfig:
                              "averaged)", [])
     label: list[str] = option("label of each run, in --runs order (repeatable)", [])
     title: str = option("figure title", "learning curve")
+    max_steps: int = option("draw every run only up to this many environment steps (an equal "
+                            "budget; 0: all)", 0)
     out: Path | None = path_field("write the PNG here")
+
+
+def load_logs(runs: list[str], max_steps: int = 0) -> list[pd.DataFrame]:
+    """Each run's ``log.csv``, cut at ``max_steps`` environment steps when positive."""
+    logs = []
+    for run in runs:
+        path = Path(run) / "log.csv"
+        if not path.is_file():
+            raise FileNotFoundError(f"{run} holds no log.csv")
+        log = pd.read_csv(path)
+        logs.append(log[log["steps"] <= max_steps] if max_steps > 0 else log)
+    return logs
 
 
 def plot_curves(config: CurvesConfig) -> None:
@@ -120,12 +134,7 @@ def plot_curves(config: CurvesConfig) -> None:
         raise ValueError("give at least one --runs DIR and --out PNG")
     if config.label and len(config.label) != len(config.runs):
         raise ValueError(f"{len(config.label)} --label for {len(config.runs)} --runs")
-    logs = []
-    for run in config.runs:
-        path = Path(run) / "log.csv"
-        if not path.is_file():
-            raise FileNotFoundError(f"{run} holds no log.csv")
-        logs.append(pd.read_csv(path))
+    logs = load_logs(config.runs, config.max_steps)
     write_files_atomically({Path(config.out): curve_png(logs, config.title, config.label or None)})
 
 
