@@ -145,3 +145,24 @@ def _import_architecture(argv: list[str]) -> int:
             print(f"OpenSim muscles no row maps: {', '.join(result.unused_opensim)}")
 
     return run_cli(main, ERRORS + (OsimError,))
+
+
+def export_main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] != "osim":
+        print("usage: ostrich-export osim --out FILE.osim [options]  (see ostrich-export osim "
+              "--help)", file=sys.stderr)
+        return 2
+    from workbench.build.osim import OsimError
+    from workbench.build.stage import ExportConfig, run_export
+
+    config = parse_config(ExportConfig, argv[1:], "ostrich-export osim",
+                          "Write the built model as an OpenSim 4 model.")
+
+    def main():
+        path, notes = run_export(config)
+        for note in notes:
+            print(f"note: {note}")
+        print(f"wrote {path}" + (f" and {config.report}/validation.csv" if config.report else ""))
+
+    return run_cli(main, ERRORS + (OsimError,))

@@ -69,7 +69,7 @@ def compare(osim_model, model: mujoco.MjModel, poses: pd.DataFrame) -> tuple[pd.
                               "error_m": float(np.linalg.norm(ours - theirs))})
         jacobian = dense_tendon_jacobian(model, data)
         for muscle in muscles:
-            tendon = model.tendon(f"{muscle.getName()}_tendon").id
+            tendon = model.actuator_trnid[model.actuator(muscle.getName()).id, 0]
             path = muscle.getGeometryPath()
             row = {"pose": index, "muscle": muscle.getName(),
                    "opensim_length_m": path.getLength(state),

@@ -247,3 +247,52 @@ class ArchitectureImportConfig:
                            "onto the ostrich, both legs",
                            default=Path(__file__).resolve().parents[2] / "reference_data"
                            / "rankin2016" / "muscle_map.csv")
+
+
+@dataclass
+class ExportConfig:
+    """What ``ostrich-export osim`` exports and where."""
+
+    out: Path | None = path_field("the .osim file to write (required; not overwritten)")
+    variant: Variant = option("model variant to export", "full")
+    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
+    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
+    report: Path | None = path_field("also check the exported model's lengths and moment arms "
+                                     "in OpenSim against MuJoCo and write validation.csv/png here")
+    random_poses: int = option("random poses the --report checks, within the joint limits", 20)
+
+
+def run_export(config: ExportConfig) -> tuple[Path, list[str]]:
+    """Export the built model as an .osim file (see ``workbench.build.osim_export``)."""
+    import math
+    import tempfile
+
+    from workbench.build.builder import build_model
+    from workbench.build.osim_export import export_osim
+    from workbench.outputs import OutputError, check_output, write_files_atomically
+
+    if config.out is None:
+        raise ValueError("give --out: the .osim file to write")
+    check_output(config.out)
+    if Path(config.out).exists():
+        raise OutputError(f"--out {config.out} exists; choose a new file name")
+    check_output(config.report, directory=True, option="--report")
+    source = load_source(config.tables, config.specs)
+    model = build_model(config.variant, source)
+    muscles = source.tables["muscles"]
+    architecture = {r.name: (r.optimal_fiber_length_m, r.tendon_slack_length_m, r.pennation_angle_rad)
+                    for r in muscles.itertuples() if not math.isnan(r.optimal_fiber_length_m)}
+    with tempfile.TemporaryDirectory() as folder:
+        staged = Path(folder) / Path(config.out).name
+        notes = export_osim(model, staged, architecture)
+        files = {Path(config.out): staged.read_bytes()}
+        if config.report:
+            from workbench.build.osim_validation import validation_report
+
+            joints = [model.joint(i).name for i in range(model.njnt)]
+            table, figure = validation_report(staged, model, joints, {}, config.random_poses)
+            files[Path(config.report) / "validation.csv"] = table.to_csv(index=False,
+                                                                          float_format="%.6g")
+            files[Path(config.report) / "validation.png"] = figure
+    write_files_atomically(files)
+    return Path(config.out), notes

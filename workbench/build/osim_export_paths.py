@@ -1,0 +1,108 @@
+"""Muscles and motors of ``osim_export`` (see its docstring)."""
+
+from __future__ import annotations
+
+import re
+
+import mujoco
+import numpy as np
+
+
+def osim_name(name: str) -> str:
+    """``name`` without the characters OpenSim refuses in component names (\\ * + space / tab)."""
+    return re.sub(r"[\\*+\s/]", "_", name)
+
+
+def _quadrant(exporter, geom: int, site: int) -> str:
+    """The side site's direction in the wrap geom's frame, as an OpenSim quadrant."""
+    model = exporter.mj
+    rotation = np.zeros(9)
+    mujoco.mju_quat2Mat(rotation, model.geom_quat[geom])
+    # the side site and the geom may sit on different bodies: compare them at qpos0
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    local = data.geom_xmat[geom].reshape(3, 3).T @ (data.site_xpos[site] - data.geom_xpos[geom])
+    axes = 2 if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CYLINDER else 3
+    index = int(np.argmax(np.abs(local[:axes])))
+    return ("+" if local[index] >= 0 else "-") + "xyz"[index]
+
+
+def _path(exporter, muscle, tendon: int) -> None:
+    model, osim = exporter.mj, exporter.osim
+    path, points, pending = muscle.getGeometryPath(), 0, []
+    for slot in range(model.tendon_adr[tendon], model.tendon_adr[tendon] + model.tendon_num[tendon]):
+        kind, target = model.wrap_type[slot], model.wrap_objid[slot]
+        if kind == mujoco.mjtWrap.mjWRAP_SITE:
+            points += 1
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, target)
+            body = exporter.bodies[model.site_bodyid[target]]
+            muscle.addNewPathPoint(osim_name(f"{muscle.getName()}-{name}"), body,
+                                   exporter.vec(model.site_pos[target]))
+            for geom, side in pending:  # a wrap between the previous point and this one
+                _add_wrap(exporter, path, geom, side, points - 1, points)
+            pending = []
+        else:
+            pending.append((target, int(model.wrap_prm[slot])))
+
+
+def _add_wrap(exporter, path, geom: int, side: int, start: int, end: int) -> None:
+    """The path wraps geom's OpenSim object between points ``start`` and ``end``; a side site
+    picks a quadrant, and a copy of the object serves a muscle that needs another quadrant."""
+    quadrant = _quadrant(exporter, geom, side) if side >= 0 else "all"
+    wrap = exporter.wraps[geom]
+    if wrap.get_quadrant() != quadrant:
+        if wrap.getName() not in exporter.claimed:
+            wrap.set_quadrant(quadrant)
+        else:
+            key = (geom, quadrant)
+            if key not in exporter.quadrant_copies:
+                copy = wrap.clone()
+                copy.setName(f"{wrap.getName()}_{quadrant.replace('+', 'p').replace('-', 'm')}")
+                copy.set_quadrant(quadrant)
+                exporter.bodies[exporter.mj.geom_bodyid[geom]].addWrapObject(copy)
+                exporter.quadrant_copies[key] = copy
+            wrap = exporter.quadrant_copies[key]
+    exporter.claimed.add(exporter.wraps[geom].getName())
+    path.addPathWrap(wrap)
+    added = path.getWrapSet().get(path.getWrapSet().getSize() - 1)
+    added.set_range(0, start)
+    added.set_range(1, end)
+
+
+def add_muscle(exporter, index: int) -> None:
+    """A rigid-tendon Millard muscle for MuJoCo muscle ``index``."""
+    model, osim = exporter.mj, exporter.osim
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, index)
+    if model.actuator_trntype[index] != mujoco.mjtTrn.mjTRN_TENDON:
+        exporter.notes.append(f"muscle {name!r}: not on a tendon; left out")
+        return
+    low, high = model.actuator_gainprm[index, :2]
+    lengths = model.actuator_lengthrange[index]
+    fibre = (lengths[1] - lengths[0]) / (high - low)
+    slack, pennation = lengths[0] - low * fibre, 0.0
+    if name in exporter.architecture:
+        fibre, slack, pennation = exporter.architecture[name]
+    muscle = osim.Millard2012EquilibriumMuscle(name, float(model.actuator_gainprm[index, 2]),
+                                               float(fibre), float(slack), float(pennation))
+    muscle.set_ignore_tendon_compliance(True)
+    muscle.set_activation_time_constant(float(model.actuator_dynprm[index, 0]))
+    muscle.set_deactivation_time_constant(float(model.actuator_dynprm[index, 1]))
+    _path(exporter, muscle, model.actuator_trnid[index, 0])
+    exporter.out.addForce(muscle)
+
+
+def add_motor(exporter, index: int) -> None:
+    """A CoordinateActuator for a joint motor, optimal force = gear."""
+    model, osim = exporter.mj, exporter.osim
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, index)
+    if model.actuator_trntype[index] != mujoco.mjtTrn.mjTRN_JOINT:
+        exporter.notes.append(f"actuator {name!r}: not a joint motor; left out")
+        return
+    joint = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.actuator_trnid[index, 0])
+    motor = osim.CoordinateActuator(joint)
+    motor.setName(name)
+    motor.setOptimalForce(float(model.actuator_gear[index, 0]))
+    if model.actuator_ctrllimited[index]:
+        motor.setMinControl(float(model.actuator_ctrlrange[index, 0]))
+        motor.setMaxControl(float(model.actuator_ctrlrange[index, 1]))
+    exporter.out.addForce(motor)
