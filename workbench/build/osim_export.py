@@ -180,6 +180,15 @@ def export_osim(model: mujoco.MjModel, path: Path | str,
                 architecture: dict[str, tuple] | None = None) -> list[str]:
     """Write ``model`` as an .osim file at ``path`` (see module docstring); return the notes.
     ``architecture``: muscle -> (optimal fibre length m, tendon slack length m, pennation rad)."""
+    import opensim
+
     exporter = _Exporter(model, architecture)
-    exporter.export().printToXML(str(path))
+    exported = exporter.export()
+    # Every property written: OpenSim fills unwritten ones from the <defaults> of whatever
+    # model the reading process loaded before, so a sparse file is not self-contained.
+    opensim.OpenSimObject.setSerializeAllDefaults(True)
+    try:
+        exported.printToXML(str(path))
+    finally:
+        opensim.OpenSimObject.setSerializeAllDefaults(False)
     return exporter.notes

@@ -8,6 +8,9 @@ import mujoco
 import numpy as np
 
 
+MINIMUM_ACTIVATION = 0.01
+
+
 def osim_name(name: str) -> str:
     """``name`` without the characters OpenSim refuses in component names (\\ * + space / tab)."""
     return re.sub(r"[\\*+\s/]", "_", name)
@@ -85,6 +88,8 @@ def add_muscle(exporter, index: int) -> None:
     muscle = osim.Millard2012EquilibriumMuscle(name, float(model.actuator_gainprm[index, 2]),
                                                float(fibre), float(slack), float(pennation))
     muscle.set_ignore_tendon_compliance(True)
+    muscle.set_minimum_activation(MINIMUM_ACTIVATION)  # Millard's floor; MuJoCo's is 0
+    muscle.setMinControl(MINIMUM_ACTIVATION)
     muscle.set_activation_time_constant(float(model.actuator_dynprm[index, 0]))
     muscle.set_deactivation_time_constant(float(model.actuator_dynprm[index, 1]))
     _path(exporter, muscle, model.actuator_trnid[index, 0])

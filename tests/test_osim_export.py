@@ -1,0 +1,70 @@
+"""The exported OpenSim model against MuJoCo: OpenSim's own kinematics and path lengths, and a
+re-import."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import opensim
+import pandas as pd
+import pytest
+
+from workbench.build import build_model, load_source
+from workbench.build.cli import export_main, import_main
+from workbench.build.osim import load_osim
+from workbench.build.osim_validation import compare, random_poses, summarise
+
+opensim.Logger.removeFileSink()
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("export")
+    assert export_main(["osim", "--out", str(folder / "ostrich.osim")]) == 0
+    return folder / "ostrich.osim"
+
+
+def test_opensim_reproduces_the_exported_model(exported, models):
+    model = models["full"]
+    osim_model = load_osim(exported)
+    assert osim_model.getMuscles().getSize() == model.nu == 120
+    assert osim_model.getTotalMass(osim_model.initSystem()) == pytest.approx(
+        model.body_mass.sum(), rel=1e-9)
+    joints = [model.joint(i).name for i in range(model.njnt)]
+    poses = random_poses(osim_model, joints, 4, seed=3)
+    bodies, muscles = compare(osim_model, model, poses)
+    assert bodies.error_m.max() < 1e-9
+    summary = summarise(muscles)
+    legs = summary[summary.muscle.str.match(r"^[rl]_")]
+    assert (legs.length_rms_mm < 1.0).sum() >= 50  # of 68 (measured: 59 over 10 poses)
+    straight = summary[summary.crossed_coordinates > 0]
+    assert len(straight) == 120
+
+
+def test_reimport_gives_back_the_paths(exported, models, tmp_path):
+    tables, specs = tmp_path / "tables", tmp_path / "specs"
+    assert import_main(["osim", str(exported), "--tables", str(tables), "--specs", str(specs),
+                        "--length-samples", "20"]) == 0
+    again = build_model("full", load_source(tables, specs))
+    model = models["full"]
+    rng = np.random.default_rng(0)
+    first, second = mujoco.MjData(model), mujoco.MjData(again)
+    names = [model.joint(i).name for i in range(model.njnt)]
+    for _ in range(3):
+        for name in names:
+            low, high = model.joint(name).range if model.joint(name).limited else (-0.3, 0.3)
+            value = rng.uniform(low, high)
+            first.qpos[model.joint(name).qposadr[0]] = value
+            second.qpos[again.joint(name).qposadr[0]] = value
+        mujoco.mj_kinematics(model, first)
+        mujoco.mj_kinematics(again, second)
+        for body in ("r_pes", "head"):
+            assert np.allclose(first.xpos[model.body(body).id], second.xpos[again.body(body).id],
+                               atol=1e-9)
+
+
+def test_export_refuses_an_existing_file_and_missing_out(exported, refused):
+    before = exported.read_bytes()
+    refused(export_main(["osim", "--out", str(exported)]), "exists")
+    refused(export_main(["osim"]), "give --out")
+    assert exported.read_bytes() == before
