@@ -24,7 +24,8 @@ WALK = RANKIN_OSIM.parent / "Ostrich_Walk.mot"
 opensim.Logger.removeFileSink()  # no opensim.log in the working directory
 
 
-def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False) -> Path:
+def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False,
+          special_points: bool = False) -> Path:
     """A two-segment limb: a pin hip on ground, a CustomJoint knee (flexion and a locked
     varus), a muscle from thigh to shank wrapped around a knee cylinder or sphere. ``coupled``:
     the knee also slides along x by a spline of the flexion and turns about y by 0.3 x it."""
@@ -83,6 +84,8 @@ def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False) -> P
     flexor.addNewPathPoint("via", thigh, opensim.Vec3(-0.05, -0.3, 0.0))
     flexor.addNewPathPoint("insertion", shank, opensim.Vec3(-0.03, -0.06, 0.0))
     model.addForce(flexor)
+    if special_points:  # a third muscle through a conditional and a moving path point
+        _add_special_muscle(model, thigh, shank)
     model.finalizeConnections()
     # Every property written: OpenSim fills unwritten ones from the <defaults> of any model
     # loaded before in the process (Rankin's raise minimum_activation above 0.01).
@@ -92,6 +95,33 @@ def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False) -> P
     finally:
         opensim.OpenSimObject.setSerializeAllDefaults(False)
     return path
+
+
+def _add_special_muscle(model, thigh, shank) -> None:
+    muscle = opensim.Millard2012EquilibriumMuscle("special", 600.0, 0.1, 0.15, 0.0)
+    muscle.addNewPathPoint("origin", thigh, opensim.Vec3(0.02, -0.05, 0.03))
+    points = muscle.updGeometryPath().updPathPointSet()
+    conditional = opensim.ConditionalPathPoint()
+    conditional.setName("special-conditional")
+    conditional.setParentFrame(thigh)
+    conditional.set_location(opensim.Vec3(0.03, -0.3, 0.03))
+    conditional.setCoordinate(model.getCoordinateSet().get("knee_flexion"))
+    conditional.setRangeMin(-2.0)
+    conditional.setRangeMax(-0.5)
+    points.adoptAndAppend(conditional)
+    moving = opensim.MovingPathPoint()
+    moving.setName("special-moving")
+    moving.setParentFrame(shank)
+    flexion = model.getCoordinateSet().get("knee_flexion")
+    for setter, value in ((moving.set_x_location, 0.02), (moving.set_y_location, -0.05),
+                          (moving.set_z_location, 0.03)):
+        setter(opensim.LinearFunction(0.01, value))
+    moving.setXCoordinate(flexion)
+    moving.setYCoordinate(flexion)
+    moving.setZCoordinate(flexion)
+    points.adoptAndAppend(moving)
+    muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.02, -0.15, 0.03))
+    model.addForce(muscle)
 
 
 def _converted(path: Path):
@@ -116,6 +146,27 @@ def test_small_limb_matches_opensim(tmp_path, wrap):
     assert summary.loc["extensor", "moment_arm_rms_mm"] < goal
     assert any("knee_varus" in n and "locked" in n for n in converted.notes)
     assert "knee_flexion" in converted.coordinates and "knee_varus" not in converted.coordinates
+
+
+def test_conditional_and_moving_points_are_approximated_and_named(tmp_path):
+    path = _limb(tmp_path / "limb.osim", None, special_points=True)
+    converted, model = _converted(path)
+    notes = "\n".join(converted.notes)
+    assert "'special-conditional': conditional path point kept on" in notes
+    assert "'special-moving': moving path point fixed" in notes
+    osim_model = load_osim(path)
+    at_zero = pd.DataFrame({c: [0.0] for c in converted.coordinates})
+    _, muscles = compare(osim_model, model, at_zero)
+    special = muscles[muscles.muscle == "special"].iloc[0]
+    # at the default pose the moving point is where MuJoCo fixed it: equal lengths; but OpenSim's
+    # point moves 1 cm per rad with the knee, which MuJoCo's moment arm lacks
+    assert abs(special.mujoco_length_m - special.opensim_length_m) < 1e-3
+    arm = "arm:knee_flexion"
+    assert abs(special[f"mujoco_{arm}"] - special[f"opensim_{arm}"]) > 5e-3
+    bent = pd.DataFrame({c: [-1.0 if c == "knee_flexion" else 0.0] for c in converted.coordinates})
+    _, muscles = compare(osim_model, model, bent)
+    special = muscles[muscles.muscle == "special"].iloc[0]
+    assert abs(special.mujoco_length_m - special.opensim_length_m) < 0.03
 
 
 def test_architecture_comes_from_opensim(tmp_path):
