@@ -299,3 +299,18 @@ def test_an_opensim_motion_becomes_a_clip_whose_bodies_match_opensim(tmp_path, c
     # never over an existing clip
     assert import_main(["mot", str(WALK), "--tables", str(tables), "--specs", str(specs),
                         "--out", str(clip_path)]) == 2
+
+
+def test_committed_rankin_model_and_clips_agree():
+    from workbench.mocap.clips import load_clip
+
+    root = RANKIN_OSIM.parents[2] / "models" / "rankin2016"
+    model = build_model("full", load_source(root / "tables", root / "specs"))
+    data = mujoco.MjData(model)
+    for name, seconds in (("rankin2016_walk", 1.35), ("rankin2016_run", 0.75)):
+        clip = load_clip(name, "Rankin2016_Ostrich")
+        assert clip.duration_s == pytest.approx(seconds) and clip.joint_names == tuple(
+            model.joint(i).name for i in range(model.njnt))
+        data.qpos[:] = clip.qpos[10]
+        mujoco.mj_kinematics(model, data)
+        assert np.allclose(data.xipos[1:], clip.xipos[10], atol=1e-12)

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Rankin et al.'s (2016) OpenSim ostrich (reference_data/rankin2016/, CC0) as workbench tables
+# (models/rankin2016/) with its validation report, and its walk and run as 40 Hz clips.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN=${BIN:-.venv/bin}
+SRC=reference_data/rankin2016
+OUT=models/rankin2016
+"$BIN/ostrich-import" osim "$SRC/Rankin2016_Ostrich.osim" --tables "$OUT/tables" --specs "$OUT/specs" \
+    --group R_femur=leg --group L_femur=leg --report reports/osim_rankin2016 \
+    --motion "$SRC/Ostrich_Walk.mot" --motion "$SRC/Ostrich_Run.mot" --force
+mkdir -p clips/Rankin2016_Ostrich
+for motion in Walk Run; do
+    name=rankin2016_$(echo "$motion" | tr 'A-Z' 'a-z')
+    rm -f "clips/Rankin2016_Ostrich/$name.npz"
+    "$BIN/ostrich-import" mot "$SRC/Ostrich_$motion.mot" --tables "$OUT/tables" --specs "$OUT/specs" \
+        --name "$name" --out "clips/Rankin2016_Ostrich/$name.npz"
+done
