@@ -6,7 +6,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import opensim
-import pandas as pd
 import pytest
 
 from workbench.build import build_model, load_source

@@ -11,7 +11,6 @@ and the moments as principal values (both frame-free).
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +21,7 @@ import pandas as pd
 from workbench.build.builder import build_model
 from workbench.build.source import PROJECT_ROOT, load_source
 from workbench.config import option, path_field
+from workbench.figures import png_bytes
 
 RANKIN_OSIM = PROJECT_ROOT / "reference_data" / "rankin2016" / "Rankin2016_Ostrich.osim"
 
@@ -145,7 +145,4 @@ def _figure(table: pd.DataFrame) -> bytes:
     fig.suptitle("Segment inertia from flesh envelopes around the bone meshes (left side "
                  "mirrors the right)")
     fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110)
-    plt.close(fig)
-    return buffer.getvalue()
+    return png_bytes(fig)

@@ -19,8 +19,6 @@ def osim_name(name: str) -> str:
 def _quadrant(exporter, geom: int, site: int) -> str:
     """The side site's direction in the wrap geom's frame, as an OpenSim quadrant."""
     model = exporter.mj
-    rotation = np.zeros(9)
-    mujoco.mju_quat2Mat(rotation, model.geom_quat[geom])
     # the side site and the geom may sit on different bodies: compare them at qpos0
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -31,7 +29,7 @@ def _quadrant(exporter, geom: int, site: int) -> str:
 
 
 def _path(exporter, muscle, tendon: int) -> None:
-    model, osim = exporter.mj, exporter.osim
+    model = exporter.mj
     path, points, pending = muscle.getGeometryPath(), 0, []
     for slot in range(model.tendon_adr[tendon], model.tendon_adr[tendon] + model.tendon_num[tendon]):
         kind, target = model.wrap_type[slot], model.wrap_objid[slot]

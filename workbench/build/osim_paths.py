@@ -33,7 +33,7 @@ def _property(component, name: str, opensim) -> float | None:
 
 def _point_site(converter, muscle_name: str, point, index: int) -> tuple[str, np.ndarray]:
     """Add the site of one path point; return its name and its ground position."""
-    opensim, state = converter.opensim, converter.state
+    state = converter.state
     kind = point.getConcreteClassName()
     if kind == "MovingPathPoint":
         converter.out.notes.append(f"muscle {muscle_name!r}, point {point.getName()!r}: moving "

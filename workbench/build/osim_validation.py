@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from workbench.figures import png_bytes
 from workbench.kinematics import apply_joint_couplings, dense_tendon_jacobian
 
 MOMENT_ARM_FLOOR_M = 1e-4  # a coordinate is crossed where a moment arm exceeds this anywhere
@@ -137,8 +138,7 @@ def validation_report(osim_path, model: mujoco.MjModel, coordinates: list[str],
 
 
 def _figure(table: pd.DataFrame) -> bytes:
-    import io
-
+    
     import matplotlib
 
     matplotlib.use("Agg")
@@ -163,7 +163,4 @@ def _figure(table: pd.DataFrame) -> bytes:
     fig.suptitle("MuJoCo (imported) vs OpenSim: muscle-tendon lengths and moment arms "
                  "(goals: 1 mm without wrapping, 5 mm with)")
     fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110)
-    plt.close(fig)
-    return buffer.getvalue()
+    return png_bytes(fig)

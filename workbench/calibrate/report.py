@@ -3,22 +3,17 @@
 from __future__ import annotations
 
 import html
-import io
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from workbench.calibrate.stage import CalibrationResult
+from workbench.figures import png_bytes
 
 
 def _png(figure) -> bytes:
-    import matplotlib.pyplot as plt
-
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
-    plt.close(figure)
-    return buffer.getvalue()
+    return png_bytes(figure, tight=True)
 
 
 def length_range_figure(result: CalibrationResult) -> bytes:

@@ -6,10 +6,11 @@ several runs are interpolated onto common steps and drawn as mean ± sd.
 
 from __future__ import annotations
 
-import io
 
 import numpy as np
 import pandas as pd
+
+from workbench.figures import png_bytes
 
 
 def mean_and_sd(logs: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -67,10 +68,4 @@ def curve_figure(logs: list[pd.DataFrame], title: str, labels: list[str] | None 
 
 def curve_png(logs: list[pd.DataFrame], title: str, labels: list[str] | None = None) -> bytes:
     """PNG bytes of :func:`curve_figure`."""
-    from matplotlib import pyplot
-
-    figure = curve_figure(logs, title, labels)
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=100)
-    pyplot.close(figure)
-    return buffer.getvalue()
+    return png_bytes(curve_figure(logs, title, labels), dpi=100)
