@@ -314,3 +314,18 @@ def test_committed_rankin_model_and_clips_agree():
         data.qpos[:] = clip.qpos[10]
         mujoco.mj_kinematics(model, data)
         assert np.allclose(data.xipos[1:], clip.xipos[10], atol=1e-12)
+
+
+def test_static_optimisation_runs_on_the_imported_bird_with_y_up(tmp_path):
+    from workbench.control.static_optimization import StaticOptimizationConfig, run
+
+    root = RANKIN_OSIM.parents[2] / "models" / "rankin2016"
+    result = run(StaticOptimizationConfig(clip="rankin2016_walk", tables=root / "tables",
+                                          specs=root / "specs", feet=["R_pes", "L_pes"],
+                                          stance_height_m=0.2))
+    assert result.stance.any(axis=0).all()  # each foot has a stance phase
+    up = result.contact_forces[..., 1]  # OpenSim's y is up; gravity along -y
+    assert (up >= -1e-6).all() and up[result.stance].max() > 100.0
+    assert np.abs(result.contact_forces[..., 2][~result.stance]).max() == 0.0
+    weight = 78.64 * 9.80665
+    assert np.median(np.linalg.norm(result.residuals[:, :3], axis=1)) < 0.2 * weight

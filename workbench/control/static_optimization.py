@@ -80,16 +80,33 @@ def excitations_from_activations(activations: np.ndarray, timestep: float,
     return np.clip(activations + rate * tau, 0.0, 1.0)
 
 
+def ground_frame(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit vectors: up (against gravity) and two horizontal axes (world frame)."""
+    up = -np.asarray(model.opt.gravity, float)
+    up /= np.linalg.norm(up)
+    axis = np.eye(3)[int(np.argmin(np.abs(up)))]  # the world axis most nearly horizontal
+    first = axis - np.dot(axis, up) * up
+    first /= np.linalg.norm(first)
+    return up, first, np.cross(up, first)
+
+
 class _Frame:
     """The QP matrices of one frame."""
 
-    def __init__(self, model: mujoco.MjModel, muscles: np.ndarray, weights: np.ndarray):
+    def __init__(self, model: mujoco.MjModel, muscles: np.ndarray, weights: np.ndarray,
+                 feet: tuple[str, ...] = FEET):
         self.model, self.muscles, self.weights = model, muscles, weights
         self.data = mujoco.MjData(model)
         self.tendons = model.actuator_trnid[muscles, 0]
-        self.feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in FEET]
-        edges = [(PYRAMID_MU, 0, 1), (-PYRAMID_MU, 0, 1), (0, PYRAMID_MU, 1), (0, -PYRAMID_MU, 1)]
-        self.pyramid = np.array(edges, dtype=float).T  # 3 x 4
+        self.feet = []
+        for name in feet:
+            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+            if body < 0:
+                raise ValueError(f"no foot body {name!r} in the model")
+            self.feet.append(body)
+        self.up, first, second = ground_frame(model)
+        edges = [PYRAMID_MU * first, -PYRAMID_MU * first, PYRAMID_MU * second, -PYRAMID_MU * second]
+        self.pyramid = np.array([self.up + e for e in edges]).T  # 3 x 4, world frame
 
     def matrices(self, qpos, qvel, qacc):
         model, data = self.model, self.data
@@ -151,7 +168,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         reserve_weight: float = 1e2, muscle_weights: np.ndarray | None = None,
                         epsilon: float = 1e-8, stance_height_m: float = 0.07,
                         stance_speed_m_s: float = 2.0, measured_forces: np.ndarray | None = None,
-                        progress=None) -> StaticOptimizationResult:
+                        progress=None, feet: tuple[str, ...] = FEET) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -162,6 +179,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     than ``stance_speed_m_s`` (on the cyclic running clip: duty factor ~0.37).
     ``measured_forces`` (frames, feet, 3; N, world frame, at each foot's centre
     of mass), where a force plate gave them, are applied instead of solved.
+    ``feet``: the bodies the ground may push (heights measured against gravity).
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
@@ -169,30 +187,31 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
     weights = np.ones(len(muscles)) if muscle_weights is None else np.asarray(muscle_weights)
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
-    frame = _Frame(inverse, muscles, weights)
+    frame = _Frame(inverse, muscles, weights, tuple(feet))
     frames = len(qpos)
-    activations, forces = np.zeros((frames, len(muscles))), np.zeros((frames, len(FEET), 3))
+    activations, forces = np.zeros((frames, len(muscles))), np.zeros((frames, len(feet), 3))
     residuals, infeasible = np.zeros((frames, ROOT_DOFS)), np.zeros(frames, dtype=bool)
     reserves = np.zeros((frames, model.nv - ROOT_DOFS))
-    stance = np.zeros((frames, len(FEET)), dtype=bool)
-    if measured_forces is not None and np.shape(measured_forces) != (frames, len(FEET), 3):
-        raise ValueError(f"measured_forces must have shape ({frames}, {len(FEET)}, 3), "
+    stance = np.zeros((frames, len(feet)), dtype=bool)
+    if measured_forces is not None and np.shape(measured_forces) != (frames, len(feet), 3):
+        raise ValueError(f"measured_forces must have shape ({frames}, {len(feet)}, 3), "
                          f"got {np.shape(measured_forces)}")
     previous = None
     for index in range(frames):
-        muscle, contact, rhs, feet = frame.matrices(qpos[index], qvel[index], qacc[index])
+        muscle, contact, rhs, positions = frame.matrices(qpos[index], qvel[index], qacc[index])
         if measured_forces is not None:
             rhs = rhs - frame.applied(measured_forces[index])
-        speed = np.zeros(len(FEET)) if previous is None else \
-            np.linalg.norm(feet - previous, axis=1) / clip.timestep_s
-        previous = feet
-        stance[index] = contact_from_kinematics(feet[:, 2], speed, stance_height_m, stance_speed_m_s)
+        speed = np.zeros(len(feet)) if previous is None else \
+            np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
+        previous = positions
+        stance[index] = contact_from_kinematics(positions @ frame.up, speed, stance_height_m,
+                                                stance_speed_m_s)
         solve_contacts = stance[index] & (measured_forces is None)
         x, failed = _solve(muscle, contact, rhs, solve_contacts, weights, residual_weight,
                            reserve_weight, epsilon)
         infeasible[index] = failed
         activations[index] = np.clip(x[:len(muscles)], 0, 1)
-        beta = x[len(muscles):len(muscles) + 4 * len(FEET)].reshape(len(FEET), 4)
+        beta = x[len(muscles):len(muscles) + 4 * len(feet)].reshape(len(feet), 4)
         beta = np.where(solve_contacts[:, None], np.maximum(beta, 0.0), 0.0)  # solver tolerance
         forces[index] = beta @ frame.pyramid.T if measured_forces is None else measured_forces[index]
         residuals[index] = x[-model.nv:][:ROOT_DOFS]
@@ -206,7 +225,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     time = np.arange(frames) * clip.timestep_s
     return StaticOptimizationResult(time, qpos, qvel, activations, excitations, forces, residuals,
                                     reserves, stance, infeasible, names, joints,
-                                    clock.perf_counter() - start)
+                                    clock.perf_counter() - start, tuple(feet))
 
 
 def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
@@ -241,6 +260,10 @@ class StaticOptimizationConfig:
     reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
     stance_height_m: float = option("a foot below this (centre of mass) and slow is in stance", 0.07)
     stance_speed_m_s: float = option("a foot slower than this and low is in stance", 2.0)
+    tables: Path | None = path_field("muscle tables of another model (default: the project's "
+                                     "ostrich); its clips are clips/<model name>/")
+    specs: Path | None = path_field("skeleton specs of that model")
+    feet: list[str] = option("a body the ground may push (repeatable)", list(FEET))
     progress: bool = option("show a progress bar", False)
 
 
@@ -248,7 +271,7 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     """Static optimisation of ``config.clip`` on the built full model."""
     from tqdm.auto import tqdm
 
-    from workbench.build import build_model
+    from workbench.build import build_model, load_source
     from workbench.mocap.clips import load_clip
 
     from workbench.outputs import check_output
@@ -258,10 +281,14 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
         value = getattr(config, name)
         if not (np.isfinite(value) and value > 0):
             raise ValueError(f"--{name.replace('_', '-')} must be a positive number, got {value}")
-    clip = load_clip(config.clip)
+    if (config.tables is None) != (config.specs is None):
+        raise ValueError("give --tables and --specs together (another model), or neither")
+    source = load_source(config.tables, config.specs)
+    model = build_model("full", source)
+    clip = load_clip(config.clip, source.settings["variants"]["full"].get("model_name", "ostrich"))
     with tqdm(total=clip.frames, desc=f"static optimisation {clip.name}",
               disable=not config.progress) as bar:
-        result = static_optimization(build_model("full"), clip,
+        result = static_optimization(model, clip, feet=tuple(config.feet),
                                      residual_weight=config.residual_weight,
                                      reserve_weight=config.reserve_weight,
                                      stance_height_m=config.stance_height_m,
