@@ -43,6 +43,8 @@ benchmark: setup
 	$(BIN)/python benchmarks/calibrate_convergence.py
 	$(BIN)/python benchmarks/task_steps.py
 	$(BIN)/python benchmarks/training_throughput.py
+	$(BIN)/python benchmarks/inertia_consequence.py
+	$(BIN)/python benchmarks/opensim_vs_mujoco.py --seconds 1.0
 
 fidelity: setup
 	$(BIN)/python scripts/compare_with_published.py
