@@ -68,3 +68,16 @@ def test_contact_flicker_is_no_stride():
         segment_strides(strikes, toe_offs)
     kept = segment_strides(np.array([0.0, 0.1, 0.9, 1.7]), np.array([0.05, 0.4, 1.2]))
     assert list(kept.strikes) == [0.1, 0.9] and list(kept.ends) == [0.9, 1.7]
+
+
+def test_otsu_threshold_splits_two_groups_by_hand():
+    from workbench.emg.gait import otsu_threshold, stance_thresholds
+
+    values = np.concatenate([np.full(60, 0.02), np.full(40, 0.30)])
+    threshold = otsu_threshold(values)
+    assert 0.02 < threshold < 0.30
+    assert (values < threshold).sum() == 60
+    heights, speeds = stance_thresholds(np.column_stack([values, values + 1.0]),
+                                        np.column_stack([values * 10, values * 10]))
+    assert 1.02 < heights[1] < 1.30 and 0.2 < speeds[0] < 3.0
+    assert otsu_threshold(np.full(5, 0.1)) == 0.1  # one group: everything below or at it

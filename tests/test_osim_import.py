@@ -329,3 +329,15 @@ def test_static_optimisation_runs_on_the_imported_bird_with_y_up(tmp_path):
     assert np.abs(result.contact_forces[..., 2][~result.stance]).max() == 0.0
     weight = 78.64 * 9.80665
     assert np.median(np.linalg.norm(result.residuals[:, :3], axis=1)) < 0.2 * weight
+
+
+def test_stance_from_the_clip_finds_rankins_walking_duty_factor():
+    from workbench.control.static_optimization import StaticOptimizationConfig, run
+
+    root = RANKIN_OSIM.parents[2] / "models" / "rankin2016"
+    result = run(StaticOptimizationConfig(clip="rankin2016_walk", tables=root / "tables",
+                                          specs=root / "specs", feet=["R_pes", "L_pes"],
+                                          stance_from_clip=True))
+    # Rankin et al. report a duty factor of 0.66 for this walk (1.2 m/s); the clip is 1.35 s,
+    # about one stride, so its stance fraction is near but not exactly the duty factor
+    assert 0.5 < result.stance.mean(axis=0).min() and result.stance.mean(axis=0).max() < 0.75

@@ -80,6 +80,22 @@ def excitations_from_activations(activations: np.ndarray, timestep: float,
     return np.clip(activations + rate * tau, 0.0, 1.0)
 
 
+def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timestep: float):
+    """Per-foot stance thresholds (m, m/s) from the feet's centres of mass over ``qpos``."""
+    from workbench.emg.gait import stance_thresholds
+
+    data = mujoco.MjData(model)
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
+    positions = np.empty((len(qpos), len(ids), 3))
+    for index, values in enumerate(qpos):
+        data.qpos[:] = values
+        mujoco.mj_kinematics(model, data)
+        positions[index] = data.xipos[ids]
+    up = ground_frame(model)[0]
+    speed = np.linalg.norm(np.gradient(positions, timestep, axis=0), axis=2)
+    return stance_thresholds(positions @ up, speed)
+
+
 def ground_frame(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Unit vectors: up (against gravity) and two horizontal axes (world frame)."""
     up = -np.asarray(model.opt.gravity, float)
@@ -168,7 +184,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         reserve_weight: float = 1e2, muscle_weights: np.ndarray | None = None,
                         epsilon: float = 1e-8, stance_height_m: float = 0.07,
                         stance_speed_m_s: float = 2.0, measured_forces: np.ndarray | None = None,
-                        progress=None, feet: tuple[str, ...] = FEET) -> StaticOptimizationResult:
+                        progress=None, feet: tuple[str, ...] = FEET,
+                        stance_from_clip: bool = False) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -180,6 +197,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     ``measured_forces`` (frames, feet, 3; N, world frame, at each foot's centre
     of mass), where a force plate gave them, are applied instead of solved.
     ``feet``: the bodies the ground may push (heights measured against gravity).
+    ``stance_from_clip``: per-foot thresholds from the clip's own foot trajectories
+    (:func:`workbench.emg.gait.stance_thresholds`) replace the two constants.
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
@@ -196,6 +215,9 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     if measured_forces is not None and np.shape(measured_forces) != (frames, len(feet), 3):
         raise ValueError(f"measured_forces must have shape ({frames}, {len(feet)}, 3), "
                          f"got {np.shape(measured_forces)}")
+    if stance_from_clip:
+        stance_height_m, stance_speed_m_s = clip_stance_thresholds(inverse, qpos, feet,
+                                                                   clip.timestep_s)
     previous = None
     for index in range(frames):
         muscle, contact, rhs, positions = frame.matrices(qpos[index], qvel[index], qacc[index])
@@ -260,6 +282,9 @@ class StaticOptimizationConfig:
     reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
     stance_height_m: float = option("a foot below this (centre of mass) and slow is in stance", 0.07)
     stance_speed_m_s: float = option("a foot slower than this and low is in stance", 2.0)
+    stance_from_clip: bool = option("derive each foot's stance height and speed thresholds from "
+                                    "its own trajectory in the clip (Otsu's split) instead of "
+                                    "--stance-height-m / --stance-speed-m-s", False)
     tables: Path | None = path_field("muscle tables of another model (default: the project's "
                                      "ostrich); its clips are clips/<model name>/")
     specs: Path | None = path_field("skeleton specs of that model")
@@ -289,6 +314,7 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     with tqdm(total=clip.frames, desc=f"static optimisation {clip.name}",
               disable=not config.progress) as bar:
         result = static_optimization(model, clip, feet=tuple(config.feet),
+                                     stance_from_clip=config.stance_from_clip,
                                      residual_weight=config.residual_weight,
                                      reserve_weight=config.reserve_weight,
                                      stance_height_m=config.stance_height_m,

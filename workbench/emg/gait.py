@@ -47,6 +47,32 @@ def contact_from_kinematics(height_m: np.ndarray, speed_m_s: np.ndarray, max_hei
     return (np.asarray(height_m) < max_height_m) & (np.asarray(speed_m_s) < max_speed_m_s)
 
 
+def otsu_threshold(values: np.ndarray, bins: int = 64) -> float:
+    """The value that splits ``values`` into two groups of least within-group variance
+    (Otsu 1979): for a foot's height or speed over a clip, between stance and swing."""
+    values = np.asarray(values, float)
+    values = values[np.isfinite(values)]
+    if values.size < 2 or np.ptp(values) == 0:
+        return float(values.max()) if values.size else float("nan")
+    counts, edges = np.histogram(values, bins)
+    centres = (edges[:-1] + edges[1:]) / 2
+    weight = np.cumsum(counts)
+    mean = np.cumsum(counts * centres)
+    total, total_mean = weight[-1], mean[-1]
+    low, high = weight[:-1], total - weight[:-1]
+    between = (total_mean * low / total - mean[:-1]) ** 2 / np.maximum(low * high, 1)
+    return float(edges[1:][int(np.argmax(between))])
+
+
+def stance_thresholds(height_m: np.ndarray, speed_m_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per foot (columns of ``height_m``/``speed_m_s``, frames x feet), the height and speed
+    below which it is in stance, from its own trajectory in this clip: Otsu's split of each
+    distribution (stance: low and slow; swing: high and fast). No constant tuned on a clip."""
+    heights = np.array([otsu_threshold(column) for column in np.asarray(height_m).T])
+    speeds = np.array([otsu_threshold(column) for column in np.asarray(speed_m_s).T])
+    return heights, speeds
+
+
 class NoStrideError(ValueError):
     """A recording without one complete stride (strike, toe-off, next strike)."""
 
