@@ -95,3 +95,32 @@ def test_measured_ground_forces_are_applied_instead_of_solved(models, segment, s
     assert np.median(difference) < 1e-6 and np.percentile(difference, 99) < 0.02
     with pytest.raises(ValueError, match="measured_forces must have shape"):
         static_optimization(models["full"], segment, measured_forces=np.zeros((3, 2, 3)))
+
+
+def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tmp_path):
+    """Independent of the solver's matrices: MuJoCo's inverse dynamics, its actuator forces at the
+    solved activations (mj_fwdActuation) and the ground forces applied at the stored points."""
+    import copy
+
+    out = tmp_path / "so.npz"
+    assert static_opt_main(["--clip", "0026", "--out", str(out)]) == 0
+    data_file = np.load(out)
+    model = copy.deepcopy(models["full"])
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    data = mujoco.MjData(model)
+    muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
+    bodies = [model.body(name).id for name in data_file["contact_bodies"]]
+    for index in (10, 30, 50):
+        data.qpos[:], data.qvel[:] = data_file["qpos"][index], data_file["qvel"][index]
+        data.qacc[:] = data_file["qacc"][index]
+        mujoco.mj_inverse(model, data)
+        required = data.qfrc_inverse.copy()
+        data.act[model.actuator_actadr[muscles]] = data_file["activations"][index]
+        mujoco.mj_fwdActuation(model, data)
+        supplied = data.qfrc_actuator.copy()
+        for body, force, point in zip(bodies, data_file["contact_forces"][index],
+                                      data_file["contact_points"][index]):
+            mujoco.mj_applyFT(model, data, force, np.zeros(3), point, body, supplied)
+        supplied[:6] += data_file["residuals"][index]
+        supplied[6:] += data_file["reserves"][index]
+        assert np.abs(supplied - required).max() < 1e-3 * max(1.0, np.abs(required).max())

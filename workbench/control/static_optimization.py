@@ -60,6 +60,10 @@ class StaticOptimizationResult:
     joint_names: list[str]
     seconds: float = 0.0
     feet: tuple[str, ...] = field(default=FEET)
+    qacc: np.ndarray | None = None
+    """(frames, nv) the smoothed accelerations the balance used."""
+    contact_points: np.ndarray | None = None
+    """(frames, feet, 3) m, world frame: where each contact force acts (the foot's COM)."""
 
 
 def smoothed_derivatives(qpos: np.ndarray, timestep: float, window: int = 9,
@@ -209,6 +213,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     frame = _Frame(inverse, muscles, weights, tuple(feet))
     frames = len(qpos)
     activations, forces = np.zeros((frames, len(muscles))), np.zeros((frames, len(feet), 3))
+    points = np.zeros((frames, len(feet), 3))
     residuals, infeasible = np.zeros((frames, ROOT_DOFS)), np.zeros(frames, dtype=bool)
     reserves = np.zeros((frames, model.nv - ROOT_DOFS))
     stance = np.zeros((frames, len(feet)), dtype=bool)
@@ -226,6 +231,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         speed = np.zeros(len(feet)) if previous is None else \
             np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
         previous = positions
+        points[index] = positions
         stance[index] = contact_from_kinematics(positions @ frame.up, speed, stance_height_m,
                                                 stance_speed_m_s)
         solve_contacts = stance[index] & (measured_forces is None)
@@ -247,7 +253,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     time = np.arange(frames) * clip.timestep_s
     return StaticOptimizationResult(time, qpos, qvel, activations, excitations, forces, residuals,
                                     reserves, stance, infeasible, names, joints,
-                                    clock.perf_counter() - start, tuple(feet))
+                                    clock.perf_counter() - start, tuple(feet), qacc, points)
 
 
 def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
@@ -258,7 +264,10 @@ def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
             "reserves": result.reserves,
             "stance": result.stance, "infeasible": result.infeasible,
             "actuator_names": np.array(result.muscle_names),
-            "joint_names": np.array(result.joint_names), "feet": np.array(result.feet)}
+            "joint_names": np.array(result.joint_names), "feet": np.array(result.feet),
+            # enough to recompute the balance from the file alone:
+            "qacc": result.qacc, "contact_bodies": np.array(result.feet),
+            "contact_points": result.contact_points}
 
 
 def write_result(result: StaticOptimizationResult, path: Path | str) -> Path:
