@@ -109,7 +109,21 @@ def tiny_run():
 def test_stage_calibrates_every_muscle(tiny_run):
     ranges = tiny_run.ranges
     assert len(ranges) == 120 and set(ranges.status) == {"ok"}
-    assert np.all(ranges.min_length_m < ranges.max_length_m)
+    # each extreme is reproduced by MuJoCo at the pose the table prints (other joints at 0),
+    # within the 1 um the range is widened by (floor / ceil to RESOLUTION_M)
+    model = build_model("full")
+    data = mujoco.MjData(model)
+    for row in ranges.iloc[::15].itertuples():
+        tendon = model.actuator_trnid[model.actuator(row.muscle).id, 0]
+        for pose, length, side in ((row.min_pose, row.min_length_m, 1),
+                                   (row.max_pose, row.max_length_m, -1)):
+            data.qpos[:] = 0.0
+            for item in pose.split():
+                name, value = item.split("=")
+                data.qpos[model.joint(name).qposadr[0]] = float(value)
+            mujoco.mj_fwdPosition(model, data)
+            inside = side * (data.ten_length[tendon] - length)
+            assert 0.0 <= inside <= 1e-6 + 1e-12, (row.muscle, pose)
     assert np.all(ranges.min_refined_by_m >= 0) and ranges.min_refined_by_m.max() > 1e-3
     assert set(ranges.group) == {"leg", "neck"}
     assert tiny_run.evaluations > 300 and "r_hip_y=" in ranges.set_index("muscle").loc["r_ic", "max_pose"]

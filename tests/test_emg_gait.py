@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.emg.gait import (contact_events, contact_from_force, contact_from_kinematics,
+from workbench.gait import (contact_events, contact_from_force, contact_from_kinematics,
                                 normalise, segment_strides)
 
 SAMPLES = np.arange(4000)
@@ -60,7 +60,7 @@ def test_stance_and_swing_are_resampled_separately():
 
 
 def test_contact_flicker_is_no_stride():
-    from workbench.emg.gait import NoStrideError, segment_strides
+    from workbench.gait import NoStrideError, segment_strides
 
     # a foot bouncing every 0.1 s: six "strides", none plausible
     strikes, toe_offs = np.arange(0, 0.7, 0.1), np.arange(0.05, 0.7, 0.1)
@@ -71,7 +71,7 @@ def test_contact_flicker_is_no_stride():
 
 
 def test_otsu_threshold_splits_two_groups_by_hand():
-    from workbench.emg.gait import otsu_threshold, stance_thresholds
+    from workbench.gait import otsu_threshold, stance_thresholds
 
     values = np.concatenate([np.full(60, 0.02), np.full(40, 0.30)])
     threshold = otsu_threshold(values)

@@ -46,7 +46,14 @@ def test_normalised_timing_and_metrics_hand_computed(tmp_path):
 def test_peer_agreement_is_computed_from_the_reference_alone():
     peers = peer_metrics()
     assert set(peers.simulation) == {"SIM_Rankin2016_RSO", "SIM_Rankin2016_RCMCC"}
-    assert peers.jaccard.between(0, 1).all() and len(peers) > 40
+    assert peers.jaccard.between(0, 1).all() and len(peers) == 50
+    # by hand: GL, RSO 5-35 % against Gatesy's 87.6-33 % (across the cycle's end):
+    # overlap 5-33 = 28, union 30 + 45.4 - 28 = 47.4
+    row = peers[(peers.reference_muscle == "GL") & (peers.simulation == "SIM_Rankin2016_RSO")
+                & (peers.source == "EMG_Gatesy1999_guineafowl_1.0ms")]
+    assert row.jaccard.iloc[0] == pytest.approx(28 / 47.4, abs=1e-3)
+    # the figure the issues quote for Rankin's static optimisation
+    assert peers[peers.simulation == "SIM_Rankin2016_RSO"].jaccard.mean() == pytest.approx(0.44, abs=0.005)
 
 
 def test_cli_writes_the_whole_report(tmp_path, capsys):

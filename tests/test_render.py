@@ -28,7 +28,8 @@ def test_muscle_paths_are_drawn(models):
         hidden = render_image(model, -1, 160, 120)
     finally:
         model.tendon_width[:] = width
-    assert np.abs(drawn.astype(int) - hidden.astype(int)).sum() > 0
+    changed = np.abs(drawn.astype(int) - hidden.astype(int)).max(axis=2) > 30
+    assert changed.sum() > 100  # the tendons are lines across the picture, not a stray pixel
 
 
 def test_unknown_camera_is_refused(models):

@@ -47,9 +47,10 @@ def test_import_of_built_specs_gives_the_committed_tables_back(source):
 @pytest.mark.parametrize("variant", ["full", "neck", "legs-torque"])
 def test_written_model_loads_alone_and_equals_the_built_one(variant, built_specs, models, tmp_path):
     xml = write_model(built_specs[variant], tmp_path / "first")
-    moved = shutil.move(str(tmp_path / "first"), str(tmp_path / "elsewhere"))
+    shutil.move(str(tmp_path / "first"), str(tmp_path / "elsewhere"))
+    assert not (tmp_path / "first").exists()  # nothing can be read from the old place
     loaded = mujoco.MjModel.from_xml_path(str(tmp_path / "elsewhere" / xml.name))
-    assert moved
+    assert loaded.nmesh == models[variant].nmesh
     report = compare_models(loaded, models[variant], poses=50, seconds=0.25)
     assert report.body_mass_max_diff_kg == 0.0
     assert report.tendon_length_max_diff_m < 1e-12

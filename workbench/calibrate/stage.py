@@ -71,7 +71,8 @@ class CalibrationResult:
 
 
 def _pose_text(model: mujoco.MjModel, joints: tuple[int, ...], pose: np.ndarray) -> str:
-    return " ".join(f"{n}={pose[model.jnt_qposadr[j]]:.4f}"
+    # full precision: the printed pose gives the printed length exactly
+    return " ".join(f"{n}={float(pose[model.jnt_qposadr[j]])!r}"
                     for n, j in zip(joint_names(model, joints), joints))
 
 

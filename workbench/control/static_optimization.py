@@ -31,7 +31,7 @@ from scipy.signal import savgol_filter
 
 from workbench.kinematics import dense_tendon_jacobian
 from workbench.config import option, path_field
-from workbench.emg.gait import contact_from_kinematics
+from workbench.gait import contact_from_kinematics
 from workbench.mocap.clips import Clip
 
 FEET = ("r_pes", "l_pes")
@@ -86,7 +86,7 @@ def excitations_from_activations(activations: np.ndarray, timestep: float,
 
 def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timestep: float):
     """Per-foot stance thresholds (m, m/s) from the feet's centres of mass over ``qpos``."""
-    from workbench.emg.gait import stance_thresholds
+    from workbench.gait import stance_thresholds
 
     data = mujoco.MjData(model)
     ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
@@ -202,7 +202,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     of mass), where a force plate gave them, are applied instead of solved.
     ``feet``: the bodies the ground may push (heights measured against gravity).
     ``stance_from_clip``: per-foot thresholds from the clip's own foot trajectories
-    (:func:`workbench.emg.gait.stance_thresholds`) replace the two constants.
+    (:func:`workbench.gait.stance_thresholds`) replace the two constants.
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP

@@ -1,6 +1,6 @@
 """Stage 5 (in part): EMG timing, its comparison metrics and the reference data.
 
-Also gait events, strides and phase normalisation (``workbench.emg.gait``).
+Gait events, strides and phase normalisation live below the stages, in ``workbench.gait``.
 Also the comparison (``compare``) and the report (``report``, ``ostrich-emg-report``).
 """
 

@@ -68,7 +68,7 @@ def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, en
     """Each file's comparison; files without a stride are left out (named) when there are
     several, and are an error alone."""
     from workbench.emg.compare import compare, load_excitations
-    from workbench.emg.gait import NoStrideError
+    from workbench.gait import NoStrideError
 
     comparisons, left_out = [], []
     for label, path in sources.items():
@@ -117,7 +117,7 @@ def _with_lab_emg(reference, config: EmgReportConfig):
     else:
         time, channels = load_emg_csv(config.emg_csv)
         strikes, toe_offs = load_events_csv(config.emg_events)
-    from workbench.emg.gait import NoStrideError
+    from workbench.gait import NoStrideError
     from workbench.emg.reference import load_muscle_map
 
     source = config.emg_c3d or config.emg_csv

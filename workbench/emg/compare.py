@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.emg.gait import contact_events, normalise, segment_strides
+from workbench.gait import contact_events, normalise, segment_strides
 from workbench.emg.reference import intervals_of, load_muscle_map, load_reference_timing
 from workbench.emg.timing import best_shift_correlation, jaccard, on_intervals, timing_errors
 

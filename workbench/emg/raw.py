@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.build.tables import TableError
-from workbench.emg.gait import normalise, segment_strides
+from workbench.gait import normalise, segment_strides
 from workbench.emg.timing import emg_envelope, envelope_intervals
 
 
