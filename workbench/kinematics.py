@@ -29,3 +29,11 @@ def apply_joint_couplings(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray
         driver = qpos[b] - model.qpos0[b]
         qpos[a] = model.qpos0[a] + np.polynomial.polynomial.polyval(driver, coefficients)
     return qpos
+
+
+def quat_matrix(quat_wxyz) -> np.ndarray:
+    """The 3 x 3 rotation matrix of a quaternion (w, x, y, z), normalised first."""
+    quat = np.asarray(quat_wxyz, float)
+    matrix = np.zeros(9)
+    mujoco.mju_quat2Mat(matrix, quat / np.linalg.norm(quat))
+    return matrix.reshape(3, 3)

@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.kinematics import quat_matrix
+
 METHODS = ("hull", "envelope")
 # A bone of an animal from a mouse to an elephant spans 5 mm to 5 m.
 SPAN_LIMITS_M = (0.005, 5.0)
@@ -100,18 +102,9 @@ def mesh_notes(mesh, name: str) -> list[str]:
     return notes
 
 
-def _rotation(quat_wxyz) -> np.ndarray:
-    import mujoco
-
-    matrix = np.zeros(9)
-    quat = np.asarray(quat_wxyz, float)
-    mujoco.mju_quat2Mat(matrix, quat / np.linalg.norm(quat))
-    return matrix.reshape(3, 3)
-
-
 def placed_points(vertices: np.ndarray, pos, quat_wxyz) -> np.ndarray:
     """Mesh vertices (mesh frame) in the body frame of a geom at ``pos``, ``quat``."""
-    return vertices @ _rotation(quat_wxyz).T + np.asarray(pos, float)
+    return vertices @ quat_matrix(quat_wxyz).T + np.asarray(pos, float)
 
 
 def envelope(points: np.ndarray, method: str = "hull", expansion: float = 1.0,

@@ -38,8 +38,9 @@ def load_osim(path: Path | str):
     return model
 
 
-def _vec3(vector) -> list[float]:
-    return [float(vector.get(i)) for i in range(3)]
+def vec3(vector) -> np.ndarray:
+    """A SimTK Vec3 as a numpy array."""
+    return np.array([float(vector.get(i)) for i in range(3)])
 
 
 def read_osim_bodies(path: Path | str) -> pd.DataFrame:
@@ -51,8 +52,8 @@ def read_osim_bodies(path: Path | str) -> pd.DataFrame:
     for index in range(bodies.getSize()):
         body = bodies.get(index)
         inertia = body.getInertia()
-        moments, products = _vec3(inertia.getMoments()), _vec3(inertia.getProducts())
-        com = _vec3(body.getMassCenter())
+        moments, products = vec3(inertia.getMoments()), vec3(inertia.getProducts())
+        com = vec3(body.getMassCenter())
         rows.append({"body": body.getName(), "mass_kg": float(body.getMass()),
                      **{f"com_{a}_m": v for a, v in zip("xyz", com)},
                      **{f"inertia_{a}_kg_m2": v for a, v in zip(("xx", "yy", "zz"), moments)},

@@ -24,18 +24,13 @@ import mujoco
 import numpy as np
 
 from workbench.build.spec_rows import UnsupportedModelError
+from workbench.kinematics import quat_matrix
 
 CYLINDER_LENGTH_M = 1.0
 
 
 def _name(model, kind, index: int) -> str:
     return mujoco.mj_id2name(model, kind, index)
-
-
-def _rotation(quat) -> np.ndarray:
-    matrix = np.zeros(9)
-    mujoco.mju_quat2Mat(matrix, np.asarray(quat, float))
-    return matrix.reshape(3, 3)
 
 
 def _euler_xyz(matrix: np.ndarray) -> list[float]:
@@ -77,7 +72,7 @@ class _Exporter:
 
     def add_body(self, index: int) -> None:
         model, osim = self.mj, self.osim
-        rotation = _rotation(model.body_iquat[index])
+        rotation = quat_matrix(model.body_iquat[index])
         tensor = rotation @ np.diag(model.body_inertia[index]) @ rotation.T
         inertia = osim.Inertia(tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1],
                                tensor[0, 2], tensor[1, 2])
@@ -91,7 +86,7 @@ class _Exporter:
             raise UnsupportedModelError(f"body {body.getName()!r}: its joints have different "
                                         "anchors; one CustomJoint cannot hold them")
         parent = self.bodies[model.body_parentid[index]]
-        rot = _rotation(model.body_quat[index])
+        rot = quat_matrix(model.body_quat[index])
         in_parent = model.body_pos[index] + rot @ anchor
         orientation = _euler_xyz(rot)
         name = f"{body.getName()}_joint"
@@ -150,7 +145,7 @@ class _Exporter:
             wrap.set_radius(float(model.geom_size[index, 0]))
         wrap.setName(name)
         wrap.set_translation(self.vec(model.geom_pos[index]))
-        wrap.set_xyz_body_rotation(self.vec(_euler_xyz(_rotation(model.geom_quat[index]))))
+        wrap.set_xyz_body_rotation(self.vec(_euler_xyz(quat_matrix(model.geom_quat[index]))))
         self.bodies[model.geom_bodyid[index]].addWrapObject(wrap)
         self.wraps[index] = wrap
 

@@ -39,9 +39,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from workbench.build.osim import load_osim
+from workbench.build.osim import load_osim, vec3
 from workbench.build.osim_joints import Axis, axis_rotation, constant_rotations, transform_axes
 from workbench.build.spec_rows import UnsupportedModelError
+from workbench.kinematics import quat_matrix
 
 SIDE_SITE_DISTANCE = 1.5  # side sites sit this many radii from the wrap axis
 ELONGATED = 2.0  # an ellipsoid this elongated is wrapped as a cylinder
@@ -58,15 +59,13 @@ class OsimModel:
     notes: list[str] = field(default_factory=list)
 
 
-def _vec(vector) -> np.ndarray:
-    return np.array([float(vector.get(i)) for i in range(3)])
 
 
 def _pose(transform) -> tuple[np.ndarray, np.ndarray]:
     """(position, rotation matrix) of a SimTK Transform."""
     rotation = transform.R()
     matrix = np.array([[rotation.get(i, j) for j in range(3)] for i in range(3)])
-    return _vec(transform.p()), matrix
+    return vec3(transform.p()), matrix
 
 
 def _quat(matrix: np.ndarray) -> list[float]:
@@ -75,13 +74,12 @@ def _quat(matrix: np.ndarray) -> list[float]:
     return quat.tolist()
 
 
-_axis_rotation = axis_rotation
 
 
 def _xyz_body_fixed(angles: np.ndarray) -> np.ndarray:
     out = np.eye(3)
     for axis, angle in zip(np.eye(3), angles):
-        out = out @ _axis_rotation(axis, float(angle))
+        out = out @ axis_rotation(axis, float(angle))
     return out
 
 
@@ -96,7 +94,7 @@ class _Converter:
         self.spec.modelname = self.model.getName()
         self.spec.compiler.degree = False
         self.spec.compiler.balanceinertia = True
-        self.spec.option.gravity = _vec(self.model.getGravity()).tolist()
+        self.spec.option.gravity = vec3(self.model.getGravity()).tolist()
         self.bodies = {"ground": self.spec.worldbody}
         self.out = OsimModel(self.spec)
         self.tori: dict[str, tuple[str, np.ndarray]] = {}  # torus -> (body, centre)
@@ -203,12 +201,12 @@ class _Converter:
         from workbench.build.osim import tensor
 
         inertia = source.getInertia()
-        moments, products = _vec(inertia.getMoments()), _vec(inertia.getProducts())
+        moments, products = vec3(inertia.getMoments()), vec3(inertia.getProducts())
         row = dict(zip([f"inertia_{a}_kg_m2" for a in ("xx", "yy", "zz", "xy", "xz", "yz")],
                        [*moments, *products]))
-        principal, quat = SegmentInertia(source.getMass(), _vec(source.getMassCenter()),
+        principal, quat = SegmentInertia(source.getMass(), vec3(source.getMassCenter()),
                                          tensor(row)).principal()
-        body.mass, body.ipos = float(source.getMass()), _vec(source.getMassCenter()).tolist()
+        body.mass, body.ipos = float(source.getMass()), vec3(source.getMassCenter()).tolist()
         body.inertia, body.iquat = np.maximum(principal, 1e-12).tolist(), quat.tolist()
         body.explicitinertial = True
 
@@ -219,8 +217,8 @@ class _Converter:
             if not wrap.get_active():
                 self.out.notes.append(f"wrap {name!r}: inactive in OpenSim; left out")
                 continue
-            pos = _vec(wrap.get_translation()).tolist()
-            quat = _quat(_xyz_body_fixed(_vec(wrap.get_xyz_body_rotation())))
+            pos = vec3(wrap.get_translation()).tolist()
+            quat = _quat(_xyz_body_fixed(vec3(wrap.get_xyz_body_rotation())))
             if kind == "WrapCylinder":
                 cylinder = self.opensim.WrapCylinder.safeDownCast(wrap)
                 size = [cylinder.get_radius(), cylinder.get_length() / 2, 0.0]
@@ -229,7 +227,7 @@ class _Converter:
                 radius = self.opensim.WrapSphere.safeDownCast(wrap).get_radius()
                 size, shape = [radius, 0.0, 0.0], mujoco.mjtGeom.mjGEOM_SPHERE
             elif kind == "WrapEllipsoid":
-                dimensions = _vec(self.opensim.WrapEllipsoid.safeDownCast(wrap).get_dimensions())
+                dimensions = vec3(self.opensim.WrapEllipsoid.safeDownCast(wrap).get_dimensions())
                 shape, size, quat = self.ellipsoid_stand_in(name, dimensions, quat)
             elif kind == "WrapTorus" and self.torus_via_points:
                 self.tori[name] = (body.getName(), np.asarray(pos))
@@ -252,11 +250,9 @@ class _Converter:
         if dimensions[order[0]] >= ELONGATED * dimensions[order[1]]:
             radius = float(dimensions[order[1:]].mean())
             # turn the cylinder's z axis onto the ellipsoid's long axis
-            turn = {0: _axis_rotation(np.array([0.0, 1.0, 0.0]), np.pi / 2),
-                    1: _axis_rotation(np.array([1.0, 0.0, 0.0]), -np.pi / 2), 2: np.eye(3)}
-            matrix = np.zeros(9)
-            mujoco.mju_quat2Mat(matrix, np.asarray(quat))
-            quat = _quat(matrix.reshape(3, 3) @ turn[int(order[0])])
+            turn = {0: axis_rotation(np.array([0.0, 1.0, 0.0]), np.pi / 2),
+                    1: axis_rotation(np.array([1.0, 0.0, 0.0]), -np.pi / 2), 2: np.eye(3)}
+            quat = _quat(quat_matrix(quat) @ turn[int(order[0])])
             length = float(dimensions[order[0]])
             self.out.notes.append(f"wrap {name!r}: ellipsoid {dimensions.round(4).tolist()} "
                                   f"approximated by a cylinder of radius {radius:.4f} m along "
@@ -274,16 +270,14 @@ class _Converter:
         sign = -1.0 if quadrant.startswith("-") else 1.0
         local = np.zeros(3)
         local["xyz".index(quadrant[-1])] = sign * SIDE_SITE_DISTANCE * radius
-        matrix = np.zeros(9)
-        mujoco.mju_quat2Mat(matrix, np.asarray(quat))
-        site_pos = np.asarray(pos) + matrix.reshape(3, 3) @ local
+        site_pos = np.asarray(pos) + quat_matrix(quat) @ local
         holder.add_site(name=f"{name}_side", pos=site_pos.tolist(), size=[0.002, 0, 0],
                         group=WRAP_GROUP)
 
     def add_marker(self, marker) -> None:
         frame = marker.getParentFrame()
         pos, rot = _pose(frame.findTransformInBaseFrame())
-        location = pos + rot @ _vec(marker.get_location())
+        location = pos + rot @ vec3(marker.get_location())
         self.bodies[frame.findBaseFrame().getName()].add_site(
             name=marker.getName(), pos=location.tolist(), size=[0.01, 0, 0], group=MARKER_GROUP,
             rgba=[1, 0.5, 0, 1])

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from workbench.build.osim import vec3
 from workbench.build.spec_rows import UnsupportedModelError
 
 FIT_POINTS = 201
@@ -41,8 +42,6 @@ class Axis:
     fit_error: float = 0.0
 
 
-def _vec(vector) -> np.ndarray:
-    return np.array([float(vector.get(i)) for i in range(3)])
 
 
 def transform_axes(joint, opensim, locked: dict[str, float], ranges: dict) -> list[Axis]:
@@ -67,7 +66,7 @@ def transform_axes(joint, opensim, locked: dict[str, float], ranges: dict) -> li
 
 def _custom_axis(joint, transform_axis, index: int, opensim, ranges: dict) -> Axis:
     kind = "rotation" if index < 3 else "translation"
-    axis, label = _vec(transform_axis.getAxis()), transform_axis.getName()
+    axis, label = vec3(transform_axis.getAxis()), transform_axis.getName()
     names = transform_axis.getCoordinateNamesInArray()
     coordinates = [names.get(i) for i in range(names.getSize())]
     function = transform_axis.get_function()

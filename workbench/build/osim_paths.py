@@ -14,6 +14,8 @@ import math
 import mujoco
 import numpy as np
 
+from workbench.build.osim import vec3
+
 DEFAULT_TIME_CONSTANTS_S = (0.01, 0.04)  # MuJoCo's, where a muscle type has none
 # MuJoCo's default muscle curve (operating range in L0, force-length and -velocity shape);
 # the calibrator's architecture path replaces ``range`` from the architecture columns.
@@ -21,8 +23,6 @@ MUJOCO_MUSCLE = {"range": [0.75, 1.05], "scale": 200.0, "lmin": 0.5, "lmax": 1.6
                  "fpmax": 1.3, "fvmax": 1.2}
 
 
-def _vec(vector) -> np.ndarray:
-    return np.array([float(vector.get(i)) for i in range(3)])
 
 
 def _property(component, name: str, opensim) -> float | None:
@@ -48,10 +48,10 @@ def _point_site(converter, muscle_name: str, point, index: int) -> tuple[str, np
     name = point.getName() or f"P{index + 1}"
     if not name.startswith(muscle_name):  # site names are global in MuJoCo
         name = f"{muscle_name}-{name}"
-    converter.bodies[body].add_site(name=name, pos=_vec(local).tolist(), size=[0.003, 0, 0],
+    converter.bodies[body].add_site(name=name, pos=vec3(local).tolist(), size=[0.003, 0, 0],
                                     group=3, rgba=[0.8, 0.2, 0.2, 1])
     ground = point.getLocationInGround(state)
-    return name, _vec(ground)
+    return name, vec3(ground)
 
 
 def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
@@ -75,7 +75,7 @@ def _wrap_segments(converter, muscle, points: list[np.ndarray]) -> dict[int, tup
         first = max(wrap.getStartPoint(), 1) - 1
         last = (len(points) if wrap.getEndPoint() < 1 else wrap.getEndPoint()) - 1
         obj = wrap.getWrapObject()
-        centre = _vec(obj.getFrame().findStationLocationInGround(state, obj.get_translation()))
+        centre = vec3(obj.getFrame().findStationLocationInGround(state, obj.get_translation()))
         candidates = range(first, max(first + 1, last))
         segment = min(candidates, key=lambda k: _segment_distance(points[k], points[k + 1], centre))
         if segment in placed:
