@@ -35,7 +35,12 @@ def test_opensim_reproduces_the_exported_model(exported, models):
     assert bodies.error_m.max() < 1e-9
     summary = summarise(muscles)
     legs = summary[summary.muscle.str.match(r"^[rl]_")]
-    assert (legs.length_rms_mm < 1.0).sum() >= 50  # of 68 (measured: 59 over 10 poses)
+    assert (legs.length_rms_mm < 1.0).sum() >= 55  # of 68 (measured: 61 over 20 poses)
+    neck = summary[~summary.muscle.str.match(r"^[rl]_")]
+    # every wrapped neck path within 5 mm but longus_colli_dorsali (34 joints; 3.7 mm over 20
+    # poses, 5.4 over these 4); before side sites turned the wraps, 17 of 52 missed, by up to 0.3 m
+    assert len(neck) == 52 and (neck.length_rms_mm < 5.0).sum() >= 51
+    assert neck.length_rms_mm.max() < 10.0
     straight = summary[summary.crossed_coordinates > 0]
     assert len(straight) == 120
 

@@ -17,18 +17,24 @@ class OsimError(ValueError):
     """An OpenSim model that cannot be read."""
 
 
+def quiet_opensim():
+    """The ``opensim`` module, with its log file off and only its errors printed."""
+    try:
+        import opensim
+    except ImportError:  # pragma: no cover - the 'opensim' extra is part of the test install
+        raise OsimError("OpenSim models need the opensim package: "
+                        "pip install 'ostrichrl-workbench[opensim]'") from None
+    opensim.Logger.removeFileSink()  # no opensim.log in the user's working directory
+    opensim.Logger.setLevelString("error")  # its [info] lines would mix into our output
+    return opensim
+
+
 def load_osim(path: Path | str):
     """``opensim.Model`` of the file at ``path`` (OpenSim's own parser), checked."""
     path = Path(path)
     if not path.is_file():
         raise OsimError(f"{path}: file not found")
-    try:
-        import opensim
-    except ImportError:  # pragma: no cover - the 'opensim' extra is part of the test install
-        raise OsimError("reading .osim models needs the opensim package: "
-                        "pip install 'ostrichrl-workbench[opensim]'") from None
-    opensim.Logger.removeFileSink()  # no opensim.log in the user's working directory
-    opensim.Logger.setLevelString("error")  # its [info] lines would mix into our output
+    opensim = quiet_opensim()
     try:
         model = opensim.Model(str(path))
         model.initSystem()

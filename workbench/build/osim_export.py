@@ -11,8 +11,8 @@ tendon slack length are the architecture columns where the table has them,
 otherwise MuJoCo's own: L0 = (lengthrange span) / (range span) and
 LT = lengthrange_lo − range_lo · L0, so that the fibre spans the same range of
 L0 in both. Wrap cylinders (1 m long: MuJoCo's are infinite) and spheres keep
-their size; a side site becomes the quadrant it points to (a copy of the object, named
-with the quadrant, serves muscles whose side sites point elsewhere). Activation and
+their size; a side site becomes quadrant +x of a copy of the object turned about its
+centre so that x points at the site (MuJoCo's side site picks the same half-space). Activation and
 deactivation times carry over.
 """
 
@@ -42,8 +42,9 @@ def _euler_xyz(matrix: np.ndarray) -> list[float]:
 
 class _Exporter:
     def __init__(self, model: mujoco.MjModel, architecture: dict[str, tuple] | None):
-        import opensim
+        from workbench.build.osim import quiet_opensim
 
+        opensim = quiet_opensim()
         self.osim, self.mj = opensim, model
         self.architecture = architecture or {}
         self.out = opensim.Model()
@@ -51,8 +52,7 @@ class _Exporter:
         self.out.setGravity(opensim.Vec3(*model.opt.gravity))
         self.bodies = {0: self.out.getGround()}
         self.wraps: dict[int, object] = {}  # geom index -> its OpenSim wrap object
-        self.quadrant_copies: dict[tuple[int, str], object] = {}  # (geom, quadrant) -> copy
-        self.claimed: set[str] = set()  # wrap objects whose quadrant a muscle has fixed
+        self.quadrant_copies: dict[tuple, object] = {}  # (geom, side direction) -> copy
         self.notes: list[str] = []
 
     def vec(self, values):
@@ -145,9 +145,14 @@ class _Exporter:
             wrap.set_radius(float(model.geom_size[index, 0]))
         wrap.setName(name)
         wrap.set_translation(self.vec(model.geom_pos[index]))
-        wrap.set_xyz_body_rotation(self.vec(_euler_xyz(quat_matrix(model.geom_quat[index]))))
+        self.turn_wrap(wrap, index, np.eye(3))
         self.bodies[model.geom_bodyid[index]].addWrapObject(wrap)
         self.wraps[index] = wrap
+
+    def turn_wrap(self, wrap, geom: int, turn: np.ndarray) -> None:
+        """Orient ``wrap`` as geom ``geom`` followed by the rotation ``turn`` (in its frame)."""
+        rotation = quat_matrix(self.mj.geom_quat[geom]) @ turn
+        wrap.set_xyz_body_rotation(self.vec(_euler_xyz(rotation)))
 
     def add_actuator(self, index: int) -> None:
         from workbench.build.osim_export_paths import add_muscle, add_motor

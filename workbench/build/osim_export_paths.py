@@ -16,16 +16,29 @@ def osim_name(name: str) -> str:
     return re.sub(r"[\\*+\s/]", "_", name)
 
 
-def _quadrant(exporter, geom: int, site: int) -> str:
-    """The side site's direction in the wrap geom's frame, as an OpenSim quadrant."""
+def _side_direction(exporter, geom: int, site: int) -> np.ndarray:
+    """Unit direction from the wrap geom's centre to its side site, in the geom's frame (at
+    qpos0: the two may sit on different bodies); for a cylinder, within its cross-section."""
     model = exporter.mj
-    # the side site and the geom may sit on different bodies: compare them at qpos0
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     local = data.geom_xmat[geom].reshape(3, 3).T @ (data.site_xpos[site] - data.geom_xpos[geom])
-    axes = 2 if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CYLINDER else 3
-    index = int(np.argmax(np.abs(local[:axes])))
-    return ("+" if local[index] >= 0 else "-") + "xyz"[index]
+    if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        local[2] = 0.0
+    norm = np.linalg.norm(local)
+    return local / norm if norm > 1e-12 else np.array([1.0, 0.0, 0.0])
+
+
+def side_frame(direction: np.ndarray) -> np.ndarray:
+    """A rotation whose x axis is ``direction`` (unit) and, where ``direction`` lies in the
+    xy plane, whose z axis stays z (a turn about a cylinder's axis)."""
+    x = np.asarray(direction, float)
+    z = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 1e-9 else np.cross(x, [0.0, 1.0, 0.0])
+    if np.linalg.norm(z) < 1e-9:
+        z = np.cross(x, [1.0, 0.0, 0.0])
+    z = z - np.dot(z, x) * x
+    z /= np.linalg.norm(z)
+    return np.column_stack([x, np.cross(z, x), z])
 
 
 def _path(exporter, muscle, tendon: int) -> None:
@@ -47,23 +60,21 @@ def _path(exporter, muscle, tendon: int) -> None:
 
 
 def _add_wrap(exporter, path, geom: int, side: int, start: int, end: int) -> None:
-    """The path wraps geom's OpenSim object between points ``start`` and ``end``; a side site
-    picks a quadrant, and a copy of the object serves a muscle that needs another quadrant."""
-    quadrant = _quadrant(exporter, geom, side) if side >= 0 else "all"
+    """The path wraps geom's OpenSim object between points ``start`` and ``end``. A side site
+    becomes quadrant +x of a copy of the object turned so that its x axis points at the site:
+    the half-space that MuJoCo's side site selects (one copy per distinct direction)."""
     wrap = exporter.wraps[geom]
-    if wrap.get_quadrant() != quadrant:
-        if wrap.getName() not in exporter.claimed:
-            wrap.set_quadrant(quadrant)
-        else:
-            key = (geom, quadrant)
-            if key not in exporter.quadrant_copies:
-                copy = wrap.clone()
-                copy.setName(f"{wrap.getName()}_{quadrant.replace('+', 'p').replace('-', 'm')}")
-                copy.set_quadrant(quadrant)
-                exporter.bodies[exporter.mj.geom_bodyid[geom]].addWrapObject(copy)
-                exporter.quadrant_copies[key] = copy
-            wrap = exporter.quadrant_copies[key]
-    exporter.claimed.add(exporter.wraps[geom].getName())
+    if side >= 0:
+        direction = _side_direction(exporter, geom, side)
+        key = (geom, tuple(np.round(direction, 6)))
+        if key not in exporter.quadrant_copies:
+            copy = wrap.clone()
+            copy.setName(f"{wrap.getName()}_side{len(exporter.quadrant_copies)}")
+            copy.set_quadrant("+x")
+            exporter.turn_wrap(copy, geom, side_frame(direction))
+            exporter.bodies[exporter.mj.geom_bodyid[geom]].addWrapObject(copy)
+            exporter.quadrant_copies[key] = copy
+        wrap = exporter.quadrant_copies[key]
     path.addPathWrap(wrap)
     added = path.getWrapSet().get(path.getWrapSet().getSize() - 1)
     added.set_range(0, start)
