@@ -1,14 +1,20 @@
 #!/usr/bin/env bash
 # Rankin et al.'s (2016) OpenSim ostrich (reference_data/rankin2016/, CC0) as workbench tables
-# (models/rankin2016/) with its validation report, and its walk and run as 40 Hz clips.
+# (models/rankin2016/) with its validation report, a floor and foot contact spheres placed from
+# the walk's measured ground forces, and its walk and run as 40 Hz clips.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
 SRC=reference_data/rankin2016
 OUT=models/rankin2016
-"$BIN/ostrich-import" osim "$SRC/Rankin2016_Ostrich.osim" --tables "$OUT/tables" --specs "$OUT/specs" \
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+"$BIN/ostrich-import" osim "$SRC/Rankin2016_Ostrich.osim" --tables "$OUT/tables" --specs "$WORK/specs" \
     --group R_femur=leg --group L_femur=leg --report reports/osim_rankin2016 \
     --motion "$SRC/Ostrich_Walk.mot" --motion "$SRC/Ostrich_Run.mot" --force
+rm -rf "$OUT/specs"
+"$BIN/ostrich-import" contact "$SRC/Ostrich_Walk_GRF_ground.xml" --motion "$SRC/Ostrich_Walk.mot" \
+    --tables "$OUT/tables" --specs "$WORK/specs" --out "$OUT/specs"
 mkdir -p clips/Rankin2016_Ostrich
 for motion in Walk Run; do
     name=rankin2016_$(echo "$motion" | tr 'A-Z' 'a-z')

@@ -172,3 +172,19 @@ def test_sigterm_checkpoints_the_steps_reached_and_exits_130(tmp_path):
     assert train_main(["--out", str(out), "--resume", "--steps", str(stopped_at + 200)]) == 0
     steps = list(pd.read_csv(out / "log.csv")["steps"])
     assert steps == sorted(set(steps)) and steps[-1] == stopped_at + 200
+
+
+def test_tracking_tests_start_at_the_clip_start_and_imported_models_train(tmp_path):
+    """Test episodes of a tracking task run in mode test (frame 0, no noise) even when training
+    draws its starts; the Rankin model imported from OpenSim trains like the ostrich."""
+    config = tiny_config(tmp_path / "rankin", task="rankin2016/mocap_tracking",
+                         clip="rankin2016_run", steps=400, test_episodes=2)
+    assert config.test_task_kwargs() == {"clip": "rankin2016_run", "mode": "test",
+                                         "time_limit": 2.0}
+    assert "mode" not in tiny_config(tmp_path / "neck").test_task_kwargs()
+    result = run(config)
+    log = pd.read_csv(tmp_path / "rankin" / "log.csv")
+    assert result.steps == 400 and list(log["steps"]) == [200, 400]
+    # from frame 0 of the 31-frame run, an untrained policy falls off the clip: never a success
+    assert (log["test_success_rate"] == 0.0).all()
+    assert (log["test_episode_length"] < 30).all()

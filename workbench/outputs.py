@@ -37,6 +37,15 @@ def check_output(path: Path | str | None, directory: bool = False, option: str =
         raise OutputError(f"{option} {path}: {parent} is not writable")
 
 
+def refuse_existing(path: Path | str, option: str = "--out") -> None:
+    """Raise OutputError if ``path`` exists (a folder only when it is not empty): a command
+    that makes a new file or folder never replaces one."""
+    path = Path(path)
+    if path.exists() and not (path.is_dir() and not any(path.iterdir())):
+        raise OutputError(f"{option} {path} exists; choose a new "
+                          f"{'folder' if path.is_dir() else 'file'} name")
+
+
 def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: str) -> None:
     """Make ``out`` hold exactly ``files`` (paths under ``out``), all at once.
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
+
 from workbench.build.importer import UnsupportedModelError
 from workbench.build.inertia import MeshError
 from workbench.build.render import RenderError
@@ -41,8 +43,10 @@ def import_main(argv: list[str] | None = None) -> int:
         return _import_motion(argv[1:])
     if argv and argv[0] == "architecture":
         return _import_architecture(argv[1:])
+    if argv and argv[0] == "contact":
+        return _import_contact(argv[1:])
     if not argv or argv[0] != "mjcf":
-        print("usage: ostrich-import mjcf|osim|mot|architecture PATH [options]  (see ostrich-import KIND "
+        print("usage: ostrich-import mjcf|osim|mot|architecture|contact PATH [options]  (see ostrich-import KIND "
               "--help)", file=sys.stderr)
         return 2
     config = parse_config(ImportConfig, argv[1:], "ostrich-import mjcf",
@@ -117,6 +121,26 @@ def _import_motion(argv: list[str]) -> int:
         clip = run_motion_import(config)
         print(f"clip {clip.name}: {clip.frames} frames at {1 / clip.timestep_s:g} Hz "
               f"({clip.duration_s:.2f} s) of {len(clip.joint_names)} joints; wrote {config.out}")
+
+    return run_cli(main, ERRORS + (OsimError,))
+
+
+def _import_contact(argv: list[str]) -> int:
+    from workbench.build.ground_contact import ContactImportConfig, run_contact_import
+    from workbench.build.osim import OsimError
+
+    config = parse_config(ContactImportConfig, argv, "ostrich-import contact",
+                          "Add a floor and heel/toe contact spheres, placed from measured "
+                          "ground forces, to a copy of a model's specs.")
+
+    def main():
+        for foot in run_contact_import(config):
+            travel = "" if foot.cop_travel_m != foot.cop_travel_m else \
+                f"; centre of pressure travels {foot.cop_travel_m * 1000:.0f} mm over stance"
+            print(f"{foot.body}: heel at {np.round(foot.heel_m, 3).tolist()} m, toe at "
+                  f"{np.round(foot.toe_m, 3).tolist()} m (foot frame; {foot.events} events)"
+                  f"{travel}")
+        print(f"wrote {config.out} (a copy of {config.specs} with floor and foot spheres)")
 
     return run_cli(main, ERRORS + (OsimError,))
 

@@ -73,9 +73,11 @@ def tensor(row) -> np.ndarray:
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], float)
 
 
-def read_mot(path: Path | str, translational: set[str] | frozenset = frozenset()) -> pd.DataFrame:
+def read_mot(path: Path | str, translational: set[str] | frozenset = frozenset(),
+             angles: bool = True) -> pd.DataFrame:
     """An OpenSim motion (``.mot``/``.sto``): ``time_s`` and one column per coordinate, angles in
     rad (converted when the header says ``inDegrees=yes``), the ``translational`` coordinates in m.
+    ``angles=False``: no column is an angle (ground forces, N, and points, m), none converted.
     Column names like ``/jointset/hip/hip_flexion/value`` become ``hip_flexion``."""
     path = Path(path)
     if not path.is_file():
@@ -101,7 +103,7 @@ def read_mot(path: Path | str, translational: set[str] | frozenset = frozenset()
         raise OsimError(f"{path}: a value is not a number ({error})") from None
     columns = ["time_s"] + [_coordinate_name(n) for n in names[1:]]
     frame = pd.DataFrame(values, columns=columns)
-    if degrees:
+    if degrees and angles:
         for name in columns[1:]:
             if name not in translational:
                 frame[name] = np.radians(frame[name])

@@ -116,6 +116,7 @@ class _Converter:
                 self.out.notes.append(f"body {body.getName()!r}: display geometry not imported")
         for marker in self.model.getMarkerSet():
             self.add_marker(marker)
+        self.add_side_camera()
         self.add_muscles()
         self.note_unrepresented()
         orphans = [e.name2 for e in self.spec.equalities if e.name2 not in self.out.coordinates]
@@ -273,6 +274,24 @@ class _Converter:
         site_pos = np.asarray(pos) + quat_matrix(quat) @ local
         holder.add_site(name=f"{name}_side", pos=site_pos.tolist(), size=[0.002, 0, 0],
                         group=WRAP_GROUP)
+
+    def add_side_camera(self, distance_m: float = 3.5) -> None:
+        """Camera ``side`` on the root body, following its centre of mass from ``distance_m``
+        to the model's right (forward x cross up), upright against gravity (OpenSim: from +z)."""
+        root = self.spec.worldbody.first_body()
+        gravity = np.asarray(self.spec.option.gravity, float)
+        if root is None or not np.linalg.norm(gravity):
+            return
+        up = -gravity / np.linalg.norm(gravity)
+        forward = np.array([1.0, 0.0, 0.0]) - up[0] * up
+        if np.linalg.norm(forward) < 1e-9:
+            forward = np.array([0.0, 1.0, 0.0]) - up[1] * up
+        forward /= np.linalg.norm(forward)
+        right = np.cross(forward, up)
+        world = quat_matrix(np.asarray(root.quat, float)).T  # world to root-body frame
+        root.add_camera(name="side", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+                        pos=world @ (distance_m * right + 0.2 * up),
+                        quat=_quat(world @ np.column_stack([forward, up, right])))
 
     def add_marker(self, marker) -> None:
         frame = marker.getParentFrame()

@@ -217,13 +217,12 @@ def run_motion_import(config: MotionImportConfig):
     from workbench.build.builder import build_model
     from workbench.build.osim import read_mot
     from workbench.mocap.clips import clip_bytes, motion_clip
-    from workbench.outputs import OutputError, check_output, write_files_atomically
+    from workbench.outputs import check_output, refuse_existing, write_files_atomically
 
     if config.tables is None or config.specs is None or config.out is None:
         raise ValueError("give --tables, --specs (the model) and --out (the clip file)")
     check_output(config.out)
-    if Path(config.out).exists():
-        raise OutputError(f"--out {config.out} exists; choose a new file name")
+    refuse_existing(config.out)
     if not config.timestep_s > 0:
         raise ValueError(f"--timestep-s must be positive, got {config.timestep_s}")
     model = build_model(config.variant, load_source(config.tables, config.specs))
@@ -269,13 +268,12 @@ def run_export(config: ExportConfig) -> tuple[Path, list[str]]:
 
     from workbench.build.builder import build_model
     from workbench.build.osim_export import export_osim
-    from workbench.outputs import OutputError, check_output, write_files_atomically
+    from workbench.outputs import check_output, refuse_existing, write_files_atomically
 
     if config.out is None:
         raise ValueError("give --out: the .osim file to write")
     check_output(config.out)
-    if Path(config.out).exists():
-        raise OutputError(f"--out {config.out} exists; choose a new file name")
+    refuse_existing(config.out)
     check_output(config.report, directory=True, option="--report")
     source = load_source(config.tables, config.specs)
     model = build_model(config.variant, source)

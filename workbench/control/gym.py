@@ -21,6 +21,7 @@ ENVIRONMENTS = {
     "workbench/OstrichMocapTracking-v0": ("ostrich", "mocap_tracking"),
     "workbench/CassieRun-v0": ("cassie", "run"),
     "workbench/CassieMocapTracking-v0": ("cassie", "mocap_tracking"),
+    "workbench/Rankin2016MocapTracking-v0": ("rankin2016", "mocap_tracking"),
 }
 
 

@@ -2,7 +2,9 @@
 
 Every observation and reward reads the model through these methods, so a
 task and its test compute a quantity the same way. Units: metres, seconds,
-newtons, radians; positions in the world frame (z up, x forward).
+newtons, radians; positions in the world frame, x forward. Heights are along
+the up direction, against gravity: z for the ostrich, y for a model imported
+from OpenSim.
 """
 
 from __future__ import annotations
@@ -54,8 +56,14 @@ class OstrichPhysics(dm_mujoco.Physics):
         return self.data.act[self.model.actuator_actadr[self.muscle_ids()]].copy()
 
     # Bodies and sites --------------------------------------------------
+    def up(self) -> np.ndarray:
+        """Unit vector against gravity (world frame)."""
+        gravity = self.model.opt.gravity
+        return -gravity / np.linalg.norm(gravity)
+
     def body_height(self, body: str) -> float:
-        return float(self.named.data.xpos[body, "z"])
+        """Height of ``body``'s origin above the world origin, along ``up()``, m."""
+        return float(self.named.data.xpos[body] @ self.up())
 
     def head_height(self) -> float:
         """Height of the head body's origin above the floor, m."""
@@ -65,7 +73,7 @@ class OstrichPhysics(dm_mujoco.Physics):
         """Height of the pelvis (site ``root``), m."""
         if self.PELVIS_SITE is None:
             return self.body_height(self.ROOT_BODY)
-        return float(self.named.data.site_xpos[self.PELVIS_SITE, "z"])
+        return float(self.named.data.site_xpos[self.PELVIS_SITE] @ self.up())
 
     def feet_contact_forces(self) -> np.ndarray:
         """Normal contact force on each foot's subtree (``FEET`` order), N; empty
@@ -93,7 +101,7 @@ class OstrichPhysics(dm_mujoco.Physics):
     def torso_pitch(self) -> float:
         """Angle of the torso's forward (x) axis above the horizontal, rad."""
         forward = self.named.data.xmat[self.ROOT_BODY].reshape(3, 3)[:, 0]
-        return float(np.arcsin(np.clip(forward[2], -1.0, 1.0)))
+        return float(np.arcsin(np.clip(forward @ self.up(), -1.0, 1.0)))
 
     def center_of_mass_velocity(self) -> np.ndarray:
         """Linear velocity of the whole body's centre of mass, m/s (world frame)."""
@@ -128,8 +136,21 @@ class OstrichPhysics(dm_mujoco.Physics):
     def joint_velocities(self) -> np.ndarray:
         return self.data.qvel.copy()
 
+    def root_joints(self) -> np.ndarray:
+        """Whether each joint moves the root body (the free-floating base), joint order."""
+        root = self.model.name2id(self.ROOT_BODY, "body")
+        return self.model.jnt_bodyid == root
+
 
 class CassiePhysics(OstrichPhysics):
     """The Cassie biped's Physics: same quantities, Cassie's body names."""
 
     ROOT_BODY, PELVIS_SITE, FEET = "cassie", None, ("right-foot", "left-foot")
+
+
+def physics_class(root_body: str, feet: tuple[str, ...], pelvis_site: str | None = None,
+                  name: str = "ImportedPhysics") -> type[OstrichPhysics]:
+    """The Physics of another model (e.g. one imported from OpenSim): the same quantities,
+    read through that model's root body, foot bodies and (optional) pelvis site."""
+    return type(name, (OstrichPhysics,), {"ROOT_BODY": root_body, "FEET": tuple(feet),
+                                          "PELVIS_SITE": pelvis_site})

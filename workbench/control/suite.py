@@ -21,7 +21,16 @@ from workbench.control.tasks import CassieRun, NeckReach, Run, make_environment
 DOMAINS: dict[str, containers.TaggedTasks] = {"ostrich": containers.TaggedTasks(),
                                                "cassie": containers.TaggedTasks()}
 OSTRICH, CASSIE = DOMAINS["ostrich"], DOMAINS["cassie"]
-CASSIE_XML = Path(__file__).resolve().parents[2] / "models" / "cassie" / "cassie.xml"
+MODELS = Path(__file__).resolve().parents[2] / "models"
+CASSIE_XML = MODELS / "cassie" / "cassie.xml"
+PHYSICS_TIMESTEP = 0.0025
+"""s: the paper's physics step, given to imported models whose own does not divide the
+control step (MuJoCo's default 0.002 does not divide 0.025)."""
+JOINT_DAMPING, JOINT_ARMATURE = 5.0, 0.01
+"""N m s/rad and kg m²: the published ostrich's settings on every joint, given to the joints
+of an imported model that has none (OpenSim models rarely do). Without them, random actions
+make Rankin's model diverge within a few steps (its distal segments' long-axis moments of
+inertia are 1e-8 kg m²)."""
 
 
 @functools.lru_cache(maxsize=None)
@@ -105,9 +114,59 @@ def _register_cassie() -> None:
 _register_cassie()
 
 
+@functools.lru_cache(maxsize=None)
+def _imported(tables: Path, specs: Path) -> mujoco.MjModel:
+    from workbench.build import build_model, load_source
+
+    model = build_model("full", load_source(tables, specs))
+    steps = 0.025 / model.opt.timestep
+    if abs(steps - round(steps)) > 1e-9:
+        model.opt.timestep = PHYSICS_TIMESTEP
+    moving = model.dof_bodyid != model.body(0).id  # every dof; roots included, as the ostrich
+    if not model.dof_damping.any() and not model.dof_armature.any():
+        model.dof_damping[moving], model.dof_armature[moving] = JOINT_DAMPING, JOINT_ARMATURE
+    return model
+
+
+def register_imported_model(domain: str, folder: Path, clips: str, default_clip: str,
+                            root_body: str, feet: tuple[str, ...]) -> containers.TaggedTasks:
+    """Register ``domain/mocap_tracking`` for a model kept as ``folder/tables`` and
+    ``folder/specs`` (e.g. imported from OpenSim with a floor from ``ostrich-import contact``),
+    tracking clips of ``clips/<clips>/``. Its physics reads heights against gravity."""
+    from workbench.control.physics import physics_class
+
+    tasks = DOMAINS.setdefault(domain, containers.TaggedTasks())
+    physics = physics_class(root_body, feet, name=f"{domain.title()}Physics")
+
+    @tasks.add("muscles", "mocap", "imported")
+    def mocap_tracking(clip: str = default_clip, mode: str = "train",
+                       time_limit: float | None = None, random=None, action_mapping="affine",
+                       environment_kwargs=None):
+        return _tracking(physics.from_built(_imported(folder / "tables", folder / "specs")),
+                         clips, clip, mode, time_limit, random, action_mapping,
+                         environment_kwargs)
+
+    mocap_tracking.__doc__ = (f"Track a clip of clips/{clips}/ with the {domain} model's "
+                              f"muscles and motors (``clip``: e.g. {default_clip!r}).")
+    return tasks
+
+
+register_imported_model("rankin2016", MODELS / "rankin2016", "Rankin2016_Ostrich",
+                        "rankin2016_walk", "pelvis", ("R_pes", "L_pes"))
+
+
 def registered() -> list[tuple[str, str]]:
     """Every (domain, task) pair."""
     return [(domain, task) for domain, tasks in DOMAINS.items() for task in tasks]
+
+
+def task_parameters(domain: str, task: str) -> list[str]:
+    """The keyword arguments ``domain/task`` takes (ValueError for an unknown task)."""
+    if domain not in DOMAINS or task not in DOMAINS[domain]:
+        known = ", ".join(f"{d}/{t}" for d, t in registered())
+        raise ValueError(f"unknown task {domain}/{task}; known: {known}")
+    return [name for name in inspect.signature(DOMAINS[domain][task]).parameters
+            if name != "environment_kwargs"]
 
 
 def load(domain: str, task: str, task_kwargs: dict | None = None,
@@ -117,12 +176,8 @@ def load(domain: str, task: str, task_kwargs: dict | None = None,
     ``task_kwargs``: ``random`` (seed or RandomState), ``time_limit`` (s),
     ``action_mapping`` ('affine' or 'published').
     """
-    if domain not in DOMAINS or task not in DOMAINS[domain]:
-        known = ", ".join(f"{d}/{t}" for d, t in registered())
-        raise ValueError(f"unknown task {domain}/{task}; known: {known}")
+    accepted = task_parameters(domain, task)
     factory = DOMAINS[domain][task]
-    accepted = [name for name in inspect.signature(factory).parameters
-                if name != "environment_kwargs"]
     unknown = sorted(set(task_kwargs or {}) - set(accepted))
     if unknown:
         raise ValueError(f"task {domain}/{task} takes no {', '.join(map(repr, unknown))}; it "

@@ -67,8 +67,8 @@ class MocapTracking(OstrichTask):
 
     def _set_frame(self, physics, frame: int, noise: float = 0.0) -> None:
         qpos = self.clip.qpos[frame].copy()
-        if noise:
-            hinge = np.array([not n.startswith("root") for n in self.clip.joint_names])
+        if noise:  # clips hold hinge and slide joints only: joint j is qpos[j]
+            hinge = ~physics.root_joints()
             qpos[hinge] += self.random.normal(0.0, noise, int(hinge.sum()))
         physics.data.qpos[:] = qpos
         physics.data.qvel[:] = self.clip.qvel[frame]

@@ -84,6 +84,16 @@ class TrainConfig(AgentConfig):
         return {k: v for k, v in (("clip", self.clip), ("mode", self.mode),
                                   ("time_limit", self.time_limit)) if v is not None}
 
+    def test_task_kwargs(self) -> dict:
+        """The test episodes' task: a task with modes (mocap tracking) runs in mode ``test``,
+        from the clip's first frame without noise, whatever ``--mode`` training uses."""
+        from workbench.control.suite import task_parameters
+
+        kwargs = self.task_kwargs()
+        if "/" in self.task and "mode" in task_parameters(*self.task.split("/", 1)):
+            kwargs["mode"] = "test"
+        return kwargs
+
     def validate(self) -> None:
         """ValueError naming the option for a bad value."""
         if self.out is None:
@@ -293,7 +303,8 @@ class Trainer:
         self._write_run_files()
         envs = Environments(config.task, config.seed * 1_000_003 + self.steps, config.workers,
                             config.envs_per_worker, config.task_kwargs())
-        test_env = load_task(config.task, config.seed + 10 ** 6 + self.steps, config.task_kwargs())
+        test_env = load_task(config.task, config.seed + 10 ** 6 + self.steps,
+                             config.test_task_kwargs())
         try:
             self._loop(envs, test_env)
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM (see the CLI): keep what was trained
