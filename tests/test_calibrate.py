@@ -15,8 +15,10 @@ from workbench.calibrate import (CalibrateConfig, LengthModel, muscle_joints, ra
 from workbench.calibrate.anatomy import joint_names
 from workbench.calibrate.builtin import builtin_length_range
 from workbench.calibrate.cli import main as calibrate_main
+from workbench.calibrate.jumps import COLUMNS, MIN_JUMP_M
 
-TINY = dict(samples=300, starts=1, max_iterations=30, workers=2, figures=False, moment_arm_points=5)
+TINY = dict(samples=300, starts=1, max_iterations=30, workers=2, figures=False, moment_arm_points=5,
+            jump_poses=0)
 
 
 @pytest.fixture(scope="module")
@@ -224,7 +226,7 @@ def test_cli_writes_report_and_tables(table_copy, capsys):
                            "--max-iterations", "10", "--moment-arm-points", "5", "--out", str(out),
                            "--tables", str(table_copy / "muscle_tables"),
                            "--specs", str(table_copy / "specs"), "--write-tables",
-                           "--builtin", "--builtin-muscles", "complexus"])
+                           "--builtin", "--builtin-muscles", "complexus", "--jump-poses", "2"])
     printed = capsys.readouterr().out
     assert code == 0 and "calibrated 52 of 52 muscles" in printed
     assert "longus_colli_dorsali: lengthrange_lo_m 1.029 -> " in printed
@@ -238,6 +240,9 @@ def test_cli_writes_report_and_tables(table_copy, capsys):
     assert {"min_length_m", "table_min_m", "builtin_min_m", "builtin_seconds",
             "builtin_error"} <= set(comparison.columns)
     assert "mj_setLengthRange failed on" in (out / "report.html").read_text()
+    jumps = pd.read_csv(out / "path_jumps.csv")
+    assert list(jumps.columns) == COLUMNS and (jumps.jump_m.abs() >= MIN_JUMP_M).all()
+    assert "Muscle-length jumps within the joint limits" in (out / "report.html").read_text()
 
 
 def test_write_back_keeps_the_files_bom_and_line_endings(tiny_run, table_copy):

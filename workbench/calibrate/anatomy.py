@@ -82,3 +82,21 @@ def muscle_joints(model: mujoco.MjModel) -> list[MuscleJoints]:
 
 def joint_names(model: mujoco.MjModel, joints) -> list[str]:
     return [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
+
+
+def pose_text(model: mujoco.MjModel, joints, pose) -> str:
+    """``joint=value ...`` for ``joints`` at ``pose`` (qpos), at full precision: the printed
+    pose gives the printed length exactly."""
+    return " ".join(f"{n}={float(pose[model.jnt_qposadr[j]])!r}"
+                    for n, j in zip(joint_names(model, joints), joints))
+
+
+def parse_pose(model: mujoco.MjModel, text: str):
+    """qpos from a ``pose_text`` (qpos0 for the other joints); None for an empty text."""
+    if not text:
+        return None
+    pose = model.qpos0.copy()
+    for item in text.split():
+        name, value = item.split("=")
+        pose[model.joint(name).qposadr[0]] = float(value)
+    return pose

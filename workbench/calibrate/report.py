@@ -98,6 +98,14 @@ def _html(result: CalibrationResult, figures: bool) -> str:
     if result.problems:
         parts.append("<h2>Problems</h2><ul>" + "".join(f"<li>{html.escape(p)}</li>"
                                                        for p in result.problems) + "</ul>")
+    if result.jumps is not None:
+        from workbench.calibrate.jumps import summary
+
+        parts.append(f"<h2>Muscle-length jumps within the joint limits</h2><p>{len(result.jumps)} "
+                     f"jumps in {result.jumps.muscle.nunique()} muscles (every one in "
+                     "<code>path_jumps.csv</code>, with the poses on both sides). At a jump the "
+                     "moment arm is meaningless and the muscle force steps.</p>")
+        parts.append(summary(result.jumps).to_html(index=False, float_format="%.4f"))
     parts.append("<h2>Largest differences from the table (published) ranges</h2>")
     parts.append(worst[["muscle", "min_length_m", "table_min_m", "max_length_m", "table_max_m",
                         "diff", "joints"]].to_html(index=False, float_format="%.4f"))
@@ -126,6 +134,8 @@ def output_files(result: CalibrationResult, out: Path, figures: bool = True) -> 
         out / "moment_arms.csv": result.moment_arms.to_csv(index=False, float_format="%.6g"),
         out / "report.html": _html(result, figures),
     }
+    if result.jumps is not None:
+        files[out / "path_jumps.csv"] = result.jumps.to_csv(index=False, float_format="%.10g")
     if result.builtin is not None:
         files[out / "builtin_comparison.csv"] = comparison_table(result).to_csv(index=False)
     if figures:

@@ -16,7 +16,8 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from workbench.build import build_model, load_source
-from workbench.calibrate.anatomy import MuscleJoints, joint_names, muscle_joints
+from workbench.calibrate.anatomy import (MuscleJoints, joint_names, muscle_joints, parse_pose,
+                                         pose_text)
 from workbench.calibrate.architecture import range_from_architecture
 from workbench.calibrate.builtin import builtin_length_range
 from workbench.calibrate.lengths import (Extreme, LengthModel, diverse_starts, refine,
@@ -46,6 +47,9 @@ class CalibrateConfig:
     builtin: bool = option("also run MuJoCo's mj_setLengthRange on each muscle (slow)", False)
     builtin_muscles: list[str] = option("limit --builtin to these muscles", [])
     moment_arm_points: int = option("joint positions per moment-arm curve", 41)
+    jump_poses: int = option("random base poses from which every crossed joint is swept for "
+                             "muscle-length jumps (0: no path-jump scan)", 10)
+    jump_steps: int = option("steps of each path-jump sweep over a joint's range", 100)
     figures: bool = option("draw the report's figures", True)
     write_tables: bool = option("write the calibrated lengthrange (and range) into muscles.csv", False)
     progress: bool = option("show progress bars", False)
@@ -63,17 +67,13 @@ class CalibrationResult:
     ranges: pd.DataFrame
     moment_arms: pd.DataFrame
     builtin: pd.DataFrame | None
+    jumps: pd.DataFrame | None
+    """Every muscle-length jump found (``workbench.calibrate.jumps``); None: not scanned."""
     problems: list[str]
     seconds: dict[str, float]
     evaluations: int
     model: mujoco.MjModel = field(repr=False)
     muscles: list[MuscleJoints] = field(repr=False)
-
-
-def _pose_text(model: mujoco.MjModel, joints: tuple[int, ...], pose: np.ndarray) -> str:
-    # full precision: the printed pose gives the printed length exactly
-    return " ".join(f"{n}={float(pose[model.jnt_qposadr[j]])!r}"
-                    for n, j in zip(joint_names(model, joints), joints))
 
 
 def _refine_all(lengths: LengthModel, muscles: list[MuscleJoints], sampled, config,
@@ -115,8 +115,8 @@ def _muscle_row(model, muscle: MuscleJoints, extremes, samples: int) -> tuple[di
                max_length_m=math.ceil(high.length_m / RESOLUTION_M) * RESOLUTION_M,
                min_refined_by_m=low.moved_m, max_refined_by_m=high.moved_m,
                refinement_moved=bool(max(low.moved_m, high.moved_m) > RESOLUTION_M),
-               min_pose=_pose_text(model, muscle.joints, low.pose),
-               max_pose=_pose_text(model, muscle.joints, high.pose))
+               min_pose=pose_text(model, muscle.joints, low.pose),
+               max_pose=pose_text(model, muscle.joints, high.pose))
     if high.length_m - low.length_m < RESOLUTION_M:
         row["status"] = "empty"
         problems.append(f"{muscle.muscle}: empty length range ({low.length_m:.6f} m at every pose"
@@ -156,7 +156,7 @@ def _builtin(model, muscles: list[MuscleJoints], names: list[str], bar) -> pd.Da
 def check_config(config: CalibrateConfig) -> None:
     """ValueError naming the option for a value that cannot work."""
     for name, least in (("samples", 1), ("starts", 0), ("max_iterations", 1), ("workers", 1),
-                        ("moment_arm_points", 2)):
+                        ("moment_arm_points", 2), ("jump_poses", 0), ("jump_steps", 2)):
         if getattr(config, name) < least:
             raise ValueError(f"--{name.replace('_', '-')} must be at least {least}, got "
                              f"{getattr(config, name)}")
@@ -203,5 +203,37 @@ def run(config: CalibrateConfig) -> CalibrationResult:
             builtin = _builtin(model, muscles, config.builtin_muscles, bar)
         seconds["builtin"] = time.perf_counter() - start
     curves = moment_arm_curves(model, muscles, config.moment_arm_points)
-    return CalibrationResult(ranges, curves, builtin, problems, seconds, lengths.evaluations,
-                             model, muscles)
+    jumps = _scan(model, muscles, ranges, config, seconds, problems)
+    return CalibrationResult(ranges, curves, builtin, jumps, problems, seconds,
+                             lengths.evaluations, model, muscles)
+
+
+def _scan(model, muscles: list[MuscleJoints], ranges: pd.DataFrame, config, seconds: dict,
+          problems: list[str]) -> pd.DataFrame | None:
+    """Path-jump scan, and the extremes that sit on a jump (columns min/max_on_jump)."""
+    from workbench.calibrate.jumps import dedupe, jumps_at, scan_jumps, swept_joints
+
+    start = time.perf_counter()
+    for side in ("min", "max"):
+        flags = []
+        for muscle, row in zip(muscles, ranges.itertuples()):
+            pose = parse_pose(model, getattr(row, f"{side}_pose"))
+            flags.append(" ".join(jumps_at(model, muscle.tendon, muscle.joints, pose))
+                         if pose is not None else "")
+        ranges[f"{side}_on_jump"] = flags
+    for row in ranges[(ranges.min_on_jump != "") | (ranges.max_on_jump != "")].itertuples():
+        where = [f"{s} on a jump along {getattr(row, f'{s}_on_jump')}" for s in ("min", "max")
+                 if getattr(row, f"{s}_on_jump")]
+        problems.append(f"{row.muscle}: calibrated {' and '.join(where)}")
+    if not config.jump_poses:
+        return None
+    with tqdm(total=config.jump_poses * len(swept_joints(model, muscles)), desc="path-jump scan",
+              disable=not config.progress) as bar:
+        jumps = dedupe(scan_jumps(model, muscles, config.jump_poses, config.jump_steps,
+                                  config.seed, bar))
+    seconds["jump scan"] = time.perf_counter() - start
+    if len(jumps):
+        problems.append(f"{jumps.muscle.nunique()} muscles' lengths jump within the joint "
+                        f"limits ({len(jumps)} jumps, up to {jumps.jump_m.abs().max() * 1000:.0f} "
+                        "mm): see path_jumps.csv")
+    return jumps
