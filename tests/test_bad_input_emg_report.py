@@ -80,7 +80,28 @@ def _twice(tmp_path):
     return ["--excitations", f"a={path}", "--excitations", f"a={path}"]
 
 
+def _study(tmp_path, sources: str | None, timing_source="EMG_new"):
+    folder = tmp_path / "study"
+    folder.mkdir()
+    (folder / "new.csv").write_text("muscle,source,burst,onset_pct,offset_pct,touches_start,"
+                                    f"touches_end\nGL,{timing_source},1,10,40,False,False\n")
+    if sources is not None:
+        (folder / "sources.csv").write_text("source,kind,label,colour,reference\n" + sources)
+    return ["--excitations", str(_synthetic(tmp_path)), "--reference-timing",
+            str(folder / "new.csv")]
+
+
 CASES = {
+    "timing without sources.csv": (lambda tmp_path: _study(tmp_path, None),
+                                   "sources.csv: not found: every reference timing table needs"),
+    "source not described": (lambda tmp_path: _study(tmp_path, "EMG_other,emg,x,,y\n"),
+                             "sources.csv, column 'source': no row for source 'EMG_new' of new.csv"),
+    "bad source kind": (lambda tmp_path: _study(tmp_path, "EMG_new,measured,x,,y\n"),
+                        "sources.csv, line 2, column 'kind': kind 'measured' is not one of emg, "
+                        "simulation"),
+    "missing timing file": (lambda tmp_path: ["--excitations", str(_synthetic(tmp_path)),
+                                              "--reference-timing", str(tmp_path / "none.csv")],
+                            "none.csv: reference timing file not found"),
     "no excitations": (lambda tmp_path: [], "--excitations FILE is required"),
     "missing file": (lambda tmp_path: ["--excitations", str(tmp_path / "none.npz")],
                      "file not found"),

@@ -157,3 +157,58 @@ def test_a_file_without_a_stride_is_left_out_of_a_report_over_several(tmp_path, 
     assert "Left out: fell" in (out / "report.html").read_text()
     assert report_main(["--excitations", str(short), "--out", str(tmp_path / "alone")]) == 2
     assert "no complete stride" in capsys.readouterr().err and not (tmp_path / "alone").exists()
+
+
+def _study(folder, kind="emg", source="SIM_named_like_a_simulation", rows=None):
+    """Another study's GL timing (on 10-40 % of the cycle) with its sources.csv; its name
+    starts with SIM_ but the sources table says what it is."""
+    folder.mkdir()
+    pd.DataFrame(rows or [{"muscle": "GL", "source": source, "burst": 1, "onset_pct": 10.0,
+                           "offset_pct": 40.0, "touches_start": False, "touches_end": False}]
+                 ).to_csv(folder / "turkey.csv", index=False)
+    pd.DataFrame([{"source": source, "kind": kind, "label": "turkey EMG (a later study)",
+                   "colour": "tab:olive", "reference": "a test"}]).to_csv(folder / "sources.csv",
+                                                                          index=False)
+    return folder / "turkey.csv"
+
+
+def test_another_study_is_added_by_data_alone(tmp_path):
+    """--reference-timing adds a study with no code: its kind comes from its sources.csv (a
+    source named SIM_... counted as measured EMG), its label enters the prose, its colour the
+    figure, and its Jaccard with r_gl is the hand value."""
+    table = _study(tmp_path / "study")
+    out = tmp_path / "report"
+    default = "reference_data/emg/rankin2016_fig3_timing.csv"
+    assert report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out),
+                        "--reference-timing", default, "--reference-timing", str(table)]) == 0
+    metrics = pd.read_csv(out / "metrics.csv")
+    row = metrics[(metrics.source == "SIM_named_like_a_simulation")
+                  & (metrics.model_muscle == "r_gl")].iloc[0]
+    mine = pd.read_csv(out / "timing.csv").query("source == 'this model' and muscle == 'r_gl'")
+    onset, offset = mine.onset_pct.iloc[0], mine.offset_pct.iloc[0]  # about 12.5-37.5
+    hand = (min(offset, 40) - max(onset, 10)) / (max(offset, 40) - min(onset, 10))
+    assert row.jaccard == pytest.approx(hand, abs=1e-9)
+    text = (out / "report.html").read_text()
+    from workbench.emg.reference import load_reference
+
+    peers = peer_metrics(*load_reference([default, table]))  # RSO against all three EMG sources
+    rso = peers[peers.simulation == "SIM_Rankin2016_RSO"].jaccard.mean()
+    assert "turkey EMG (a later study)" in text and f"Rankin et al.&#x27;s RSO {rso:.2f}" in text
+    summary = pd.read_csv(out / "summary.csv", index_col=0)
+    # measured EMG now includes the new study: GL's mean Jaccard is over three sources
+    gl = metrics[(metrics.model_muscle == "r_gl")
+                 & metrics.source.isin(["EMG_Gatesy1999_guineafowl_1.0ms",
+                                        "EMG_Marsh2004_guineafowl_1.5ms",
+                                        "SIM_named_like_a_simulation"])].jaccard.mean()
+    assert summary.loc["GL", "jaccard"] == pytest.approx(gl)
+
+
+def test_a_study_declared_as_simulation_is_not_measured_emg(tmp_path):
+    from workbench.emg.reference import load_reference
+
+    table = _study(tmp_path / "study", kind="simulation", source="EMG_named_like_emg")
+    timing, sources = load_reference([table])
+    comparison = compare(load_excitations(_synthetic(tmp_path)), reference=timing, sources=sources)
+    assert comparison.measured() == [] and comparison.emg_metrics().empty
+    peers = peer_metrics(timing, sources)
+    assert peers.empty  # a simulation with no measured EMG to compare with

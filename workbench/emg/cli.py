@@ -21,6 +21,10 @@ class EmgReportConfig:
     on: float = option("an excitation counts as on above this", 0.1)
     off: float = option("... and off again below this", 0.05)
     muscle_map: Path | None = path_field("reference-to-model muscle map (default: the project's)")
+    reference_timing: list[Path] = option(
+        "published timing table (CSV: muscle, source, burst, onset_pct, offset_pct, "
+        "touches_start, touches_end) with a sources.csv beside it saying which sources are "
+        "measured EMG; repeat to add studies (default: Rankin et al. 2016 Fig. 3)", [])
     emg_csv: Path | None = path_field("your own raw EMG: CSV of time_s and one column per muscle")
     emg_events: Path | None = path_field("gait events of that EMG: CSV of event (strike/toe_off), time_s")
     emg_c3d: Path | None = path_field("your own raw EMG as C3D (analog channels named by muscle, "
@@ -36,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def report():
         from workbench.emg.compare import combine, peer_metrics
-        from workbench.emg.reference import load_muscle_map, load_reference_timing
+        from workbench.emg.reference import load_muscle_map, load_reference
         from workbench.emg.report import write_report
         from workbench.outputs import check_output
 
@@ -44,15 +48,16 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--emg-fraction must lie between 0 and 1, got {config.emg_fraction}")
         check_output(config.out, directory=True)
         sources = excitation_sources(config.excitations)
-        reference, envelopes = load_reference_timing(), {}
+        (reference, described), envelopes = load_reference(config.reference_timing or None), {}
+        peers = peer_metrics(reference, described)
         if config.emg_csv or config.emg_events or config.emg_c3d:
-            reference, envelopes = _with_lab_emg(reference, config)
-        comparisons, left_out = _compare_each(sources, config, reference,
+            reference, described, envelopes = _with_lab_emg(reference, described, config)
+        comparisons, left_out = _compare_each(sources, config, (reference, described),
                                               load_muscle_map(config.muscle_map), envelopes)
         comparison = combine(comparisons)
-        write_report(comparison, peer_metrics(), config.out,
+        write_report(comparison, peers, config.out,
                      notes=[f"Left out: {note}." for note in left_out])
-        emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
+        emg = comparison.emg_metrics()
         for label, strides in comparison.stride_counts.items():
             mine = emg[emg.simulation == label]
             print(f"{label}: {strides} strides, mean Jaccard with EMG {mine.jaccard.mean():.2f}, "
@@ -74,8 +79,9 @@ def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, en
     for label, path in sources.items():
         arrays = load_excitations(path)
         try:
-            comparisons.append(compare(arrays, config.on, config.off, reference=reference,
-                                       mapping=mapping, envelopes=envelopes, source=label))
+            comparisons.append(compare(arrays, config.on, config.off, reference=reference[0],
+                                       mapping=mapping, envelopes=envelopes, source=label,
+                                       sources=reference[1]))
         except NoStrideError as error:
             if len(sources) == 1:
                 raise NoStrideError(f"{path}: {error}") from error
@@ -105,7 +111,8 @@ def excitation_sources(values) -> dict[str, Path]:
     return sources
 
 
-def _with_lab_emg(reference, config: EmgReportConfig):
+def _with_lab_emg(reference, described, config: EmgReportConfig):
+    """The reference timing and sources with the lab's own EMG added (a measured source)."""
     import pandas as pd
 
     from workbench.emg.raw import emg_timing, load_emg_c3d, load_emg_csv, load_events_csv
@@ -131,4 +138,9 @@ def _with_lab_emg(reference, config: EmgReportConfig):
                                   config.emg_fraction)
     except NoStrideError as error:
         raise NoStrideError(f"{config.emg_c3d or config.emg_events}: {error}") from error
-    return pd.concat([reference, timing], ignore_index=True), {config.emg_name: mean}
+    if config.emg_name in set(described.source):
+        raise ValueError(f"--emg-name {config.emg_name!r} names a reference source already")
+    lab = pd.DataFrame([{"source": config.emg_name, "kind": "emg", "label": config.emg_name,
+                         "colour": "", "reference": str(source)}])
+    return (pd.concat([reference, timing], ignore_index=True),
+            pd.concat([described, lab], ignore_index=True), {config.emg_name: mean})

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.gait import contact_events, normalise, segment_strides
-from workbench.emg.reference import intervals_of, load_muscle_map, load_reference_timing
+from workbench.emg.reference import intervals_of, load_muscle_map, load_reference, measured_sources
 from workbench.emg.timing import best_shift_correlation, jaccard, on_intervals, timing_errors
 
 SIMULATED_SOURCE = "this model"
@@ -48,6 +48,16 @@ class Comparison:
 
     stride_counts: dict[str, int] | None = None
     """Strides behind each simulated source's mean."""
+    sources: pd.DataFrame | None = None
+    """Descriptions of the reference sources (``workbench.emg.reference.SOURCE_COLUMNS``)."""
+
+    def measured(self) -> list[str]:
+        """The reference sources that are measured EMG."""
+        return measured_sources(self.sources) if self.sources is not None else []
+
+    def emg_metrics(self) -> pd.DataFrame:
+        """The metric rows against measured EMG."""
+        return self.metrics[self.metrics.source.isin(self.measured())]
 
     def simulated(self) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
         """Every simulated source with its (mean, sd) excitations."""
@@ -124,14 +134,16 @@ def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
             foot: int = 0, reference: pd.DataFrame | None = None,
             mapping: dict[str, list[str]] | None = None,
             envelopes: dict[str, pd.DataFrame] | None = None,
-            source: str = SIMULATED_SOURCE) -> Comparison:
+            source: str = SIMULATED_SOURCE, sources: pd.DataFrame | None = None) -> Comparison:
     """Normalise the excitations over ``foot``'s strides and compare their timing.
 
     ``envelopes``: per extra EMG source, its mean normalised envelopes (see
     ``workbench.emg.raw``); their Pearson r at the best shift joins the metrics.
     ``source``: the name of these excitations in the timing and metric tables.
+    ``reference``/``sources``: timing and source descriptions (default: ``load_reference()``).
     """
-    reference = load_reference_timing() if reference is None else reference
+    if reference is None:
+        reference, sources = load_reference()
     mapping = load_muscle_map() if mapping is None else mapping
     names = [str(n) for n in arrays["actuator_names"]]
     strikes, toe_offs = contact_events(arrays["time_s"], arrays["stance"][:, foot])
@@ -159,7 +171,7 @@ def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
     timing = pd.concat([reference, pd.DataFrame(timing_rows)], ignore_index=True)
     return Comparison(cycle, mean, sd, len(strides.strikes), strides.dropped, timing,
                       pd.DataFrame(metric_rows), unmapped, mapping, {source: (mean, sd)},
-                      {source: len(strides.strikes)})
+                      {source: len(strides.strikes)}, sources)
 
 
 def combine(comparisons: list[Comparison]) -> Comparison:
@@ -177,7 +189,8 @@ def combine(comparisons: list[Comparison]) -> Comparison:
     simulations = {label: pair for c in comparisons for label, pair in c.simulated().items()}
     counts = {label: count for c in comparisons for label, count in (c.stride_counts or {}).items()}
     return Comparison(first.cycle_pct, first.mean, first.sd, first.strides, first.dropped_strides,
-                      timing, metrics, first.unmapped, first.mapping, simulations, counts)
+                      timing, metrics, first.unmapped, first.mapping, simulations, counts,
+                      first.sources)
 
 
 def _metrics(ref: str, muscle: str, simulated, reference: pd.DataFrame) -> list[dict]:
@@ -192,14 +205,18 @@ def _metrics(ref: str, muscle: str, simulated, reference: pd.DataFrame) -> list[
     return rows
 
 
-def peer_metrics(reference: pd.DataFrame | None = None) -> pd.DataFrame:
-    """Agreement of Rankin et al.'s simulated timing with the guinea-fowl EMG (the peer result)."""
-    reference = load_reference_timing() if reference is None else reference
+def peer_metrics(reference: pd.DataFrame | None = None,
+                 sources: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Agreement of each published simulation's timing with each measured EMG source (the peer
+    result), as the sources table sorts them (default: ``load_reference()``)."""
+    if reference is None or sources is None:
+        reference, sources = load_reference()
+    simulations = sources.source[sources.kind == "simulation"]
     rows = []
     for muscle in sorted(reference.muscle.unique()):
-        for simulation in ("SIM_Rankin2016_RSO", "SIM_Rankin2016_RCMCC"):
+        for simulation in simulations:
             predicted = intervals_of(reference, muscle, simulation)
-            for source in (s for s in reference.source.unique() if s.startswith("EMG")):
+            for source in measured_sources(sources):
                 measured = intervals_of(reference, muscle, source)
                 if not measured:
                     continue

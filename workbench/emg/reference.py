@@ -1,8 +1,14 @@
-"""Reference EMG timing (Rankin et al. 2016, Figure 3) and the muscle-name mapping.
+"""Reference EMG timing (Rankin et al. 2016, Figure 3), its sources and the muscle-name mapping.
 
 See ``reference_data/emg/README.md`` for the data's provenance. Bursts that
 the published table splits at the cycle's end are joined into one wrapping
 interval (``offset_pct < onset_pct``).
+
+Every timing table has a ``sources.csv`` beside it: one row per source it names,
+saying whether it is measured EMG (``kind`` emg) or a published simulation
+(``simulation``), with the label, the colour (any matplotlib colour) and the
+reference the report prints. Adding another study's timing needs only its two
+files, no code.
 """
 
 from __future__ import annotations
@@ -16,6 +22,9 @@ from workbench.build.tables import TableError
 DATA = Path(__file__).resolve().parents[2] / "reference_data" / "emg"
 TIMING_COLUMNS = ["muscle", "source", "burst", "onset_pct", "offset_pct", "touches_start",
                   "touches_end"]
+SOURCE_COLUMNS = ["source", "kind", "label", "colour", "reference"]
+SOURCE_KINDS = ("emg", "simulation")
+DEFAULT_TIMING = DATA / "rankin2016_fig3_timing.csv"
 
 
 def _check_columns(frame: pd.DataFrame, columns: list[str], path: Path) -> None:
@@ -36,7 +45,9 @@ def _join_split_bursts(rows: pd.DataFrame) -> list[dict]:
 
 def load_reference_timing(path: Path | str | None = None) -> pd.DataFrame:
     """Timing table: muscle, source, burst (renumbered), onset_pct, offset_pct (joined bursts)."""
-    path = Path(path) if path else DATA / "rankin2016_fig3_timing.csv"
+    path = Path(path) if path else DEFAULT_TIMING
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: reference timing file not found")
     frame = pd.read_csv(path)
     _check_columns(frame, TIMING_COLUMNS, path)
     rows = []
@@ -66,3 +77,52 @@ def unmapped(mapping: dict[str, list[str]], model_muscles: set[str]) -> dict[str
     """Reference muscles whose mapped names are missing from ``model_muscles``."""
     missing = {ref: [m for m in names if m not in model_muscles] for ref, names in mapping.items()}
     return {ref: names for ref, names in missing.items() if names or not mapping[ref]}
+
+
+def load_sources(path: Path | str) -> pd.DataFrame:
+    """A ``sources.csv`` (``SOURCE_COLUMNS``), checked: TableError naming the row and column."""
+    path = Path(path)
+    if not path.is_file():
+        raise TableError(str(path), "not found: every reference timing table needs a "
+                         "sources.csv beside it (source, kind, label, colour, reference)")
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    _check_columns(frame, SOURCE_COLUMNS, path)
+    for row, record in enumerate(frame.itertuples(), start=2):
+        if record.kind not in SOURCE_KINDS:
+            raise TableError(str(path), f"kind {record.kind!r} is not one of "
+                             f"{', '.join(SOURCE_KINDS)}", line=row, column="kind")
+        if not record.source or not record.label:
+            raise TableError(str(path), "source and label must not be empty", line=row,
+                             column="source" if not record.source else "label")
+    duplicated = frame.source[frame.source.duplicated()]
+    if len(duplicated):
+        raise TableError(str(path), f"source {duplicated.iloc[0]!r} is described twice",
+                         column="source")
+    return frame[SOURCE_COLUMNS]
+
+
+def load_reference(paths=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Timing and source descriptions of one or more timing tables (default: Rankin et al.'s
+    Fig. 3), each with the ``sources.csv`` of its folder. A source may appear in one table only,
+    and every source a table names must be described."""
+    paths = [Path(p) for p in (paths or [DEFAULT_TIMING])]
+    timings, described = [], []
+    for path in paths:
+        timing = load_reference_timing(path)
+        sources = load_sources(path.parent / "sources.csv")
+        missing = sorted(set(timing.source) - set(sources.source))
+        if missing:
+            raise TableError(str(path.parent / "sources.csv"), f"no row for source "
+                             f"{missing[0]!r} of {path.name}", column="source")
+        timings.append(timing)
+        described.append(sources[sources.source.isin(set(timing.source))])
+    timing, sources = pd.concat(timings, ignore_index=True), pd.concat(described, ignore_index=True)
+    twice = sources.source[sources.source.duplicated()]
+    if len(twice):
+        raise ValueError(f"source {twice.iloc[0]!r} appears in two --reference-timing tables")
+    return timing, sources
+
+
+def measured_sources(sources: pd.DataFrame) -> list[str]:
+    """The sources that are measured EMG."""
+    return sources.source[sources.kind == "emg"].tolist()

@@ -16,8 +16,6 @@ import pandas as pd
 
 from workbench.emg.compare import Comparison
 
-COLOURS = {"EMG_Gatesy1999_guineafowl_1.0ms": "0.2", "EMG_Marsh2004_guineafowl_1.5ms": "0.5",
-           "SIM_Rankin2016_RSO": "tab:green", "SIM_Rankin2016_RCMCC": "tab:blue"}
 SIMULATION_COLOURS = ("tab:red", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 """Colours of this workbench's simulated sources, in the order they are given."""
 
@@ -61,10 +59,7 @@ def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, b
 
     muscles = list(comparison.mapping)
     figure, axes = plt.subplots(len(muscles), 1, figsize=(8, 1.15 * len(muscles) + 1), sharex=True)
-    timing, simulations = comparison.timing, comparison.simulated()
-    extra = [s for s in dict.fromkeys(timing.source) if s not in COLOURS and s not in simulations]
-    colours = {**{s: "tab:purple" for s in extra}, **COLOURS,
-               **dict(zip(simulations, SIMULATION_COLOURS * 3))}
+    colours = source_colours(comparison)
     for axis, ref in zip(np.atleast_1d(axes), muscles):
         _muscle_panel(axis, comparison, ref, colours)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colours.values()]
@@ -80,10 +75,26 @@ def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, b
     return out
 
 
+def source_colours(comparison: Comparison) -> dict[str, str]:
+    """Colour of every source in the figure: the sources table's for reference sources (purple
+    where it gives none), then this workbench's simulations in ``SIMULATION_COLOURS``."""
+    simulations = comparison.simulated()
+    described = {} if comparison.sources is None else dict(zip(comparison.sources.source,
+                                                               comparison.sources.colour))
+    reference = [s for s in dict.fromkeys(comparison.timing.source) if s not in simulations]
+    return {**{s: described.get(s) or "tab:purple" for s in reference},
+            **dict(zip(simulations, SIMULATION_COLOURS * 3))}
+
+
+def _labels(comparison: Comparison, kind: str) -> list[str]:
+    sources = comparison.sources
+    return [] if sources is None else sources.label[sources.kind == kind].tolist()
+
+
 def _summary(comparison: Comparison, peers: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
     """Per reference muscle: each simulation's mean agreement with the EMG sources, and the
     peers'. A single simulation keeps the plain column names (jaccard, onset/offset errors)."""
-    emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
+    emg = comparison.emg_metrics()
     columns = ["jaccard", "onset_error_pct", "offset_error_pct"]
     labels = list(comparison.simulated())
     parts = []
@@ -98,15 +109,23 @@ def _summary(comparison: Comparison, peers: pd.DataFrame) -> tuple[pd.DataFrame,
 
 
 def _agreement_sentence(comparison: Comparison, peers: pd.DataFrame) -> str:
-    emg = comparison.metrics[comparison.metrics.source.str.startswith("EMG")]
+    """The report's first sentence, naming the sources from the sources table."""
+    emg = comparison.emg_metrics()
     counts = comparison.stride_counts or {}
     ours = "; ".join(f"{html.escape(label)} {emg[emg.simulation == label].jaccard.mean():.2f} "
                      f"(mean onset error {emg[emg.simulation == label].onset_error_pct.mean():.1f} "
                      f"% of the cycle, {counts.get(label, comparison.strides)} strides)"
                      for label in comparison.simulated())
-    return (f"Mean Jaccard overlap with the guinea-fowl EMG: {ours}; Rankin et al.'s RSO "
-            f"{peers[peers.simulation == 'SIM_Rankin2016_RSO'].jaccard.mean():.2f} and RCMCC "
-            f"{peers[peers.simulation == 'SIM_Rankin2016_RCMCC'].jaccard.mean():.2f}.")
+    measured = ", ".join(_labels(comparison, "emg")) or "no measured EMG"
+    sources = comparison.sources if comparison.sources is not None else pd.DataFrame(
+        columns=["source", "kind", "label"])
+    published = [f"{label} {peers[peers.simulation == source].jaccard.mean():.2f}"
+                 for source, label in zip(sources.source[sources.kind == "simulation"],
+                                          sources.label[sources.kind == "simulation"])
+                 if len(peers) and (peers.simulation == source).any()]
+    peers_text = f"; published simulations: {', '.join(published)}" if published else ""
+    return (f"Mean Jaccard overlap with the measured EMG ({html.escape(measured)}): {ours}"
+            f"{html.escape(peers_text)}.")
 
 
 def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: pd.DataFrame,
@@ -127,6 +146,8 @@ def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: 
                      + "</p>")
     lines += [f"<p>{html.escape(note)}</p>" for note in notes]
     lines.append("<img src='figures/timing.png' width='100%'><p>PDF: figures/timing.pdf</p>")
+    if comparison.sources is not None:
+        lines.append("<h2>Reference sources</h2>" + comparison.sources.to_html(index=False))
     lines.append("<h2>Agreement per muscle (mean over EMG sources)</h2>" +
                  table.to_html(float_format="%.2f"))
     lines.append("<h2>All metrics</h2>" + comparison.metrics.to_html(index=False, float_format="%.2f"))
