@@ -27,10 +27,10 @@ demo: setup
 	@for variant in $(VARIANTS); do \
 	  $(BIN)/ostrich-build --variant $$variant --out out/$$variant --render out/$$variant.png || exit 1; \
 	done
-	$(BIN)/ostrich-static-opt --clip cyclic --out out/cyclic_static_opt.npz
+	$(BIN)/ostrich-static-opt --clip cyclic --out-file out/cyclic_static_opt.npz
 	$(BIN)/ostrich-rollout --task ostrich/mocap_tracking --clip cyclic --mode test \
 	  --policy policies/mocap_tracking_cyclic --steps 1000 --first-episode \
-	  --excitations out/cyclic_td4_policy.npz
+	  --record out/cyclic_td4_policy.npz
 	$(BIN)/ostrich-emg-report --excitations static_optimisation=out/cyclic_static_opt.npz \
 	  --excitations td4_policy=out/cyclic_td4_policy.npz --out out/emg_report
 

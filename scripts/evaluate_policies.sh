@@ -13,11 +13,11 @@ for dir in policies/*/; do
   case "$(basename "$dir")" in
     mocap_tracking*)
       .venv/bin/ostrich-evaluate --policy "$dir" --episodes 1 --mode test --seed 12345 \
-          --out "$dir/evaluation_test_mode.csv"
+          --out-file "$dir/evaluation_test_mode.csv"
       .venv/bin/ostrich-evaluate --policy "$dir" --episodes "$EPISODES" --mode train \
-          --seed 12345 --out "$dir/evaluation.csv" ;;
+          --seed 12345 --out-file "$dir/evaluation.csv" ;;
     *)
       .venv/bin/ostrich-evaluate --policy "$dir" --episodes "$EPISODES" --seed 12345 \
-          --out "$dir/evaluation.csv" ;;
+          --out-file "$dir/evaluation.csv" ;;
   esac
 done

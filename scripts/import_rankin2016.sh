@@ -20,5 +20,5 @@ for motion in Walk Run; do
     name=rankin2016_$(echo "$motion" | tr 'A-Z' 'a-z')
     rm -f "clips/Rankin2016_Ostrich/$name.npz"
     "$BIN/ostrich-import" mot "$SRC/Ostrich_$motion.mot" --tables "$OUT/tables" --specs "$OUT/specs" \
-        --name "$name" --out "clips/Rankin2016_Ostrich/$name.npz"
+        --name "$name" --out-file "clips/Rankin2016_Ostrich/$name.npz"
 done

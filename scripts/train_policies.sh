@@ -36,7 +36,7 @@ case "${1:?usage: train_policies.sh neck_reach|run_torque|mocap_tracking_cyclic|
   # the actor pretrained on static optimisation of the same clip and explores around it from the
   # first step; mocap_tracking_cyclic_cold is the same run without the warm start, for comparison.
   mocap_tracking_cyclic)
-    [ -f runs/cyclic_static_opt.npz ] || .venv/bin/ostrich-static-opt --clip cyclic --out runs/cyclic_static_opt.npz
+    [ -f runs/cyclic_static_opt.npz ] || .venv/bin/ostrich-static-opt --clip cyclic --out-file runs/cyclic_static_opt.npz
     run mocap_tracking_cyclic "${STEPS:-3000000}" --task ostrich/mocap_tracking --clip cyclic \
       --value-min 0 --value-max 100 --checkpoint-every 50000 \
       --init-from-static-opt runs/cyclic_static_opt.npz --initial-random-steps 0 ;;

@@ -196,9 +196,9 @@ def test_learning_curves_average_runs_on_common_steps(tmp_path):
             tmp_path / name / "log.csv", index=False)
     out = tmp_path / "curves.png"
     assert curves_main(["--runs", str(tmp_path / "a"), "--runs", str(tmp_path / "b"),
-                        "--out", str(out)]) == 0
+                        "--out-file", str(out)]) == 0
     assert out.read_bytes()[:4] == b"\x89PNG"
-    assert curves_main(["--runs", str(tmp_path / "none"), "--out", str(out)]) == 2
+    assert curves_main(["--runs", str(tmp_path / "none"), "--out-file", str(out)]) == 2
     from workbench.control.policy import load_logs
 
     cut = load_logs([str(tmp_path / "a"), str(tmp_path / "b")], max_steps=150)

@@ -8,9 +8,9 @@ from tests.conftest import assert_writes_nothing
 from workbench.control.cli import curves_main
 
 CASES = {
-    "no runs": (["--out", "{tmp}/c.png"], "give at least one --runs"),
-    "run without log": (["--runs", "{tmp}", "--out", "{tmp}/c.png"], "holds no log.csv"),
-    "labels do not match": (["--runs", "{tmp}", "--label", "a", "--label", "b", "--out",
+    "no runs": (["--out-file", "{tmp}/c.png"], "give at least one --runs"),
+    "run without log": (["--runs", "{tmp}", "--out-file", "{tmp}/c.png"], "holds no log.csv"),
+    "labels do not match": (["--runs", "{tmp}", "--label", "a", "--label", "b", "--out-file",
                              "{tmp}/c.png"], "2 --label for 1 --runs"),
 }
 

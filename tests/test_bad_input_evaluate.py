@@ -8,8 +8,8 @@ from tests.conftest import assert_writes_nothing
 from workbench.control.cli import evaluate_main
 
 CASES = {
-    "no policy": (["--out", "{tmp}/e.csv"], "--policy is required"),
-    "folder without a policy": (["--policy", "{tmp}", "--out", "{tmp}/e.csv"],
+    "no policy": (["--out-file", "{tmp}/e.csv"], "--policy is required"),
+    "folder without a policy": (["--policy", "{tmp}", "--out-file", "{tmp}/e.csv"],
                                 "holds no policy.pt"),
     "zero episodes": (["--policy", "{tmp}", "--episodes", "0"], "--episodes must be positive"),
 }

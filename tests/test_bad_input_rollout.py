@@ -9,7 +9,7 @@ from workbench.control.cli import rollout_main
 
 CASES = {
     "zero steps": (["--steps", "0", "--strip", "{tmp}/s.png"], "--steps must be at least 1"),
-    "negative steps": (["--steps", "-3", "--excitations", "{tmp}/r.npz"], "at least 1"),
+    "negative steps": (["--steps", "-3", "--record", "{tmp}/r.npz"], "at least 1"),
     "zero width": (["--width", "0", "--strip", "{tmp}/s.png"], "--width must be at least 1"),
     "zero strip frames": (["--strip-frames", "0", "--strip", "{tmp}/s.png"],
                           "--strip-frames must be at least 1"),
@@ -21,7 +21,7 @@ CASES = {
                                "must be a plain name"),
     "unknown mode": (["--task", "ostrich/mocap_tracking", "--mode", "dance"],
                      "unknown mode 'dance'"),
-    "excitations is a folder": (["--excitations", "{tmp}"], "is a directory"),
+    "record is a folder": (["--record", "{tmp}"], "is a directory"),
     "video inside a file": (["--video", "{keep}/v.mp4"], "is not a directory"),
 }
 

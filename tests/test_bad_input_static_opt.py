@@ -8,13 +8,13 @@ from tests.conftest import assert_writes_nothing
 from workbench.control.cli import static_opt_main
 
 CASES = {
-    "nan residual weight": (["--residual-weight", "nan", "--out", "{tmp}/s.npz"],
+    "nan residual weight": (["--residual-weight", "nan", "--out-file", "{tmp}/s.npz"],
                             "--residual-weight must be a positive number"),
-    "negative reserve weight": (["--reserve-weight", "-1", "--out", "{tmp}/s.npz"],
+    "negative reserve weight": (["--reserve-weight", "-1", "--out-file", "{tmp}/s.npz"],
                                 "--reserve-weight must be a positive number"),
-    "unknown clip": (["--clip", "none", "--out", "{tmp}/s.npz"], "no clip 'none'"),
+    "unknown clip": (["--clip", "none", "--out-file", "{tmp}/s.npz"], "no clip 'none'"),
     "clip in another folder": (["--clip", "../cassie/0001"], "must be a plain name"),
-    "out is a folder": (["--out", "{tmp}"], "is a directory"),
+    "out is a folder": (["--out-file", "{tmp}"], "is a directory"),
 }
 
 

@@ -19,7 +19,7 @@ opensim.Logger.removeFileSink()
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     folder = tmp_path_factory.mktemp("export")
-    assert export_main(["osim", "--out", str(folder / "ostrich.osim")]) == 0
+    assert export_main(["osim", "--out-file", str(folder / "ostrich.osim")]) == 0
     return folder / "ostrich.osim"
 
 
@@ -69,6 +69,6 @@ def test_reimport_gives_back_the_paths(exported, models, tmp_path):
 
 def test_export_refuses_an_existing_file_and_missing_out(exported, refused):
     before = exported.read_bytes()
-    refused(export_main(["osim", "--out", str(exported)]), "exists")
-    refused(export_main(["osim"]), "give --out")
+    refused(export_main(["osim", "--out-file", str(exported)]), "exists")
+    refused(export_main(["osim"]), "give --out-file")
     assert exported.read_bytes() == before

@@ -277,7 +277,7 @@ def test_an_opensim_motion_becomes_a_clip_whose_bodies_match_opensim(tmp_path, c
                         "--length-samples", "50"]) == 0
     clip_path = tmp_path / "walk.npz"
     assert import_main(["mot", str(WALK), "--tables", str(tables), "--specs", str(specs),
-                        "--out", str(clip_path)]) == 0
+                        "--out-file", str(clip_path)]) == 0
     assert "frames at 40 Hz" in capsys.readouterr().out
     with np.load(clip_path) as clip:
         qpos, xipos, names = clip["qpos"], clip["xipos"], list(clip["body_names"])
@@ -298,7 +298,7 @@ def test_an_opensim_motion_becomes_a_clip_whose_bodies_match_opensim(tmp_path, c
                                [com.get(i) for i in range(3)], atol=1e-9)
     # never over an existing clip
     assert import_main(["mot", str(WALK), "--tables", str(tables), "--specs", str(specs),
-                        "--out", str(clip_path)]) == 2
+                        "--out-file", str(clip_path)]) == 2
 
 
 def test_committed_rankin_model_and_clips_agree():

@@ -69,7 +69,7 @@ def test_ctrl_c_during_static_optimisation_stops_it_and_writes_nothing(tmp_path)
     out = tmp_path / "so.npz"
     process = subprocess.Popen(
         [sys.executable, "-c", "from workbench.control.cli import static_opt_main; "
-         "raise SystemExit(static_opt_main())", "--clip", "cyclic", "--out", str(out)],
+         "raise SystemExit(static_opt_main())", "--clip", "cyclic", "--out-file", str(out)],
         stderr=subprocess.PIPE, text=True)
     time.sleep(6)  # into the per-frame solves (imports and model build take ~3 s)
     process.send_signal(signal.SIGINT)

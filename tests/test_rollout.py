@@ -12,7 +12,7 @@ from workbench.control.rollout import RolloutConfig, run
 
 def test_rollout_records_excitations_within_the_muscle_range(tmp_path):
     out = tmp_path / "run.npz"
-    result = run(RolloutConfig(task="ostrich/neck_reach", steps=30, excitations=out))
+    result = run(RolloutConfig(task="ostrich/neck_reach", steps=30, record=out))
     record = np.load(out)
     assert record["excitations"].shape == (30, 52) and record["qpos"].shape == (30, 36)
     assert record["excitations"].min() >= 0.0 and record["excitations"].max() <= 1.0
@@ -58,7 +58,7 @@ def test_rollout_file_is_what_the_emg_report_reads(tmp_path, capsys):
     from workbench.emg.compare import load_excitations
 
     path = tmp_path / "run.npz"
-    run(RolloutConfig(task="ostrich/run", policy="zero", steps=8, excitations=path))
+    run(RolloutConfig(task="ostrich/run", policy="zero", steps=8, record=path))
     arrays = load_excitations(path)  # same keys as static optimisation's file
     assert arrays["foot_forces"].shape == (8, 2) and arrays["foot_forces"].min() >= 0
     assert arrays["stance"].any()  # the bird lands on its feet

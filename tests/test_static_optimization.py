@@ -77,7 +77,7 @@ def test_activation_dynamics_inversion_recovers_the_excitation():
 
 def test_cli_writes_the_per_frame_file(tmp_path, capsys):
     out = tmp_path / "so.npz"
-    assert static_opt_main(["--clip", "0026", "--out", str(out)]) == 0
+    assert static_opt_main(["--clip", "0026", "--out-file", str(out)]) == 0
     assert "0 infeasible" in capsys.readouterr().out
     data = np.load(out)
     assert {"time_s", "qpos", "qvel", "activations", "excitations", "contact_forces", "residuals",
@@ -97,13 +97,14 @@ def test_measured_ground_forces_are_applied_instead_of_solved(models, segment, s
         static_optimization(models["full"], segment, measured_forces=np.zeros((3, 2, 3)))
 
 
-def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tmp_path):
+def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tmp_path, capsys):
     """Independent of the solver's matrices: MuJoCo's inverse dynamics, its actuator forces at the
     solved activations (mj_fwdActuation) and the ground forces applied at the stored points."""
     import copy
 
     out = tmp_path / "so.npz"
-    assert static_opt_main(["--clip", "0026", "--out", str(out)]) == 0
+    assert static_opt_main(["--clip", "0026", "--out", str(out)]) == 0  # the former spelling
+    assert "note: --out is now --out-file here" in capsys.readouterr().err
     data_file = np.load(out)
     model = copy.deepcopy(models["full"])
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)

@@ -125,7 +125,7 @@ def test_rollout_runs_a_trained_policy(tmp_path):
 
     run(tiny_config(tmp_path / "run", steps=200))
     result = rollout(RolloutConfig(task="ostrich/neck_reach", policy=str(tmp_path / "run"),
-                                   steps=30, excitations=tmp_path / "r.npz"))
+                                   steps=30, record=tmp_path / "r.npz"))
     with np.load(tmp_path / "r.npz") as data:
         assert data["excitations"].shape == (30, 52)
         assert data["muscle_forces_n"].shape == (30, 52) and np.all(data["muscle_forces_n"] <= 0)

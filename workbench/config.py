@@ -45,7 +45,10 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
         options["type"] = kind
     if field.metadata.get("positional"):
         return [field.name], {k: v for k, v in options.items() if k != "default"}
-    return [flag], options
+    old = field.metadata.get("old_flags", ())
+    if old:
+        options["dest"] = field.name
+    return [flag, *old], options
 
 
 def arg_parser(config: type, prog: str, description: str) -> argparse.ArgumentParser:
@@ -65,6 +68,7 @@ def parse_config(config: type[C], argv: list[str] | None, prog: str, description
     terminal (``argv`` None and stderr a TTY) unless the flag says otherwise.
     """
     namespace = arg_parser(config, prog, description).parse_args(argv)
+    _note_old_flags(config, sys.argv[1:] if argv is None else argv)
     values = {}
     for field in dataclasses.fields(config):
         value = getattr(namespace, field.name)
@@ -78,6 +82,17 @@ def parse_config(config: type[C], argv: list[str] | None, prog: str, description
     return parsed
 
 
+def _note_old_flags(config: type, argv: list[str]) -> None:
+    """Say on stderr when a former spelling of an option was used (it works for one release)."""
+    given = {a.split("=", 1)[0] for a in argv if a.startswith("--")}
+    for field in dataclasses.fields(config):
+        for old in field.metadata.get("old_flags", ()):
+            if old in given:
+                new = "--" + field.name.replace("_", "-")
+                print(f"note: {old} is now {new} here; the old spelling goes in the next release",
+                      file=sys.stderr)
+
+
 def explicit_options(config: type, argv: list[str] | None) -> set[str]:
     """Names of the fields of ``config`` given on the command line ``argv``."""
     parser = arg_parser(config, "explicit", "")
@@ -88,11 +103,14 @@ def explicit_options(config: type, argv: list[str] | None) -> set[str]:
 
 
 def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...]) -> int:
-    """Run ``main``; print an expected error as one line on stderr and return 2; on Ctrl-C
-    say so and return 130 (outputs are written whole or not at all, so nothing is left)."""
+    """Run ``main``; print an expected error (``errors`` and the whole ``WorkbenchError``
+    family) as one line on stderr and return 2; on Ctrl-C say so and return 130 (outputs are
+    written whole or not at all, so nothing is left)."""
+    from workbench.errors import WorkbenchError
+
     try:
         main()
-    except errors as error:
+    except (WorkbenchError, *errors) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -101,8 +119,12 @@ def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...]) ->
     return 0
 
 
-def path_field(help_text: str, default: Path | None = None, positional: bool = False) -> Any:
-    return dataclasses.field(default=default, metadata={"help": help_text, "positional": positional})
+def path_field(help_text: str, default: Path | None = None, positional: bool = False,
+               old_flags: tuple[str, ...] = ()) -> Any:
+    """A path option; ``old_flags``: former spellings that still work for one release (the
+    command says so when one is used)."""
+    return dataclasses.field(default=default, metadata={"help": help_text, "positional": positional,
+                                                        "old_flags": tuple(old_flags)})
 
 
 def option(help_text: str, default: Any) -> Any:

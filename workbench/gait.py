@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.errors import WorkbenchError
+
 
 @dataclass
 class Strides:
@@ -73,7 +75,7 @@ def stance_thresholds(height_m: np.ndarray, speed_m_s: np.ndarray) -> tuple[np.n
     return heights, speeds
 
 
-class NoStrideError(ValueError):
+class NoStrideError(WorkbenchError):
     """A recording without one complete stride (strike, toe-off, next strike)."""
 
 

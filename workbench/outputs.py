@@ -13,8 +13,10 @@ import os
 import tempfile
 from pathlib import Path
 
+from workbench.errors import WorkbenchError
 
-class OutputError(ValueError):
+
+class OutputError(WorkbenchError):
     """An output path that cannot be written."""
 
 

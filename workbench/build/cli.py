@@ -120,7 +120,7 @@ def _import_motion(argv: list[str]) -> int:
     def main():
         clip = run_motion_import(config)
         print(f"clip {clip.name}: {clip.frames} frames at {1 / clip.timestep_s:g} Hz "
-              f"({clip.duration_s:.2f} s) of {len(clip.joint_names)} joints; wrote {config.out}")
+              f"({clip.duration_s:.2f} s) of {len(clip.joint_names)} joints; wrote {config.out_file}")
 
     return run_cli(main, ERRORS + (OsimError,))
 
@@ -174,7 +174,7 @@ def _import_architecture(argv: list[str]) -> int:
 def export_main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] != "osim":
-        print("usage: ostrich-export osim --out FILE.osim [options]  (see ostrich-export osim "
+        print("usage: ostrich-export osim --out-file FILE.osim [options]  (see ostrich-export osim "
               "--help)", file=sys.stderr)
         return 2
     from workbench.build.osim import OsimError

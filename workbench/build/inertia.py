@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.errors import WorkbenchError
 from workbench.kinematics import quat_matrix
 
 METHODS = ("hull", "envelope")
@@ -36,7 +37,7 @@ SPAN_LIMITS_M = (0.005, 5.0)
 SPHERE_DIRECTIONS = 2  # subdivisions of the icosphere used for offsets (162 directions)
 
 
-class MeshError(ValueError):
+class MeshError(WorkbenchError):
     """A bone mesh that cannot give a segment's inertia."""
 
 

@@ -12,8 +12,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.errors import WorkbenchError
 
-class OsimError(ValueError):
+
+class OsimError(WorkbenchError):
     """An OpenSim model that cannot be read."""
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from workbench.errors import WorkbenchError
 from workbench.outputs import write_files_atomically
 
 WRAPPING_GROUP = 5
@@ -22,7 +23,7 @@ MISSING_GL_HELP = (
 )
 
 
-class RenderError(RuntimeError):
+class RenderError(WorkbenchError, RuntimeError):
     """Rendering is not possible on this machine (says what is missing)."""
 
 

@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from workbench.build.schema import Column
+from workbench.errors import WorkbenchError
 
 _IGNORED = {"id", "info", "name", "parent", "signature", "classname", "compiler", "frame",
             "userdata", "plugin", "alt", "ialt", "path", "default", "bodies", "geoms",
@@ -21,7 +22,7 @@ _IGNORED = {"id", "info", "name", "parent", "signature", "classname", "compiler"
 QUAT = mujoco.mjtOrientation.mjORIENTATION_QUAT
 
 
-class UnsupportedModelError(ValueError):
+class UnsupportedModelError(WorkbenchError):
     """The source model uses something the tables cannot represent."""
 
 

@@ -207,7 +207,8 @@ class MotionImportConfig:
     tables: Path | None = path_field("muscle tables of the model the motion drives (required)")
     specs: Path | None = path_field("skeleton specs of that model (required)")
     variant: str = option("model variant", "full")
-    out: Path | None = path_field("clip file to write (.npz, required; not overwritten)")
+    out_file: Path | None = path_field("clip file to write (.npz, required; not overwritten)",
+                                       old_flags=("--out",))
     name: str = option("clip name (default: the motion file's name)", "")
     timestep_s: float = option("seconds between clip frames (the tasks use 0.025)", 0.025)
 
@@ -219,10 +220,10 @@ def run_motion_import(config: MotionImportConfig):
     from workbench.mocap.clips import clip_bytes, motion_clip
     from workbench.outputs import check_output, refuse_existing, write_files_atomically
 
-    if config.tables is None or config.specs is None or config.out is None:
-        raise ValueError("give --tables, --specs (the model) and --out (the clip file)")
-    check_output(config.out)
-    refuse_existing(config.out)
+    if config.tables is None or config.specs is None or config.out_file is None:
+        raise ValueError("give --tables, --specs (the model) and --out-file (the clip file)")
+    check_output(config.out_file, option="--out-file")
+    refuse_existing(config.out_file, option="--out-file")
     if not config.timestep_s > 0:
         raise ValueError(f"--timestep-s must be positive, got {config.timestep_s}")
     model = build_model(config.variant, load_source(config.tables, config.specs))
@@ -230,7 +231,7 @@ def run_motion_import(config: MotionImportConfig):
               if model.jnt_type[i] == mujoco.mjtJoint.mjJNT_SLIDE}
     motion = read_mot(config.path, slides)
     clip = motion_clip(model, motion, config.name or Path(config.path).stem, config.timestep_s)
-    write_files_atomically({Path(config.out): clip_bytes(clip)})
+    write_files_atomically({Path(config.out_file): clip_bytes(clip)})
     return clip
 
 
@@ -252,7 +253,8 @@ class ArchitectureImportConfig:
 class ExportConfig:
     """What ``ostrich-export osim`` exports and where."""
 
-    out: Path | None = path_field("the .osim file to write (required; not overwritten)")
+    out_file: Path | None = path_field("the .osim file to write (required; not overwritten)",
+                                       old_flags=("--out",))
     variant: Variant = option("model variant to export", "full")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
@@ -270,10 +272,10 @@ def run_export(config: ExportConfig) -> tuple[Path, list[str]]:
     from workbench.build.osim_export import export_osim
     from workbench.outputs import check_output, refuse_existing, write_files_atomically
 
-    if config.out is None:
-        raise ValueError("give --out: the .osim file to write")
-    check_output(config.out)
-    refuse_existing(config.out)
+    if config.out_file is None:
+        raise ValueError("give --out-file: the .osim file to write")
+    check_output(config.out_file, option="--out-file")
+    refuse_existing(config.out_file, option="--out-file")
     check_output(config.report, directory=True, option="--report")
     source = load_source(config.tables, config.specs)
     model = build_model(config.variant, source)
@@ -281,9 +283,9 @@ def run_export(config: ExportConfig) -> tuple[Path, list[str]]:
     architecture = {r.name: (r.optimal_fiber_length_m, r.tendon_slack_length_m, r.pennation_angle_rad)
                     for r in muscles.itertuples() if not math.isnan(r.optimal_fiber_length_m)}
     with tempfile.TemporaryDirectory() as folder:
-        staged = Path(folder) / Path(config.out).name
+        staged = Path(folder) / Path(config.out_file).name
         notes = export_osim(model, staged, architecture)
-        files = {Path(config.out): staged.read_bytes()}
+        files = {Path(config.out_file): staged.read_bytes()}
         if config.report:
             from workbench.build.osim_validation import validation_report
 
@@ -293,4 +295,4 @@ def run_export(config: ExportConfig) -> tuple[Path, list[str]]:
                                                                           float_format="%.6g")
             files[Path(config.report) / "validation.png"] = figure
     write_files_atomically(files)
-    return Path(config.out), notes
+    return Path(config.out_file), notes

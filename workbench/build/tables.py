@@ -16,22 +16,11 @@ from typing import Any, Iterable
 import pandas as pd
 
 from workbench.build.schema import Column
+from workbench.errors import TableError
+from workbench.tables import format_cell, read_csv
 
-
-class TableError(ValueError):
-    """A table cell, row or file that cannot build a correct model."""
-
-    def __init__(self, source: str, message: str, line: int | None = None,
-                 column: str | None = None, row_name: str | None = None):
-        self.source, self.line, self.column, self.row_name = source, line, column, row_name
-        where = source
-        if line is not None:
-            where += f", line {line}"
-            if row_name:
-                where += f" ({row_name})"
-        if column is not None:
-            where += f", column '{column}'"
-        super().__init__(f"{where}: {message}")
+__all__ = ["TableError", "csv_text", "format_cell", "parse_cell", "read_csv", "to_frame",
+           "validate_frame"]
 
 
 def _is_blank(value: Any) -> bool:
@@ -195,28 +184,6 @@ def validate_frame(frame: pd.DataFrame, columns: list[Column], source: str) -> l
         record["_line"] = line
         records.append(record)
     return records
-
-
-def read_csv(path: Path) -> pd.DataFrame:
-    """Read a table with every cell as text (no silent type guessing)."""
-    if not path.is_file():
-        raise TableError(str(path), "file not found")
-    try:
-        return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True,
-                           encoding="utf-8-sig")
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
-        raise TableError(str(path), f"not a readable CSV table ({error})") from None
-
-
-def format_cell(value: Any) -> str:
-    """Text for a cell: floats in shortest round-trip form, NaN as empty."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return "" if math.isnan(value) else repr(value)
-    if isinstance(value, (tuple, list)):
-        return " ".join(format_cell(float(v)) for v in value)
-    return str(value)
 
 
 def to_frame(records: Iterable[dict], columns: list[Column]) -> pd.DataFrame:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 from workbench.build.source import DEFAULT_TABLES
-from workbench.build.tables import TableError
+from workbench.errors import TableError
 from workbench.calibrate.report import write_outputs
 from workbench.calibrate.stage import CalibrateConfig, run
 from workbench.calibrate.writeback import write_back

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.build.tables import format_cell, read_csv
+from workbench.tables import format_cell, read_csv
 from workbench.outputs import write_files_atomically
 
 COLUMNS = {"min_length_m": "lengthrange_lo_m", "max_length_m": "lengthrange_hi_m",

@@ -19,10 +19,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from workbench.errors import WorkbenchError
 from workbench.outputs import write_files_atomically
 
 
-class CheckpointError(ValueError):
+class CheckpointError(WorkbenchError):
     """A missing or unreadable checkpoint (one line naming the folder)."""
 
 

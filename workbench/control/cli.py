@@ -18,7 +18,7 @@ def rollout_main(argv: list[str] | None = None) -> int:
         result = run(config)
         print(f"{config.task}: {len(result.rewards)} steps, {result.episodes} episode(s), "
               f"mean reward {result.rewards.mean():.4f}, {result.unstable_steps} unstable step(s)")
-        for path in (config.video, config.strip, config.excitations):
+        for path in (config.video, config.strip, config.record):
             if path:
                 print(f"wrote {path}")
 
@@ -40,8 +40,8 @@ def static_opt_main(argv: list[str] | None = None) -> int:
               f"{int(result.infeasible.sum())} infeasible; root residual force median "
               f"{np.median(force):.1f} N, max {force.max():.1f} N; reserve torque median "
               f"{np.median(np.abs(result.reserves)):.3f} N m")
-        if config.out:
-            print(f"wrote {config.out}")
+        if config.out_file:
+            print(f"wrote {config.out_file}")
 
     return run_cli(main, (ValueError, FileNotFoundError))
 
@@ -97,7 +97,7 @@ def evaluate_main(argv: list[str] | None = None) -> int:
         success = table["success"].mean()
         speed = table["mean_forward_velocity_m_s"].mean()
         print(f"{table.attrs['task']}: {len(table)} episodes, mean return {table['return'].mean():.3f}, "
-              f"success {success:.2f}, forward velocity {speed:.2f} m/s; wrote {config.out}")
+              f"success {success:.2f}, forward velocity {speed:.2f} m/s; wrote {config.out_file}")
 
     return run_cli(main, (ValueError, FileNotFoundError))
 
@@ -110,7 +110,7 @@ def curves_main(argv: list[str] | None = None) -> int:
 
     def main():
         plot_curves(config)
-        print(f"wrote {config.out}")
+        print(f"wrote {config.out_file}")
 
     return run_cli(main, (ValueError, FileNotFoundError))
 

@@ -72,7 +72,7 @@ class EvaluateConfig:
     seed: int = option("seed of the task", 0)
     clip: str | None = option("clip of a mocap tracking task (default: the policy's)", None)
     mode: str | None = option("mode of a mocap tracking task (default: test)", None)
-    out: Path | None = path_field("write the per-episode CSV here")
+    out_file: Path | None = path_field("per-episode CSV to write", old_flags=("--out",))
 
 
 def evaluate(config: EvaluateConfig) -> pd.DataFrame:
@@ -86,7 +86,7 @@ def evaluate(config: EvaluateConfig) -> pd.DataFrame:
         raise ValueError(f"--episodes must be positive, got {config.episodes}")
     from workbench.outputs import check_output
 
-    check_output(config.out)
+    check_output(config.out_file, option="--out-file")
     policy = load_policy(config.policy)
     task = config.task or policy.task
     kwargs = dict(policy.task_kwargs)
@@ -96,8 +96,8 @@ def evaluate(config: EvaluateConfig) -> pd.DataFrame:
         kwargs["clip"] = config.clip
     table = run_episodes(load_task(task, config.seed, kwargs), policy, config.episodes)
     table.attrs["task"] = task
-    if config.out:
-        write_files_atomically({Path(config.out): table.to_csv(index=False)})
+    if config.out_file:
+        write_files_atomically({Path(config.out_file): table.to_csv(index=False)})
     return table
 
 
@@ -111,7 +111,7 @@ class CurvesConfig:
     title: str = option("figure title", "learning curve")
     max_steps: int = option("draw every run only up to this many environment steps (an equal "
                             "budget; 0: all)", 0)
-    out: Path | None = path_field("write the PNG here")
+    out_file: Path | None = path_field("PNG file to write", old_flags=("--out",))
 
 
 def load_logs(runs: list[str], max_steps: int = 0) -> list[pd.DataFrame]:
@@ -130,12 +130,12 @@ def plot_curves(config: CurvesConfig) -> None:
     """Learning curves of ``runs`` (mean ± sd per label) as a PNG."""
     from workbench.control.curves import curve_png
 
-    if not config.runs or config.out is None:
-        raise ValueError("give at least one --runs DIR and --out PNG")
+    if not config.runs or config.out_file is None:
+        raise ValueError("give at least one --runs DIR and --out-file PNG")
     if config.label and len(config.label) != len(config.runs):
         raise ValueError(f"{len(config.label)} --label for {len(config.runs)} --runs")
     logs = load_logs(config.runs, config.max_steps)
-    write_files_atomically({Path(config.out): curve_png(logs, config.title, config.label or None)})
+    write_files_atomically({Path(config.out_file): curve_png(logs, config.title, config.label or None)})
 
 
 def run_config(folder: Path) -> dict:

@@ -44,7 +44,8 @@ class RolloutConfig:
     mode: str | None = option("mode for ostrich/mocap_tracking: train, test or play", None)
     video: Path | None = path_field("write an MP4 video here")
     strip: Path | None = path_field("write a PNG strip of frames here")
-    excitations: Path | None = path_field("write the recorded excitations (.npz) here")
+    record: Path | None = path_field("per-step record to write (.npz: time, qpos, qvel, excitations, "
+                                     "activations, muscle forces ...)", old_flags=("--excitations",))
     camera: str = option("camera name of the model, or 'free' for a free side view", "side")
     width: int = option("frame width in pixels", 640)
     height: int = option("frame height in pixels", 480)
@@ -150,7 +151,7 @@ def check(config: RolloutConfig) -> None:
     """ValueError naming the option for a count or size that cannot work."""
     from workbench.outputs import check_output
 
-    for option_name in ("video", "strip", "excitations"):
+    for option_name in ("video", "strip", "record"):
         check_output(getattr(config, option_name), option=f"--{option_name}")
     for name in ("steps", "width", "height", "strip_frames"):
         if getattr(config, name) < 1:
@@ -210,10 +211,10 @@ def _mp4(frames: list[np.ndarray], fps: int = 40) -> bytes:
 
 def _write(result: RolloutResult, config: RolloutConfig) -> None:
     files: dict[Path, bytes] = {}
-    if config.excitations:
+    if config.record:
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **result.record)
-        files[config.excitations] = buffer.getvalue()
+        files[config.record] = buffer.getvalue()
     if config.strip and result.frames:
         from PIL import Image
 

@@ -286,7 +286,7 @@ class StaticOptimizationConfig:
     """What ``ostrich-static-opt`` solves and writes."""
 
     clip: str = option("motion clip (see workbench.mocap.list_clips())", "cyclic")
-    out: Path | None = path_field("per-frame result file (.npz)")
+    out_file: Path | None = path_field("per-frame result file to write (.npz)", old_flags=("--out",))
     residual_weight: float = option("weight of squared root residuals (N, N m)", 1e3)
     reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
     stance_height_m: float = option("a foot below this (centre of mass) and slow is in stance", 0.07)
@@ -310,7 +310,7 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
 
     from workbench.outputs import check_output
 
-    check_output(config.out)
+    check_output(config.out_file, option="--out-file")
     for name in ("residual_weight", "reserve_weight", "stance_height_m", "stance_speed_m_s"):
         value = getattr(config, name)
         if not (np.isfinite(value) and value > 0):
@@ -329,6 +329,6 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
                                      stance_height_m=config.stance_height_m,
                                      stance_speed_m_s=config.stance_speed_m_s,
                                      progress=bar.update)
-    if config.out:
-        write_result(result, config.out)
+    if config.out_file:
+        write_result(result, config.out_file)
     return result

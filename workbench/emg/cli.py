@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from workbench.build.tables import TableError
+from workbench.errors import TableError
 from workbench.config import option, parse_config, path_field, run_cli
 
 

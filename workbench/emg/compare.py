@@ -15,14 +15,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.gait import contact_events, normalise, segment_strides
 from workbench.emg.reference import intervals_of, load_muscle_map, load_reference, measured_sources
 from workbench.emg.timing import best_shift_correlation, jaccard, on_intervals, timing_errors
+from workbench.errors import WorkbenchError
+from workbench.gait import contact_events, normalise, segment_strides
 
 SIMULATED_SOURCE = "this model"
 
 
-class ExcitationFileError(ValueError):
+class ExcitationFileError(WorkbenchError):
     """An excitation file that cannot be compared (names the problem)."""
 
 

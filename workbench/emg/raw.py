@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.build.tables import TableError
+from workbench.errors import TableError
 from workbench.gait import normalise, segment_strides
 from workbench.emg.timing import emg_envelope, envelope_intervals
 

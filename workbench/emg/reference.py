@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.build.tables import TableError
+from workbench.errors import TableError
 
 DATA = Path(__file__).resolve().parents[2] / "reference_data" / "emg"
 TIMING_COLUMNS = ["muscle", "source", "burst", "onset_pct", "offset_pct", "touches_start",
