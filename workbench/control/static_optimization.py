@@ -14,6 +14,16 @@ forces, beta the weights of a 4-sided friction pyramid (mu = 0.7) at each
 foot's centre of mass (forces in N, world frame), and r residual forces on
 the six root joints. Activations become excitations by inverting MuJoCo's
 activation dynamics (tau_act (0.5 + 1.5 a), tau_deact / (0.5 + 1.5 a)).
+
+Options, both chosen on mechanical grounds (never on the EMG they are compared
+with): ``weighting="volume"`` weights each squared activation by the muscle's
+volume, w_i = V_i / mean(V), V_i ∝ F_max,i L0_i (PCSA × optimal fibre length at
+one specific tension), so that big muscles are not spared; and
+``activation_dynamics=True`` bounds each frame's activations by what the
+activation dynamics can reach from the previous frame's in one clip step
+(full excitation up, none down; MuJoCo's dynamics, integrated in sub-steps),
+so that the excitations that produce them exist within [0, 1]; they are found
+by inverting the same step.
 Solver: OSQP. Frames it cannot solve are flagged (``infeasible``), not hidden.
 """
 
@@ -23,12 +33,15 @@ import copy
 import time as clock
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import mujoco
 import numpy as np
 from scipy import sparse
 from scipy.signal import savgol_filter
 
+from workbench.control.activation import (activation_bounds, excitations_from_activations,
+                                          excitations_through_steps, volume_weights)
 from workbench.kinematics import dense_tendon_jacobian
 from workbench.config import option, path_field
 from workbench.gait import contact_from_kinematics
@@ -73,15 +86,6 @@ def smoothed_derivatives(qpos: np.ndarray, timestep: float, window: int = 9,
     velocity = savgol_filter(qpos, window, order, deriv=1, delta=timestep, axis=0, mode="interp")
     acceleration = savgol_filter(qpos, window, order, deriv=2, delta=timestep, axis=0, mode="interp")
     return smooth, velocity, acceleration
-
-
-def excitations_from_activations(activations: np.ndarray, timestep: float,
-                                 tau_act: np.ndarray, tau_deact: np.ndarray) -> np.ndarray:
-    """Invert MuJoCo's muscle activation dynamics (no smoothing): u = a + da/dt * tau(u, a)."""
-    rate = np.gradient(activations, timestep, axis=0)
-    scale = 0.5 + 1.5 * np.clip(activations, 0, 1)
-    tau = np.where(rate >= 0, tau_act * scale, tau_deact / scale)
-    return np.clip(activations + rate * tau, 0.0, 1.0)
 
 
 def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timestep: float):
@@ -160,7 +164,8 @@ class _Frame:
         return total
 
 
-def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weight, epsilon):
+def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weight, epsilon,
+           bounds=None):
     import osqp
 
     n_muscles, n_contact, nv = muscle.shape[1], contact.shape[1], muscle.shape[0]
@@ -171,8 +176,9 @@ def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weigh
     upper_contact = np.repeat(np.where(stance, np.inf, 0.0), 4)
     constraints = sparse.vstack([sparse.csc_matrix(equality),
                                  sparse.eye(n_muscles + n_contact, n_muscles + n_contact + nv)])
-    lower = np.concatenate([rhs, np.zeros(n_muscles + n_contact)])
-    upper = np.concatenate([rhs, np.ones(n_muscles), upper_contact])
+    low, high = bounds if bounds is not None else (np.zeros(n_muscles), np.ones(n_muscles))
+    lower = np.concatenate([rhs, low, np.zeros(n_contact)])
+    upper = np.concatenate([rhs, high, upper_contact])
     problem = osqp.OSQP()
     problem.setup(sparse.diags(cost, format="csc"), np.zeros(len(cost)), constraints.tocsc(),
                   lower, upper, verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000,
@@ -189,7 +195,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         epsilon: float = 1e-8, stance_height_m: float = 0.07,
                         stance_speed_m_s: float = 2.0, measured_forces: np.ndarray | None = None,
                         progress=None, feet: tuple[str, ...] = FEET,
-                        stance_from_clip: bool = False) -> StaticOptimizationResult:
+                        stance_from_clip: bool = False, weighting: str = "uniform",
+                        activation_dynamics: bool = False) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -203,12 +210,18 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     ``feet``: the bodies the ground may push (heights measured against gravity).
     ``stance_from_clip``: per-foot thresholds from the clip's own foot trajectories
     (:func:`workbench.gait.stance_thresholds`) replace the two constants.
+    ``weighting`` ('uniform' or 'volume', used when ``muscle_weights`` is not given) and
+    ``activation_dynamics``: see the module docstring.
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
     inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
-    weights = np.ones(len(muscles)) if muscle_weights is None else np.asarray(muscle_weights)
+    if weighting not in ("uniform", "volume"):
+        raise ValueError(f"unknown weighting {weighting!r}; use uniform or volume")
+    weights = np.asarray(muscle_weights) if muscle_weights is not None else (
+        volume_weights(model, muscles) if weighting == "volume" else np.ones(len(muscles)))
+    dyn = model.actuator_dynprm[muscles]
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
     frame = _Frame(inverse, muscles, weights, tuple(feet))
     frames = len(qpos)
@@ -235,10 +248,12 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         stance[index] = contact_from_kinematics(positions @ frame.up, speed, stance_height_m,
                                                 stance_speed_m_s)
         solve_contacts = stance[index] & (measured_forces is None)
+        bounds = activation_bounds(activations[index - 1], clip.timestep_s, dyn[:, 0], dyn[:, 1]) \
+            if activation_dynamics and index else None
         x, failed = _solve(muscle, contact, rhs, solve_contacts, weights, residual_weight,
-                           reserve_weight, epsilon)
+                           reserve_weight, epsilon, bounds)
         infeasible[index] = failed
-        activations[index] = np.clip(x[:len(muscles)], 0, 1)
+        activations[index] = np.clip(x[:len(muscles)], *(bounds or (0, 1)))
         beta = x[len(muscles):len(muscles) + 4 * len(feet)].reshape(len(feet), 4)
         beta = np.where(solve_contacts[:, None], np.maximum(beta, 0.0), 0.0)  # solver tolerance
         forces[index] = beta @ frame.pyramid.T if measured_forces is None else measured_forces[index]
@@ -246,8 +261,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         reserves[index] = x[-model.nv:][ROOT_DOFS:]
         if progress:
             progress(1)
-    dyn = model.actuator_dynprm[muscles]
-    excitations = excitations_from_activations(activations, clip.timestep_s, dyn[:, 0], dyn[:, 1])
+    invert = excitations_through_steps if activation_dynamics else excitations_from_activations
+    excitations = invert(activations, clip.timestep_s, dyn[:, 0], dyn[:, 1])
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in muscles]
     joints = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
     time = np.arange(frames) * clip.timestep_s
@@ -298,6 +313,11 @@ class StaticOptimizationConfig:
                                      "ostrich); its clips are clips/<model name>/")
     specs: Path | None = path_field("skeleton specs of that model")
     feet: list[str] = option("a body the ground may push (repeatable)", list(FEET))
+    weighting: Literal["uniform", "volume"] = option(
+        "activation weights of the cost: uniform (sum a_i^2) or volume (sum V_i a_i^2, V_i "
+        "from F_max and optimal fibre length)", "uniform")
+    activation_dynamics: bool = option("bound each frame's activations by what activation "
+                                       "dynamics reach from the previous frame's", False)
     progress: bool = option("show a progress bar", False)
 
 
@@ -328,7 +348,8 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
                                      reserve_weight=config.reserve_weight,
                                      stance_height_m=config.stance_height_m,
                                      stance_speed_m_s=config.stance_speed_m_s,
-                                     progress=bar.update)
+                                     progress=bar.update, weighting=config.weighting,
+                                     activation_dynamics=config.activation_dynamics)
     if config.out_file:
         write_result(result, config.out_file)
     return result
