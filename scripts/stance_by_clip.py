@@ -1,8 +1,11 @@
-"""Stance detection on every published clip: fixed thresholds vs each clip's own (Otsu).
+"""Stance detection on every published clip: fixed thresholds vs each clip's own (Otsu) vs force.
 
-For each clip: duty factor per foot and the root residual force of static optimisation with
-the fixed thresholds (--stance-height-m 0.07, --stance-speed-m-s 2.0) and with
---stance-from-clip, and the frames where the two disagree.
+For each clip: duty factor per foot, the root residual force and the peak vertical ground force
+of static optimisation with the fixed thresholds (--stance-height-m 0.07, --stance-speed-m-s 2.0)
+and with --stance-from-clip, and the frames where the two disagree. The force method: the clip
+replayed in MuJoCo with contacts on (mj_forward at each frame's qpos and qvel); a foot is in
+stance where MuJoCo's contact force on it exceeds 2 % of body weight. The frames where it
+disagrees with each kinematic method are counted.
 
 Run: python scripts/stance_by_clip.py --out reports/stance/stance_by_clip.csv
 """
@@ -14,6 +17,19 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+
+def force_stance(model, clip, weight: float, fraction: float = 0.02) -> np.ndarray:
+    """(frames, 2) stance of the right and left foot from MuJoCo's contact forces on the clip."""
+    from workbench.control.physics import OstrichPhysics
+
+    physics = OstrichPhysics.from_built(model)
+    stance = np.zeros((clip.frames, 2), dtype=bool)
+    for frame in range(clip.frames):
+        physics.data.qpos[:], physics.data.qvel[:] = clip.qpos[frame], clip.qvel[frame]
+        physics.forward()
+        stance[frame] = physics.feet_contact_forces() > fraction * weight
+    return stance
 
 
 def main() -> None:
@@ -32,19 +48,26 @@ def main() -> None:
         clip = load_clip(name)
         fixed = static_optimization(model, clip)
         own = static_optimization(model, clip, stance_from_clip=True)
+        by_force = force_stance(model, clip, weight)
         row = {"clip": name, "frames": clip.frames}
         for label, result in (("fixed", fixed), ("clip", own)):
             duty = result.stance.mean(axis=0)
             force = np.linalg.norm(result.residuals[:, :3], axis=1)
             row.update({f"{label}_duty_right": duty[0], f"{label}_duty_left": duty[1],
                         f"{label}_residual_median_bw": float(np.median(force) / weight),
-                        f"{label}_residual_p95_bw": float(np.percentile(force, 95) / weight)})
+                        f"{label}_residual_p95_bw": float(np.percentile(force, 95) / weight),
+                        f"{label}_peak_vertical_force_bw":
+                            float((result.contact_forces[..., 2]).sum(axis=1).max() / weight),
+                        f"force_vs_{label}_disagreeing_frames_pct":
+                            float(100 * (result.stance != by_force).any(axis=1).mean())})
+        row.update(force_duty_right=by_force[:, 0].mean(), force_duty_left=by_force[:, 1].mean())
         row["disagreeing_frames_pct"] = float(100 * (fixed.stance != own.stance).any(axis=1).mean())
         rows.append(row)
     table = pd.DataFrame(rows)
     write_files_atomically({args.out: table.to_csv(index=False, float_format="%.4g")})
-    print(table[["clip", "fixed_duty_right", "clip_duty_right", "fixed_residual_median_bw",
-                 "clip_residual_median_bw", "disagreeing_frames_pct"]].round(3).to_string())
+    print(table[["clip", "fixed_duty_right", "clip_duty_right", "force_duty_right",
+                 "fixed_residual_median_bw", "clip_residual_median_bw", "disagreeing_frames_pct",
+                 "force_vs_clip_disagreeing_frames_pct"]].round(3).to_string())
     print(f"median over clips: residual {table.fixed_residual_median_bw.median():.3f} BW fixed, "
           f"{table.clip_residual_median_bw.median():.3f} BW from the clip")
 
