@@ -26,6 +26,13 @@ def solved(models, segment):
     return static_optimization(models["full"], segment)
 
 
+def _applied(model, data, body, force, point, moment):
+    """Generalised force of a force at a world point and a pure moment on ``body`` (MuJoCo)."""
+    out = np.zeros(model.nv)
+    mujoco.mj_applyFT(model, data, force, moment, point, body, out)
+    return out
+
+
 def test_solution_meets_the_inverse_dynamics(models, segment, solved):
     import copy
 
@@ -38,10 +45,11 @@ def test_solution_meets_the_inverse_dynamics(models, segment, solved):
         muscle, contact, rhs, _ = frame.matrices(qpos[index], qvel[index], qacc[index])
         forces = np.zeros((model.nv,))
         forces += muscle @ solved.activations[index]
-        for foot in range(2):  # the solved foot forces through the foot Jacobian
-            jacobian = np.zeros((3, model.nv))
-            mujoco.mj_jacBodyCom(model, frame.data, jacobian, None, frame.feet[foot])
-            forces += jacobian.T @ solved.contact_forces[index, foot]
+        for foot in range(2):  # each foot's force at its centre of pressure, and its moment
+            forces += _applied(model, frame.data, frame.feet[foot],
+                               solved.contact_forces[index, foot],
+                               solved.contact_points[index, foot],
+                               solved.contact_moments[index, foot])
         forces[:6] += solved.residuals[index]
         forces[6:] += solved.reserves[index]
         assert np.abs(forces - rhs).max() < 1e-3 * max(1.0, np.abs(rhs).max())
@@ -86,8 +94,11 @@ def test_cli_writes_the_per_frame_file(tmp_path, capsys):
     assert static_opt_main(["--clip", "nope"]) == 2
 
 
-def test_measured_ground_forces_are_applied_instead_of_solved(models, segment, solved):
-    again = static_optimization(models["full"], segment, measured_forces=solved.contact_forces)
+def test_measured_ground_forces_are_applied_instead_of_solved(models, segment):
+    """Measured forces act at each foot's centre of mass, as the one-point contact model's."""
+    solved = static_optimization(models["full"], segment, contact_points="com")
+    again = static_optimization(models["full"], segment, measured_forces=solved.contact_forces,
+                                contact_points="com")
     assert np.array_equal(again.contact_forces, solved.contact_forces)
     # Given the same foot forces, the muscles come out the same up to the solver's
     # tolerance (measured: median 0, 99th percentile 0.01, one entry 0.1 at a saturated muscle).
@@ -119,9 +130,10 @@ def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tm
         data.act[model.actuator_actadr[muscles]] = data_file["activations"][index]
         mujoco.mj_fwdActuation(model, data)
         supplied = data.qfrc_actuator.copy()
-        for body, force, point in zip(bodies, data_file["contact_forces"][index],
-                                      data_file["contact_points"][index]):
-            mujoco.mj_applyFT(model, data, force, np.zeros(3), point, body, supplied)
+        for body, force, point, moment in zip(bodies, data_file["contact_forces"][index],
+                                              data_file["contact_points"][index],
+                                              data_file["contact_moments"][index]):
+            mujoco.mj_applyFT(model, data, force, moment, point, body, supplied)
         supplied[:6] += data_file["residuals"][index]
         supplied[6:] += data_file["reserves"][index]
         assert np.abs(supplied - required).max() < 1e-3 * max(1.0, np.abs(required).max())

@@ -40,6 +40,10 @@ def static_opt_main(argv: list[str] | None = None) -> int:
               f"{int(result.infeasible.sum())} infeasible; root residual force median "
               f"{np.median(force):.1f} N, max {force.max():.1f} N; reserve torque median "
               f"{np.median(np.abs(result.reserves)):.3f} N m")
+        passes = result.reduction_passes
+        if passes is not None:
+            print("residual reduction (body weights; moment in body weight x COM height):")
+            print(passes.round(4).to_string(index=False))
         if config.out_file:
             print(f"wrote {config.out_file}")
 

@@ -30,6 +30,7 @@ Solver: OSQP. Frames it cannot solve are flagged (``infeasible``), not hidden.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time as clock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +43,7 @@ from scipy.signal import savgol_filter
 
 from workbench.control.activation import (activation_bounds, excitations_from_activations,
                                           excitations_through_steps, volume_weights)
+from workbench.control.foot_contact import FootContacts, Points
 from workbench.kinematics import dense_tendon_jacobian
 from workbench.config import option, path_field
 from workbench.gait import contact_from_kinematics
@@ -50,6 +52,9 @@ from workbench.mocap.clips import Clip
 FEET = ("r_pes", "l_pes")
 PYRAMID_MU = 0.7
 ROOT_DOFS = 6
+RETRY_ITERATIONS = 200_000
+"""OSQP iterations a frame gets when the first 20,000 did not converge (it then continues from
+where it stopped: redundant foot contact points make some frames converge slowly)."""
 
 
 @dataclass
@@ -76,7 +81,15 @@ class StaticOptimizationResult:
     qacc: np.ndarray | None = None
     """(frames, nv) the smoothed accelerations the balance used."""
     contact_points: np.ndarray | None = None
-    """(frames, feet, 3) m, world frame: where each contact force acts (the foot's COM)."""
+    """(frames, feet, 3) m, world frame: each foot's centre of pressure (the foot's COM when
+    ``contact_points="com"`` or the forces were measured)."""
+    root_shift: np.ndarray | None = None
+    """(frames, 6) how residual reduction moved the root (m, rad); None: not reduced."""
+    reduction_passes: object = None
+    """The residual reduction's table per pass (a DataFrame; None: not reduced)."""
+    contact_moments: np.ndarray | None = None
+    """(frames, feet, 3) N m, world frame: the moment of each foot's contact forces about its
+    centre of pressure (a free moment; zero for one contact point)."""
 
 
 def smoothed_derivatives(qpos: np.ndarray, timestep: float, window: int = 9,
@@ -118,7 +131,7 @@ class _Frame:
     """The QP matrices of one frame."""
 
     def __init__(self, model: mujoco.MjModel, muscles: np.ndarray, weights: np.ndarray,
-                 feet: tuple[str, ...] = FEET):
+                 feet: tuple[str, ...] = FEET, points: Points = "geoms"):
         self.model, self.muscles, self.weights = model, muscles, weights
         self.data = mujoco.MjData(model)
         self.tendons = model.actuator_trnid[muscles, 0]
@@ -131,6 +144,7 @@ class _Frame:
         self.up, first, second = ground_frame(model)
         edges = [PYRAMID_MU * first, -PYRAMID_MU * first, PYRAMID_MU * second, -PYRAMID_MU * second]
         self.pyramid = np.array([self.up + e for e in edges]).T  # 3 x 4, world frame
+        self.contacts = FootContacts(model, self.feet, self.pyramid, self.up, points)
 
     def matrices(self, qpos, qvel, qacc):
         model, data = self.model, self.data
@@ -146,12 +160,8 @@ class _Frame:
             gains[k] = mujoco.mju_muscleGain(lengths[k], velocities[k], lengthrange, acc0, prm)
             passive[k] = mujoco.mju_muscleBias(lengths[k], lengthrange, acc0, prm)
         muscle = (jacobian * gains[:, None]).T  # nv x muscles
-        contact = []
-        for body in self.feet:
-            point = np.zeros((3, model.nv))
-            mujoco.mj_jacBodyCom(model, data, point, None, body)
-            contact.append(point.T @ self.pyramid)  # nv x 4
-        return muscle, np.hstack(contact), torque - jacobian.T @ passive, data.xipos[self.feet].copy()
+        contact = self.contacts.matrix(data)  # nv x (4 x contact points)
+        return muscle, contact, torque - jacobian.T @ passive, data.xipos[self.feet].copy()
 
     def applied(self, forces: np.ndarray) -> np.ndarray:
         """Generalised force of given world-frame foot forces (feet, 3) at the feet's centres
@@ -164,8 +174,8 @@ class _Frame:
         return total
 
 
-def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weight, epsilon,
-           bounds=None):
+def _solve(muscle, contact, rhs, open_columns, weights, residual_weight, reserve_weight,
+           epsilon, bounds=None):
     import osqp
 
     n_muscles, n_contact, nv = muscle.shape[1], contact.shape[1], muscle.shape[0]
@@ -173,7 +183,7 @@ def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weigh
     cost = np.concatenate([2 * weights, np.full(n_contact, 2 * epsilon),
                            np.full(ROOT_DOFS, 2 * residual_weight),
                            np.full(nv - ROOT_DOFS, 2 * reserve_weight)])
-    upper_contact = np.repeat(np.where(stance, np.inf, 0.0), 4)
+    upper_contact = np.where(open_columns, np.inf, 0.0)
     constraints = sparse.vstack([sparse.csc_matrix(equality),
                                  sparse.eye(n_muscles + n_contact, n_muscles + n_contact + nv)])
     low, high = bounds if bounds is not None else (np.zeros(n_muscles), np.ones(n_muscles))
@@ -184,6 +194,9 @@ def _solve(muscle, contact, rhs, stance, weights, residual_weight, reserve_weigh
                   lower, upper, verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000,
                   polishing=True)
     result = problem.solve(raise_error=False)
+    if "maximum iterations" in str(result.info.status).lower():  # slow, not infeasible: go on
+        problem.update_settings(max_iter=RETRY_ITERATIONS)
+        result = problem.solve(raise_error=False)
     if "interrupt" in str(result.info.status).lower():  # OSQP catches Ctrl-C itself
         raise KeyboardInterrupt
     solved = result.info.status in ("solved", "solved inaccurate")
@@ -196,7 +209,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         stance_speed_m_s: float = 2.0, measured_forces: np.ndarray | None = None,
                         progress=None, feet: tuple[str, ...] = FEET,
                         stance_from_clip: bool = False, weighting: str = "uniform",
-                        activation_dynamics: bool = False) -> StaticOptimizationResult:
+                        activation_dynamics: bool = False,
+                        contact_points: Points = "geoms") -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -211,7 +225,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     ``stance_from_clip``: per-foot thresholds from the clip's own foot trajectories
     (:func:`workbench.gait.stance_thresholds`) replace the two constants.
     ``weighting`` ('uniform' or 'volume', used when ``muscle_weights`` is not given) and
-    ``activation_dynamics``: see the module docstring.
+    ``activation_dynamics``: see the module docstring. ``contact_points``: where the
+    ground pushes each foot (``workbench.control.foot_contact``).
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
@@ -223,10 +238,10 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         volume_weights(model, muscles) if weighting == "volume" else np.ones(len(muscles)))
     dyn = model.actuator_dynprm[muscles]
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
-    frame = _Frame(inverse, muscles, weights, tuple(feet))
+    frame = _Frame(inverse, muscles, weights, tuple(feet), contact_points)
     frames = len(qpos)
     activations, forces = np.zeros((frames, len(muscles))), np.zeros((frames, len(feet), 3))
-    points = np.zeros((frames, len(feet), 3))
+    points, moments = np.zeros((frames, len(feet), 3)), np.zeros((frames, len(feet), 3))
     residuals, infeasible = np.zeros((frames, ROOT_DOFS)), np.zeros(frames, dtype=bool)
     reserves = np.zeros((frames, model.nv - ROOT_DOFS))
     stance = np.zeros((frames, len(feet)), dtype=bool)
@@ -244,19 +259,23 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         speed = np.zeros(len(feet)) if previous is None else \
             np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
         previous = positions
-        points[index] = positions
         stance[index] = contact_from_kinematics(positions @ frame.up, speed, stance_height_m,
                                                 stance_speed_m_s)
         solve_contacts = stance[index] & (measured_forces is None)
         bounds = activation_bounds(activations[index - 1], clip.timestep_s, dyn[:, 0], dyn[:, 1]) \
             if activation_dynamics and index else None
-        x, failed = _solve(muscle, contact, rhs, solve_contacts, weights, residual_weight,
+        open_columns = frame.contacts.open_columns(solve_contacts)
+        x, failed = _solve(muscle, contact, rhs, open_columns, weights, residual_weight,
                            reserve_weight, epsilon, bounds)
         infeasible[index] = failed
         activations[index] = np.clip(x[:len(muscles)], *(bounds or (0, 1)))
-        beta = x[len(muscles):len(muscles) + 4 * len(feet)].reshape(len(feet), 4)
-        beta = np.where(solve_contacts[:, None], np.maximum(beta, 0.0), 0.0)  # solver tolerance
-        forces[index] = beta @ frame.pyramid.T if measured_forces is None else measured_forces[index]
+        beta = x[len(muscles):len(muscles) + contact.shape[1]]
+        beta = np.where(open_columns, np.maximum(beta, 0.0), 0.0)  # solver tolerance
+        if measured_forces is None:
+            forces[index], points[index], moments[index] = frame.contacts.resultants(frame.data,
+                                                                                      beta)
+        else:
+            forces[index], points[index] = measured_forces[index], positions
         residuals[index] = x[-model.nv:][:ROOT_DOFS]
         reserves[index] = x[-model.nv:][ROOT_DOFS:]
         if progress:
@@ -268,7 +287,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     time = np.arange(frames) * clip.timestep_s
     return StaticOptimizationResult(time, qpos, qvel, activations, excitations, forces, residuals,
                                     reserves, stance, infeasible, names, joints,
-                                    clock.perf_counter() - start, tuple(feet), qacc, points)
+                                    clock.perf_counter() - start, tuple(feet), qacc,
+                                    contact_points=points, contact_moments=moments)
 
 
 def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
@@ -282,7 +302,8 @@ def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
             "joint_names": np.array(result.joint_names), "feet": np.array(result.feet),
             # enough to recompute the balance from the file alone:
             "qacc": result.qacc, "contact_bodies": np.array(result.feet),
-            "contact_points": result.contact_points}
+            "contact_points": result.contact_points, "contact_moments": result.contact_moments,
+            **({"root_shift": result.root_shift} if result.root_shift is not None else {})}
 
 
 def write_result(result: StaticOptimizationResult, path: Path | str) -> Path:
@@ -318,6 +339,11 @@ class StaticOptimizationConfig:
         "from F_max and optimal fibre length)", "uniform")
     activation_dynamics: bool = option("bound each frame's activations by what activation "
                                        "dynamics reach from the previous frame's", False)
+    residual_passes: int = option("passes of residual reduction (RRA-like: the root's "
+                                  "translation changed until the ground can carry it; 0: none)", 0)
+    contact_points: Literal["geoms", "com"] = option(
+        "where the ground may push each foot: the centres of its collision geoms (a moving "
+        "centre of pressure and a free moment) or its centre of mass", "geoms")
     progress: bool = option("show a progress bar", False)
 
 
@@ -331,6 +357,8 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     from workbench.outputs import check_output
 
     check_output(config.out_file, option="--out-file")
+    if config.residual_passes < 0:
+        raise ValueError(f"--residual-passes must be at least 0, got {config.residual_passes}")
     for name in ("residual_weight", "reserve_weight", "stance_height_m", "stance_speed_m_s"):
         value = getattr(config, name)
         if not (np.isfinite(value) and value > 0):
@@ -340,16 +368,22 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     source = load_source(config.tables, config.specs)
     model = build_model("full", source)
     clip = load_clip(config.clip, source.settings["variants"]["full"].get("model_name", "ostrich"))
-    with tqdm(total=clip.frames, desc=f"static optimisation {clip.name}",
-              disable=not config.progress) as bar:
-        result = static_optimization(model, clip, feet=tuple(config.feet),
-                                     stance_from_clip=config.stance_from_clip,
-                                     residual_weight=config.residual_weight,
-                                     reserve_weight=config.reserve_weight,
-                                     stance_height_m=config.stance_height_m,
-                                     stance_speed_m_s=config.stance_speed_m_s,
-                                     progress=bar.update, weighting=config.weighting,
-                                     activation_dynamics=config.activation_dynamics)
+    options = dict(feet=tuple(config.feet), stance_from_clip=config.stance_from_clip,
+                   residual_weight=config.residual_weight, reserve_weight=config.reserve_weight,
+                   stance_height_m=config.stance_height_m, stance_speed_m_s=config.stance_speed_m_s,
+                   weighting=config.weighting, activation_dynamics=config.activation_dynamics,
+                   contact_points=config.contact_points)
+    with tqdm(total=clip.frames * (1 + config.residual_passes),
+              desc=f"static optimisation {clip.name}", disable=not config.progress) as bar:
+        if config.residual_passes:
+            from workbench.control.residual_reduction import reduce_residuals
+
+            reduced = reduce_residuals(model, clip, config.residual_passes, progress=bar.update,
+                                       **options)
+            result = dataclasses.replace(reduced.result, root_shift=reduced.root_shift,
+                                         reduction_passes=reduced.passes)
+        else:
+            result = static_optimization(model, clip, progress=bar.update, **options)
     if config.out_file:
         write_result(result, config.out_file)
     return result

@@ -15,6 +15,7 @@ OstrichRL clips (``.npy`` per quantity, bodies by position from body 2 on).
 
 from __future__ import annotations
 
+import dataclasses
 import io
 from dataclasses import dataclass
 from pathlib import Path
@@ -167,13 +168,29 @@ def motion_clip(model: mujoco.MjModel, motion, name: str, timestep_s: float = 0.
         apply_joint_couplings(model, row)
     spline = CubicSpline(time, values, axis=0)
     grid = np.arange(time[0], time[-1] + 1e-9, timestep_s)
-    qpos, qvel = spline(grid), spline(grid, 1)
+    return _clip_of(model, name, spline(grid), spline(grid, 1), joints, timestep_s)
+
+
+def _clip_of(model, name: str, qpos, qvel, joints, timestep_s: float) -> Clip:
+    """A clip with the body positions and orientations of ``model`` at each ``qpos``."""
     data = mujoco.MjData(model)
-    xipos = np.empty((len(grid), model.nbody - 1, 3))
-    ximat = np.empty((len(grid), model.nbody - 1, 3, 3))
+    xipos = np.empty((len(qpos), model.nbody - 1, 3))
+    ximat = np.empty((len(qpos), model.nbody - 1, 3, 3))
     for frame, values in enumerate(qpos):
         data.qpos[:] = values
         mujoco.mj_kinematics(model, data)
         xipos[frame], ximat[frame] = data.xipos[1:], data.ximat[1:].reshape(-1, 3, 3)
     bodies = _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)[1:]
-    return Clip(name, qpos, qvel, joints, bodies, xipos, ximat, timestep_s)
+    return Clip(name, qpos, qvel, tuple(joints), bodies, xipos, ximat, timestep_s)
+
+
+def with_qpos(model: mujoco.MjModel, clip: Clip, qpos: np.ndarray) -> Clip:
+    """``clip`` moved to new joint positions (hinge/slide models): velocities by central
+    differences, body positions and orientations by ``model``'s kinematics."""
+    if model.nq != model.njnt or qpos.shape != clip.qpos.shape:
+        raise ValueError("with_qpos needs a hinge/slide model and qpos of the clip's shape")
+    qvel = np.gradient(qpos, clip.timestep_s, axis=0)
+    moved = _clip_of(model, clip.name, qpos, qvel, clip.joint_names, clip.timestep_s)
+    keep = [moved.body_names.index(name) for name in clip.body_names]  # the clip's own bodies
+    return dataclasses.replace(moved, body_names=clip.body_names, xipos=moved.xipos[:, keep],
+                               ximat=moved.ximat[:, keep])

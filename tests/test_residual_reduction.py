@@ -1,0 +1,39 @@
+"""Residual reduction: the regularised double integration by hand, and a pass on a clip segment
+lowering the root residual force while joint angles and root rotations stay as measured."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from workbench.control.residual_reduction import reduce_residuals, smooth_double_integral
+from workbench.mocap import load_clip
+
+
+def test_fast_motion_is_followed_and_slow_drift_is_not():
+    """x = A sin(w t) has x'' = -A w^2 sin(w t): at 2 Hz (above the 0.5 Hz cutoff) the
+    integral recovers x to within the filter's w^4 / (w^4 + w_c^4) = 0.996; a 0.05 Hz component
+    of the same acceleration amplitude gives back almost nothing of its 10 m swing."""
+    dt, time = 0.025, np.arange(800) * 0.025
+    fast = 2 * np.pi * 2.0
+    acceleration = -0.01 * fast ** 2 * np.sin(fast * time)
+    recovered = smooth_double_integral(acceleration[:, None], dt)[:, 0]
+    middle = slice(100, -100)
+    assert recovered[middle] == pytest.approx(0.01 * np.sin(fast * time[middle]), abs=4e-4)
+    slow = 2 * np.pi * 0.05
+    drift = smooth_double_integral((-0.01 * fast ** 2 * np.sin(slow * time))[:, None], dt)
+    assert np.abs(drift).max() < 0.02 * 0.01 * fast ** 2 / slow ** 2
+
+
+def test_a_pass_lowers_the_residual_and_moves_only_the_root_translation(models):
+    clip = load_clip("cyclic")
+    segment = dataclasses.replace(clip, qpos=clip.qpos[:120], qvel=clip.qvel[:120],
+                                  xipos=clip.xipos[:120], ximat=clip.ximat[:120])
+    reduced = reduce_residuals(models["full"], segment, passes=1)
+    before, after = reduced.passes.residual_force_median_bw
+    assert after < 0.8 * before  # measured 0.094 -> 0.065 BW over the whole clip
+    assert np.array_equal(reduced.clip.qpos[:, 3:], segment.qpos[:, 3:])  # rotations, joints
+    assert np.abs(reduced.root_shift[:, :3]).max() < 0.1
+    assert reduced.clip.xipos.shape == segment.xipos.shape

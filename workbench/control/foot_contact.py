@@ -1,0 +1,87 @@
+"""Where static optimisation lets the ground push each foot.
+
+``points="geoms"`` (default): at the centre of every collision geom of the foot's
+subtree (the ostrich's four phalanges of digit III and its digit IV; a model
+imported with ``ostrich-import contact`` has heel and toe spheres), each with a
+friction pyramid. Forces at several points give a centre of pressure that moves
+along the foot and a free moment about the vertical. ``points="com"``: one
+pyramid at the foot's centre of mass (no moment: the earlier model). A foot
+without collision geoms falls back to its centre of mass.
+
+Per foot the solution is reported as the total force (N, world frame), its
+centre of pressure (m, world: the force-weighted mean of the points along the
+up direction) and the moment of the point forces about it (N m, world frame).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+Points = Literal["geoms", "com"]
+
+
+def subtree(model: mujoco.MjModel, body: int) -> list[int]:
+    """``body`` and every body below it."""
+    return [b for b in range(model.nbody)
+            if b == body or any(a == body for a in _ancestors(model, b))]
+
+
+def _ancestors(model, body: int):
+    while body > 0:
+        body = model.body_parentid[body]
+        yield body
+
+
+class FootContacts:
+    """Contact points, their Jacobians and the per-foot resultants (module docstring)."""
+
+    def __init__(self, model: mujoco.MjModel, bodies: list[int], pyramid: np.ndarray,
+                 up: np.ndarray, points: Points = "geoms"):
+        if points not in ("geoms", "com"):
+            raise ValueError(f"unknown contact points {points!r}; use geoms or com")
+        self.model, self.bodies, self.pyramid, self.up = model, bodies, pyramid, up
+        self.geoms = []  # per foot: collision geom ids, or [] for the centre of mass
+        for body in bodies:
+            below = set(subtree(model, body))
+            found = [g for g in range(model.ngeom) if model.geom_bodyid[g] in below
+                     and (model.geom_contype[g] or model.geom_conaffinity[g])]
+            self.geoms.append(found if points == "geoms" else [])
+        self.counts = np.array([max(1, len(g)) for g in self.geoms])
+
+    def positions(self, data: mujoco.MjData) -> list[np.ndarray]:
+        """Per foot, (points, 3) world positions of its contact points."""
+        return [data.geom_xpos[g].copy() if g else data.xipos[[b]].copy()
+                for b, g in zip(self.bodies, self.geoms)]
+
+    def matrix(self, data: mujoco.MjData) -> np.ndarray:
+        """nv x (4 x all points): generalised force of each pyramid edge's unit weight."""
+        columns = []
+        jacobian = np.zeros((3, self.model.nv))
+        for body, points in zip(self.bodies, self.positions(data)):
+            for point in points:
+                mujoco.mj_jac(self.model, data, jacobian, None, point, body)
+                columns.append(jacobian.T @ self.pyramid)
+        return np.hstack(columns)
+
+    def open_columns(self, stance: np.ndarray) -> np.ndarray:
+        """Which pyramid weights may be non-zero: those of feet in stance."""
+        return np.repeat(stance, 4 * self.counts)
+
+    def resultants(self, data, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per foot: total force, centre of pressure and moment about it, from the pyramid
+        weights (feet with no force: COP at the first point, zero moment)."""
+        feet = len(self.bodies)
+        forces, centres, moments = np.zeros((feet, 3)), np.zeros((feet, 3)), np.zeros((feet, 3))
+        start = 0
+        for foot, points in enumerate(self.positions(data)):
+            beta = weights[start:start + 4 * len(points)].reshape(len(points), 4)
+            start += 4 * len(points)
+            point_forces = beta @ self.pyramid.T
+            forces[foot] = point_forces.sum(axis=0)
+            normal = point_forces @ self.up
+            centres[foot] = normal @ points / normal.sum() if normal.sum() > 1e-9 else points[0]
+            moments[foot] = np.cross(points - centres[foot], point_forces).sum(axis=0)
+        return forces, centres, moments
