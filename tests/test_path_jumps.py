@@ -47,7 +47,7 @@ def test_jump_where_the_path_end_enters_the_cylinder():
     expected = math.acos(-0.875)
     assert len(table) == 2  # once from each base pose (a one-joint model: the same jump)
     row = table.iloc[0]
-    assert row.joint == "q" and row.wrap_geoms == "pulley"
+    assert row.joint == "q" and row.wrap_geoms == "pulley" and row.cause == "end inside"
     assert row.joint_before == pytest.approx(expected, abs=1e-6)
     size = length(model, expected + 1e-6) - length(model, expected - 1e-6)
     assert row.jump_m == pytest.approx(size, abs=1e-5) and size < -0.1  # wrapped is longer
@@ -94,4 +94,6 @@ def test_the_published_gastrocnemius_jump_at_the_ankle(models):
     ankle = table[table.joint == "l_ankle_y"]
     assert len(ankle) >= 1 and ankle.joint_before.between(-2.13, -2.125).all()
     assert ankle.wrap_geoms.eq("l_gastroc_ankle").all()
+    # both path points stay outside: MuJoCo gives up the wrap (tangent lines cross past 180°)
+    assert ankle.cause.eq("wrap dropped").all()
     assert ankle.jump_m.abs().min() > 0.05

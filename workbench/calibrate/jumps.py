@@ -31,7 +31,7 @@ MIN_JUMP_M = 5e-4
 """Smallest reported jump, m (half a millimetre: below any muscle-length resolution used)."""
 TOLERANCE_RAD = 1e-7
 COLUMNS = ["muscle", "joint", "pose_before", "pose_after", "joint_before", "joint_after",
-           "length_before_m", "length_after_m", "jump_m", "wrap_geoms"]
+           "length_before_m", "length_after_m", "jump_m", "wrap_geoms", "cause"]
 
 
 @dataclass
@@ -91,14 +91,45 @@ def bisect(sweep: _Sweep, pose: np.ndarray, adr: int, low: float, high: float,
     return low, high, lengths[0], lengths[1]
 
 
-def _geom_change(model, sweep: _Sweep, before, after, tendon: int) -> str:
+CAUSES = {
+    "end inside": "a path point next to the wrap geom passes into it (MuJoCo stops wrapping)",
+    "side switch": "the path wraps on both sides of the jump, round opposite sides",
+    "wrap dropped": "the path wraps on one side only with both neighbours outside: a wrap over "
+                    "180 degrees, or the side site's half-plane boundary, ends it",
+}
+"""Why a jump happens, in MuJoCo's wrapping rules (``mju_wrap``)."""
+
+
+def _neighbours_inside(model, data, tendon: int, geom: int) -> bool:
+    """Whether a site next to ``geom`` in the tendon's path lies inside it at ``data``."""
+    start, count = model.tendon_adr[tendon], model.tendon_num[tendon]
+    rotation, centre = data.geom_xmat[geom].reshape(3, 3), data.geom_xpos[geom]
+    cylinder = model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CYLINDER
+    for slot in range(start, start + count):
+        if model.wrap_type[slot] == mujoco.mjtWrap.mjWRAP_SITE or model.wrap_objid[slot] != geom:
+            continue
+        for neighbour in (slot - 1, slot + 1):
+            local = rotation.T @ (data.site_xpos[model.wrap_objid[neighbour]] - centre)
+            if np.linalg.norm(local[:2] if cylinder else local) < model.geom_size[geom, 0]:
+                return True
+    return False
+
+
+def _geom_change(model, sweep: _Sweep, before, after, tendon: int) -> tuple[str, str]:
+    """The wrap geom(s) the jump is about, and its cause (a key of ``CAUSES``)."""
     first, second = sweep.wraps(before, tendon), sweep.wraps(after, tendon)
     changed = sorted(set(first) ^ set(second))
+    cause = "wrap dropped"
     if not changed:  # same geoms both sides: the one whose tangent points moved most
         moved = {g: np.abs(first[g] - second[g]).max() for g in first
                  if first[g].shape == second[g].shape}
-        changed = [max(moved, key=moved.get)] if moved else []
-    return "+".join(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in changed)
+        changed, cause = ([max(moved, key=moved.get)] if moved else []), "side switch"
+    for pose in (before, after):
+        sweep.lengths(pose)
+        if any(_neighbours_inside(model, sweep.data, tendon, g) for g in changed):
+            cause = "end inside"
+    names = "+".join(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in changed)
+    return names, cause
 
 
 def swept_joints(model: mujoco.MjModel, muscles: list[MuscleJoints]) -> list[int]:
@@ -153,7 +184,8 @@ def _sweep_joint(model, sweep: _Sweep, base: np.ndarray, joint: int,
                      "pose_after": pose_text(model, muscle.joints, after),
                      "joint_before": a, "joint_after": b, "length_before_m": la,
                      "length_after_m": lb, "jump_m": lb - la,
-                     "wrap_geoms": _geom_change(model, sweep, before, after, muscle.tendon)})
+                     **dict(zip(("wrap_geoms", "cause"),
+                                _geom_change(model, sweep, before, after, muscle.tendon)))})
     return rows
 
 
@@ -167,11 +199,13 @@ def dedupe(table: pd.DataFrame) -> pd.DataFrame:
 def summary(table: pd.DataFrame) -> pd.DataFrame:
     """Per muscle: jumps found, the largest (m), the joints and wrap geoms involved."""
     if table.empty:
-        return pd.DataFrame(columns=["muscle", "jumps", "largest_jump_m", "joints", "wrap_geoms"])
+        return pd.DataFrame(columns=["muscle", "jumps", "largest_jump_m", "joints", "wrap_geoms",
+                                     "causes"])
     grouped = table.assign(size=table.jump_m.abs()).groupby("muscle", sort=False)
     return grouped.agg(jumps=("size", "size"), largest_jump_m=("size", "max"),
                        joints=("joint", lambda s: " ".join(dict.fromkeys(s))),
-                       wrap_geoms=("wrap_geoms", lambda s: " ".join(dict.fromkeys(s)))
+                       wrap_geoms=("wrap_geoms", lambda s: " ".join(dict.fromkeys(s))),
+                       causes=("cause", lambda s: ", ".join(dict.fromkeys(s)))
                        ).reset_index().sort_values("largest_jump_m", ascending=False)
 
 

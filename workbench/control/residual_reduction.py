@@ -43,6 +43,8 @@ class ResidualReduction:
     moment (body weight × COM height), largest root shift so far (m, rad)."""
     root_shift: np.ndarray
     """(frames, 6) change of the root's qpos (m for slides, rad for hinges)."""
+    first: StaticOptimizationResult | None = None
+    """Static optimisation of the clip as given (pass 0)."""
 
 
 TRANSLATIONS = 3
@@ -106,7 +108,7 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 3, progres
 
     shift = np.zeros((clip.frames, ROOT_DOFS))
     current, rows = clip, []
-    result = static_optimization(model, current, progress=progress, **options)
+    result = first = static_optimization(model, current, progress=progress, **options)
     rows.append(_figures(model, result, shift, 0))
     for number in range(1, passes + 1):
         acceleration = root_acceleration_change(model, result.qpos, result.residuals)
@@ -116,4 +118,4 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 3, progres
         current = with_qpos(model, dataclasses.replace(clip, name=f"{clip.name}_rra"), qpos)
         result = static_optimization(model, current, progress=progress, **options)
         rows.append(_figures(model, result, shift, number))
-    return ResidualReduction(current, result, pd.DataFrame(rows), shift)
+    return ResidualReduction(current, result, pd.DataFrame(rows), shift, first)

@@ -1,0 +1,89 @@
+"""Root residuals on every published clip, before and after residual reduction.
+
+For each clip: duty factor per foot, the root residual force (median and 95th percentile,
+body weights) and moment (median, body weight x COM height), peak vertical ground force (body
+weights), reserve torques relative to the joint torques (RMS over the clip, median over
+joints), before and after ``--passes`` passes of residual reduction, and the largest root shift.
+Static optimisation as ``ostrich-static-opt`` runs it by default (contact at the foot geoms).
+
+Run: python scripts/residuals_by_clip.py --passes 2 --out reports/residuals/residuals_by_clip.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+
+def _row(model, result, weight: float, label: str) -> dict:
+    from workbench.control.static_optimization import ROOT_DOFS
+
+    force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
+    torques = _joint_torques(model, result)  # the reserves' share of each joint's torque (RMS)
+    share = np.sqrt((result.reserves ** 2).mean(axis=0)) / np.sqrt((torques ** 2).mean(axis=0))
+    return {f"{label}_residual_force_median_bw": float(np.median(force)),
+            f"{label}_residual_force_p95_bw": float(np.percentile(force, 95)),
+            f"{label}_peak_vertical_force_bw": float(result.contact_forces[..., 2].sum(axis=1).max()
+                                                     / weight),
+            f"{label}_reserve_share_median": float(np.median(share[np.isfinite(share)])),
+            f"{label}_residual_moment_median": float(np.median(
+                np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1)))}
+
+
+def _joint_torques(model, result) -> np.ndarray:
+    """(frames, nv - 6) inverse-dynamics joint torques of the solved motion (contacts off)."""
+    import copy
+
+    import mujoco
+
+    inverse = copy.deepcopy(model)
+    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    data, out = mujoco.MjData(inverse), []
+    for qpos, qvel, qacc in zip(result.qpos, result.qvel, result.qacc):
+        data.qpos[:], data.qvel[:], data.qacc[:] = qpos, qvel, qacc
+        mujoco.mj_inverse(inverse, data)
+        out.append(data.qfrc_inverse[6:].copy())
+    return np.array(out)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--passes", type=int, default=2)
+    parser.add_argument("--clips", nargs="*", default=None)
+    args = parser.parse_args()
+    import mujoco
+
+    from workbench.build import build_model
+    from workbench.control.residual_reduction import reduce_residuals
+    from workbench.mocap.clips import list_clips, load_clip
+    from workbench.outputs import write_files_atomically
+
+    model = build_model("full")
+    weight = float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    height = float(data.subtree_com[0][2])
+    rows = []
+    for name in args.clips or list_clips():
+        reduced = reduce_residuals(model, load_clip(name), args.passes)
+        first = reduced.first
+        row = {"clip": name, "frames": first.time_s.size,
+               "duty_right": first.stance[:, 0].mean(), "duty_left": first.stance[:, 1].mean()}
+        for label, result in (("before", first), ("after", reduced.result)):
+            values = _row(model, result, weight, label)
+            values[f"{label}_residual_moment_median"] /= weight * height
+            row.update({k.replace("moment_median", "moment_median_bw_h"): v
+                        for k, v in values.items()})
+        row["root_shift_max_m"] = float(np.abs(reduced.root_shift[:, :3]).max())
+        rows.append(row)
+        print(name, {k: round(v, 3) for k, v in row.items() if isinstance(v, float)}, flush=True)
+    table = pd.DataFrame(rows)
+    write_files_atomically({args.out: table.to_csv(index=False, float_format="%.4g")})
+
+
+if __name__ == "__main__":
+    main()
