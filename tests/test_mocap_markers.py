@@ -1,0 +1,95 @@
+"""Markers on the model, synthetic marker data, differentiable forward kinematics against MuJoCo,
+and inverse kinematics on exact markers."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from workbench.mocap.clips import load_clip
+from workbench.mocap.ik import IKConfig, solve_ik
+from workbench.mocap.kinematics_torch import TorchKinematics
+from workbench.mocap.markers import (fill_gaps, load_markers, marker_positions, marker_rows,
+                                     occlusion_mask, synthetic_markers)
+
+
+def _random_poses(model, count, seed=0):
+    rng = np.random.default_rng(seed)
+    poses = np.repeat(model.qpos0[None], count, axis=0)
+    for joint in range(model.njnt):
+        low, high = model.jnt_range[joint] if model.jnt_limited[joint] else (-1.0, 1.0)
+        poses[:, model.jnt_qposadr[joint]] = rng.uniform(low, high, count)
+    return poses
+
+
+def test_torch_kinematics_equals_mujoco(models):
+    model = models["full"]
+    poses = _random_poses(model, 6)
+    fk = TorchKinematics(model)
+    positions, rotations = fk.bodies(torch.as_tensor(poses))
+    inertial = fk.inertial_positions(torch.as_tensor(poses))
+    data = mujoco.MjData(model)
+    for index, pose in enumerate(poses):
+        data.qpos[:] = pose
+        mujoco.mj_kinematics(model, data)
+        assert np.abs(positions[index].numpy() - data.xpos).max() < 1e-9
+        assert np.abs(rotations[index].numpy() - data.xmat.reshape(-1, 3, 3)).max() < 1e-9
+        assert np.abs(inertial[index].numpy() - data.xipos).max() < 1e-9
+
+
+def test_the_committed_marker_set_is_the_models_own(models):
+    markers = load_markers()
+    assert len(markers) == 14 and set(markers.body) <= {models["full"].body(i).name
+                                                         for i in range(models["full"].nbody)}
+    rebuilt = marker_rows(models["full"])
+    assert np.allclose(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float),
+                       rebuilt[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float), atol=1e-6)
+    # the hip marker sits on the hip joint: it does not move when only the hip turns
+    model = models["full"]
+    pose = model.qpos0.copy()
+    before = marker_positions(model, pose[None], markers)[0]
+    pose[model.joint("r_hip_y").qposadr[0]] += 0.5
+    after = marker_positions(model, pose[None], markers)[0]
+    hip, knee = list(markers.name).index("r_hip"), list(markers.name).index("r_knee")
+    assert np.linalg.norm(after[hip] - before[hip]) < 1e-9
+    assert np.linalg.norm(after[knee] - before[knee]) > 0.1
+
+
+def test_occlusions_come_in_runs_of_several_markers():
+    mask = occlusion_mask(400, 14, 0.2, np.random.default_rng(0), mean_gap_frames=4)
+    assert 0.2 <= mask.mean() < 0.25
+    starts = np.diff(mask.astype(int), axis=0) == 1
+    runs = mask[1:].sum() / max(1, starts.sum())
+    assert runs > 2  # runs of frames, not scattered samples
+    assert (starts.sum(axis=1) > 1).any()  # several markers hidden at once
+
+
+def test_linear_gap_filling_by_hand():
+    observed = np.full((5, 1, 3), np.nan)
+    observed[[0, 4], 0] = [[0, 0, 0], [4, 8, 0]]
+    filled = fill_gaps(observed, "linear")
+    assert np.allclose(filled[2, 0], [2, 4, 0])
+    observed[0, 0] = np.nan
+    held = fill_gaps(observed, "linear")  # one sample: nothing to interpolate from
+    assert np.isnan(held[1, 0, 0])
+
+
+def test_ik_recovers_a_clip_from_its_exact_markers(models):
+    """Markers from 12 frames of clip 0047 by MuJoCo's kinematics, none missing, no noise: the
+    fit reaches them to a millimetre and the leg joints to under a degree."""
+    model = models["full"]
+    clip = load_clip("0047")
+    clip = dataclasses.replace(clip, qpos=clip.qpos[:12])
+    markers = load_markers()
+    observed, truth = synthetic_markers(model, clip.qpos, markers, 0.0, 0.0)
+    assert np.array_equal(observed, truth)
+    result = solve_ik(model, [observed], markers, IKConfig(iterations=1500))
+    assert result.marker_rmse_m[0] < 0.002
+    legs = [model.jnt_qposadr[j] for j in range(model.njnt)
+            if model.joint(j).name[:2] in ("r_", "l_")]
+    error = np.degrees(np.sqrt(((result.qpos[0][:, legs] - clip.qpos[:, legs]) ** 2).mean()))
+    assert error < 1.0
