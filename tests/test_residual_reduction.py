@@ -33,7 +33,7 @@ def test_a_pass_lowers_the_residual_and_moves_only_the_root_translation(models):
                                   xipos=clip.xipos[:120], ximat=clip.ximat[:120])
     reduced = reduce_residuals(models["full"], segment, passes=1)
     before, after = reduced.passes.residual_force_median_bw
-    assert after < 0.8 * before  # measured 0.094 -> 0.065 BW over the whole clip
+    assert after < 0.8 * before and reduced.passes.kept.all()  # measured 0.094 -> 0.065 BW
     assert np.array_equal(reduced.clip.qpos[:, 3:], segment.qpos[:, 3:])  # rotations, joints
     assert np.abs(reduced.root_shift[:, :3]).max() < 0.1
     assert reduced.clip.xipos.shape == segment.xipos.shape

@@ -11,7 +11,10 @@ each frame), which cancels the residual force if the rest of the solution stays,
 trajectory change by a regularised double integration that follows it above
 ``CUTOFF_HZ`` and leaves slower drift alone, so the bird keeps its average
 position, heading and speed. Joint angles are not
-touched. Each pass's residuals and the root change are reported.
+touched. Each pass's residuals and the root change are reported; a pass that
+does not lower the median residual force is undone and ends the reduction (on
+clips of about a second, shorter than the 2 s the cutoff leaves alone, passes can
+move the root by decimetres and raise the residuals).
 
 The trunk's mass and centre of mass are left as tabulated: with ground forces as
 unknowns of the optimisation they are not identifiable from the motion alone
@@ -40,7 +43,8 @@ class ResidualReduction:
     result: StaticOptimizationResult
     passes: pd.DataFrame
     """pass, median/95th-percentile root residual force (body weights), median residual
-    moment (body weight × COM height), largest root shift so far (m, rad)."""
+    moment (body weight × COM height), largest root shift so far (m, rad), and whether the
+    pass was kept (it lowered the median residual force)."""
     root_shift: np.ndarray
     """(frames, 6) change of the root's qpos (m for slides, rad for hinges)."""
     first: StaticOptimizationResult | None = None
@@ -109,13 +113,18 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 3, progres
     shift = np.zeros((clip.frames, ROOT_DOFS))
     current, rows = clip, []
     result = first = static_optimization(model, current, progress=progress, **options)
-    rows.append(_figures(model, result, shift, 0))
+    rows.append(dict(_figures(model, result, shift, 0), kept=True))
     for number in range(1, passes + 1):
         acceleration = root_acceleration_change(model, result.qpos, result.residuals)
-        shift = shift + smooth_double_integral(acceleration, clip.timestep_s)
+        trial = shift + smooth_double_integral(acceleration, clip.timestep_s)
         qpos = clip.qpos.copy()
-        qpos[:, :ROOT_DOFS] += shift
-        current = with_qpos(model, dataclasses.replace(clip, name=f"{clip.name}_rra"), qpos)
-        result = static_optimization(model, current, progress=progress, **options)
-        rows.append(_figures(model, result, shift, number))
+        qpos[:, :ROOT_DOFS] += trial
+        moved = with_qpos(model, dataclasses.replace(clip, name=f"{clip.name}_rra"), qpos)
+        attempt = static_optimization(model, moved, progress=progress, **options)
+        row = _figures(model, attempt, trial, number)
+        row["kept"] = row["residual_force_median_bw"] < rows[-1]["residual_force_median_bw"]
+        rows.append(row)
+        if not row["kept"]:  # a pass that does not lower the median residual is undone
+            break
+        shift, current, result = trial, moved, attempt
     return ResidualReduction(current, result, pd.DataFrame(rows), shift, first)
