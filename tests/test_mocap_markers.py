@@ -96,14 +96,15 @@ def test_ik_recovers_a_clip_from_its_exact_markers(models):
 
 
 def test_blstm_gap_filler_learns_and_keeps_what_was_seen(models):
-    """A tiny BLSTM trained for 80 steps on two clips' markers: its masked-sample loss falls
-    by more than half, and filling keeps every observed sample and fills every hidden one."""
+    """A tiny BLSTM trained for 80 steps on two clips' markers: its loss on the hidden samples
+    (a correction of their linear interpolation) falls by more than 30 %, and filling keeps
+    every observed sample and fills every hidden one."""
     from workbench.mocap.fill import FillConfig, GapFiller
 
     model, markers = models["full"], load_markers()
     tracks = [marker_positions(model, load_clip(name).qpos, markers) for name in ("0047", "0061")]
     filler = GapFiller(14, FillConfig(hidden=32, layers=1, steps=80, batch=8)).train(tracks)
-    assert np.mean(filler.losses[-10:]) < 0.5 * np.mean(filler.losses[:10])
+    assert np.mean(filler.losses[-10:]) < 0.7 * np.mean(filler.losses[:10])
     observed = tracks[0].copy()
     hidden = occlusion_mask(len(observed), 14, 0.2, np.random.default_rng(1), 4)
     observed[hidden] = np.nan

@@ -1,8 +1,9 @@
 """Marker gap filling with a bidirectional LSTM, trained like a denoising autoencoder.
 
 Input per frame: every marker's position relative to the centroid of the frame's
-observed markers (m; missing markers zero) and a 0/1 flag per marker saying it is missing; output:
-every marker's relative position. Training hides markers at random (each sample
+observed markers (m; a missing marker's linear interpolation over time as a first
+guess) and a 0/1 flag per marker saying it is missing; output: a correction added
+to that guess. Training hides markers at random (each sample
 with probability ``mask_probability``, 0.1 as in the paper, plus runs shaped like
 real occlusions) on segments of ``segment_frames`` (100) steps of true marker
 trajectories and minimises the squared error on the hidden samples. Filling puts
@@ -45,8 +46,12 @@ def _centred(markers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _inputs(relative: np.ndarray, missing: np.ndarray) -> np.ndarray:
-    values = np.where(missing[..., None], 0.0, relative)
-    return np.concatenate([values.reshape(len(values), -1), missing.astype(float)], axis=1)
+    """Per frame: positions (missing ones as linearly interpolated over time, a first guess
+    the network corrects) and the missing flags."""
+    from workbench.mocap.markers import fill_gaps
+
+    guess = np.nan_to_num(fill_gaps(np.where(missing[..., None], np.nan, relative), "linear"))
+    return np.concatenate([guess.reshape(len(guess), -1), missing.astype(float)], axis=1)
 
 
 class GapFiller:
@@ -63,8 +68,9 @@ class GapFiller:
         self.losses: list[float] = []
 
     def _forward(self, inputs):
+        """The first guess (the inputs' positions) plus the network's correction."""
         out, _ = self.lstm(inputs)
-        return self.head(out)
+        return inputs[..., :3 * self.markers] + self.head(out)
 
     def train(self, trajectories: list[np.ndarray], progress=None) -> "GapFiller":
         """Fit on true marker trajectories (each (frames, markers, 3), no missing samples)."""
