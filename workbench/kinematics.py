@@ -31,6 +31,13 @@ def apply_joint_couplings(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray
     return qpos
 
 
+def up_direction(model) -> np.ndarray:
+    """Unit vector against ``model``'s gravity (world frame): z for the ostrich, y for a model
+    imported from OpenSim."""
+    gravity = np.asarray(model.opt.gravity, float)
+    return -gravity / np.linalg.norm(gravity)
+
+
 def quat_matrix(quat_wxyz) -> np.ndarray:
     """The 3 x 3 rotation matrix of a quaternion (w, x, y, z), normalised first."""
     quat = np.asarray(quat_wxyz, float)

@@ -31,6 +31,7 @@ import pandas as pd
 
 from workbench.build.osim import OsimError, read_mot
 from workbench.config import option, path_field
+from workbench.kinematics import up_direction
 
 LOADED_FRACTION = 0.2
 """Load (fraction of body weight) above which a foot's centre of pressure is used."""
@@ -105,7 +106,7 @@ def stance_events(stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def foot_contacts(model: mujoco.MjModel, qpos: np.ndarray, forces: pd.DataFrame,
                   loads: list[FootLoad], radius_m: float, source: Path) -> list[FootContact]:
     """Heel and toe spheres per loaded foot; ``qpos`` (frames, nq) at the rows of ``forces``."""
-    up = -model.opt.gravity / np.linalg.norm(model.opt.gravity)
+    up = up_direction(model)
     weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
     data, contacts = mujoco.MjData(model), []
     for load in loads:
@@ -157,7 +158,7 @@ def contact_rows(model: mujoco.MjModel, contacts: list[FootContact],
                  radius_m: float) -> list[dict]:
     """geoms.csv rows: the floor, then each foot's heel and toe spheres. Feet collide with the
     floor only (contype 1, conaffinity 0 against the floor's 1/1)."""
-    up = -model.opt.gravity / np.linalg.norm(model.opt.gravity)
+    up = up_direction(model)
     w, x, y, z = (float(v) for v in floor_quaternion(up))
     rows = [dict(CONTACT, name="floor", body="world", type="plane", size_m=FLOOR_SIZE_M,
                  pos_x_m=0.0, pos_y_m=0.0, pos_z_m=0.0, quat_w=w, quat_x=x, quat_y=y, quat_z=z,

@@ -58,8 +58,9 @@ class OstrichPhysics(dm_mujoco.Physics):
     # Bodies and sites --------------------------------------------------
     def up(self) -> np.ndarray:
         """Unit vector against gravity (world frame)."""
-        gravity = self.model.opt.gravity
-        return -gravity / np.linalg.norm(gravity)
+        from workbench.kinematics import up_direction
+
+        return up_direction(self.model)
 
     def body_height(self, body: str) -> float:
         """Height of ``body``'s origin above the world origin, along ``up()``, m."""

@@ -32,6 +32,7 @@ import pandas as pd
 
 from workbench.control.static_optimization import (ROOT_DOFS, StaticOptimizationResult,
                                                    static_optimization)
+from workbench.kinematics import up_direction
 from workbench.mocap.clips import Clip
 
 
@@ -94,7 +95,7 @@ def _figures(model, result: StaticOptimizationResult, shift: np.ndarray, number:
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
-    height = float(data.subtree_com[0] @ (-model.opt.gravity) / np.linalg.norm(model.opt.gravity))
+    height = float(data.subtree_com[0] @ up_direction(model))
     force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
     moment = np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1) / (weight * height)
     return {"pass": number, "residual_force_median_bw": float(np.median(force)),

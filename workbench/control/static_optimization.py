@@ -44,7 +44,7 @@ from scipy.signal import savgol_filter
 from workbench.control.activation import (activation_bounds, excitations_from_activations,
                                           excitations_through_steps, volume_weights)
 from workbench.control.foot_contact import FootContacts, Points
-from workbench.kinematics import dense_tendon_jacobian
+from workbench.kinematics import dense_tendon_jacobian, up_direction
 from workbench.config import option, path_field
 from workbench.gait import contact_from_kinematics
 from workbench.mocap.clips import Clip
@@ -119,8 +119,7 @@ def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timest
 
 def ground_frame(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Unit vectors: up (against gravity) and two horizontal axes (world frame)."""
-    up = -np.asarray(model.opt.gravity, float)
-    up /= np.linalg.norm(up)
+    up = up_direction(model)
     axis = np.eye(3)[int(np.argmin(np.abs(up)))]  # the world axis most nearly horizontal
     first = axis - np.dot(axis, up) * up
     first /= np.linalg.norm(first)

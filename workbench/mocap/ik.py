@@ -53,8 +53,6 @@ def _first_guess(model, observed: np.ndarray, markers: pd.DataFrame) -> np.ndarr
     qpos = np.repeat(model.qpos0[None], len(observed), axis=0)
     trunk = [list(markers.name).index(n) for n in TRUNK_MARKERS if n in list(markers.name)]
     centre = np.nanmean(observed[:, trunk], axis=1)
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
     from workbench.mocap.markers import marker_positions
 
     default = marker_positions(model, model.qpos0[None], markers)[0, trunk].mean(axis=0)
