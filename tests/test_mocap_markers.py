@@ -78,6 +78,16 @@ def test_linear_gap_filling_by_hand():
     assert np.isnan(held[1, 0, 0])
 
 
+def _leg_columns(model):
+    return [model.jnt_qposadr[j] for j in range(model.njnt)
+            if model.joint(j).name[:2] in ("r_", "l_")]
+
+
+def _leg_rmse_deg(model, fitted, truth):
+    legs = _leg_columns(model)
+    return float(np.degrees(np.sqrt(((fitted[:, legs] - truth[:, legs]) ** 2).mean())))
+
+
 def test_ik_recovers_a_clip_from_its_exact_markers(models):
     """Markers from 12 frames of clip 0047 by MuJoCo's kinematics, none missing, no noise: the
     fit reaches them to a millimetre and the leg joints to under a degree."""
@@ -87,12 +97,31 @@ def test_ik_recovers_a_clip_from_its_exact_markers(models):
     markers = load_markers()
     observed, truth = synthetic_markers(model, clip.qpos, markers, 0.0, 0.0)
     assert np.array_equal(observed, truth)
-    result = solve_ik(model, [observed], markers, IKConfig(iterations=1500))
+    result = solve_ik(model, [observed], markers)
     assert result.marker_rmse_m[0] < 0.002
-    legs = [model.jnt_qposadr[j] for j in range(model.njnt)
-            if model.joint(j).name[:2] in ("r_", "l_")]
-    error = np.degrees(np.sqrt(((result.qpos[0][:, legs] - clip.qpos[:, legs]) ** 2).mean()))
-    assert error < 1.0
+    assert _leg_rmse_deg(model, result.qpos[0], clip.qpos) < 1.0
+    assert result.loss[-1] < 1e-3 * result.loss[0]
+
+
+def test_ik_on_noisy_markers_of_two_clips_in_one_batch(models):
+    """5 mm noise on every marker of 30 frames of two clips, one of them running the other way
+    (heading 2.1 rad): leg joints within 3 degrees RMS, markers within 10 mm, and the shared
+    offsets stay within a centimetre of the table (the noise is all there is to fit)."""
+    model, markers = models["full"], load_markers()
+    clips = [load_clip(name).qpos[:30] for name in ("0061", "0026")]
+    observed = [synthetic_markers(model, q, markers, 0.0, 0.005, seed=k)[0]
+                for k, q in enumerate(clips)]
+    result = solve_ik(model, observed, markers)
+    for fitted, truth, rmse in zip(result.qpos, clips, result.marker_rmse_m):
+        assert _leg_rmse_deg(model, fitted, truth) < 3.0
+        assert 0.003 < rmse < 0.010  # about the noise: neither unfitted nor over-fitted
+    table = markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float)
+    assert np.linalg.norm(result.offsets - table, axis=1).max() < 0.01
+    limited = np.flatnonzero(model.jnt_limited)
+    for fitted in result.qpos:
+        columns = model.jnt_qposadr[limited]
+        assert (fitted[:, columns] >= model.jnt_range[limited, 0] - 1e-12).all()
+        assert (fitted[:, columns] <= model.jnt_range[limited, 1] + 1e-12).all()
 
 
 def test_blstm_gap_filler_learns_and_keeps_what_was_seen(models):

@@ -1,18 +1,26 @@
-"""Inverse kinematics by gradient descent through differentiable forward kinematics.
+"""Inverse kinematics through differentiable forward kinematics, all frames in one batch.
 
-All frames of all clips are fitted in one batch (``TorchKinematics``): joint
-positions per frame and one offset per marker shared by every clip. The loss is
-the mean squared distance of the observed markers (missing ones, NaN, are left
-out) plus three priors, each weighted in ``IKConfig``:
+Joint positions per frame and one offset per marker (shared by every clip) are
+fitted to observed markers (missing ones, NaN, are left out) as a maximum a
+posteriori estimate with Gaussian terms, each with a physical scale in
+``IKConfig``:
 
-* the neck's S shape: squared deviation of the vertebral joints from the
-  model's default pose (14 markers cannot pin 34 neck joints);
-* smoothness: squared second differences of every joint over time in each clip;
-* the markers' offsets: squared distance from the table's positions.
+* markers: distance of each observed marker from the model's, noise ``marker_noise_m``;
+* the neck's S shape: each vertebral joint's deviation from the model's default
+  pose, ``neck_sigma_rad`` (14 markers cannot pin 34 neck joints);
+* smoothness: each joint's deviation from the mean of its neighbouring frames,
+  ``acceleration_scale`` × timestep² / 2 (a joint accelerating at that rate
+  deviates that much), which carries frames whose markers are hidden;
+* the markers' offsets: distance from the table's positions, ``offset_prior_m``.
 
-Joint limits are kept by projection (each step clips the limited joints into
-their range). The first guess is the default pose moved to the trunk markers'
-mean. Units: m, rad; the result's clips are at the observed rate.
+The poses are solved by batched Levenberg–Marquardt: the markers' Jacobian
+with respect to every frame's joints comes from PyTorch's autograd through
+``TorchKinematics`` (one batched backward pass for all frames), each frame takes
+its own damped Gauss–Newton step, clipped into the joint limits, and keeps it
+only if its cost falls. Between steps the offsets are solved exactly (the
+markers are linear in them). The first guess is the default pose with its root
+placed by a rigid fit of the trunk's markers. Units: m, rad; frames keep the
+observed rate.
 """
 
 from __future__ import annotations
@@ -28,14 +36,26 @@ TRUNK_MARKERS = ("spine", "r_breast", "l_breast")
 
 @dataclass
 class IKConfig:
-    iterations: int = 600
-    learning_rate: float = 0.02
-    neck_weight: float = 1e-3
-    """m² per rad²: deviation of each vertebral joint from the default S-shaped neck."""
-    smooth_weight: float = 1e-5
-    """m² per (rad or m)²: squared second difference per frame and joint."""
-    offset_weight: float = 1.0
-    """Squared offset change (m²) per squared marker error (m²)."""
+    iterations: int = 40
+    """Levenberg–Marquardt steps."""
+    marker_noise_m: float = 0.005
+    """Standard deviation of a marker's measured position about the model's."""
+    neck_sigma_rad: float = 0.3
+    """How far a vertebral joint strays from the default S-shaped neck."""
+    acceleration_scale: float = 1000.0
+    """Joint acceleration (rad/s², m/s² for the root's slides) that running reaches: the
+    toes swing about 2 rad in 0.1 s (4 × 2 / 0.1² = 800 rad/s²)."""
+    offset_prior_m: float = 0.02
+    """How far a marker's fitted offset may be from the table's position."""
+    offsets_from: float = 0.5
+    """Fraction of the final stage's steps after which the offsets are fitted too (before:
+    the table's), so that the poses first settle from the rough first guess."""
+    gap_guess: str = "cubic"
+    """A first stage fits markers with their gaps interpolated (``cubic``, ``linear``; ``""``:
+    none), so that a frame missing a marker starts near its neighbours' pose, not in the
+    mirror-image knee or hip the default pose may lead to."""
+    gap_guess_fraction: float = 0.4
+    """Share of ``iterations`` spent on that first stage."""
 
 
 @dataclass
@@ -47,70 +67,221 @@ class IKResult:
     marker_rmse_m: list[float]
     """Per clip, RMS distance of the observed markers from the fitted ones."""
     loss: list[float]
+    """Cost (the negative log posterior, up to a constant) after each step."""
 
 
-def _first_guess(model, observed: np.ndarray, markers: pd.DataFrame) -> np.ndarray:
-    qpos = np.repeat(model.qpos0[None], len(observed), axis=0)
-    trunk = [list(markers.name).index(n) for n in TRUNK_MARKERS if n in list(markers.name)]
-    centre = np.nanmean(observed[:, trunk], axis=1)
+def _kabsch(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation R and translation t with R @ source + t closest to target (points (k, 3))."""
+    a, b = source.mean(axis=0), target.mean(axis=0)
+    u, _, vt = np.linalg.svd((target - b).T @ (source - a))
+    d = np.sign(np.linalg.det(u @ vt))
+    rotation = u @ np.diag([1.0, 1.0, d]) @ vt
+    return rotation, b - rotation @ a
+
+
+def _interpolate_missing(values: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Rows of ``values`` (frames, k) where ``known`` is False, linearly interpolated."""
+    frames = np.arange(len(values))
+    if not known.any():
+        return values
+    return np.column_stack([np.interp(frames, frames[known], values[known, k])
+                            for k in range(values.shape[1])])
+
+
+def first_guess(model, observed: np.ndarray, markers: pd.DataFrame) -> np.ndarray:
+    """Per frame, the default pose with its root placed by a rigid fit of the markers fixed
+    to the trunk (``TRUNK_MARKERS`` and the hips) onto the observed ones; frames with fewer
+    than three of them seen take the root interpolated from their neighbours."""
+    from scipy.spatial.transform import Rotation
+
     from workbench.mocap.markers import marker_positions
 
-    default = marker_positions(model, model.qpos0[None], markers)[0, trunk].mean(axis=0)
-    shift = np.nan_to_num(centre - default)
-    for axis, name in enumerate(("root_x", "root_y", "root_z")):
-        qpos[:, model.joint(name).qposadr[0]] += shift[:, axis]
+    names = list(markers.name)
+    fixed = [names.index(n) for n in TRUNK_MARKERS + ("r_hip", "l_hip") if n in names]
+    default = marker_positions(model, model.qpos0[None], markers)[0, fixed]
+    root = np.zeros((len(observed), 6))
+    known = np.zeros(len(observed), dtype=bool)
+    unwrapped = np.zeros(3)
+    for frame, points in enumerate(observed[:, fixed]):
+        seen = ~np.isnan(points[:, 0])
+        if seen.sum() < 3:
+            continue
+        rotation, _ = _kabsch(default[seen], points[seen])
+        angles = Rotation.from_matrix(rotation).as_euler("XYZ")
+        unwrapped = angles + 2 * np.pi * np.round((unwrapped - angles) / (2 * np.pi))
+        root[frame, 3:] = unwrapped
+        known[frame] = True
+    root = _interpolate_missing(root, known)
+    qpos = np.repeat(model.qpos0[None], len(observed), axis=0)
+    rotations = [model.joint(n).qposadr[0] for n in ("root_rot_x", "root_rot_y", "root_rot_z")]
+    slides = [model.joint(n).qposadr[0] for n in ("root_x", "root_y", "root_z")]
+    qpos[:, rotations] += root[:, 3:]
+    # the hinges turn about the joint's anchor: the slides then match the fixed markers' centroid
+    turned = marker_positions(model, qpos, markers)[:, fixed]
+    seen = ~np.isnan(observed[:, fixed, 0])
+    shift = np.where(seen[..., None], observed[:, fixed] - turned, 0).sum(axis=1)
+    shift /= np.maximum(seen.sum(axis=1), 1)[:, None]
+    qpos[:, slides] += _interpolate_missing(shift, known)
     return qpos
 
 
-def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.DataFrame,
-             config: IKConfig = IKConfig(), progress=None) -> IKResult:
-    """Fit joint positions and marker offsets to ``observed`` markers (per clip, (frames,
-    markers, 3), NaN where missing); see the module docstring."""
+class _Problem:
+    """The batched fit's fixed tensors, its cost per frame and its Jacobians."""
+
+    def __init__(self, model, observed: list[np.ndarray], markers: pd.DataFrame,
+                 config: IKConfig, timestep_s: float):
+        import torch
+
+        from workbench.mocap.kinematics_torch import TorchKinematics
+
+        self.fk, self.config = TorchKinematics(model), config
+        self.starts = np.cumsum([0] + [len(o) for o in observed])
+        observed = np.concatenate(observed)
+        seen = ~np.isnan(observed)
+        self.seen = torch.as_tensor(seen.reshape(len(observed), -1), dtype=torch.float64)
+        self.target = torch.nan_to_num(torch.as_tensor(observed)).reshape(len(observed), -1)
+        self.table = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
+        self.bodies = [model.body(b).id for b in markers.body]
+        neck = [model.jnt_qposadr[j] for j in range(model.njnt)
+                if model.joint(j).name.startswith("v")]
+        self.neck = torch.zeros(model.nq, dtype=torch.float64)
+        self.neck[neck] = 1.0 / config.neck_sigma_rad ** 2
+        self.smooth = 1.0 / (config.acceleration_scale * timestep_s ** 2 / 2) ** 2
+        limited = np.flatnonzero(model.jnt_limited)
+        self.low = torch.full((model.nq,), -torch.inf, dtype=torch.float64)
+        self.high = torch.full((model.nq,), torch.inf, dtype=torch.float64)
+        self.low[model.jnt_qposadr[limited]] = torch.as_tensor(model.jnt_range[limited, 0])
+        self.high[model.jnt_qposadr[limited]] = torch.as_tensor(model.jnt_range[limited, 1])
+
+    def clamp(self, qpos):
+        """``qpos`` with the limited joints moved into their ranges."""
+        import torch
+
+        return torch.maximum(torch.minimum(qpos, self.high), self.low)
+
+    def neighbours_mean(self, qpos):
+        """Each frame's mean of its neighbouring frames within its clip (the end frames: their
+        one neighbour)."""
+        import torch
+
+        mean = qpos.clone()
+        for a, b in zip(self.starts[:-1], self.starts[1:]):
+            if b - a < 2:
+                continue
+            clip = qpos[a:b]
+            inner = (clip[:-2] + clip[2:]) / 2
+            mean[a:b] = torch.cat([clip[1:2], inner, clip[-2:-1]])
+        return mean
+
+    def marker_error(self, qpos, offsets):
+        """Fitted minus observed marker coordinates, (frames, 3 markers), zero where unseen."""
+        points = self.fk.points(qpos, self.bodies, offsets).reshape(len(qpos), -1)
+        return (points - self.target) * self.seen
+
+    def cost(self, qpos, offsets, anchor):
+        """Per frame (frames,): the negative log posterior's share of the frame."""
+        error = self.marker_error(qpos, offsets)
+        return ((error ** 2).sum(dim=1) / self.config.marker_noise_m ** 2
+                + (self.neck * (qpos - self.fk.qpos0) ** 2).sum(dim=1)
+                + self.smooth * ((qpos - anchor) ** 2).sum(dim=1))
+
+    def jacobian(self, qpos, offsets):
+        """Marker errors (frames, K) and their Jacobian (frames, K, nq) by one batched
+        backward pass through the kinematics."""
+        import torch
+
+        variable = qpos.detach().clone().requires_grad_(True)
+        error = self.marker_error(variable, offsets)
+        count = error.shape[1]
+        seeds = torch.eye(count, dtype=error.dtype)[:, None, :].expand(count, len(qpos), count)
+        (rows,) = torch.autograd.grad(error, variable, grad_outputs=seeds, is_grads_batched=True)
+        return error.detach(), rows.permute(1, 0, 2)
+
+
+def _step(problem: _Problem, qpos, offsets, damping):
+    """One Levenberg–Marquardt step for every frame; returns the new poses, costs and damping."""
     import torch
 
-    from workbench.mocap.kinematics_torch import TorchKinematics
+    noise = 1.0 / problem.config.marker_noise_m ** 2
+    anchor = problem.neighbours_mean(qpos)
+    error, jac = problem.jacobian(qpos, offsets)
+    prior = problem.neck + problem.smooth
+    hessian = noise * jac.transpose(1, 2) @ jac + torch.diag_embed(prior.expand_as(qpos))
+    gradient = (noise * (jac.transpose(1, 2) @ error[..., None])[..., 0]
+                + problem.neck * (qpos - problem.fk.qpos0) + problem.smooth * (qpos - anchor))
+    diagonal = torch.diagonal(hessian, dim1=1, dim2=2)
+    damped = hessian + torch.diag_embed(damping[:, None] * (diagonal + 1e-9))
+    trial = qpos - torch.linalg.solve(damped, gradient[..., None])[..., 0]
+    trial = problem.clamp(trial)
+    before, after = (problem.cost(q, offsets, anchor) for q in (qpos, trial))
+    better = after < before
+    qpos = torch.where(better[:, None], trial, qpos)
+    damping = torch.where(better, damping / 3, damping * 4).clamp(1e-9, 1e9)
+    return qpos, torch.minimum(before, after), damping
 
-    fk = TorchKinematics(model)
-    lengths = [len(o) for o in observed]
-    target = torch.as_tensor(np.concatenate(observed), dtype=torch.float64)
-    seen = ~torch.isnan(target)
-    target = torch.nan_to_num(target)
-    qpos = torch.tensor(np.concatenate([_first_guess(model, o, markers) for o in observed]),
-                        requires_grad=True)
-    table = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
-    offsets = table.clone().requires_grad_(True)
-    bodies = [model.body(b).id for b in markers.body]
-    neck = torch.as_tensor([model.jnt_qposadr[j] for j in range(model.njnt)
-                            if model.joint(j).name.startswith("v")], dtype=torch.long)
-    limited = np.flatnonzero(model.jnt_limited)
-    low = torch.as_tensor(model.jnt_range[limited, 0])
-    high = torch.as_tensor(model.jnt_range[limited, 1])
-    columns = torch.as_tensor(model.jnt_qposadr[limited], dtype=torch.long)
-    starts = np.cumsum([0] + lengths)
-    optimiser = torch.optim.Adam([qpos, offsets], lr=config.learning_rate)
+
+def _solve_offsets(problem: _Problem, qpos):
+    """Offsets that minimise the cost for these poses: per marker, the noise-weighted mean of
+    the observations brought into its body's frame, pulled towards the table."""
+    import torch
+
+    positions, rotations = problem.fk.bodies(qpos)
+    index = torch.as_tensor(problem.bodies)
+    target = problem.target.reshape(len(qpos), -1, 3)
+    seen = problem.seen.reshape(len(qpos), -1, 3)[..., 0]
+    local = (rotations[:, index].transpose(2, 3) @ (target - positions[:, index])[..., None])[..., 0]
+    data = 1.0 / problem.config.marker_noise_m ** 2
+    prior = 1.0 / problem.config.offset_prior_m ** 2
+    total = (local * seen[..., None]).sum(dim=0) * data + problem.table * prior
+    return total / (seen.sum(dim=0)[:, None] * data + prior)
+
+
+def _fit(problem: _Problem, qpos, offsets, iterations: int, fit_offsets_after: int, progress):
+    """Levenberg–Marquardt steps from ``qpos``; offsets solved after ``fit_offsets_after``."""
+    import torch
+
+    damping = torch.full((len(qpos),), 1e-3, dtype=torch.float64)
     history = []
-    for _ in range(config.iterations):
-        optimiser.zero_grad()
-        error = (fk.points(qpos, bodies, offsets) - target)[seen]
-        loss = (error ** 2).sum() / seen.sum() * 3
-        loss = loss + config.neck_weight * ((qpos[:, neck] - fk.qpos0[neck]) ** 2).mean() \
-            + config.offset_weight * ((offsets - table) ** 2).sum(dim=1).mean()
-        for a, b in zip(starts[:-1], starts[1:]):
-            if b - a > 2:
-                second = qpos[a + 2:b] - 2 * qpos[a + 1:b - 1] + qpos[a:b - 2]
-                loss = loss + config.smooth_weight * (second ** 2).sum(dim=1).mean()
-        loss.backward()
-        optimiser.step()
-        with torch.no_grad():
-            qpos[:, columns] = torch.maximum(torch.minimum(qpos[:, columns], high), low)
-        history.append(float(loss.detach()))
+    for step in range(iterations):
+        with torch.enable_grad():
+            qpos, cost, damping = _step(problem, qpos, offsets, damping)
+        if step >= fit_offsets_after:
+            offsets = _solve_offsets(problem, qpos)
+        history.append(float(cost.sum()))
         if progress:
             progress(1)
+    return qpos, offsets, history
+
+
+def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.DataFrame,
+             config: IKConfig = IKConfig(), timestep_s: float = 0.025,
+             progress=None) -> IKResult:
+    """Fit joint positions and marker offsets to ``observed`` markers (per clip, (frames,
+    markers, 3) in m, NaN where missing; frames ``timestep_s`` apart); see the module
+    docstring. ``progress(1)`` is called after each step (``IKConfig.iterations`` in all)."""
+    import torch
+
+    from workbench.mocap.markers import fill_gaps
+
+    observed = [np.asarray(o, float) for o in observed]
     with torch.no_grad():
-        fitted = fk.points(qpos, bodies, offsets)
-        residual = torch.where(seen, fitted - target, torch.zeros_like(target))
-    per_clip = [np.split(arr, starts[1:-1]) for arr in (qpos.detach().numpy(),
-                                                        residual.numpy(), seen.numpy())]
-    rmse = [float(np.sqrt((r ** 2).sum() / max(1, s.sum()) * 3)) for r, s in zip(per_clip[1],
-                                                                                 per_clip[2])]
-    return IKResult(per_clip[0], offsets.detach().numpy(), rmse, history)
+        offsets = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
+        qpos = torch.as_tensor(np.concatenate([first_guess(model, o, markers) for o in observed]))
+        first = int(config.gap_guess_fraction * config.iterations) if config.gap_guess else 0
+        if first:
+            guessed = _Problem(model, [fill_gaps(o, config.gap_guess) for o in observed],
+                               markers, config, timestep_s)
+            qpos = guessed.clamp(qpos)
+            qpos, _, history = _fit(guessed, qpos, offsets, first, first, progress)
+        problem = _Problem(model, observed, markers, config, timestep_s)
+        rest = config.iterations - first
+        qpos, offsets, more = _fit(problem, problem.clamp(qpos), offsets, rest,
+                                   int(config.offsets_from * rest), progress)
+        history = (history if first else []) + more
+        residual = problem.marker_error(qpos, offsets).reshape(len(qpos), -1, 3)
+    splits = problem.starts[1:-1]
+    seen = problem.seen.reshape(len(qpos), -1, 3)[..., 0].numpy()
+    per_clip = [np.split(a, splits) for a in (qpos.numpy(), residual.numpy(), seen)]
+    rmse = [float(np.sqrt((r ** 2).sum() / max(1, s.sum()))) for r, s in zip(per_clip[1],
+                                                                             per_clip[2])]
+    return IKResult(per_clip[0], offsets.numpy(), rmse, history)
