@@ -41,6 +41,30 @@ def test_torch_kinematics_equals_mujoco(models):
         assert np.abs(inertial[index].numpy() - data.xipos).max() < 1e-9
 
 
+def test_torch_point_jacobian_equals_mujoco_and_autograd(models):
+    """The analytic marker Jacobian the IK uses against MuJoCo's ``mj_jac`` and against
+    autograd through the same kinematics, at random poses."""
+    model, markers = models["full"], load_markers()
+    poses = _random_poses(model, 3, seed=4)
+    fk = TorchKinematics(model)
+    bodies = [model.body(b).id for b in markers.body]
+    offsets = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
+    points, jacobian = fk.point_jacobian(torch.as_tensor(poses), bodies, offsets)
+    data = mujoco.MjData(model)
+    for frame, pose in enumerate(poses):
+        data.qpos[:] = pose
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        for k, body in enumerate(bodies):
+            expected = np.zeros((3, model.nv))
+            mujoco.mj_jac(model, data, expected, None, points[frame, k].numpy(), body)
+            assert np.abs(jacobian[frame, k].numpy() - expected).max() < 1e-9
+    pose = torch.as_tensor(poses[:1])
+    numeric = torch.autograd.functional.jacobian(
+        lambda q: fk.points(q, bodies, offsets), pose)[0, :, :, 0, :]
+    assert torch.allclose(numeric, jacobian[0], atol=1e-9)
+
+
 def test_the_committed_marker_set_is_the_models_own(models):
     markers = load_markers()
     assert len(markers) == 14 and set(markers.body) <= {models["full"].body(i).name
@@ -106,7 +130,7 @@ def test_ik_recovers_a_clip_from_its_exact_markers(models):
 def test_ik_on_noisy_markers_of_two_clips_in_one_batch(models):
     """5 mm noise on every marker of 30 frames of two clips, one of them running the other way
     (heading 2.1 rad): leg joints within 3 degrees RMS, markers within 10 mm, and the shared
-    offsets stay within a centimetre of the table (the noise is all there is to fit)."""
+    offsets stay within 5 mm of the table (the noise is all there is to fit)."""
     model, markers = models["full"], load_markers()
     clips = [load_clip(name).qpos[:30] for name in ("0061", "0026")]
     observed = [synthetic_markers(model, q, markers, 0.0, 0.005, seed=k)[0]
@@ -116,7 +140,10 @@ def test_ik_on_noisy_markers_of_two_clips_in_one_batch(models):
         assert _leg_rmse_deg(model, fitted, truth) < 3.0
         assert 0.003 < rmse < 0.010  # about the noise: neither unfitted nor over-fitted
     table = markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float)
-    assert np.linalg.norm(result.offsets - table, axis=1).max() < 0.01
+    moved = dict(zip(markers.name, np.linalg.norm(result.offsets - table, axis=1)))
+    # the head's offset trades against 17 loosely held neck joints: only its prior holds it
+    assert moved.pop("head") < IKConfig().offset_prior_m
+    assert max(moved.values()) < 0.005
     limited = np.flatnonzero(model.jnt_limited)
     for fitted in result.qpos:
         columns = model.jnt_qposadr[limited]

@@ -1,12 +1,20 @@
-"""``ostrich-mocap``: motion-capture tools over the clip format (``cyclic`` for now)."""
+"""``ostrich-mocap``: marker files to clips and clip tools.
+
+Subcommands: ``ik`` (marker files → clips by inverse kinematics), ``fill`` (fill a marker
+file's gaps), ``train-filler`` (train and evaluate the BLSTM gap filler), ``cyclic``
+(a cyclic clip from a clip's middle section).
+"""
 
 from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from workbench.config import option, parse_config, path_field, run_cli
+
+UP_CHOICES = Literal["", "y", "z"]
 
 
 @dataclass
@@ -57,10 +65,162 @@ def _cyclic(argv: list[str]) -> int:
     return run_cli(main, (ValueError, FileNotFoundError))
 
 
+@dataclass
+class IKCommand:
+    """What ``ostrich-mocap ik`` reads and writes."""
+
+    files: list[str] = option("marker files (.c3d, .trc, .csv) of one bird and marker placement: "
+                              "fitted together, sharing the marker offsets", [])
+    markers: Path | None = path_field("markers table (name, body, pos_x_m, pos_y_m, pos_z_m, "
+                                      "basis; default: specs/markers.csv)")
+    up: UP_CHOICES = option("the files' vertical axis (default: TRC y, C3D and CSV z)", "")
+    scale: bool = option("scale each file's markers to the model's leg length", True)
+    fill: str = option("gap filling before the fit: none, linear, cubic, or a trained filler's "
+                       "folder (ostrich-mocap train-filler)", "none")
+    rate_hz: float = option("rate of the clips written (Hz)", 40.0)
+    iterations: int = option("Levenberg-Marquardt steps of the fit", 40)
+    out: Path | None = path_field("new folder for the clips (NAME.npz per file), report.csv and "
+                                  "offsets.csv (required)")
+
+
+def _ik(argv: list[str]) -> int:
+    config = parse_config(IKCommand, argv, "ostrich-mocap ik",
+                          "Marker files to clips of the full ostrich by batched inverse "
+                          "kinematics.")
+
+    def main():
+        from tqdm.auto import tqdm
+
+        from workbench.build import build_model
+        from workbench.mocap.clips import clip_bytes
+        from workbench.mocap.from_markers import MarkersToClips, markers_to_clips
+        from workbench.mocap.ik import IKConfig
+        from workbench.mocap.markers import load_markers
+        from workbench.outputs import check_output, refuse_existing, replace_directory
+
+        if not config.files or config.out is None:
+            raise ValueError("give --files FILE (repeatable) and --out FOLDER")
+        check_output(config.out, directory=True)
+        refuse_existing(config.out)
+        markers = load_markers(config.markers)
+        setup = MarkersToClips(config.rate_hz, config.scale, config.fill, config.up or None,
+                               IKConfig(iterations=config.iterations))
+        with tqdm(total=config.iterations, desc="inverse kinematics") as bar:
+            result = markers_to_clips(build_model("full"), config.files, markers, setup,
+                                      bar.update)
+        for note in result.notes:
+            print(note, file=sys.stderr)
+        offsets = markers[["name", "body"]].assign(pos_x_m=result.offsets[:, 0],
+                                                   pos_y_m=result.offsets[:, 1],
+                                                   pos_z_m=result.offsets[:, 2],
+                                                   basis="fitted by ostrich-mocap ik")
+        files = {config.out / f"{clip.name}.npz": clip_bytes(clip) for clip in result.clips}
+        files[config.out / "report.csv"] = result.report.to_csv(index=False, float_format="%.5g")
+        files[config.out / "offsets.csv"] = offsets.to_csv(index=False, float_format="%.6f")
+        replace_directory(config.out, files, "report.csv")
+        print(result.report.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        print(f"wrote {len(result.clips)} clip(s) to {config.out}")
+
+    return run_cli(main, (ValueError, FileNotFoundError))
+
+
+@dataclass
+class FillCommand:
+    """What ``ostrich-mocap fill`` reads and writes."""
+
+    file: Path | None = path_field("marker file (.c3d, .trc, .csv)")
+    method: str = option("linear, cubic, or a trained filler's folder (ostrich-mocap "
+                         "train-filler; it fills at the rate it was trained at)", "cubic")
+    up: UP_CHOICES = option("the file's vertical axis (default: TRC y, C3D and CSV z)", "")
+    out_file: Path | None = path_field("marker CSV to write (m, z up; required, not overwritten)")
+
+
+def _fill(argv: list[str]) -> int:
+    config = parse_config(FillCommand, argv, "ostrich-mocap fill",
+                          "Fill the gaps of a marker file; writes the markers CSV format.")
+
+    def main():
+        import dataclasses
+
+        import numpy as np
+
+        from workbench.mocap.from_markers import filled_markers
+        from workbench.mocap.marker_files import marker_csv_text, read_marker_file
+        from workbench.outputs import check_output, refuse_existing, write_files_atomically
+
+        if config.file is None or config.out_file is None:
+            raise ValueError("give --file MARKERS and --out-file FILLED.csv")
+        check_output(config.out_file, option="--out-file")
+        refuse_existing(config.out_file, option="--out-file")
+        data = read_marker_file(config.file, config.up or None)
+        filled = filled_markers(data.positions, config.method, data.names)
+        write_files_atomically({Path(config.out_file): marker_csv_text(
+            dataclasses.replace(data, positions=filled))})
+        before, after = (float(np.isnan(p[..., 0]).mean()) for p in (data.positions, filled))
+        print(f"{data.frames} frames of {len(data.names)} markers: {before:.1%} missing before, "
+              f"{after:.1%} after; wrote {config.out_file}")
+
+    return run_cli(main, (ValueError, FileNotFoundError))
+
+
+@dataclass
+class TrainFillerCommand:
+    """What ``ostrich-mocap train-filler`` writes."""
+
+    steps: int = option("training steps (batches of 16 segments of 100 frames)", 1500)
+    held_out: int = option("clips kept out of training for the evaluation", 7)
+    seed: int = option("seed of the held-out choice, the masks and the network", 0)
+    out: Path | None = path_field("new folder: filler.pt, filler.json, errors.csv, "
+                                  "by_marker.csv, by_gap.csv, fill_errors.png (required)")
+
+
+def _train_filler(argv: list[str]) -> int:
+    config = parse_config(TrainFillerCommand, argv, "ostrich-mocap train-filler",
+                          "Train the BLSTM marker gap filler on the project's clips and "
+                          "evaluate it on held-out clips against linear and cubic splines.")
+
+    def main():
+        from tqdm.auto import tqdm
+
+        from workbench.build import build_model
+        from workbench.mocap.clips import list_clips, load_clip
+        from workbench.mocap.fill import FillConfig
+        from workbench.mocap.fill_evaluation import (FillEvaluation, evaluate_filler,
+                                                     figure_png, summaries)
+        from workbench.mocap.markers import load_markers
+        from workbench.outputs import check_output, refuse_existing, replace_directory
+
+        if config.out is None:
+            raise ValueError("give --out FOLDER")
+        check_output(config.out, directory=True)
+        refuse_existing(config.out)
+        clips = {n: load_clip(n) for n in list_clips() if n != "cyclic"}
+        setup = FillEvaluation(config.held_out, seed=config.seed,
+                               fill=FillConfig(steps=config.steps, seed=config.seed))
+        with tqdm(total=config.steps, desc="training the gap filler") as bar:
+            filler, errors = evaluate_filler(build_model("full"), load_markers(), clips, setup,
+                                             bar.update)
+        by_marker, by_gap = summaries(errors)
+        files = {config.out / name: content for name, content in filler.files().items()}
+        files[config.out / "errors.csv"] = errors.to_csv(index=False, float_format="%.5g")
+        files[config.out / "by_marker.csv"] = by_marker.to_csv(float_format="%.5g")
+        files[config.out / "by_gap.csv"] = by_gap.to_csv(float_format="%.5g")
+        files[config.out / "fill_errors.png"] = figure_png(errors)
+        replace_directory(config.out, files, "filler.json")
+        print("RMS error on hidden samples (mm) by gap length:")
+        print((by_gap * 1000).round(1).to_string())
+        print(f"wrote {config.out}")
+
+    return run_cli(main, (ValueError, FileNotFoundError))
+
+
+COMMANDS = {"ik": _ik, "fill": _fill, "train-filler": _train_filler, "cyclic": _cyclic}
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] == "cyclic":
-        return _cyclic(argv[1:])
-    print("usage: ostrich-mocap cyclic --clip NAME --frames START:STOP --out-file FILE.npz "
-          "(see ostrich-mocap cyclic --help)", file=sys.stderr)
+    if argv and argv[0] in COMMANDS:
+        return COMMANDS[argv[0]](argv[1:])
+    print("usage: ostrich-mocap {ik,fill,train-filler,cyclic} ... (see ostrich-mocap "
+          "COMMAND --help)", file=sys.stderr)
     return 2

@@ -56,10 +56,17 @@ def list_clips(model_name: str = "ostrich", folder: Path | None = None) -> list[
 
 
 def load_clip(name: str, model_name: str = "ostrich", folder: Path | None = None) -> Clip:
-    """Load ``clips/<model_name>/<name>.npz``."""
-    if not name or Path(name).name != name or name.startswith("."):
-        raise ValueError(f"clip name {name!r} must be a plain name (no folders); see list_clips()")
-    path = (folder or CLIPS_DIR) / model_name / f"{name}.npz"
+    """Load ``clips/<model_name>/<name>.npz``, or the clip file ``name`` if it ends in .npz."""
+    if name.endswith(".npz"):  # a clip file, e.g. written by ostrich-mocap ik
+        path = Path(name)
+        if not path.is_file():
+            raise ValueError(f"no clip file {path}")
+        name = path.stem
+    elif not name or Path(name).name != name or name.startswith("."):
+        raise ValueError(f"clip name {name!r} must be a plain name (no folders) or a .npz file; "
+                         "see list_clips()")
+    else:
+        path = (folder or CLIPS_DIR) / model_name / f"{name}.npz"
     if not path.is_file():
         known = ", ".join(list_clips(model_name, folder)) or "none"
         raise ValueError(f"no clip {name!r} for {model_name}; known: {known}")
@@ -182,6 +189,16 @@ def _clip_of(model, name: str, qpos, qvel, joints, timestep_s: float) -> Clip:
         xipos[frame], ximat[frame] = data.xipos[1:], data.ximat[1:].reshape(-1, 3, 3)
     bodies = _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)[1:]
     return Clip(name, qpos, qvel, tuple(joints), bodies, xipos, ximat, timestep_s)
+
+
+def clip_from_qpos(model: mujoco.MjModel, name: str, qpos: np.ndarray,
+                   timestep_s: float = 0.025) -> Clip:
+    """A clip of ``model`` (hinge/slide joints) at joint positions ``qpos`` (frames, nq):
+    velocities by central differences, body poses by ``model``'s kinematics."""
+    if model.nq != model.njnt or qpos.ndim != 2 or qpos.shape[1] != model.nq or len(qpos) < 2:
+        raise ValueError("clip_from_qpos needs a hinge/slide model and qpos (frames >= 2, nq)")
+    joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    return _clip_of(model, name, qpos, np.gradient(qpos, timestep_s, axis=0), joints, timestep_s)
 
 
 def with_qpos(model: mujoco.MjModel, clip: Clip, qpos: np.ndarray) -> Clip:

@@ -1,7 +1,7 @@
 """Marker gap filling with a bidirectional LSTM, trained like a denoising autoencoder.
 
 Input per frame: every marker's position relative to the centroid of the frame's
-observed markers (m; a missing marker's linear interpolation over time as a first
+observed markers, turned about the vertical (z) so that the segment runs along +x (m; a missing marker's linear interpolation over time as a first
 guess) and a 0/1 flag per marker saying it is missing; output: a correction added
 to that guess. Training hides markers at random (each sample
 with probability ``mask_probability``, 0.1 as in the paper, plus runs shaped like
@@ -31,18 +31,34 @@ class FillConfig:
     batch: int = 16
     learning_rate: float = 2e-3
     seed: int = 0
+    heading_jitter_rad: float = 0.3
+    """Training segments are turned to run along +x, then by this much at random."""
 
 
 def _centred(markers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions relative to each frame's centroid of the observed markers, and the centroid
-    (missing frames' centroids interpolated)."""
-    centre = np.nanmean(markers, axis=1)
-    frames = np.arange(len(markers))
-    for axis in range(3):
-        seen = ~np.isnan(centre[:, axis])
-        if seen.any() and not seen.all():
-            centre[~seen, axis] = np.interp(frames[~seen], frames[seen], centre[seen, axis])
+    """Positions relative to each frame's centroid, and the centroid. The centroid is taken
+    over every marker with its gaps linearly interpolated, so it does not jump when a marker
+    drops out; markers never seen are left out."""
+    from workbench.mocap.markers import fill_gaps
+
+    guess = fill_gaps(markers, "linear")
+    centre = np.nanmean(guess, axis=1)
     return markers - centre[:, None], centre
+
+
+def _heading_rotation(centre: np.ndarray) -> np.ndarray:
+    """Rotation (3, 3) about the vertical (z) that turns the centroid's travel over the
+    segment onto +x (identity if it moves less than 5 cm), so that the network sees every
+    run in the same direction."""
+    travel = centre[-1, :2] - centre[0, :2]
+    if not np.isfinite(travel).all() or np.linalg.norm(travel) < 0.05:
+        return np.eye(3)
+    return _yaw(-np.arctan2(travel[1], travel[0]))
+
+
+def _yaw(angle: float) -> np.ndarray:
+    cos, sin = np.cos(angle), np.sin(angle)
+    return np.array([[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _inputs(relative: np.ndarray, missing: np.ndarray) -> np.ndarray:
@@ -54,13 +70,17 @@ def _inputs(relative: np.ndarray, missing: np.ndarray) -> np.ndarray:
     return np.concatenate([guess.reshape(len(guess), -1), missing.astype(float)], axis=1)
 
 
-class GapFiller:
-    """A trained BLSTM over a fixed marker set (``markers`` markers)."""
+WEIGHTS_FILE, SETTINGS_FILE = "filler.pt", "filler.json"
 
-    def __init__(self, markers: int, config: FillConfig = FillConfig()):
+
+class GapFiller:
+    """A trained BLSTM over a fixed marker set (``markers`` markers, named ``names``)."""
+
+    def __init__(self, markers: int, config: FillConfig = FillConfig(),
+                 names: tuple[str, ...] = ()):
         import torch
 
-        self.markers, self.config = markers, config
+        self.markers, self.config, self.names = markers, config, tuple(names)
         torch.manual_seed(config.seed)
         self.lstm = torch.nn.LSTM(4 * markers, config.hidden, config.layers, batch_first=True,
                                   bidirectional=True)
@@ -93,7 +113,8 @@ class GapFiller:
                 # relative to the centroid of what is seen, as when filling
                 _, centre = _centred(np.where(missing[..., None], np.nan,
                                               track[start:start + length]))
-                segment = track[start:start + length] - centre[:, None]
+                turn = _yaw(rng.normal(0.0, config.heading_jitter_rad)) @ _heading_rotation(centre)
+                segment = (track[start:start + length] - centre[:, None]) @ turn.T
                 pad = config.segment_frames - length
                 batch_in.append(np.pad(_inputs(segment, missing), ((0, pad), (0, 0))))
                 batch_out.append(np.pad(segment.reshape(length, -1), ((0, pad), (0, 0))))
@@ -116,8 +137,45 @@ class GapFiller:
 
         missing = np.isnan(observed[..., 0])
         relative, centre = _centred(observed)
+        turn = _heading_rotation(centre)
+        inputs = _inputs(np.nan_to_num(relative @ turn.T), missing)
         with torch.no_grad():
-            predicted = self._forward(torch.as_tensor(_inputs(np.nan_to_num(relative), missing)[None],
-                                                      dtype=torch.float32))[0].numpy()
-        predicted = predicted.reshape(len(observed), self.markers, 3) + centre[:, None]
+            predicted = self._forward(torch.as_tensor(inputs[None], dtype=torch.float32))[0]
+        predicted = predicted.numpy().reshape(len(observed), self.markers, 3) @ turn
+        predicted = predicted + centre[:, None]
         return np.where(missing[..., None], predicted, observed)
+
+    def files(self) -> dict[str, bytes]:
+        """The filler as files (``WEIGHTS_FILE``: the network's weights; ``SETTINGS_FILE``: its
+        config and marker names), for ``write_files_atomically``."""
+        import dataclasses
+        import io
+        import json
+
+        import torch
+
+        buffer = io.BytesIO()
+        torch.save({"lstm": self.lstm.state_dict(), "head": self.head.state_dict()}, buffer)
+        settings = {"markers": self.markers, "names": list(self.names),
+                    "config": dataclasses.asdict(self.config)}
+        return {WEIGHTS_FILE: buffer.getvalue(),
+                SETTINGS_FILE: json.dumps(settings, indent=1).encode()}
+
+
+def load_filler(folder) -> GapFiller:
+    """A filler written by ``GapFiller.files`` into ``folder``."""
+    import json
+    from pathlib import Path
+
+    import torch
+
+    folder = Path(folder)
+    if not (folder / WEIGHTS_FILE).is_file() or not (folder / SETTINGS_FILE).is_file():
+        raise FileNotFoundError(f"{folder}: no trained filler ({WEIGHTS_FILE} and "
+                                f"{SETTINGS_FILE}); train one with ostrich-mocap train-filler")
+    settings = json.loads((folder / SETTINGS_FILE).read_text())
+    filler = GapFiller(settings["markers"], FillConfig(**settings["config"]), settings["names"])
+    state = torch.load(folder / WEIGHTS_FILE, weights_only=True)
+    filler.lstm.load_state_dict(state["lstm"])
+    filler.head.load_state_dict(state["head"])
+    return filler

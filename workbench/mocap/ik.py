@@ -14,8 +14,8 @@ posteriori estimate with Gaussian terms, each with a physical scale in
 * the markers' offsets: distance from the table's positions, ``offset_prior_m``.
 
 The poses are solved by batched Levenberg–Marquardt: the markers' Jacobian
-with respect to every frame's joints comes from PyTorch's autograd through
-``TorchKinematics`` (one batched backward pass for all frames), each frame takes
+with respect to every frame's joints comes from the PyTorch kinematics (its joint
+axes and anchors, as MuJoCo's ``mj_jac``; equal to autograd's, tested), each frame takes
 its own damped Gauss–Newton step, clipped into the joint limits, and keeps it
 only if its cost falls. Between steps the offsets are solved exactly (the
 markers are linear in them). The first guess is the default pose with its root
@@ -178,24 +178,21 @@ class _Problem:
         points = self.fk.points(qpos, self.bodies, offsets).reshape(len(qpos), -1)
         return (points - self.target) * self.seen
 
-    def cost(self, qpos, offsets, anchor):
-        """Per frame (frames,): the negative log posterior's share of the frame."""
-        error = self.marker_error(qpos, offsets)
+    def cost(self, qpos, offsets, anchor, error=None):
+        """Per frame (frames,): the negative log posterior's share of the frame (``error``:
+        the marker errors at ``qpos`` where already known)."""
+        error = self.marker_error(qpos, offsets) if error is None else error
         return ((error ** 2).sum(dim=1) / self.config.marker_noise_m ** 2
                 + (self.neck * (qpos - self.fk.qpos0) ** 2).sum(dim=1)
                 + self.smooth * ((qpos - anchor) ** 2).sum(dim=1))
 
     def jacobian(self, qpos, offsets):
-        """Marker errors (frames, K) and their Jacobian (frames, K, nq) by one batched
-        backward pass through the kinematics."""
-        import torch
-
-        variable = qpos.detach().clone().requires_grad_(True)
-        error = self.marker_error(variable, offsets)
-        count = error.shape[1]
-        seeds = torch.eye(count, dtype=error.dtype)[:, None, :].expand(count, len(qpos), count)
-        (rows,) = torch.autograd.grad(error, variable, grad_outputs=seeds, is_grads_batched=True)
-        return error.detach(), rows.permute(1, 0, 2)
+        """Marker errors (frames, K) and their Jacobian (frames, K, nq), analytic from the
+        kinematics' joint axes and anchors (``TorchKinematics.point_jacobian``)."""
+        points, jacobian = self.fk.point_jacobian(qpos, self.bodies, offsets)
+        frames = len(qpos)
+        error = (points.reshape(frames, -1) - self.target) * self.seen
+        return error, jacobian.reshape(frames, -1, qpos.shape[1]) * self.seen[..., None]
 
 
 def _step(problem: _Problem, qpos, offsets, damping):
@@ -213,7 +210,8 @@ def _step(problem: _Problem, qpos, offsets, damping):
     damped = hessian + torch.diag_embed(damping[:, None] * (diagonal + 1e-9))
     trial = qpos - torch.linalg.solve(damped, gradient[..., None])[..., 0]
     trial = problem.clamp(trial)
-    before, after = (problem.cost(q, offsets, anchor) for q in (qpos, trial))
+    before = problem.cost(qpos, offsets, anchor, error)
+    after = problem.cost(trial, offsets, anchor)
     better = after < before
     qpos = torch.where(better[:, None], trial, qpos)
     damping = torch.where(better, damping / 3, damping * 4).clamp(1e-9, 1e9)
@@ -243,8 +241,7 @@ def _fit(problem: _Problem, qpos, offsets, iterations: int, fit_offsets_after: i
     damping = torch.full((len(qpos),), 1e-3, dtype=torch.float64)
     history = []
     for step in range(iterations):
-        with torch.enable_grad():
-            qpos, cost, damping = _step(problem, qpos, offsets, damping)
+        qpos, cost, damping = _step(problem, qpos, offsets, damping)
         if step >= fit_offsets_after:
             offsets = _solve_offsets(problem, qpos)
         history.append(float(cost.sum()))
@@ -267,7 +264,9 @@ def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.Data
     with torch.no_grad():
         offsets = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
         qpos = torch.as_tensor(np.concatenate([first_guess(model, o, markers) for o in observed]))
-        first = int(config.gap_guess_fraction * config.iterations) if config.gap_guess else 0
+        gaps = any(np.isnan(o).any() for o in observed)
+        first = int(config.gap_guess_fraction * config.iterations) if config.gap_guess and gaps \
+            else 0
         if first:
             guessed = _Problem(model, [fill_gaps(o, config.gap_guess) for o in observed],
                                markers, config, timestep_s)

@@ -53,10 +53,17 @@ class TorchKinematics:
     def bodies(self, qpos: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """World positions (batch, nbody, 3) and rotations (batch, nbody, 3, 3) of the body
         frames (``xpos``/``xmat``); body 0 is the world."""
+        positions, rotations, _, _ = self.frames(qpos)
+        return positions, rotations
+
+    def frames(self, qpos: torch.Tensor):
+        """Body positions and rotations (as ``bodies``), and each joint's world axis and
+        anchor (batch, njnt, 3) each (``xaxis``/``xanchor``)."""
         model, batch = self.model, qpos.shape[0]
         offset = qpos - self.qpos0
         positions = [torch.zeros(batch, 3, dtype=self.dtype)]
         rotations = [torch.eye(3, dtype=self.dtype).expand(batch, 3, 3)]
+        axes, anchors = [None] * model.njnt, [None] * model.njnt
         for body in range(1, model.nbody):
             parent = model.body_parentid[body]
             rotation = rotations[parent] @ self.body_rot[body]
@@ -65,15 +72,47 @@ class TorchKinematics:
                                model.body_jntadr[body] + model.body_jntnum[body]):
                 angle = offset[:, model.jnt_qposadr[joint]]
                 axis = rotation @ self.joint_axis[joint]  # world axis, (batch, 3)
+                anchor = position + rotation @ self.joint_pos[joint]
+                axes[joint], anchors[joint] = axis, anchor
                 if model.jnt_type[joint] == mujoco.mjtJoint.mjJNT_SLIDE:
                     position = position + axis * angle[:, None]
                     continue
-                anchor = position + rotation @ self.joint_pos[joint]
                 rotation = rotation @ axis_angle_matrices(self.joint_axis[joint], angle)
                 position = anchor - rotation @ self.joint_pos[joint]
             positions.append(position)
             rotations.append(rotation)
-        return torch.stack(positions, dim=1), torch.stack(rotations, dim=1)
+        return (torch.stack(positions, dim=1), torch.stack(rotations, dim=1),
+                torch.stack(axes, dim=1), torch.stack(anchors, dim=1))
+
+    def moves(self, bodies: list[int]) -> np.ndarray:
+        """(len(bodies), njnt) True where the joint moves the body (it is on the body or on
+        one of its ancestors)."""
+        model = self.model
+        mask = np.zeros((len(bodies), model.njnt), dtype=bool)
+        for row, body in enumerate(bodies):
+            while body > 0:
+                start = model.body_jntadr[body]
+                mask[row, start:start + model.body_jntnum[body]] = True
+                body = model.body_parentid[body]
+        return mask
+
+    def point_jacobian(self, qpos: torch.Tensor, bodies: list[int], offsets: torch.Tensor):
+        """World positions (batch, k, 3) of points fixed on ``bodies`` at ``offsets`` and their
+        Jacobian with respect to the joint positions (batch, k, 3, nq), analytically as MuJoCo's
+        ``mj_jac``: a slide's world axis, or a hinge's axis crossed with the point's offset
+        from its anchor, for the joints that move the point's body."""
+        positions, rotations, axes, anchors = self.frames(qpos)
+        index = torch.as_tensor(bodies)
+        points = positions[:, index] + (rotations[:, index] @ offsets[None, :, :, None])[..., 0]
+        hinge = torch.as_tensor(self.model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
+        lever = points[:, :, None, :] - anchors[:, None, :, :]  # (batch, k, njnt, 3)
+        columns = torch.where(hinge[None, None, :, None],
+                              torch.linalg.cross(axes[:, None].expand_as(lever), lever, dim=-1),
+                              axes[:, None].expand_as(lever))
+        columns = columns * torch.as_tensor(self.moves(bodies))[None, :, :, None]
+        jacobian = torch.zeros(*points.shape, self.model.nq, dtype=self.dtype)
+        jacobian[..., self.model.jnt_qposadr] = columns.transpose(2, 3)
+        return points, jacobian
 
     def inertial_positions(self, qpos: torch.Tensor) -> torch.Tensor:
         """World positions of the bodies' centres of mass (``xipos``), (batch, nbody, 3)."""

@@ -1,0 +1,214 @@
+"""Marker files (TRC, C3D, CSV) read against files written independently (by hand, by ezc3d),
+resampling and scaling by hand, and ``ostrich-mocap ik|fill|train-filler`` end to end."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from workbench.errors import TableError
+from workbench.mocap.clips import load_clip
+from workbench.mocap.marker_files import (MarkerData, leg_length_m, marker_csv_text, read_c3d,
+                                          read_marker_csv, read_marker_file, read_trc, resample,
+                                          scale_to_model)
+from workbench.mocap.markers import load_markers, marker_positions, synthetic_markers
+
+
+def _trc_text(names, positions_mm, rate_hz, missing=()):
+    """A TRC file as OpenSim writes one (y up, mm), written here by hand."""
+    frames = len(positions_mm)
+    lines = ["PathFileType\t4\t(X/Y/Z)\tmarkers.trc",
+             "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t"
+             "OrigDataStartFrame\tOrigNumFrames",
+             f"{rate_hz}\t{rate_hz}\t{frames}\t{len(names)}\tmm\t{rate_hz}\t1\t{frames}",
+             "Frame#\tTime\t" + "\t\t\t".join(names),
+             "\t\t" + "\t".join(f"{a}{k + 1}" for k in range(len(names)) for a in "XYZ"), ""]
+    for frame in range(frames):
+        cells = []
+        for marker in range(len(names)):
+            if (frame, marker) in missing:
+                cells += ["", "", ""]
+            else:
+                cells += [f"{v:.5f}" for v in positions_mm[frame, marker]]
+        lines.append("\t".join([str(frame + 1), f"{frame / rate_hz:.5f}"] + cells))
+    return "\n".join(lines) + "\n"
+
+
+def test_trc_in_mm_with_y_up_and_a_gap(tmp_path):
+    positions = np.arange(4 * 2 * 3, dtype=float).reshape(4, 2, 3) * 10  # mm, y up
+    path = tmp_path / "walk.trc"
+    path.write_text(_trc_text(["r_hip", "r_knee"], positions, 100.0, missing={(2, 1)}))
+    data = read_marker_file(path)
+    assert data.names == ("r_hip", "r_knee") and data.rate_hz == 100.0 and data.frames == 4
+    # y up in the file: z (up) is the file's y, y is minus the file's z; mm -> m
+    assert np.allclose(data.positions[1, 0], [0.06, -0.08, 0.07])
+    assert np.isnan(data.positions[2, 1]).all() and not np.isnan(data.positions[2, 0]).any()
+    assert np.allclose(read_trc(path, up="z").positions[1, 0], [0.06, 0.07, 0.08])
+
+
+def test_c3d_written_by_ezc3d(tmp_path):
+    import ezc3d
+
+    rng = np.random.default_rng(0)
+    points = np.ones((4, 3, 10))
+    points[:3] = rng.uniform(-1000, 1000, (3, 3, 10))  # mm
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [240.0]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = ("head", "spine", "r_toe")
+    c3d["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    points_missing = points.copy()
+    points_missing[:3, 2, 4] = np.nan  # how ezc3d writes a missing sample
+    c3d["data"]["points"] = points_missing
+    c3d.write(str(tmp_path / "run.c3d"))
+    data = read_c3d(tmp_path / "run.c3d")
+    assert data.names == ("head", "spine", "r_toe") and data.rate_hz == 240.0
+    assert np.isnan(data.positions[4, 2]).all()
+    keep = ~np.isnan(data.positions[..., 0])
+    assert np.allclose(data.positions[keep], points[:3].transpose(2, 1, 0)[keep] / 1000, atol=1e-6)
+
+
+def test_csv_round_trip_and_a_bad_column(tmp_path):
+    positions = np.random.default_rng(1).normal(size=(5, 2, 3))
+    positions[3, 1] = np.nan
+    data = MarkerData(("a", "b"), positions, 50.0)
+    (tmp_path / "m.csv").write_text(marker_csv_text(data))
+    back = read_marker_csv(tmp_path / "m.csv")
+    assert back.names == ("a", "b") and back.rate_hz == pytest.approx(50.0)
+    assert np.allclose(back.positions, positions, atol=1e-6, equal_nan=True)
+    table = pd.read_csv(tmp_path / "m.csv").drop(columns="b_y_m")
+    table.to_csv(tmp_path / "bad.csv", index=False)
+    with pytest.raises(TableError, match="b_y_m"):
+        read_marker_csv(tmp_path / "bad.csv")
+    with pytest.raises(ValueError, match="unknown marker file type"):
+        read_marker_file(tmp_path / "m.xyz")
+
+
+def test_resampling_by_hand():
+    ramp = np.arange(13, dtype=float)[:, None, None] * np.ones((1, 1, 3))  # 240 Hz, 0.05 s
+    out = resample(ramp, 240.0, 40.0)
+    assert np.allclose(out[:, 0, 0], [0, 6, 12])
+    ramp[5] = np.nan  # only the 40 Hz sample that interpolates across it can be lost
+    out = resample(ramp, 240.0, 80.0)  # samples at source frames 0, 3, 6, 9, 12
+    assert np.allclose(out[:, 0, 0], [0, 3, 6, 9, 12])
+    out = resample(ramp, 240.0, 96.0)  # source frames 0, 2.5, 5, 7.5, 10, 12.5 -> 5 and 12
+    assert np.isnan(out[2, 0, 0]) and np.isfinite(out[1, 0, 0]) and np.isfinite(out[3, 0, 0])
+
+
+def test_scaling_to_the_model_recovers_a_known_factor(models):
+    model, markers = models["full"], load_markers()
+    truth = marker_positions(model, load_clip("0047").qpos[:10], markers)
+    scaled, factor = scale_to_model(truth * 0.8, markers, model)
+    assert factor == pytest.approx(1.25, rel=1e-9)
+    assert np.allclose(scaled, truth)
+    assert leg_length_m(truth, list(markers.name)) > 0.8  # an ostrich leg: about a metre
+
+
+def _leg_rmse_deg(model, fitted, truth):
+    legs = [model.jnt_qposadr[j] for j in range(model.njnt)
+            if model.joint(j).name[:2] in ("r_", "l_")]
+    return float(np.degrees(np.sqrt(((fitted[:, legs] - truth[:, legs]) ** 2).mean())))
+
+
+def test_ostrich_mocap_ik_turns_trc_and_c3d_files_into_clips_the_task_plays(models, tmp_path):
+    """Two clips' markers with 5 mm noise, written as a TRC (mm, y up, a smaller bird) and a C3D
+    (mm, z up) at 40 Hz, become clips whose leg joints are within 3 degrees RMS of the truth,
+    that the tracking task plays, and whose legs and wings earn the task's reward against the
+    truth."""
+    import ezc3d
+
+    from workbench.control.suite import load
+    from workbench.control.tracking import tracking_reward
+    from workbench.mocap.cli import main
+
+    model, markers = models["full"], load_markers()
+    names = list(markers.name)
+    truths = {n: dataclasses.replace(load_clip(n), qpos=load_clip(n).qpos[:24])
+              for n in ("0047", "0026")}
+    noisy = {n: synthetic_markers(model, c.qpos, markers, 0.0, 0.005, seed=k)[0]
+             for k, (n, c) in enumerate(truths.items())}
+    small = noisy["0047"] * 0.9 * 1000  # a bird 10 % smaller, in mm, y up:
+    (tmp_path / "0047.trc").write_text(_trc_text(
+        names, np.stack([small[..., 0], small[..., 2], -small[..., 1]], axis=-1), 40.0))
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [40.0]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = tuple(names)
+    c3d["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    points = np.ones((4, len(names), 24))
+    points[:3] = noisy["0026"].transpose(2, 1, 0) * 1000
+    c3d["data"]["points"] = points
+    c3d.write(str(tmp_path / "0026.c3d"))
+    out = tmp_path / "clips"
+    assert main(["ik", "--files", str(tmp_path / "0047.trc"), "--files",
+                 str(tmp_path / "0026.c3d"), "--out", str(out)]) == 0
+    report = pd.read_csv(out / "report.csv", dtype={"clip": str}).set_index("clip")
+    assert report.loc["0047", "scale"] == pytest.approx(1 / 0.9, rel=0.02)
+    assert (report.marker_rmse_m < 0.010).all()
+    for name, truth in truths.items():
+        clip = load_clip(str(out / f"{name}.npz"))
+        assert clip.frames == 24 and clip.timestep_s == 0.025
+        assert _leg_rmse_deg(model, clip.qpos, truth.qpos) < 3.0
+        # legs and wings against the truth, in the task's own reward (the neck's 17 vertebrae
+        # are seen through two markers only: its shape comes from the prior)
+        limbs = [b for b in truth.body_names if not b.startswith(("vertebra", "head"))]
+        ours = [clip.body_names.index(b) for b in limbs]
+        theirs = [truth.body_names.index(b) for b in limbs]
+        rewards = [tracking_reward(truth.xipos[f, theirs], truth.ximat[f, theirs],
+                                   clip.xipos[f, ours], clip.ximat[f, ours])
+                   for f in range(clip.frames)]
+        assert np.mean(rewards) > 0.9
+    env = load("ostrich", "mocap_tracking", {"clip": str(out / "0026.npz"), "mode": "play"})
+    env.reset()
+    assert min(env.step(np.zeros(env.action_spec().shape)).reward for _ in range(10)) > 0.99
+    # a second run does not replace the folder
+    assert main(["ik", "--files", str(tmp_path / "0026.c3d"), "--out", str(out)]) == 2
+
+
+def test_ostrich_mocap_fill_writes_a_complete_csv(tmp_path):
+    positions = np.linspace(0, 1, 30)[:, None, None] * np.ones((1, 2, 3))
+    positions[10:14, 1] = np.nan
+    (tmp_path / "in.csv").write_text(marker_csv_text(MarkerData(("a", "b"), positions, 40.0)))
+    from workbench.mocap.cli import main
+
+    assert main(["fill", "--file", str(tmp_path / "in.csv"), "--method", "linear",
+                 "--out-file", str(tmp_path / "out.csv")]) == 0
+    filled = read_marker_csv(tmp_path / "out.csv").positions
+    assert np.allclose(filled, np.linspace(0, 1, 30)[:, None, None] * np.ones((1, 2, 3)),
+                       atol=1e-6)
+    assert main(["fill", "--file", str(tmp_path / "in.csv"), "--method", "linear",
+                 "--out-file", str(tmp_path / "out.csv")]) == 2  # not overwritten
+
+
+def test_train_filler_writes_a_filler_that_fill_uses(models, tmp_path):
+    """A 30-step filler: its folder holds the weights, the evaluation (every hidden sample of the
+    held-out clips, once per method) and the plot;
+    ``fill`` with it completes a marker file of the model's markers and refuses other markers."""
+    from workbench.mocap.cli import main
+    from workbench.mocap.fill_evaluation import gap_lengths
+
+    out = tmp_path / "filler"
+    assert main(["train-filler", "--steps", "30", "--held-out", "2", "--out", str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == {"filler.pt", "filler.json", "errors.csv",
+                                               "by_marker.csv", "by_gap.csv", "fill_errors.png"}
+    errors = pd.read_csv(out / "errors.csv", dtype={"clip": str})
+    counts = errors.groupby("method").size()
+    assert set(counts.index) == {"blstm", "linear", "cubic"} and counts.nunique() == 1
+    assert (gap_lengths(np.array([[0], [1], [1], [0], [1]], bool))[:, 0] == [0, 2, 2, 0, 1]).all()
+    model, markers = models["full"], load_markers()
+    truth = marker_positions(model, load_clip("0061").qpos[:40], markers)
+    observed = truth.copy()
+    observed[10:15, 3] = np.nan
+    (tmp_path / "m.csv").write_text(marker_csv_text(MarkerData(tuple(markers.name), observed,
+                                                               40.0)))
+    assert main(["fill", "--file", str(tmp_path / "m.csv"), "--method", str(out),
+                 "--out-file", str(tmp_path / "filled.csv")]) == 0
+    filled = read_marker_csv(tmp_path / "filled.csv").positions
+    assert np.isfinite(filled).all()
+    assert np.allclose(filled[~np.isnan(observed)], observed[~np.isnan(observed)], atol=1e-6)
+    (tmp_path / "few.csv").write_text(marker_csv_text(MarkerData(("a", "b"), observed[:, :2],
+                                                                 40.0)))
+    assert main(["fill", "--file", str(tmp_path / "few.csv"), "--method", str(out),
+                 "--out-file", str(tmp_path / "few_filled.csv")]) == 2
+    assert not (tmp_path / "few_filled.csv").exists()

@@ -1,0 +1,96 @@
+"""Marker files to clips: the markers onto the model's marker set, scaled to its size,
+resampled, gaps optionally filled, then inverse kinematics over all files in one batch.
+
+``markers_to_clips(model, files, config)`` returns the clips (tasks' format, 40 Hz by
+default) and a per-file table: frames, seconds, missing share, scale factor and marker
+RMSE of the fit (m). Files of one session share the marker offsets (one bird, one
+marker placement), which is why they are fitted together.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from workbench.mocap.ik import IKConfig
+
+
+@dataclass
+class MarkersToClips:
+    rate_hz: float = 40.0
+    """Rate of the clips (the tasks' 40 Hz)."""
+    scale: bool = True
+    """Scale each file's markers so that the bird's legs are as long as the model's."""
+    fill: str = "none"
+    """Gap filling before the fit: ``none`` (the fit bridges gaps), ``linear``, ``cubic`` or
+    the path of a trained BLSTM filler (``ostrich-mocap train-filler``)."""
+    up: str | None = None
+    """Vertical axis of the files (``y`` or ``z``; default: the format's convention)."""
+    ik: IKConfig = field(default_factory=IKConfig)
+
+
+@dataclass
+class MarkerClips:
+    clips: list
+    report: pd.DataFrame
+    notes: list[str]
+    offsets: np.ndarray
+    """(markers, 3) fitted marker offsets in their bodies' frames, m."""
+
+
+def filled_markers(positions: np.ndarray, method: str, names) -> np.ndarray:
+    """``positions`` (frames, markers, 3) with gaps filled by ``method``: ``none``, ``linear``,
+    ``cubic`` or a trained filler's folder (its marker names must be ``names``)."""
+    from workbench.mocap.markers import fill_gaps
+
+    if method == "none":
+        return positions
+    if method in ("linear", "cubic"):
+        return fill_gaps(positions, method)
+    from workbench.mocap.fill import load_filler
+
+    filler = load_filler(Path(method))
+    if tuple(filler.names) != tuple(names):
+        raise ValueError(f"the filler in {method} was trained on markers "
+                         f"{', '.join(filler.names)}; these are {', '.join(names)}")
+    return filler.fill(positions)
+
+
+def prepare_markers(model, path: Path | str, markers: pd.DataFrame, config: MarkersToClips):
+    """One file's markers on the table's set, scaled and resampled: (positions, scale, notes)."""
+    from workbench.mocap.marker_files import on_marker_set, read_marker_file, resample, \
+        scale_to_model
+
+    data = read_marker_file(path, config.up)
+    positions, notes = on_marker_set(data, markers)
+    factor = 1.0
+    if config.scale:
+        positions, factor = scale_to_model(positions, markers, model)
+    positions = resample(positions, data.rate_hz, config.rate_hz)
+    if len(positions) < 3:
+        raise ValueError(f"{path}: {len(positions)} frames at {config.rate_hz} Hz; need >= 3")
+    return filled_markers(positions, config.fill, list(markers.name)), factor, notes
+
+
+def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
+                     config: MarkersToClips = MarkersToClips(), progress=None) -> MarkerClips:
+    """Clips named after the files' stems (module docstring)."""
+    from workbench.mocap.clips import clip_from_qpos
+    from workbench.mocap.ik import solve_ik
+
+    prepared = [prepare_markers(model, p, markers, config) for p in paths]
+    observed = [positions for positions, _, _ in prepared]
+    result = solve_ik(model, observed, markers, config.ik, 1.0 / config.rate_hz, progress)
+    clips, rows = [], []
+    for path, (positions, factor, _), qpos, rmse in zip(paths, prepared, result.qpos,
+                                                       result.marker_rmse_m):
+        clip = clip_from_qpos(model, Path(path).stem, qpos, 1.0 / config.rate_hz)
+        clips.append(clip)
+        rows.append({"clip": clip.name, "frames": clip.frames, "duration_s": clip.duration_s,
+                     "missing_fraction": float(np.isnan(positions[..., 0]).mean()),
+                     "scale": factor, "marker_rmse_m": rmse})
+    notes = [note for _, _, file_notes in prepared for note in file_notes]
+    return MarkerClips(clips, pd.DataFrame(rows), notes, result.offsets)

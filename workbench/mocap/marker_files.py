@@ -1,0 +1,211 @@
+"""Marker files in and out: C3D (ezc3d), TRC and CSV; units, rates, vertical axis, size.
+
+Every reader returns ``MarkerData``: marker names, positions (frames, markers, 3)
+in metres in a world frame with z up, NaN where a sample is missing, and the
+sampling rate (Hz). Missing samples are what each format uses: empty or NaN
+cells (TRC, CSV), NaN coordinates or a negative residual (C3D). Units come from
+the file (TRC ``Units``, C3D ``POINT:UNITS``, CSV column suffixes ``_m``,
+``_mm``, ``_cm``). Labs record with y or z up; ``up="y"`` turns y-up data to z up
+(a quarter turn about x, so +y becomes +z and +z becomes −y).
+
+The CSV format (``write_marker_csv``): ``time_s`` and, per marker, the columns
+``<name>_x_m``, ``<name>_y_m``, ``<name>_z_m``.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+
+
+@dataclass(frozen=True)
+class MarkerData:
+    names: tuple[str, ...]
+    positions: np.ndarray
+    """(frames, markers, 3), m, z up, NaN where missing."""
+    rate_hz: float
+    source: str = ""
+
+    @property
+    def frames(self) -> int:
+        return len(self.positions)
+
+
+def _scale(units: str, path: Path) -> float:
+    unit = units.strip().lower()
+    if unit not in UNIT_SCALE:
+        raise ValueError(f"{path}: unknown length unit {units!r}; known: m, cm, mm")
+    return UNIT_SCALE[unit]
+
+
+def _turned_up(positions: np.ndarray, up: str) -> np.ndarray:
+    if up == "z":
+        return positions
+    if up == "y":
+        return np.stack([positions[..., 0], -positions[..., 2], positions[..., 1]], axis=-1)
+    raise ValueError(f"up must be 'y' or 'z', got {up!r}")
+
+
+def read_trc(path: Path | str, up: str = "y") -> MarkerData:
+    """A TRC file (OpenSim's marker format; y up by its convention)."""
+    path = Path(path)
+    lines = path.read_text().splitlines()
+    if len(lines) < 6 or not lines[0].startswith("PathFileType"):
+        raise ValueError(f"{path}: not a TRC file (no PathFileType header)")
+    keys, values = lines[1].split("\t"), lines[2].split("\t")
+    header = dict(zip((k.strip() for k in keys), (v.strip() for v in values)))
+    try:
+        rate, units = float(header["DataRate"]), header["Units"]
+    except (KeyError, ValueError):
+        raise ValueError(f"{path}: line 3 needs DataRate and Units values") from None
+    names = tuple(n.strip() for n in lines[3].split("\t")[2:] if n.strip())
+    body = "\n".join(line for line in lines[5:] if line.strip())
+    table = pd.read_csv(io.StringIO(body), sep="\t", header=None)
+    table = table.apply(pd.to_numeric, errors="coerce")
+    coordinates = table.iloc[:, 2:2 + 3 * len(names)].to_numpy(float)
+    if coordinates.shape[1] < 3 * len(names):
+        coordinates = np.pad(coordinates, ((0, 0), (0, 3 * len(names) - coordinates.shape[1])),
+                             constant_values=np.nan)
+    positions = coordinates.reshape(len(table), len(names), 3) * _scale(units, path)
+    return MarkerData(names, _turned_up(positions, up), rate, str(path))
+
+
+def read_c3d(path: Path | str, up: str = "z") -> MarkerData:
+    """A C3D file, read with ezc3d (imported here only)."""
+    import ezc3d
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no marker file {path}")
+    try:
+        c3d = ezc3d.c3d(str(path))
+    except Exception as error:  # ezc3d raises plain RuntimeErrors on bad files
+        raise ValueError(f"{path}: not a readable C3D file ({error})") from None
+    point = c3d["parameters"]["POINT"]
+    names = tuple(str(n).strip() for n in point["LABELS"]["value"])
+    units = point["UNITS"]["value"][0] if "UNITS" in point else "mm"
+    positions = np.array(c3d["data"]["points"][:3], float).transpose(2, 1, 0) * _scale(units, path)
+    residuals = c3d["data"]["meta_points"]["residuals"][0].T
+    positions[residuals < 0] = np.nan
+    return MarkerData(names, _turned_up(positions, up), float(point["RATE"]["value"][0]),
+                      str(path))
+
+
+def read_marker_csv(path: Path | str, up: str = "z") -> MarkerData:
+    """A CSV with ``time_s`` and ``<name>_<axis>_<unit>`` columns (module docstring)."""
+    from workbench.errors import TableError
+    from workbench.tables import read_csv
+
+    path = Path(path)
+    table = read_csv(path)
+    if "time_s" not in table.columns:
+        raise TableError(str(path), "needs a time_s column", column="time_s")
+    time = pd.to_numeric(table["time_s"], errors="coerce").to_numpy(float)
+    if len(time) < 2 or not np.all(np.diff(time) > 0):
+        raise TableError(str(path), "time_s must increase from row to row", column="time_s")
+    names, columns, scales = [], [], []
+    for column in table.columns:
+        parts = column.rsplit("_", 2)
+        if len(parts) == 3 and parts[1] == "x" and parts[2] in UNIT_SCALE:
+            names.append(parts[0])
+            axes = [f"{parts[0]}_{axis}_{parts[2]}" for axis in "xyz"]
+            absent = [a for a in axes if a not in table.columns]
+            if absent:
+                raise TableError(str(path), f"marker {parts[0]} has no column {absent[0]}",
+                                 column=absent[0])
+            columns += axes
+            scales.append(UNIT_SCALE[parts[2]])
+    values = table[columns].apply(pd.to_numeric, errors="coerce").to_numpy(float)
+    positions = values.reshape(len(table), len(names), 3) * np.array(scales)[None, :, None]
+    rate = 1.0 / float(np.median(np.diff(time)))
+    return MarkerData(tuple(names), _turned_up(positions, up), rate, str(path))
+
+
+def read_marker_file(path: Path | str, up: str | None = None) -> MarkerData:
+    """Any supported marker file, by its suffix; ``up`` defaults to the format's convention
+    (y for TRC, z for C3D and CSV)."""
+    path = Path(path)
+    readers = {".trc": (read_trc, "y"), ".c3d": (read_c3d, "z"), ".csv": (read_marker_csv, "z")}
+    if path.suffix.lower() not in readers:
+        raise ValueError(f"{path}: unknown marker file type; use .c3d, .trc or .csv")
+    if not path.is_file():
+        raise FileNotFoundError(f"no marker file {path}")
+    reader, default_up = readers[path.suffix.lower()]
+    return reader(path, up or default_up)
+
+
+def marker_csv_text(data: MarkerData) -> str:
+    """``data`` in the CSV format (metres, z up)."""
+    columns = {"time_s": np.arange(data.frames) / data.rate_hz}
+    for index, name in enumerate(data.names):
+        for axis, letter in enumerate("xyz"):
+            columns[f"{name}_{letter}_m"] = data.positions[:, index, axis]
+    return pd.DataFrame(columns).to_csv(index=False, float_format="%.6f", na_rep="")
+
+
+def on_marker_set(data: MarkerData, markers: pd.DataFrame) -> tuple[np.ndarray, list[str]]:
+    """Positions (frames, len(markers), 3) in the table's order (NaN for markers the file lacks)
+    and one line per marker that the file lacks or the table does not know."""
+    out = np.full((data.frames, len(markers), 3), np.nan)
+    notes = []
+    for index, name in enumerate(markers.name):
+        if name in data.names:
+            out[:, index] = data.positions[:, data.names.index(name)]
+        else:
+            notes.append(f"marker {name}: not in {data.source or 'the file'}; fitted as missing")
+    notes += [f"marker {n} of {data.source or 'the file'}: not in the markers table; ignored"
+              for n in data.names if n not in set(markers.name)]
+    return out, notes
+
+
+def resample(positions: np.ndarray, rate_hz: float, target_hz: float) -> np.ndarray:
+    """Positions at ``target_hz`` by linear interpolation between the two nearest samples (NaN
+    where either is missing). Marker motion of running birds lies well below 20 Hz, so
+    40 Hz keeps it."""
+    duration = (len(positions) - 1) / rate_hz
+    times = np.round(np.arange(0.0, duration + 1e-9, 1.0 / target_hz) * rate_hz, 9)
+    below = np.minimum(np.floor(times).astype(int), len(positions) - 1)
+    above = np.minimum(below + 1, len(positions) - 1)
+    weight = (times - below)[:, None, None]
+    mixed = (1 - weight) * positions[below] + weight * positions[above]
+    return np.where(weight < 1e-9, positions[below], mixed)
+
+
+LEG_CHAIN = (("hip", "knee"), ("knee", "ankle"), ("ankle", "mtp"))
+"""Marker pairs whose distances (femur, tibiotarsus, tarsometatarsus) give a bird's size."""
+
+
+def leg_length_m(positions: np.ndarray, names: list[str]) -> float:
+    """Mean over both legs of femur + tibiotarsus + tarsometatarsus lengths, each the median
+    over frames of its two markers' distance (m); NaN if no pair is ever seen."""
+    legs = []
+    for side in ("r", "l"):
+        lengths = []
+        for a, b in LEG_CHAIN:
+            if f"{side}_{a}" in names and f"{side}_{b}" in names:
+                gap = positions[:, names.index(f"{side}_{a}")] - positions[:, names.index(
+                    f"{side}_{b}")]
+                lengths.append(np.nanmedian(np.linalg.norm(gap, axis=-1)))
+        if len(lengths) == len(LEG_CHAIN) and np.isfinite(lengths).all():
+            legs.append(sum(lengths))
+    return float(np.mean(legs)) if legs else float("nan")
+
+
+def scale_to_model(positions: np.ndarray, markers: pd.DataFrame, model) -> tuple[np.ndarray, float]:
+    """Positions (frames, markers, 3; in the table's order) scaled about the origin (a floor
+    at z = 0 stays there) so that the bird's legs are as long as the model's, and the factor."""
+    from workbench.mocap.markers import marker_positions
+
+    names = list(markers.name)
+    own = leg_length_m(marker_positions(model, model.qpos0[None], markers), names)
+    theirs = leg_length_m(positions, names)
+    if not np.isfinite(theirs) or theirs <= 0:
+        raise ValueError("cannot scale: no leg has its hip, knee, ankle and mtp markers seen")
+    factor = own / theirs
+    return positions * factor, factor
