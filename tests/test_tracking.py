@@ -13,7 +13,8 @@ from workbench.mocap import list_clips, load_clip
 
 def test_the_published_clips_are_vendored():
     names = list_clips()
-    assert len(names) == 36 and "cyclic" in names
+    published = [n for n in names if not n.startswith("rankin2016_")]  # those: issue 11's IK
+    assert len(published) == 36 and "cyclic" in names
     clip = load_clip("cyclic")
     assert clip.qpos.shape == (1001, 56) and clip.xipos.shape == (1001, 30, 3)
     assert clip.ximat.shape == (1001, 30, 3, 3) and clip.timestep_s == 0.025

@@ -2,7 +2,8 @@
 
 Subcommands: ``ik`` (marker files → clips by inverse kinematics), ``fill`` (fill a marker
 file's gaps), ``train-filler`` (train and evaluate the BLSTM gap filler), ``cyclic``
-(a cyclic clip from a clip's middle section).
+(a cyclic clip from a clip's middle section), ``virtual-markers`` (markers on an OpenSim
+model moved by its motion, for retargeting).
 """
 
 from __future__ import annotations
@@ -75,6 +76,8 @@ class IKCommand:
                                       "basis; default: specs/markers.csv)")
     up: UP_CHOICES = option("the files' vertical axis (default: TRC y, C3D and CSV z)", "")
     scale: bool = option("scale each file's markers to the model's leg length", True)
+    ground: bool = option("move each clip vertically so that its feet's lowest point over the "
+                          "clip touches the floor", True)
     fill: str = option("gap filling before the fit: none, linear, cubic, or a trained filler's "
                        "folder (ostrich-mocap train-filler)", "none")
     rate_hz: float = option("rate of the clips written (Hz)", 40.0)
@@ -104,7 +107,7 @@ def _ik(argv: list[str]) -> int:
         refuse_existing(config.out)
         markers = load_markers(config.markers)
         setup = MarkersToClips(config.rate_hz, config.scale, config.fill, config.up or None,
-                               IKConfig(iterations=config.iterations))
+                               config.ground, IKConfig(iterations=config.iterations))
         with tqdm(total=config.iterations, desc="inverse kinematics") as bar:
             result = markers_to_clips(build_model("full"), config.files, markers, setup,
                                       bar.update)
@@ -214,13 +217,51 @@ def _train_filler(argv: list[str]) -> int:
     return run_cli(main, (ValueError, FileNotFoundError))
 
 
-COMMANDS = {"ik": _ik, "fill": _fill, "train-filler": _train_filler, "cyclic": _cyclic}
+@dataclass
+class VirtualMarkersCommand:
+    """What ``ostrich-mocap virtual-markers`` reads and writes."""
+
+    model: Path | None = path_field("OpenSim model (.osim)")
+    motion: Path | None = path_field("OpenSim motion of that model (.mot)")
+    placements: Path | None = path_field("where each marker sits on the model's bodies (name, "
+                                         "body, pos_x_m, pos_y_m, pos_z_m, basis)")
+    out_file: Path | None = path_field("marker CSV to write (m, z up; not overwritten)")
+
+
+def _virtual_markers(argv: list[str]) -> int:
+    config = parse_config(VirtualMarkersCommand, argv, "ostrich-mocap virtual-markers",
+                          "Markers fixed on an OpenSim model's bodies, moved by a motion and "
+                          "located by OpenSim, as a marker CSV for ostrich-mocap ik.")
+
+    def main():
+        from workbench.mocap.marker_files import marker_csv_text
+        from workbench.mocap.markers import load_markers
+        from workbench.mocap.virtual_markers import osim_virtual_markers
+        from workbench.outputs import check_output, refuse_existing, write_files_atomically
+
+        if None in (config.model, config.motion, config.placements, config.out_file):
+            raise ValueError("give --model, --motion, --placements and --out-file")
+        check_output(config.out_file, option="--out-file")
+        refuse_existing(config.out_file, option="--out-file")
+        data, notes = osim_virtual_markers(config.model, config.motion,
+                                           load_markers(config.placements))
+        for note in notes:
+            print(note, file=sys.stderr)
+        write_files_atomically({Path(config.out_file): marker_csv_text(data)})
+        print(f"{len(data.names)} markers over {data.frames} frames at {data.rate_hz:.0f} Hz; "
+              f"wrote {config.out_file}")
+
+    return run_cli(main, (ValueError, FileNotFoundError))
+
+
+COMMANDS = {"ik": _ik, "fill": _fill, "train-filler": _train_filler, "cyclic": _cyclic,
+            "virtual-markers": _virtual_markers}
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in COMMANDS:
         return COMMANDS[argv[0]](argv[1:])
-    print("usage: ostrich-mocap {ik,fill,train-filler,cyclic} ... (see ostrich-mocap "
-          "COMMAND --help)", file=sys.stderr)
+    print(f"usage: ostrich-mocap {{{','.join(COMMANDS)}}} ... (see ostrich-mocap COMMAND --help)",
+          file=sys.stderr)
     return 2

@@ -1,12 +1,13 @@
 """Marker gap filling with a bidirectional LSTM, trained like a denoising autoencoder.
 
-Input per frame: every marker's position relative to the centroid of the frame's
-observed markers, turned about the vertical (z) so that the segment runs along +x (m; a missing marker's linear interpolation over time as a first
-guess) and a 0/1 flag per marker saying it is missing; output: a correction added
-to that guess. Training hides markers at random (each sample
-with probability ``mask_probability``, 0.1 as in the paper, plus runs shaped like
-real occlusions) on segments of ``segment_frames`` (100) steps of true marker
-trajectories and minimises the squared error on the hidden samples. Filling puts
+Input per frame: every marker's position relative to the frame's centroid (over all
+markers, gaps linearly interpolated, so it does not jump when one drops out), turned
+about the vertical (z) so that the segment runs along +x (m; a missing marker's linear
+interpolation over time as a first guess), and a 0/1 flag per marker saying it is
+missing; output: a correction added to that guess. Training hides markers at random
+(each sample with probability ``mask_probability``, 0.1 as in the paper, plus runs
+shaped like real occlusions) on segments of ``segment_frames`` (100) steps of true
+marker trajectories and minimises the squared error on the hidden samples. Filling puts
 the network's prediction where a sample is missing and keeps observed ones.
 torch is imported lazily.
 """

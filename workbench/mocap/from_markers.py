@@ -29,6 +29,9 @@ class MarkersToClips:
     the path of a trained BLSTM filler (``ostrich-mocap train-filler``)."""
     up: str | None = None
     """Vertical axis of the files (``y`` or ``z``; default: the format's convention)."""
+    ground: bool = True
+    """Move each clip vertically so that its feet's lowest point over the clip touches the
+    floor (``ground_feet``): feet shaped unlike the recorded bird's would float or sink."""
     ik: IKConfig = field(default_factory=IKConfig)
 
 
@@ -59,6 +62,31 @@ def filled_markers(positions: np.ndarray, method: str, names) -> np.ndarray:
     return filler.fill(positions)
 
 
+def ground_feet(model, qpos: np.ndarray, feet=("r_pes", "l_pes"),
+                root: str = "root_z") -> tuple[np.ndarray, float]:
+    """``qpos`` with the ``root`` slide moved so that the smallest signed distance (MuJoCo's
+    ``mj_geomDistance``) between the floor and the feet's collision geoms over all frames is
+    zero, and the shift (m, along the slide's axis, which must be vertical)."""
+    import mujoco
+
+    floors = [g for g in range(model.ngeom) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
+    if not floors:
+        raise ValueError("the model has no floor (plane geom) to ground the feet on")
+    bodies = {model.body(f).id for f in feet}
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies
+             and (model.geom_contype[g] or model.geom_conaffinity[g])]
+    data = mujoco.MjData(model)
+    lowest = np.inf
+    for values in qpos:
+        data.qpos[:] = values
+        mujoco.mj_kinematics(model, data)
+        for geom in geoms:
+            lowest = min(lowest, mujoco.mj_geomDistance(model, data, floors[0], geom, 1.0, None))
+    moved = qpos.copy()
+    moved[:, model.joint(root).qposadr[0]] -= lowest
+    return moved, -float(lowest)
+
+
 def prepare_markers(model, path: Path | str, markers: pd.DataFrame, config: MarkersToClips):
     """One file's markers on the table's set, scaled and resampled: (positions, scale, notes)."""
     from workbench.mocap.marker_files import on_marker_set, read_marker_file, resample, \
@@ -87,10 +115,13 @@ def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
     clips, rows = [], []
     for path, (positions, factor, _), qpos, rmse in zip(paths, prepared, result.qpos,
                                                        result.marker_rmse_m):
+        shift = 0.0
+        if config.ground:
+            qpos, shift = ground_feet(model, qpos)
         clip = clip_from_qpos(model, Path(path).stem, qpos, 1.0 / config.rate_hz)
         clips.append(clip)
         rows.append({"clip": clip.name, "frames": clip.frames, "duration_s": clip.duration_s,
                      "missing_fraction": float(np.isnan(positions[..., 0]).mean()),
-                     "scale": factor, "marker_rmse_m": rmse})
+                     "scale": factor, "marker_rmse_m": rmse, "ground_shift_m": shift})
     notes = [note for _, _, file_notes in prepared for note in file_notes]
     return MarkerClips(clips, pd.DataFrame(rows), notes, result.offsets)

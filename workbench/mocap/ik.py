@@ -227,7 +227,8 @@ def _solve_offsets(problem: _Problem, qpos):
     index = torch.as_tensor(problem.bodies)
     target = problem.target.reshape(len(qpos), -1, 3)
     seen = problem.seen.reshape(len(qpos), -1, 3)[..., 0]
-    local = (rotations[:, index].transpose(2, 3) @ (target - positions[:, index])[..., None])[..., 0]
+    relative = (target - positions[:, index])[..., None]
+    local = (rotations[:, index].transpose(2, 3) @ relative)[..., 0]
     data = 1.0 / problem.config.marker_noise_m ** 2
     prior = 1.0 / problem.config.offset_prior_m ** 2
     total = (local * seen[..., None]).sum(dim=0) * data + problem.table * prior

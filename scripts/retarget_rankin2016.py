@@ -1,0 +1,170 @@
+"""Rankin et al.'s (2016) walk and run retargeted onto our ostrich, and the report.
+
+Virtual markers (reference_data/rankin2016/virtual_markers.csv, written by
+scripts/rankin2016_placements.py) are moved by Ostrich_Walk.mot and Ostrich_Run.mot on
+Rankin's OpenSim model and located by OpenSim (``ostrich-mocap virtual-markers``); the
+batched IK of ``ostrich-mocap ik`` fits our ostrich to both (one set of offsets). Writes the
+clips ``rankin2016_walk`` and ``rankin2016_run`` into --clips-out (never over a file) and, into
+--out, ``report.csv`` (marker RMSE, speed and duty factor, ours against Rankin's),
+``joint_angles.csv`` and ``joint_angles.png`` (our hinges against Rankin's coordinates where
+they correspond; sign and offset aligned, since the two models' zero poses differ).
+
+Run: python scripts/retarget_rankin2016.py --clips-out clips/ostrich --out reports/retarget_rankin2016
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+RANKIN = ROOT / "reference_data" / "rankin2016"
+GAITS = {"walk": "Ostrich_Walk", "run": "Ostrich_Run"}
+PAIRS = {"hip": ("R_hip_extension", "r_hip_y"), "knee": ("R_knee_angle", "r_knee_y"),
+         "ankle": ("R_ankle_angle", "r_ankle_y"), "mtp": ("R_mtp_angle", "r_mtp_y")}
+FEET = ("r_pes", "l_pes")
+
+
+def _duty_from_force(gait: str) -> list[float]:
+    from workbench.build.osim import read_mot
+
+    forces = read_mot(RANKIN / f"{GAITS[gait]}_GRF.mot", angles=False)
+    return [float((forces[f"{prefix}ground_force_vy"] > 20.0).mean()) for prefix in ("", "1_")]
+
+
+def _duty_from_kinematics(model, clip) -> list[float]:
+    from workbench.control.static_optimization import clip_stance_thresholds, ground_frame
+    from workbench.gait import contact_from_kinematics
+
+    heights, speeds = clip_stance_thresholds(model, clip.qpos, FEET, clip.timestep_s)
+    feet = [clip.body_names.index(f) for f in FEET]
+    position = clip.xipos[:, feet]
+    height = position @ ground_frame(model)[0]
+    speed = np.linalg.norm(np.gradient(position, clip.timestep_s, axis=0), axis=2)
+    return [float(contact_from_kinematics(height[:, k], speed[:, k], heights[k], speeds[k]).mean())
+            for k in range(2)]
+
+
+def _speed(xy: np.ndarray, seconds: float) -> float:
+    return float(np.linalg.norm(xy[-1] - xy[0]) / seconds)
+
+
+def _angles(model, clip, gait: str) -> pd.DataFrame:
+    """Our hinge and Rankin's coordinate (deg) at the clip's times."""
+    from workbench.build.osim import read_mot
+
+    motion = read_mot(RANKIN / f"{GAITS[gait]}.mot", {"pelvis_tx", "pelvis_ty", "pelvis_tz"})
+    time = motion.time_s.iloc[0] + clip.timestep_s * np.arange(clip.frames)
+    columns = {"gait": gait, "time_s": time}
+    for joint, (theirs, ours) in PAIRS.items():
+        columns[f"rankin_{joint}_deg"] = np.degrees(np.interp(time, motion.time_s, motion[theirs]))
+        columns[f"ours_{joint}_deg"] = np.degrees(clip.qpos[:, model.joint(ours).qposadr[0]])
+    return pd.DataFrame(columns)
+
+
+def _agreement(angles: pd.DataFrame, joint: str) -> tuple[float, float, float, float]:
+    """Pearson r, the sign and offset (deg) that best map ours onto Rankin's, and the RMS
+    difference after that mapping (deg)."""
+    theirs, ours = angles[f"rankin_{joint}_deg"], angles[f"ours_{joint}_deg"]
+    r = float(np.corrcoef(theirs, ours)[0, 1])
+    sign = 1.0 if r >= 0 else -1.0
+    offset = float((theirs - sign * ours).mean())
+    return r, sign, offset, float(np.sqrt(((theirs - sign * ours - offset) ** 2).mean()))
+
+
+def _figure(angles: pd.DataFrame) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(len(PAIRS), 2, figsize=(11, 10), sharex="col")
+    for column, gait in enumerate(GAITS):
+        part = angles[angles.gait == gait]
+        for row, joint in enumerate(PAIRS):
+            r, sign, offset, rms = _agreement(part, joint)
+            axis = axes[row, column]
+            axis.plot(part.time_s, part[f"rankin_{joint}_deg"], "k", label="Rankin (OpenSim)")
+            axis.plot(part.time_s, sign * part[f"ours_{joint}_deg"] + offset, "C1",
+                      label=f"ours ({'+' if sign > 0 else '-'}{PAIRS[joint][1]} {offset:+.0f} deg)")
+            axis.set_title(f"{gait} {joint}: r = {r:.2f}, RMS {rms:.1f} deg", fontsize=9)
+            axis.set_ylabel("deg")
+            axis.legend(fontsize=7)
+        axes[-1, column].set_xlabel("time (s)")
+    figure.tight_layout()
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=100)
+    plt.close(figure)
+    return buffer.getvalue()
+
+
+def _markers_files(folder: Path) -> list[Path]:
+    from workbench.mocap.marker_files import marker_csv_text
+    from workbench.mocap.markers import load_markers
+    from workbench.mocap.virtual_markers import osim_virtual_markers
+
+    placements = load_markers(RANKIN / "virtual_markers.csv")
+    paths = []
+    for gait, stem in GAITS.items():
+        data, _ = osim_virtual_markers(RANKIN / "Rankin2016_Ostrich.osim", RANKIN / f"{stem}.mot",
+                                       placements)
+        paths.append(folder / f"rankin2016_{gait}.csv")
+        paths[-1].write_text(marker_csv_text(data))
+    return paths
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--clips-out", type=Path, required=True)
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+    from workbench.build import build_model
+    from workbench.build.osim import read_mot
+    from workbench.mocap.clips import clip_bytes
+    from workbench.mocap.from_markers import markers_to_clips
+    from workbench.mocap.markers import load_markers
+    from workbench.outputs import refuse_existing, replace_directory, write_files_atomically
+
+    clip_files = {g: args.clips_out / f"rankin2016_{g}.npz" for g in GAITS}
+    for path in clip_files.values():
+        refuse_existing(path, option="--clips-out")
+    model = build_model("full")
+    with tempfile.TemporaryDirectory() as folder:
+        result = markers_to_clips(model, _markers_files(Path(folder)), load_markers())
+    rows, angles = [], []
+    for (gait, stem), clip, fit in zip(GAITS.items(), result.clips, result.report.itertuples()):
+        motion = read_mot(RANKIN / f"{stem}.mot", {"pelvis_tx", "pelvis_ty", "pelvis_tz"})
+        root = [model.joint(j).qposadr[0] for j in ("root_x", "root_y")]
+        ours, theirs = _duty_from_kinematics(model, clip), _duty_from_force(gait)
+        seconds = float(motion.time_s.iloc[-1] - motion.time_s.iloc[0])
+        rows.append({"clip": clip.name, "frames": clip.frames,
+                     "marker_rmse_mm": fit.marker_rmse_m * 1000, "scale": fit.scale,
+                     "ground_shift_m": fit.ground_shift_m,
+                     "speed_m_s": _speed(clip.qpos[:, root], clip.duration_s),
+                     "rankin_speed_m_s": _speed(motion[["pelvis_tx", "pelvis_tz"]].to_numpy(),
+                                                seconds),
+                     "duty_right": ours[0], "duty_left": ours[1],
+                     "rankin_duty_force_plate_0": theirs[0],
+                     "rankin_duty_force_plate_1": theirs[1]})
+        angles.append(_angles(model, clip, gait))
+    angles = pd.concat(angles)
+    agreement = [{"gait": g, "joint": j, **dict(zip(("r", "sign", "offset_deg", "rms_deg"),
+                                                     _agreement(angles[angles.gait == g], j)))}
+                 for g in GAITS for j in PAIRS]
+    write_files_atomically({clip_files[g]: clip_bytes(c) for g, c in zip(GAITS, result.clips)})
+    tables = {"report.csv": pd.DataFrame(rows), "joint_angles.csv": angles,
+              "agreement.csv": pd.DataFrame(agreement)}
+    files = {args.out / n: t.to_csv(index=False, float_format="%.4g") for n, t in tables.items()}
+    files[args.out / "joint_angles.png"] = _figure(angles)
+    replace_directory(args.out, files, "report.csv")
+    print(pd.DataFrame(rows).to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    print(pd.DataFrame(agreement).to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+
+
+if __name__ == "__main__":
+    main()
