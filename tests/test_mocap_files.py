@@ -141,8 +141,9 @@ def test_ostrich_mocap_ik_turns_trc_and_c3d_files_into_clips_the_task_plays(mode
     c3d["data"]["points"] = points
     c3d.write(str(tmp_path / "0026.c3d"))
     out = tmp_path / "clips"
+    # --no-ground: the published clips' feet sink into the floor; grounding would lift them
     assert main(["ik", "--files", str(tmp_path / "0047.trc"), "--files",
-                 str(tmp_path / "0026.c3d"), "--out", str(out)]) == 0
+                 str(tmp_path / "0026.c3d"), "--no-ground", "--out", str(out)]) == 0
     report = pd.read_csv(out / "report.csv", dtype={"clip": str}).set_index("clip")
     assert report.loc["0047", "scale"] == pytest.approx(1 / 0.9, rel=0.02)
     assert (report.marker_rmse_m < 0.010).all()

@@ -167,3 +167,19 @@ def test_blstm_gap_filler_learns_and_keeps_what_was_seen(models):
     filled = filler.fill(observed)
     assert np.array_equal(filled[~hidden], tracks[0][~hidden])
     assert np.isfinite(filled).all()
+
+
+def test_ik_with_a_gap_filler_keeps_its_filled_samples_at_their_noise(models):
+    """20 % of the markers hidden in runs: with an oracle filler (the true markers) kept at
+    5 mm the legs come out as well as without gaps (< 3 degrees); without any filling the hidden
+    toe leaves the mtp to the smoothness prior, and the fit is worse."""
+    model, markers = models["full"], load_markers()
+    truth = load_clip("0061").qpos[:40]
+    observed, exact = synthetic_markers(model, truth, markers, 0.2, 0.005, seed=3)
+    oracle = solve_ik(model, [observed], markers, IKConfig(filled_noise_m=0.005),
+                      gap_filler=lambda o: np.where(np.isnan(o), exact, o))
+    bridged = solve_ik(model, [observed], markers, IKConfig(gap_guess=""))
+    assert _leg_rmse_deg(model, oracle.qpos[0], truth) < 3.0
+    assert _leg_rmse_deg(model, bridged.qpos[0], truth) > _leg_rmse_deg(model, oracle.qpos[0],
+                                                                         truth)
+    assert oracle.marker_rmse_m[0] < 0.01  # over the observed samples only

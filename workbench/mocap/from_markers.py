@@ -25,8 +25,10 @@ class MarkersToClips:
     scale: bool = True
     """Scale each file's markers so that the bird's legs are as long as the model's."""
     fill: str = "none"
-    """Gap filling before the fit: ``none`` (the fit bridges gaps), ``linear``, ``cubic`` or
-    the path of a trained BLSTM filler (``ostrich-mocap train-filler``)."""
+    """Gaps: ``none`` (the fit bridges them, starting from a cubic-spline guess), ``linear`` or
+    ``cubic`` (filled before the fit and fitted as if observed), or the folder of a trained
+    BLSTM filler (``ostrich-mocap train-filler``): its filling is the fit's first guess and
+    stays in the fit as observations as noisy as the filler's held-out RMS error."""
     up: str | None = None
     """Vertical axis of the files (``y`` or ``z``; default: the format's convention)."""
     ground: bool = True
@@ -53,13 +55,18 @@ def filled_markers(positions: np.ndarray, method: str, names) -> np.ndarray:
         return positions
     if method in ("linear", "cubic"):
         return fill_gaps(positions, method)
+    return checked_filler(Path(method), names).fill(positions)
+
+
+def checked_filler(folder: Path, names):
+    """The trained filler in ``folder``, refused unless it was trained on markers ``names``."""
     from workbench.mocap.fill import load_filler
 
-    filler = load_filler(Path(method))
+    filler = load_filler(folder)
     if tuple(filler.names) != tuple(names):
-        raise ValueError(f"the filler in {method} was trained on markers "
+        raise ValueError(f"the filler in {folder} was trained on markers "
                          f"{', '.join(filler.names)}; these are {', '.join(names)}")
-    return filler.fill(positions)
+    return filler
 
 
 def ground_feet(model, qpos: np.ndarray, feet=("r_pes", "l_pes"),
@@ -100,7 +107,24 @@ def prepare_markers(model, path: Path | str, markers: pd.DataFrame, config: Mark
     positions = resample(positions, data.rate_hz, config.rate_hz)
     if len(positions) < 3:
         raise ValueError(f"{path}: {len(positions)} frames at {config.rate_hz} Hz; need >= 3")
-    return filled_markers(positions, config.fill, list(markers.name)), factor, notes
+    if config.fill in ("linear", "cubic"):
+        positions = filled_markers(positions, config.fill, list(markers.name))
+    return positions, factor, notes
+
+
+def filler_for_ik(config: MarkersToClips, markers: pd.DataFrame):
+    """(gap_filler, IK config) for a filler folder; (None, config.ik) otherwise."""
+    import dataclasses
+
+    if config.fill in ("none", "linear", "cubic"):
+        return None, config.ik
+    folder = Path(config.fill)
+    filler = checked_filler(folder, list(markers.name))
+    noise = 0.04
+    if (folder / "errors.csv").is_file():
+        errors = pd.read_csv(folder / "errors.csv")
+        noise = float(np.sqrt((errors.error_m[errors.method == "blstm"] ** 2).mean()))
+    return filler.fill, dataclasses.replace(config.ik, filled_noise_m=noise)
 
 
 def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
@@ -111,7 +135,8 @@ def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
 
     prepared = [prepare_markers(model, p, markers, config) for p in paths]
     observed = [positions for positions, _, _ in prepared]
-    result = solve_ik(model, observed, markers, config.ik, 1.0 / config.rate_hz, progress)
+    gap_filler, ik = filler_for_ik(config, markers)
+    result = solve_ik(model, observed, markers, ik, 1.0 / config.rate_hz, progress, gap_filler)
     clips, rows = [], []
     for path, (positions, factor, _), qpos, rmse in zip(paths, prepared, result.qpos,
                                                        result.marker_rmse_m):

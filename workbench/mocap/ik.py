@@ -56,6 +56,9 @@ class IKConfig:
     mirror-image knee or hip the default pose may lead to."""
     gap_guess_fraction: float = 0.4
     """Share of ``iterations`` spent on that first stage."""
+    filled_noise_m: float = 0.0
+    """If > 0, the final stage keeps the filled samples as observations this noisy (about the
+    filling's own RMS error, e.g. 0.04 for the trained BLSTM); 0: observed samples only."""
 
 
 @dataclass
@@ -129,7 +132,9 @@ class _Problem:
     """The batched fit's fixed tensors, its cost per frame and its Jacobians."""
 
     def __init__(self, model, observed: list[np.ndarray], markers: pd.DataFrame,
-                 config: IKConfig, timestep_s: float):
+                 config: IKConfig, timestep_s: float, filled: list[np.ndarray] | None = None):
+        """``filled``: the markers with their gaps filled; the filled samples then count too,
+        as observations with noise ``config.filled_noise_m``."""
         import torch
 
         from workbench.mocap.kinematics_torch import TorchKinematics
@@ -139,6 +144,11 @@ class _Problem:
         observed = np.concatenate(observed)
         seen = ~np.isnan(observed)
         self.seen = torch.as_tensor(seen.reshape(len(observed), -1), dtype=torch.float64)
+        self.weight = self.seen.clone()  # marker noise / the sample's noise; 0 where unseen
+        if filled is not None:
+            observed = np.where(seen, observed, np.concatenate(filled))
+            guessed = (~seen & ~np.isnan(observed)).reshape(len(observed), -1)
+            self.weight[torch.as_tensor(guessed)] = config.marker_noise_m / config.filled_noise_m
         self.target = torch.nan_to_num(torch.as_tensor(observed)).reshape(len(observed), -1)
         self.table = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
         self.bodies = [model.body(b).id for b in markers.body]
@@ -176,7 +186,7 @@ class _Problem:
     def marker_error(self, qpos, offsets):
         """Fitted minus observed marker coordinates, (frames, 3 markers), zero where unseen."""
         points = self.fk.points(qpos, self.bodies, offsets).reshape(len(qpos), -1)
-        return (points - self.target) * self.seen
+        return (points - self.target) * self.weight
 
     def cost(self, qpos, offsets, anchor, error=None):
         """Per frame (frames,): the negative log posterior's share of the frame (``error``:
@@ -191,8 +201,8 @@ class _Problem:
         kinematics' joint axes and anchors (``TorchKinematics.point_jacobian``)."""
         points, jacobian = self.fk.point_jacobian(qpos, self.bodies, offsets)
         frames = len(qpos)
-        error = (points.reshape(frames, -1) - self.target) * self.seen
-        return error, jacobian.reshape(frames, -1, qpos.shape[1]) * self.seen[..., None]
+        error = (points.reshape(frames, -1) - self.target) * self.weight
+        return error, jacobian.reshape(frames, -1, qpos.shape[1]) * self.weight[..., None]
 
 
 def _step(problem: _Problem, qpos, offsets, damping):
@@ -253,10 +263,12 @@ def _fit(problem: _Problem, qpos, offsets, iterations: int, fit_offsets_after: i
 
 def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.DataFrame,
              config: IKConfig = IKConfig(), timestep_s: float = 0.025,
-             progress=None) -> IKResult:
+             progress=None, gap_filler=None) -> IKResult:
     """Fit joint positions and marker offsets to ``observed`` markers (per clip, (frames,
     markers, 3) in m, NaN where missing; frames ``timestep_s`` apart); see the module
-    docstring. ``progress(1)`` is called after each step (``IKConfig.iterations`` in all)."""
+    docstring. ``gap_filler``: a function from observed to filled markers (e.g. a trained
+    ``GapFiller.fill``) for the first stage instead of ``config.gap_guess``'s interpolation.
+    ``progress(1)`` is called after each step (``IKConfig.iterations`` in all)."""
     import torch
 
     from workbench.mocap.markers import fill_gaps
@@ -266,19 +278,20 @@ def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.Data
         offsets = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
         qpos = torch.as_tensor(np.concatenate([first_guess(model, o, markers) for o in observed]))
         gaps = any(np.isnan(o).any() for o in observed)
-        first = int(config.gap_guess_fraction * config.iterations) if config.gap_guess and gaps \
-            else 0
+        guess = gap_filler or (lambda o: fill_gaps(o, config.gap_guess))
+        first = int(config.gap_guess_fraction * config.iterations) \
+            if gaps and (config.gap_guess or gap_filler) else 0
         if first:
-            guessed = _Problem(model, [fill_gaps(o, config.gap_guess) for o in observed],
-                               markers, config, timestep_s)
+            guessed = _Problem(model, [guess(o) for o in observed], markers, config, timestep_s)
             qpos = guessed.clamp(qpos)
             qpos, _, history = _fit(guessed, qpos, offsets, first, first, progress)
-        problem = _Problem(model, observed, markers, config, timestep_s)
+        kept = [guess(o) for o in observed] if first and config.filled_noise_m > 0 else None
+        problem = _Problem(model, observed, markers, config, timestep_s, kept)
         rest = config.iterations - first
         qpos, offsets, more = _fit(problem, problem.clamp(qpos), offsets, rest,
                                    int(config.offsets_from * rest), progress)
         history = (history if first else []) + more
-        residual = problem.marker_error(qpos, offsets).reshape(len(qpos), -1, 3)
+        residual = (problem.marker_error(qpos, offsets) * problem.seen).reshape(len(qpos), -1, 3)
     splits = problem.starts[1:-1]
     seen = problem.seen.reshape(len(qpos), -1, 3)[..., 0].numpy()
     per_clip = [np.split(a, splits) for a in (qpos.numpy(), residual.numpy(), seen)]

@@ -1,0 +1,84 @@
+"""Inverse kinematics on synthetic markers of held-out clips: leg-joint and marker errors.
+
+Markers of five clips that the committed BLSTM filler never saw in training (0005, 0006, 0035,
+0048, 0061) by forward kinematics; conditions: exact; 5 mm noise; 5 mm noise with 20 % of the
+samples hidden in ~0.1 s runs, the gaps bridged by the fit alone (cubic first guess) or filled
+by the BLSTM (reports/mocap_fill; its samples kept at its held-out RMS error). All five clips in
+one batch per condition, one shared set of marker offsets.
+
+Run: python scripts/ik_evaluation.py --out reports/mocap_ik
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import io
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+CLIPS = ("0005", "0006", "0035", "0048", "0061")
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from workbench.build import build_model
+    from workbench.mocap.clips import load_clip
+    from workbench.mocap.from_markers import MarkersToClips, filler_for_ik
+    from workbench.mocap.ik import IKConfig, solve_ik
+    from workbench.mocap.markers import load_markers, synthetic_markers
+    from workbench.outputs import replace_directory
+
+    model, markers = build_model("full"), load_markers()
+    truth = [load_clip(n).qpos for n in CLIPS]
+    filler, blstm = filler_for_ik(MarkersToClips(fill=str(ROOT / "reports" / "mocap_fill")),
+                                   markers)
+    conditions = {"exact": (0.0, 0.0, IKConfig(), None), "noise 5 mm": (0.0, 0.005, IKConfig(), None),
+                  "20 % missing, bridged": (0.2, 0.005, IKConfig(), None),
+                  "20 % missing, BLSTM": (0.2, 0.005, blstm, filler)}
+    legs = [j for j in range(model.njnt) if model.joint(j).name[:2] in ("r_", "l_")]
+    rows = []
+    for name, (missing, noise, config, gap_filler) in conditions.items():
+        observed = [synthetic_markers(model, q, markers, missing, noise, seed=k)[0]
+                    for k, q in enumerate(truth)]
+        start = time.perf_counter()
+        result = solve_ik(model, observed, markers, config, gap_filler=gap_filler)
+        seconds = time.perf_counter() - start
+        errors = np.concatenate([f - t for f, t in zip(result.qpos, truth)])
+        row = {"condition": name, "seconds": seconds,
+               "marker_rmse_mm": 1000 * float(np.mean(result.marker_rmse_m)),
+               "leg_rmse_deg": float(np.degrees(np.sqrt((errors[:, model.jnt_qposadr[legs]] ** 2).mean())))}
+        for joint in legs:
+            row[f"{model.joint(joint).name}_deg"] = float(np.degrees(np.sqrt(
+                (errors[:, model.jnt_qposadr[joint]] ** 2).mean())))
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    figure, axis = plt.subplots(figsize=(11, 4))
+    per_joint = table.set_index("condition")[[c for c in table.columns if c.startswith(("r_", "l_"))]]
+    per_joint.columns = [c[:-4] for c in per_joint.columns]
+    per_joint.T.plot.bar(ax=axis, width=0.8)
+    axis.axhline(3.0, color="k", lw=0.8, ls="--", label="goal 3 deg")
+    axis.set_ylabel("RMS error (deg)")
+    axis.set_title(f"Leg joints from synthetic markers of clips {', '.join(CLIPS)}")
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=100)
+    replace_directory(args.out, {args.out / "ik_errors.csv": table.to_csv(index=False, float_format="%.4g"),
+                                 args.out / "ik_errors.png": buffer.getvalue()}, "ik_errors.csv")
+    print(table[["condition", "seconds", "marker_rmse_mm", "leg_rmse_deg"]].to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
