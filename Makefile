@@ -45,6 +45,7 @@ benchmark: setup
 	$(BIN)/python benchmarks/training_throughput.py
 	$(BIN)/python benchmarks/inertia_consequence.py
 	$(BIN)/python benchmarks/opensim_vs_mujoco.py --seconds 1.0
+	$(BIN)/python benchmarks/ik_speed.py
 
 fidelity: setup
 	$(BIN)/python scripts/compare_with_published.py
