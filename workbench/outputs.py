@@ -48,6 +48,13 @@ def refuse_existing(path: Path | str, option: str = "--out") -> None:
                           f"{'folder' if path.is_dir() else 'file'} name")
 
 
+def check_new_output(path: Path | str, directory: bool = False, option: str = "--out") -> None:
+    """``check_output`` and ``refuse_existing`` together: a new file or folder that can be
+    written, checked before any long computation."""
+    check_output(path, directory=directory, option=option)
+    refuse_existing(path, option=option)
+
+
 def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: str) -> None:
     """Make ``out`` hold exactly ``files`` (paths under ``out``), all at once.
 

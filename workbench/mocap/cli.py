@@ -41,12 +41,11 @@ def _cyclic(argv: list[str]) -> int:
         from workbench.build import build_model
         from workbench.mocap.clips import clip_bytes, load_clip
         from workbench.mocap.cyclic import cyclic_clip
-        from workbench.outputs import check_output, refuse_existing, write_files_atomically
+        from workbench.outputs import check_new_output, write_files_atomically
 
         if not config.clip or config.out_file is None:
             raise ValueError("give --clip NAME, --frames START:STOP and --out-file FILE.npz")
-        check_output(config.out_file, option="--out-file")
-        refuse_existing(config.out_file, option="--out-file")
+        check_new_output(config.out_file, option="--out-file")
         try:
             start, stop = (int(part) for part in config.frames.split(":"))
         except ValueError:
@@ -99,12 +98,11 @@ def _ik(argv: list[str]) -> int:
         from workbench.mocap.from_markers import MarkersToClips, markers_to_clips
         from workbench.mocap.ik import IKConfig
         from workbench.mocap.markers import load_markers
-        from workbench.outputs import check_output, refuse_existing, replace_directory
+        from workbench.outputs import check_new_output, replace_directory
 
         if not config.files or config.out is None:
             raise ValueError("give --files FILE (repeatable) and --out FOLDER")
-        check_output(config.out, directory=True)
-        refuse_existing(config.out)
+        check_new_output(config.out, directory=True)
         markers = load_markers(config.markers)
         setup = MarkersToClips(config.rate_hz, config.scale, config.fill, config.up or None,
                                config.ground, IKConfig(iterations=config.iterations))
@@ -149,12 +147,11 @@ def _fill(argv: list[str]) -> int:
 
         from workbench.mocap.from_markers import filled_markers
         from workbench.mocap.marker_files import marker_csv_text, read_marker_file
-        from workbench.outputs import check_output, refuse_existing, write_files_atomically
+        from workbench.outputs import check_new_output, write_files_atomically
 
         if config.file is None or config.out_file is None:
             raise ValueError("give --file MARKERS and --out-file FILLED.csv")
-        check_output(config.out_file, option="--out-file")
-        refuse_existing(config.out_file, option="--out-file")
+        check_new_output(config.out_file, option="--out-file")
         data = read_marker_file(config.file, config.up or None)
         filled = filled_markers(data.positions, config.method, data.names)
         write_files_atomically({Path(config.out_file): marker_csv_text(
@@ -170,7 +167,8 @@ def _fill(argv: list[str]) -> int:
 class TrainFillerCommand:
     """What ``ostrich-mocap train-filler`` writes."""
 
-    steps: int = option("training steps (batches of 16 segments of 100 frames)", 1500)
+    steps: int = option("training steps (batches of 16 segments of 100 frames)", 4000)
+    hidden: int = option("units per direction in each of the two LSTM layers", 128)
     held_out: int = option("clips kept out of training for the evaluation", 7)
     seed: int = option("seed of the held-out choice, the masks and the network", 0)
     out: Path | None = path_field("new folder: filler.pt, filler.json, errors.csv, "
@@ -191,15 +189,17 @@ def _train_filler(argv: list[str]) -> int:
         from workbench.mocap.fill_evaluation import (FillEvaluation, evaluate_filler,
                                                      figure_png, summaries)
         from workbench.mocap.markers import load_markers
-        from workbench.outputs import check_output, refuse_existing, replace_directory
+        from workbench.outputs import check_new_output, replace_directory
 
         if config.out is None:
             raise ValueError("give --out FOLDER")
-        check_output(config.out, directory=True)
-        refuse_existing(config.out)
-        clips = {n: load_clip(n) for n in list_clips() if n != "cyclic"}
+        check_new_output(config.out, directory=True)
+        # the published motion-capture clips (not cyclic, made from one of them; not clips made
+        # by this workbench, such as the retargeted rankin2016_*)
+        clips = {n: load_clip(n) for n in list_clips() if n.isdigit()}
         setup = FillEvaluation(config.held_out, seed=config.seed,
-                               fill=FillConfig(steps=config.steps, seed=config.seed))
+                               fill=FillConfig(hidden=config.hidden, steps=config.steps,
+                                               seed=config.seed))
         with tqdm(total=config.steps, desc="training the gap filler") as bar:
             filler, errors = evaluate_filler(build_model("full"), load_markers(), clips, setup,
                                              bar.update)
@@ -237,12 +237,11 @@ def _virtual_markers(argv: list[str]) -> int:
         from workbench.mocap.marker_files import marker_csv_text
         from workbench.mocap.markers import load_markers
         from workbench.mocap.virtual_markers import osim_virtual_markers
-        from workbench.outputs import check_output, refuse_existing, write_files_atomically
+        from workbench.outputs import check_new_output, write_files_atomically
 
         if None in (config.model, config.motion, config.placements, config.out_file):
             raise ValueError("give --model, --motion, --placements and --out-file")
-        check_output(config.out_file, option="--out-file")
-        refuse_existing(config.out_file, option="--out-file")
+        check_new_output(config.out_file, option="--out-file")
         data, notes = osim_virtual_markers(config.model, config.motion,
                                            load_markers(config.placements))
         for note in notes:

@@ -31,6 +31,8 @@ class FillConfig:
     steps: int = 1500
     batch: int = 16
     learning_rate: float = 2e-3
+    final_learning_rate: float = 0.05
+    """The step size decays (cosine) to this fraction of ``learning_rate`` at the last step."""
     seed: int = 0
     heading_jitter_rad: float = 0.3
     """Training segments are turned to run along +x, then by this much at random."""
@@ -103,6 +105,8 @@ class GapFiller:
         tracks = [t for t in trajectories if len(t) >= 8]
         parameters = list(self.lstm.parameters()) + list(self.head.parameters())
         optimiser = torch.optim.Adam(parameters, lr=config.learning_rate)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(
+            optimiser, config.steps, eta_min=config.learning_rate * config.final_learning_rate)
         for _ in range(config.steps):
             batch_in, batch_out, batch_mask = [], [], []
             for _ in range(config.batch):
@@ -127,6 +131,7 @@ class GapFiller:
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
+            schedule.step()
             self.losses.append(float(loss.detach()))
             if progress:
                 progress(1)
