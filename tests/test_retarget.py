@@ -81,3 +81,15 @@ def test_the_retargeted_clips_load_in_the_task_and_in_static_optimisation(models
     result = static_optimization(models["full"], part, stance_from_clip=True)
     assert np.isfinite(result.activations).all() and not result.infeasible.any()
     assert result.stance.any()  # the walk starts in double support
+
+
+def test_virtual_markers_name_a_body_the_model_lacks(tmp_path):
+    from workbench.mocap.cli import main
+
+    placements = pd.read_csv(RANKIN / "virtual_markers.csv")
+    placements.loc[0, "body"] = "torso"
+    placements.to_csv(tmp_path / "p.csv", index=False)
+    assert main(["virtual-markers", "--model", str(RANKIN / "Rankin2016_Ostrich.osim"),
+                 "--motion", str(RANKIN / "Ostrich_Run.mot"), "--placements",
+                 str(tmp_path / "p.csv"), "--out-file", str(tmp_path / "m.csv")]) == 2
+    assert not (tmp_path / "m.csv").exists()

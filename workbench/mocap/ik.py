@@ -281,11 +281,12 @@ def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.Data
         guess = gap_filler or (lambda o: fill_gaps(o, config.gap_guess))
         first = int(config.gap_guess_fraction * config.iterations) \
             if gaps and (config.gap_guess or gap_filler) else 0
+        filled = [guess(o) for o in observed] if first else None
         if first:
-            guessed = _Problem(model, [guess(o) for o in observed], markers, config, timestep_s)
+            guessed = _Problem(model, filled, markers, config, timestep_s)
             qpos = guessed.clamp(qpos)
             qpos, _, history = _fit(guessed, qpos, offsets, first, first, progress)
-        kept = [guess(o) for o in observed] if first and config.filled_noise_m > 0 else None
+        kept = filled if config.filled_noise_m > 0 else None
         problem = _Problem(model, observed, markers, config, timestep_s, kept)
         rest = config.iterations - first
         qpos, offsets, more = _fit(problem, problem.clamp(qpos), offsets, rest,

@@ -68,10 +68,17 @@ def osim_virtual_markers(osim_path: Path | str, motion_path: Path | str,
                          placements: pd.DataFrame) -> tuple[MarkerData, list[str]]:
     """The placed markers over every frame of the motion, located by OpenSim (m, z up), and
     one line per motion column the model has no coordinate for (left out)."""
-    from workbench.build.osim import load_osim, read_mot, vec3
+    from workbench.build.osim import load_osim, quiet_opensim, read_mot, vec3
 
+    opensim = quiet_opensim()
     opensim_model = load_osim(osim_path)
     state = opensim_model.initSystem()
+    known = {opensim_model.getBodySet().get(i).getName()
+             for i in range(opensim_model.getBodySet().getSize())}
+    unknown = sorted(set(placements.body) - known)
+    if unknown:
+        raise ValueError(f"placements name bodies {unknown} that {Path(osim_path).name} lacks; "
+                         f"its bodies: {', '.join(sorted(known))}")
     coordinates = opensim_model.getCoordinateSet()
     names = [coordinates.get(i).getName() for i in range(coordinates.getSize())]
     slides = {n for n in names if coordinates.get(n).getMotionType() == 2}  # translational
@@ -79,8 +86,6 @@ def osim_virtual_markers(osim_path: Path | str, motion_path: Path | str,
     notes = [f"{motion_path}: column {c} is no coordinate of {Path(osim_path).name}; left out"
              for c in motion.columns if c != "time_s" and c not in names]
     bodies = [opensim_model.getBodySet().get(b) for b in placements.body]
-    import opensim
-
     stations = [opensim.Vec3(*row) for row in
                 placements[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float)]
     positions = np.empty((len(motion), len(placements), 3))
