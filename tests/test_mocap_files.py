@@ -147,6 +147,9 @@ def test_ostrich_mocap_ik_turns_trc_and_c3d_files_into_clips_the_task_plays(mode
     report = pd.read_csv(out / "report.csv", dtype={"clip": str}).set_index("clip")
     assert report.loc["0047", "scale"] == pytest.approx(1 / 0.9, rel=0.02)
     assert (report.marker_rmse_m < 0.010).all()
+    errors = pd.read_csv(out / "marker_errors.csv", dtype={"clip": str})
+    assert len(errors) == 2 * len(names) and (errors.rmse_m < 0.02).all()
+    assert (out / "marker_errors.png").stat().st_size > 10_000
     for name, truth in truths.items():
         clip = load_clip(str(out / f"{name}.npz"))
         assert clip.frames == 24 and clip.timestep_s == 0.025

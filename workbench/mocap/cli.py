@@ -81,8 +81,8 @@ class IKCommand:
                        "folder (ostrich-mocap train-filler)", "none")
     rate_hz: float = option("rate of the clips written (Hz)", 40.0)
     iterations: int = option("Levenberg-Marquardt steps of the fit", 40)
-    out: Path | None = path_field("new folder for the clips (NAME.npz per file), report.csv and "
-                                  "offsets.csv (required)")
+    out: Path | None = path_field("new folder for the clips (NAME.npz per file), report.csv, "
+                                  "offsets.csv, marker_errors.csv and .png (required)")
 
 
 def _ik(argv: list[str]) -> int:
@@ -95,7 +95,8 @@ def _ik(argv: list[str]) -> int:
 
         from workbench.build import build_model
         from workbench.mocap.clips import clip_bytes
-        from workbench.mocap.from_markers import MarkersToClips, markers_to_clips
+        from workbench.mocap.from_markers import (MarkersToClips, marker_errors_png,
+                                                  markers_to_clips)
         from workbench.mocap.ik import IKConfig
         from workbench.mocap.markers import load_markers
         from workbench.outputs import check_new_output, replace_directory
@@ -118,6 +119,9 @@ def _ik(argv: list[str]) -> int:
         files = {config.out / f"{clip.name}.npz": clip_bytes(clip) for clip in result.clips}
         files[config.out / "report.csv"] = result.report.to_csv(index=False, float_format="%.5g")
         files[config.out / "offsets.csv"] = offsets.to_csv(index=False, float_format="%.6f")
+        files[config.out / "marker_errors.csv"] = result.marker_errors.to_csv(
+            index=False, float_format="%.5g")
+        files[config.out / "marker_errors.png"] = marker_errors_png(result.marker_errors)
         replace_directory(config.out, files, "report.csv")
         print(result.report.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         print(f"wrote {len(result.clips)} clip(s) to {config.out}")

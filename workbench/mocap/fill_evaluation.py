@@ -95,9 +95,9 @@ def summaries(errors: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 def figure_png(errors: pd.DataFrame) -> bytes:
     """Bars of RMS error per marker and per gap length, one colour per method (PNG)."""
-    import io
-
     import matplotlib
+
+    from workbench.figures import png_bytes
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -112,7 +112,4 @@ def figure_png(errors: pd.DataFrame) -> bytes:
         axis.grid(axis="y", alpha=0.3)
     figure.suptitle("Marker gap filling on held-out clips")
     figure.tight_layout()
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
-    plt.close(figure)
-    return buffer.getvalue()
+    return png_bytes(figure)

@@ -44,6 +44,9 @@ class MarkerClips:
     notes: list[str]
     offsets: np.ndarray
     """(markers, 3) fitted marker offsets in their bodies' frames, m."""
+    marker_errors: pd.DataFrame
+    """Per clip and marker: RMS distance (m) of the observed samples from the fitted marker,
+    and the share of frames in which the marker was seen."""
 
 
 def filled_markers(positions: np.ndarray, method: str, names) -> np.ndarray:
@@ -149,4 +152,43 @@ def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
                      "missing_fraction": float(np.isnan(positions[..., 0]).mean()),
                      "scale": factor, "marker_rmse_m": rmse, "ground_shift_m": shift})
     notes = [note for _, _, file_notes in prepared for note in file_notes]
-    return MarkerClips(clips, pd.DataFrame(rows), notes, result.offsets)
+    errors = marker_errors(model, clips, observed, markers, result.offsets)
+    return MarkerClips(clips, pd.DataFrame(rows), notes, result.offsets, errors)
+
+
+def marker_errors(model, clips, observed, markers: pd.DataFrame, offsets) -> pd.DataFrame:
+    """RMS distance (m) of each marker's observed samples from the fitted clip's marker (MuJoCo's
+    kinematics at the clip's qpos and the fitted offsets), per clip and marker."""
+    from workbench.mocap.markers import marker_positions
+
+    rows = []
+    for clip, seen in zip(clips, observed):
+        fitted = marker_positions(model, clip.qpos, markers, offsets)
+        distance = np.linalg.norm(fitted - seen, axis=-1)  # NaN where unseen
+        for index, name in enumerate(markers.name):
+            column = distance[:, index]
+            known = ~np.isnan(column)
+            rms = float(np.sqrt(np.mean(column[known] ** 2))) if known.any() else float("nan")
+            rows.append({"clip": clip.name, "marker": name, "rmse_m": rms,
+                         "seen_fraction": float(known.mean())})
+    return pd.DataFrame(rows)
+
+
+def marker_errors_png(errors: pd.DataFrame) -> bytes:
+    """Bars of each marker's RMS error (mm), one colour per clip."""
+    import matplotlib
+
+    from workbench.figures import png_bytes
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    table = errors.pivot(index="marker", columns="clip", values="rmse_m") * 1000
+    table = table.loc[list(dict.fromkeys(errors.marker))]
+    figure, axis = plt.subplots(figsize=(10, 4))
+    table.plot.bar(ax=axis, width=0.8)
+    axis.set_ylabel("RMS distance, observed to fitted (mm)")
+    axis.set_title("Inverse kinematics: marker errors")
+    axis.grid(axis="y", alpha=0.3)
+    figure.tight_layout()
+    return png_bytes(figure)
