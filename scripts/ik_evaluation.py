@@ -4,7 +4,8 @@ Markers of five clips that the committed BLSTM filler never saw in training (000
 0048, 0061) by forward kinematics; conditions: exact; 5 mm noise; 5 mm noise with 20 % of the
 samples hidden in ~0.1 s runs, the gaps bridged by the fit alone (cubic first guess) or filled
 by the BLSTM (reports/mocap_fill; its samples kept at its held-out RMS error). All five clips in
-one batch per condition, one shared set of marker offsets.
+one batch per condition, one shared set of marker offsets; the smoothness prior's per-joint
+accelerations (specs/joint_accelerations.csv) come from the 28 clips the filler trained on.
 
 Run: python scripts/ik_evaluation.py --out reports/mocap_ik
 """
@@ -36,7 +37,7 @@ def main() -> None:
     from workbench.build import build_model
     from workbench.mocap.clips import load_clip
     from workbench.mocap.from_markers import MarkersToClips, filler_for_ik
-    from workbench.mocap.ik import IKConfig, solve_ik
+    from workbench.mocap.ik import default_ik_config, solve_ik
     from workbench.mocap.markers import load_markers, synthetic_markers
     from workbench.outputs import replace_directory
 
@@ -44,8 +45,9 @@ def main() -> None:
     truth = [load_clip(n).qpos for n in CLIPS]
     filler, blstm = filler_for_ik(MarkersToClips(fill=str(ROOT / "reports" / "mocap_fill")),
                                    markers)
-    conditions = {"exact": (0.0, 0.0, IKConfig(), None), "noise 5 mm": (0.0, 0.005, IKConfig(), None),
-                  "20 % missing, bridged": (0.2, 0.005, IKConfig(), None),
+    prior = default_ik_config()  # per-joint accelerations from the 28 training clips
+    conditions = {"exact": (0.0, 0.0, prior, None), "noise 5 mm": (0.0, 0.005, prior, None),
+                  "20 % missing, bridged": (0.2, 0.005, prior, None),
                   "20 % missing, BLSTM": (0.2, 0.005, blstm, filler)}
     legs = [j for j in range(model.njnt) if model.joint(j).name[:2] in ("r_", "l_")]
     rows = []

@@ -183,3 +183,27 @@ def test_ik_with_a_gap_filler_keeps_its_filled_samples_at_their_noise(models):
     assert _leg_rmse_deg(model, bridged.qpos[0], truth) > _leg_rmse_deg(model, oracle.qpos[0],
                                                                          truth)
     assert oracle.marker_rmse_m[0] < 0.01  # over the observed samples only
+
+
+def test_joint_acceleration_scales_by_hand(models, tmp_path):
+    """A clip whose one joint moves as a t^2 / 2 has acceleration a there and 0 elsewhere; the
+    table loads back and a bad cell is named."""
+    from workbench.errors import TableError
+    from workbench.mocap.clips import clip_from_qpos
+    from workbench.mocap.ik import joint_acceleration_scales, load_joint_accelerations
+
+    model = models["full"]
+    time = np.arange(20) * 0.025
+    qpos = np.repeat(model.qpos0[None], 20, axis=0)
+    qpos[:, model.joint("r_knee_y").qposadr[0]] = -1.0 + 30.0 * time ** 2 / 2
+    table = joint_acceleration_scales(model, [clip_from_qpos(model, "q", qpos)], 99.0)
+    values = dict(zip(table.joint, table.acceleration_per_s2))
+    assert values["r_knee_y"] == pytest.approx(30.0) and values["r_hip_y"] == 1.0  # floor
+    table.to_csv(tmp_path / "a.csv", index=False)
+    assert load_joint_accelerations(tmp_path / "a.csv")["r_knee_y"] == pytest.approx(30.0)
+    table.loc[3, "acceleration_per_s2"] = -2
+    table.to_csv(tmp_path / "b.csv", index=False)
+    with pytest.raises(TableError, match="line 5"):
+        load_joint_accelerations(tmp_path / "b.csv")
+    committed = load_joint_accelerations()
+    assert set(committed) == {model.joint(j).name for j in range(model.njnt)}

@@ -81,6 +81,9 @@ class IKCommand:
                        "folder (ostrich-mocap train-filler)", "none")
     rate_hz: float = option("rate of the clips written (Hz)", 40.0)
     iterations: int = option("Levenberg-Marquardt steps of the fit", 40)
+    joint_accelerations: Path | None = path_field("per-joint acceleration scales of the "
+                                                  "smoothness prior (joint, acceleration_per_s2; "
+                                                  "default: specs/joint_accelerations.csv)")
     out: Path | None = path_field("new folder for the clips (NAME.npz per file), report.csv, "
                                   "offsets.csv, marker_errors.csv and .png (required)")
 
@@ -97,7 +100,7 @@ def _ik(argv: list[str]) -> int:
         from workbench.mocap.clips import clip_bytes
         from workbench.mocap.from_markers import (MarkersToClips, marker_errors_png,
                                                   markers_to_clips)
-        from workbench.mocap.ik import IKConfig
+        from workbench.mocap.ik import IKConfig, load_joint_accelerations
         from workbench.mocap.markers import load_markers
         from workbench.outputs import check_new_output, replace_directory
 
@@ -105,8 +108,10 @@ def _ik(argv: list[str]) -> int:
             raise ValueError("give --files FILE (repeatable) and --out FOLDER")
         check_new_output(config.out, directory=True)
         markers = load_markers(config.markers)
+        accelerations = load_joint_accelerations(config.joint_accelerations)
         setup = MarkersToClips(config.rate_hz, config.scale, config.fill, config.up or None,
-                               config.ground, IKConfig(iterations=config.iterations))
+                               config.ground, IKConfig(iterations=config.iterations,
+                                                       joint_accelerations=accelerations))
         with tqdm(total=config.iterations, desc="inverse kinematics") as bar:
             result = markers_to_clips(build_model("full"), config.files, markers, setup,
                                       bar.update)
@@ -257,8 +262,42 @@ def _virtual_markers(argv: list[str]) -> int:
     return run_cli(main, (ValueError, FileNotFoundError))
 
 
+@dataclass
+class AccelerationsCommand:
+    """What ``ostrich-mocap accelerations`` reads and writes."""
+
+    exclude: str = option("clips left out (comma-separated), e.g. those kept for evaluation", "")
+    percentile: float = option("percentile of each joint's absolute acceleration", 99.0)
+    out_file: Path | None = path_field("joint-accelerations CSV to write (not overwritten)")
+
+
+def _accelerations(argv: list[str]) -> int:
+    config = parse_config(AccelerationsCommand, argv, "ostrich-mocap accelerations",
+                          "Per-joint acceleration scales for the IK's smoothness prior, from "
+                          "the published motion-capture clips.")
+
+    def main():
+        from workbench.build import build_model
+        from workbench.mocap.clips import list_clips, load_clip
+        from workbench.mocap.ik import joint_acceleration_scales
+        from workbench.outputs import check_new_output, write_files_atomically
+
+        if config.out_file is None:
+            raise ValueError("give --out-file FILE.csv")
+        check_new_output(config.out_file, option="--out-file")
+        left_out = {n for n in config.exclude.split(",") if n}
+        names = [n for n in list_clips() if n.isdigit() and n not in left_out]
+        table = joint_acceleration_scales(build_model("full"), [load_clip(n) for n in names],
+                                          config.percentile)
+        write_files_atomically({Path(config.out_file): table.to_csv(index=False,
+                                                                    float_format="%.4g")})
+        print(f"{len(table)} joints from {len(names)} clips; wrote {config.out_file}")
+
+    return run_cli(main, (ValueError, FileNotFoundError))
+
+
 COMMANDS = {"ik": _ik, "fill": _fill, "train-filler": _train_filler, "cyclic": _cyclic,
-            "virtual-markers": _virtual_markers}
+            "virtual-markers": _virtual_markers, "accelerations": _accelerations}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.mocap.ik import IKConfig
+from workbench.mocap.ik import IKConfig, default_ik_config
 
 
 @dataclass
@@ -34,7 +34,7 @@ class MarkersToClips:
     ground: bool = True
     """Move each clip vertically so that its feet's lowest point over the clip touches the
     floor (``ground_feet``): feet shaped unlike the recorded bird's would float or sink."""
-    ik: IKConfig = field(default_factory=IKConfig)
+    ik: IKConfig = field(default_factory=default_ik_config)
 
 
 @dataclass

@@ -9,8 +9,9 @@ posteriori estimate with Gaussian terms, each with a physical scale in
 * the neck's S shape: each vertebral joint's deviation from the model's default
   pose, ``neck_sigma_rad`` (14 markers cannot pin 34 neck joints);
 * smoothness: each joint's deviation from the mean of its neighbouring frames,
-  ``acceleration_scale`` × timestep² / 2 (a joint accelerating at that rate
-  deviates that much), which carries frames whose markers are hidden;
+  its acceleration scale × timestep² / 2 (a joint accelerating at that rate
+  deviates that much; per joint from recorded clips, ``joint_acceleration_scales``),
+  which carries frames whose markers are hidden;
 * the markers' offsets: distance from the table's positions, ``offset_prior_m``.
 
 The poses are solved by batched Levenberg–Marquardt: the markers' Jacobian
@@ -26,6 +27,7 @@ observed rate.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -44,7 +46,11 @@ class IKConfig:
     """How far a vertebral joint strays from the default S-shaped neck."""
     acceleration_scale: float = 1000.0
     """Joint acceleration (rad/s², m/s² for the root's slides) that running reaches: the
-    toes swing about 2 rad in 0.1 s (4 × 2 / 0.1² = 800 rad/s²)."""
+    toes swing about 2 rad in 0.1 s (4 × 2 / 0.1² = 800 rad/s²); for joints that
+    ``joint_accelerations`` does not name."""
+    joint_accelerations: dict[str, float] | None = None
+    """Per joint name, its own acceleration scale (e.g. ``load_joint_accelerations()``: the
+    99th percentile of each joint's acceleration over recorded clips)."""
     offset_prior_m: float = 0.02
     """How far a marker's fitted offset may be from the table's position."""
     offsets_from: float = 0.5
@@ -156,7 +162,10 @@ class _Problem:
                 if model.joint(j).name.startswith("v")]
         self.neck = torch.zeros(model.nq, dtype=torch.float64)
         self.neck[neck] = 1.0 / config.neck_sigma_rad ** 2
-        self.smooth = 1.0 / (config.acceleration_scale * timestep_s ** 2 / 2) ** 2
+        scales = np.full(model.nq, config.acceleration_scale)
+        for joint, scale in (config.joint_accelerations or {}).items():
+            scales[model.joint(joint).qposadr[0]] = scale
+        self.smooth = torch.as_tensor(1.0 / (scales * timestep_s ** 2 / 2) ** 2)
         limited = np.flatnonzero(model.jnt_limited)
         self.low = torch.full((model.nq,), -torch.inf, dtype=torch.float64)
         self.high = torch.full((model.nq,), torch.inf, dtype=torch.float64)
@@ -194,7 +203,7 @@ class _Problem:
         error = self.marker_error(qpos, offsets) if error is None else error
         return ((error ** 2).sum(dim=1) / self.config.marker_noise_m ** 2
                 + (self.neck * (qpos - self.fk.qpos0) ** 2).sum(dim=1)
-                + self.smooth * ((qpos - anchor) ** 2).sum(dim=1))
+                + (self.smooth * (qpos - anchor) ** 2).sum(dim=1))
 
     def jacobian(self, qpos, offsets):
         """Marker errors (frames, K) and their Jacobian (frames, K, nq), analytic from the
@@ -299,3 +308,43 @@ def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.Data
     rmse = [float(np.sqrt((r ** 2).sum() / max(1, s.sum()))) for r, s in zip(per_clip[1],
                                                                              per_clip[2])]
     return IKResult(per_clip[0], offsets.numpy(), rmse, history)
+
+
+DEFAULT_ACCELERATIONS = Path(__file__).resolve().parents[2] / "specs" / "joint_accelerations.csv"
+
+
+def joint_acceleration_scales(model: mujoco.MjModel, clips, percentile: float = 99.0
+                              ) -> pd.DataFrame:
+    """Per joint, the ``percentile`` of its absolute acceleration (second differences over
+    each clip's timestep², rad/s² or m/s²) over ``clips``: the smoothness prior's scales."""
+    rows = []
+    accelerations = np.concatenate([np.abs(np.diff(c.qpos, 2, axis=0)) / c.timestep_s ** 2
+                                    for c in clips if c.frames > 2])
+    for joint in range(model.njnt):
+        value = float(np.percentile(accelerations[:, model.jnt_qposadr[joint]], percentile))
+        rows.append({"joint": model.joint(joint).name, "acceleration_per_s2": max(value, 1.0)})
+    return pd.DataFrame(rows)
+
+
+def load_joint_accelerations(path: Path | str | None = None) -> dict[str, float]:
+    """A joint-accelerations table (``joint``, ``acceleration_per_s2`` > 0) as a dict."""
+    from workbench.errors import TableError
+    from workbench.tables import read_csv
+
+    path = Path(path) if path else DEFAULT_ACCELERATIONS
+    table = read_csv(path)
+    for column in ("joint", "acceleration_per_s2"):
+        if column not in table.columns:
+            raise TableError(str(path), f"missing column {column}", column=column)
+    values = pd.to_numeric(table.acceleration_per_s2, errors="coerce")
+    bad = ~(values > 0)
+    if bad.any():
+        row = int(bad.to_numpy().argmax())
+        raise TableError(str(path), "must be a positive number", line=row + 2,
+                         column="acceleration_per_s2", row_name=str(table.joint[row]))
+    return dict(zip(table.joint, values.astype(float)))
+
+
+def default_ik_config() -> IKConfig:
+    """``IKConfig`` with the committed per-joint accelerations (``DEFAULT_ACCELERATIONS``)."""
+    return IKConfig(joint_accelerations=load_joint_accelerations())
