@@ -131,8 +131,9 @@ def filler_for_ik(config: MarkersToClips, markers: pd.DataFrame):
 
 
 def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
-                     config: MarkersToClips = MarkersToClips(), progress=None) -> MarkerClips:
+                     config: MarkersToClips | None = None, progress=None) -> MarkerClips:
     """Clips named after the files' stems (module docstring)."""
+    config = config or MarkersToClips()
     from workbench.mocap.clips import clip_from_qpos
     from workbench.mocap.ik import solve_ik
 
@@ -152,24 +153,25 @@ def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
                      "missing_fraction": float(np.isnan(positions[..., 0]).mean()),
                      "scale": factor, "marker_rmse_m": rmse, "ground_shift_m": shift})
     notes = [note for _, _, file_notes in prepared for note in file_notes]
-    errors = marker_errors(model, clips, observed, markers, result.offsets)
+    errors = marker_errors(model, [c.name for c in clips], result.qpos, observed, markers,
+                           result.offsets)  # the fit as made, before grounding
     return MarkerClips(clips, pd.DataFrame(rows), notes, result.offsets, errors)
 
 
-def marker_errors(model, clips, observed, markers: pd.DataFrame, offsets) -> pd.DataFrame:
-    """RMS distance (m) of each marker's observed samples from the fitted clip's marker (MuJoCo's
-    kinematics at the clip's qpos and the fitted offsets), per clip and marker."""
+def marker_errors(model, names, qpos, observed, markers: pd.DataFrame, offsets) -> pd.DataFrame:
+    """RMS distance (m) of each marker's observed samples from the fitted marker (MuJoCo's
+    kinematics at each clip's fitted ``qpos`` and the fitted offsets), per clip and marker."""
     from workbench.mocap.markers import marker_positions
 
     rows = []
-    for clip, seen in zip(clips, observed):
-        fitted = marker_positions(model, clip.qpos, markers, offsets)
+    for name_of_clip, poses, seen in zip(names, qpos, observed):
+        fitted = marker_positions(model, poses, markers, offsets)
         distance = np.linalg.norm(fitted - seen, axis=-1)  # NaN where unseen
         for index, name in enumerate(markers.name):
             column = distance[:, index]
             known = ~np.isnan(column)
             rms = float(np.sqrt(np.mean(column[known] ** 2))) if known.any() else float("nan")
-            rows.append({"clip": clip.name, "marker": name, "rmse_m": rms,
+            rows.append({"clip": name_of_clip, "marker": name, "rmse_m": rms,
                          "seen_fraction": float(known.mean())})
     return pd.DataFrame(rows)
 
