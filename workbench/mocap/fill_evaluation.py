@@ -85,9 +85,9 @@ def _rms(errors: pd.Series) -> float:
 def summaries(errors: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """RMS error (m) per marker and method, and per gap length (binned) and method."""
     by_marker = errors.groupby(["marker", "method"]).error_m.apply(_rms).unstack()
-    bins = pd.cut(errors.gap_frames, GAP_BINS, labels=[f"{a + 1}-{b}" if b > a + 1 else f"{b}"
-                                                       for a, b in zip(GAP_BINS[:-1],
-                                                                       GAP_BINS[1:])])
+    labels = [f"{a + 1}-{b}" if b > a + 1 else f"{b}" for a, b in zip(GAP_BINS[:-2],
+                                                                       GAP_BINS[1:-1])]
+    bins = pd.cut(errors.gap_frames, GAP_BINS, labels=labels + [f"{GAP_BINS[-2] + 1}+"])
     by_gap = errors.groupby([bins, "method"], observed=True).error_m.apply(_rms).unstack()
     by_gap.index.name = "gap_frames"
     return by_marker[list(METHODS)], by_gap[list(METHODS)]
