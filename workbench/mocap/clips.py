@@ -206,8 +206,8 @@ def with_qpos(model: mujoco.MjModel, clip: Clip, qpos: np.ndarray) -> Clip:
     differences, body positions and orientations by ``model``'s kinematics."""
     if model.nq != model.njnt or qpos.shape != clip.qpos.shape:
         raise ValueError("with_qpos needs a hinge/slide model and qpos of the clip's shape")
-    qvel = np.gradient(qpos, clip.timestep_s, axis=0)
-    moved = _clip_of(model, clip.name, qpos, qvel, clip.joint_names, clip.timestep_s)
+    moved = dataclasses.replace(clip_from_qpos(model, clip.name, qpos, clip.timestep_s),
+                                joint_names=clip.joint_names)
     keep = [moved.body_names.index(name) for name in clip.body_names]  # the clip's own bodies
     return dataclasses.replace(moved, body_names=clip.body_names, xipos=moved.xipos[:, keep],
                                ximat=moved.ximat[:, keep])

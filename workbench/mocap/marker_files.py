@@ -44,11 +44,17 @@ def _scale(units: str, path: Path) -> float:
     return UNIT_SCALE[unit]
 
 
-def _turned_up(positions: np.ndarray, up: str) -> np.ndarray:
+Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+"""A quarter turn about x: a y-up vector v (OpenSim, most TRC files) is ``Y_UP_TO_Z_UP @ v``
+in z-up axes (+y becomes +z, +z becomes −y); its transpose turns back."""
+
+
+def turned_to_z_up(positions: np.ndarray, up: str) -> np.ndarray:
+    """Positions (..., 3) recorded with ``up`` (``y`` or ``z``) as the vertical, in z-up axes."""
     if up == "z":
         return positions
     if up == "y":
-        return np.stack([positions[..., 0], -positions[..., 2], positions[..., 1]], axis=-1)
+        return positions @ Y_UP_TO_Z_UP.T
     raise ValueError(f"up must be 'y' or 'z', got {up!r}")
 
 
@@ -73,7 +79,7 @@ def read_trc(path: Path | str, up: str = "y") -> MarkerData:
         coordinates = np.pad(coordinates, ((0, 0), (0, 3 * len(names) - coordinates.shape[1])),
                              constant_values=np.nan)
     positions = coordinates.reshape(len(table), len(names), 3) * _scale(units, path)
-    return MarkerData(names, _turned_up(positions, up), rate, str(path))
+    return MarkerData(names, turned_to_z_up(positions, up), rate, str(path))
 
 
 def read_c3d(path: Path | str, up: str = "z") -> MarkerData:
@@ -93,7 +99,7 @@ def read_c3d(path: Path | str, up: str = "z") -> MarkerData:
     positions = np.array(c3d["data"]["points"][:3], float).transpose(2, 1, 0) * _scale(units, path)
     residuals = c3d["data"]["meta_points"]["residuals"][0].T
     positions[residuals < 0] = np.nan
-    return MarkerData(names, _turned_up(positions, up), float(point["RATE"]["value"][0]),
+    return MarkerData(names, turned_to_z_up(positions, up), float(point["RATE"]["value"][0]),
                       str(path))
 
 
@@ -124,7 +130,7 @@ def read_marker_csv(path: Path | str, up: str = "z") -> MarkerData:
     values = table[columns].apply(pd.to_numeric, errors="coerce").to_numpy(float)
     positions = values.reshape(len(table), len(names), 3) * np.array(scales)[None, :, None]
     rate = 1.0 / float(np.median(np.diff(time)))
-    return MarkerData(tuple(names), _turned_up(positions, up), rate, str(path))
+    return MarkerData(tuple(names), turned_to_z_up(positions, up), rate, str(path))
 
 
 def read_marker_file(path: Path | str, up: str | None = None) -> MarkerData:

@@ -21,11 +21,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.mocap.marker_files import MarkerData
+from workbench.mocap.marker_files import Y_UP_TO_Z_UP, MarkerData, turned_to_z_up
 from workbench.mocap.markers import MARKER_COLUMNS
-
-Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-"""Our axes (x forward, y left, z up) into OpenSim's (x forward, y up, z right)."""
 
 TRUNK_OFFSETS_M = {"spine": (0.0, 0.0, 0.25), "r_breast": (0.25, -0.15, 0.0),
                    "l_breast": (0.25, 0.15, 0.0)}
@@ -52,7 +49,7 @@ def placements_from_osim(osim_path: Path | str, joints: dict[str, str], trunk_bo
     trunk = model.getBodySet().get(trunk_body)
     centre = vec3(trunk.getMassCenter())
     for name, offset in TRUNK_OFFSETS_M.items():
-        rows.append((name, trunk_body, centre + Z_UP_TO_Y_UP @ np.array(offset),
+        rows.append((name, trunk_body, centre + Y_UP_TO_Z_UP.T @ np.array(offset),
                      f"{trunk_body} centre of mass + {offset} m (our axes)"))
     for name, joint in joints.items():
         body, origin = _joint_child_origin(model, state, model.getJointSet().get(joint))
@@ -97,5 +94,4 @@ def osim_virtual_markers(osim_path: Path | str, motion_path: Path | str,
         for k, (body, station) in enumerate(zip(bodies, stations)):
             positions[frame, k] = vec3(body.findStationLocationInGround(state, station))
     step = float(np.median(np.diff(motion["time_s"].to_numpy(float))))
-    turned = positions @ Z_UP_TO_Y_UP  # y-up rows into z-up: v_ours = R^T v_osim
-    return MarkerData(tuple(placements.name), turned, 1.0 / step, str(motion_path)), notes
+    return MarkerData(tuple(placements.name), turned_to_z_up(positions, "y"), 1.0 / step, str(motion_path)), notes
