@@ -176,12 +176,12 @@ def test_ostrich_mocap_fill_writes_a_complete_csv(tmp_path):
     (tmp_path / "in.csv").write_text(marker_csv_text(MarkerData(("a", "b"), positions, 40.0)))
     from workbench.mocap.cli import main
 
-    assert main(["fill", "--file", str(tmp_path / "in.csv"), "--method", "linear",
+    assert main(["fill", "--file", str(tmp_path / "in.csv"), "--fill", "linear",
                  "--out-file", str(tmp_path / "out.csv")]) == 0
     filled = read_marker_csv(tmp_path / "out.csv").positions
     assert np.allclose(filled, np.linspace(0, 1, 30)[:, None, None] * np.ones((1, 2, 3)),
                        atol=1e-6)
-    assert main(["fill", "--file", str(tmp_path / "in.csv"), "--method", "linear",
+    assert main(["fill", "--file", str(tmp_path / "in.csv"), "--fill", "linear",
                  "--out-file", str(tmp_path / "out.csv")]) == 2  # not overwritten
 
 
@@ -206,13 +206,13 @@ def test_train_filler_writes_a_filler_that_fill_uses(models, tmp_path):
     observed[10:15, 3] = np.nan
     (tmp_path / "m.csv").write_text(marker_csv_text(MarkerData(tuple(markers.name), observed,
                                                                40.0)))
-    assert main(["fill", "--file", str(tmp_path / "m.csv"), "--method", str(out),
+    assert main(["fill", "--file", str(tmp_path / "m.csv"), "--fill", str(out),
                  "--out-file", str(tmp_path / "filled.csv")]) == 0
     filled = read_marker_csv(tmp_path / "filled.csv").positions
     assert np.isfinite(filled).all()
     assert np.allclose(filled[~np.isnan(observed)], observed[~np.isnan(observed)], atol=1e-6)
     (tmp_path / "few.csv").write_text(marker_csv_text(MarkerData(("a", "b"), observed[:, :2],
                                                                  40.0)))
-    assert main(["fill", "--file", str(tmp_path / "few.csv"), "--method", str(out),
+    assert main(["fill", "--file", str(tmp_path / "few.csv"), "--fill", str(out),
                  "--out-file", str(tmp_path / "few_filled.csv")]) == 2
     assert not (tmp_path / "few_filled.csv").exists()

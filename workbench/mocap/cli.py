@@ -139,8 +139,9 @@ class FillCommand:
     """What ``ostrich-mocap fill`` reads and writes."""
 
     file: Path | None = path_field("marker file (.c3d, .trc, .csv)")
-    method: str = option("linear, cubic, or a trained filler's folder (ostrich-mocap "
-                         "train-filler; it fills at the rate it was trained at)", "cubic")
+    fill: str = option("gap filling: linear, cubic, or a trained filler's folder (ostrich-mocap "
+                       "train-filler; it fills at the rate it was trained at), as in "
+                       "ostrich-mocap ik", "cubic")
     up: UP_CHOICES = option("the file's vertical axis (default: TRC y, C3D and CSV z)", "")
     out_file: Path | None = path_field("marker CSV to write (m, z up; required, not overwritten)")
 
@@ -162,7 +163,7 @@ def _fill(argv: list[str]) -> int:
             raise ValueError("give --file MARKERS and --out-file FILLED.csv")
         check_new_output(config.out_file, option="--out-file")
         data = read_marker_file(config.file, config.up or None)
-        filled = filled_markers(data.positions, config.method, data.names)
+        filled = filled_markers(data.positions, config.fill, data.names)
         write_files_atomically({Path(config.out_file): marker_csv_text(
             dataclasses.replace(data, positions=filled))})
         before, after = (float(np.isnan(p[..., 0]).mean()) for p in (data.positions, filled))

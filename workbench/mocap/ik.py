@@ -79,13 +79,12 @@ class IKResult:
     """Cost (the negative log posterior, up to a constant) after each step."""
 
 
-def _kabsch(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rotation R and translation t with R @ source + t closest to target (points (k, 3))."""
+def _kabsch(source: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Rotation R with R @ source + t closest to target for some t (points (k, 3); Kabsch)."""
     a, b = source.mean(axis=0), target.mean(axis=0)
     u, _, vt = np.linalg.svd((target - b).T @ (source - a))
     d = np.sign(np.linalg.det(u @ vt))
-    rotation = u @ np.diag([1.0, 1.0, d]) @ vt
-    return rotation, b - rotation @ a
+    return u @ np.diag([1.0, 1.0, d]) @ vt
 
 
 def _interpolate_missing(values: np.ndarray, known: np.ndarray) -> np.ndarray:
@@ -108,23 +107,21 @@ def first_guess(model, observed: np.ndarray, markers: pd.DataFrame) -> np.ndarra
     names = list(markers.name)
     fixed = [names.index(n) for n in TRUNK_MARKERS + ("r_hip", "l_hip") if n in names]
     default = marker_positions(model, model.qpos0[None], markers)[0, fixed]
-    root = np.zeros((len(observed), 6))
+    turns = np.zeros((len(observed), 3))
     known = np.zeros(len(observed), dtype=bool)
     unwrapped = np.zeros(3)
     for frame, points in enumerate(observed[:, fixed]):
         seen = ~np.isnan(points[:, 0])
         if seen.sum() < 3:
             continue
-        rotation, _ = _kabsch(default[seen], points[seen])
-        angles = Rotation.from_matrix(rotation).as_euler("XYZ")
+        angles = Rotation.from_matrix(_kabsch(default[seen], points[seen])).as_euler("XYZ")
         unwrapped = angles + 2 * np.pi * np.round((unwrapped - angles) / (2 * np.pi))
-        root[frame, 3:] = unwrapped
+        turns[frame] = unwrapped
         known[frame] = True
-    root = _interpolate_missing(root, known)
     qpos = np.repeat(model.qpos0[None], len(observed), axis=0)
     rotations = [model.joint(n).qposadr[0] for n in ("root_rot_x", "root_rot_y", "root_rot_z")]
     slides = [model.joint(n).qposadr[0] for n in ("root_x", "root_y", "root_z")]
-    qpos[:, rotations] += root[:, 3:]
+    qpos[:, rotations] += _interpolate_missing(turns, known)
     # the hinges turn about the joint's anchor: the slides then match the fixed markers' centroid
     turned = marker_positions(model, qpos, markers)[:, fixed]
     seen = ~np.isnan(observed[:, fixed, 0])
