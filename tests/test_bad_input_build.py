@@ -142,3 +142,23 @@ def test_a_new_build_replaces_the_old_folder_whole(tmp_path, capsys):
     assert build_main(["--variant", "legs-torque", "--out", str(out)]) == 0
     # the legs-only model uses fewer meshes: none of the full model's stays behind
     assert len(list((out / "meshes").iterdir())) < meshes
+
+
+def test_a_geom_solmix_follows_what_this_mujoco_has(table_copy, capsys):
+    """MuJoCo 4.1 removed the per-geom solmix (it always averages equally, as solmix 1 did):
+    there a value other than 1 is refused, naming the cell; before 4.1 it reaches the model."""
+    import mujoco
+
+    _edit(table_copy / "specs" / "geoms.csv", _set(0, "solmix", "0.5"))
+    argv = ["--tables", str(table_copy / "muscle_tables"), "--specs", str(table_copy / "specs"),
+            "--variant", "neck", "--out", str(table_copy / "out")]
+    code = build_main(argv)
+    message = capsys.readouterr().err
+    if hasattr(mujoco.MjsGeom, "solmix"):
+        assert code == 0
+        model = mujoco.MjModel.from_xml_path(str(next((table_copy / "out").glob("*.xml"))))
+        assert model.geom_solmix[0] == 0.5
+    else:
+        assert code == 2 and not (table_copy / "out").exists()
+        for fragment in ("geoms.csv", "line 2 (floor)", "column 'solmix'", "removed in MuJoCo 4.1"):
+            assert fragment in message

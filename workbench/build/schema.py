@@ -28,7 +28,9 @@ class Column:
     (``true``/``false``), ``vec`` (``length`` space-separated finite floats),
     ``enum`` (a MuJoCo enum value, lower case without its prefix).
     ``attr`` is the spec attribute (``None``: handled by the caller) and
-    ``index`` the component of a vector attribute.
+    ``index`` the component of a vector attribute. ``retired`` is for an
+    attribute that newer MuJoCo removed: the value whose behaviour newer MuJoCo
+    always applies (such a MuJoCo takes that value and refuses any other).
     """
 
     name: str
@@ -38,6 +40,12 @@ class Column:
     length: int = 0
     enum: Any = None
     prefix: str = ""
+    retired: float | None = None
+    owner: Any = None
+
+    def retired_here(self) -> bool:
+        """True when this MuJoCo's element class (``owner``) no longer has the attribute."""
+        return self.retired is not None and not hasattr(self.owner, self.attr)
 
 
 def _xyz(prefix: str, attr: str, unit: str = "_m", kind: str = "float") -> list[Column]:
@@ -97,7 +105,7 @@ GEOMS = [
     Column("condim", "int", "condim"), Column("group", "int", "group"),
     Column("priority", "int", "priority"),
     _vec("friction", "friction", 3), _vec("solref", "solref", 2), _vec("solimp", "solimp", 5),
-    Column("solmix", "nonneg", "solmix"), Column("margin", "float", "margin"),
+    Column("solmix", "nonneg", "solmix", retired=1.0, owner=mujoco.MjsGeom), Column("margin", "float", "margin"),
     Column("gap", "float", "gap"), _vec("rgba", "rgba", 4), Column("material", "ref", "material"),
     Column("mass_kg", "float?", "mass"), Column("density_kg_m3", "nonneg", "density"),
 ]

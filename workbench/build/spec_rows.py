@@ -53,7 +53,8 @@ def element_row(element, columns: list[Column], **context) -> dict:
     for column in columns:
         if column.name in row or column.attr is None:
             continue
-        row[column.name] = _cell(getattr(element, column.attr), column)
+        row[column.name] = (column.retired if column.retired_here()
+                            else _cell(getattr(element, column.attr), column))
     return row
 
 
@@ -134,7 +135,7 @@ def apply_row(element, row: dict, columns: list[Column]) -> None:
     """Copy a row's attribute columns onto a spec element."""
     vectors: dict[str, list] = {}
     for column in columns:
-        if column.attr is None:
+        if column.attr is None or column.retired_here():
             continue
         value = row[column.name]
         if column.kind == "enum":

@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 from typing import Any, Iterable
 
+import mujoco
 import pandas as pd
 
 from workbench.build.schema import Column
@@ -158,6 +159,17 @@ def row_problem(record: dict, names: set[str]) -> tuple[str, str] | None:
     return None
 
 
+def _retired_problem(record: dict, columns: list[Column]) -> tuple[str, str] | None:
+    """A value this MuJoCo cannot honour: its attribute was removed (see ``Column.retired``)."""
+    for column in columns:
+        if column.retired_here() and record[column.name] != column.retired:
+            return column.name, (
+                f"is {record[column.name]!r}, but MuJoCo {mujoco.__version__} has no '{column.attr}' "
+                f"on {column.owner.__name__} (removed in MuJoCo 4.1, which always applies what "
+                f"{column.retired!r} meant); set {column.retired!r} or use an older MuJoCo")
+    return None
+
+
 def validate_frame(frame: pd.DataFrame, columns: list[Column], source: str) -> list[dict]:
     """Check a table's columns and cells; return its rows as typed dicts."""
     repeated = sorted({str(c) for c in frame.columns if str(c).rpartition(".")[2].isdigit()
@@ -178,7 +190,7 @@ def validate_frame(frame: pd.DataFrame, columns: list[Column], source: str) -> l
                 record[column.name] = parse_cell(raw[column.name], column)
             except ValueError as error:
                 raise TableError(source, str(error), line, column.name, row_name) from None
-        problem = row_problem(record, {c.name for c in columns})
+        problem = row_problem(record, {c.name for c in columns}) or _retired_problem(record, columns)
         if problem:
             raise TableError(source, problem[1], line, problem[0], row_name)
         record["_line"] = line
