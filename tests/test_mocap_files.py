@@ -275,3 +275,30 @@ def test_accelerations_command_over_the_published_clips(tmp_path, capsys):
     assert table.acceleration_per_s2["r_knee_y"] == pytest.approx(np.percentile(second, 99),
                                                                   rel=1e-3)
     assert main(["accelerations", "--out-file", str(out)]) == 2
+
+
+def test_filler_training_continues_from_a_trained_folder(models, tmp_path):
+    """``--continue-from``: the new network starts from the folder's weights (with zero steps
+    it fills exactly as they do), records the steps they had, draws other segments, and is
+    refused for another layer size or another held-out split."""
+    from workbench.mocap.cli import main
+    from workbench.mocap.fill import load_filler
+
+    first, same, more = tmp_path / "first", tmp_path / "same", tmp_path / "more"
+    assert main(["train-filler", "--steps", "4", "--held-out", "2", "--out", str(first)]) == 0
+    assert main(["train-filler", "--steps", "0", "--held-out", "2", "--continue-from",
+                 str(first), "--out", str(same)]) == 0
+    assert main(["train-filler", "--steps", "3", "--held-out", "2", "--learning-rate", "1e-3",
+                 "--continue-from", str(first), "--out", str(more)]) == 0
+    model, markers = models["full"], load_markers()
+    truth = marker_positions(model, load_clip("0061").qpos[:40], markers)
+    observed = truth.copy()
+    observed[10:15, 3] = np.nan
+    start, unchanged, continued = (load_filler(f) for f in (first, same, more))
+    assert np.array_equal(unchanged.fill(observed), start.fill(observed))
+    assert not np.allclose(continued.fill(observed), start.fill(observed))
+    assert (continued.config.steps_before, continued.config.learning_rate) == (4, 1e-3)
+    for refused in (["--hidden", "16"], ["--held-out", "3"]):
+        assert main(["train-filler", "--steps", "1", "--continue-from", str(first),
+                     "--held-out", "2", *refused, "--out", str(tmp_path / "no")]) == 2
+        assert not (tmp_path / "no").exists()

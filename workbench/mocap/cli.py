@@ -187,12 +187,18 @@ class TrainFillerCommand:
     members_from: Path | None = path_field(
         "a trained filler folder whose networks join the ensemble (trained with the same "
         "--seed and --held-out: its errors.csv must name the same held-out clips)")
+    continue_from: Path | None = path_field(
+        "a trained filler folder whose networks the new ones start from (same --seed, "
+        "--held-out and --hidden); --steps more steps are trained")
+    learning_rate: float = option("initial step size of Adam (it decays, cosine, to a twentieth of it)",
+                                  2e-3)
     out: Path | None = path_field("new folder: filler.pt, filler.json (and filler_1.pt ... "
                                   "for an ensemble), errors.csv, by_marker.csv, by_gap.csv, "
                                   "fill_errors.png (required)")
 
 
-def _ensemble_members(folder: Path | None, held_out: list[str], markers) -> list:
+def _ensemble_members(folder: Path | None, held_out: list[str], markers,
+                      option_name: str = "--members-from") -> list:
     """The networks of ``folder``, checked against this run's held-out clips and markers."""
     import pandas as pd
 
@@ -202,12 +208,12 @@ def _ensemble_members(folder: Path | None, held_out: list[str], markers) -> list
         return []
     filler = load_filler(folder)
     if tuple(filler.names) != tuple(markers.name):
-        raise ValueError(f"--members-from {folder}: trained on other markers than the table's")
+        raise ValueError(f"{option_name} {folder}: trained on other markers than the table's")
     errors = Path(folder) / "errors.csv"
     if not errors.is_file():
-        raise ValueError(f"--members-from {folder}: no errors.csv to name its held-out clips")
+        raise ValueError(f"{option_name} {folder}: no errors.csv to name its held-out clips")
     if sorted(pd.read_csv(errors, dtype={"clip": str})["clip"].unique()) != held_out:
-        raise ValueError(f"--members-from {folder}: its networks were not trained with these "
+        raise ValueError(f"{option_name} {folder}: its networks were not trained with these "
                          f"held-out clips ({', '.join(held_out)}); give its --seed and --held-out")
     return list(getattr(filler, "members", [filler]))
 
@@ -236,12 +242,15 @@ def _train_filler(argv: list[str]) -> int:
         clips = {n: load_clip(n) for n in published_clips()}
         setup = FillEvaluation(config.held_out, seed=config.seed, networks=config.networks,
                                fill=FillConfig(hidden=config.hidden, steps=config.steps,
-                                               seed=config.seed))
+                                               seed=config.seed,
+                                               learning_rate=config.learning_rate))
         markers = load_markers()
-        members = _ensemble_members(config.members_from, held_out_clips(clips, setup), markers)
+        held_out = held_out_clips(clips, setup)
+        members = _ensemble_members(config.members_from, held_out, markers)
+        starts = _ensemble_members(config.continue_from, held_out, markers, "--continue-from")
         with tqdm(total=config.steps * setup.networks, desc="training the gap filler") as bar:
             filler, errors = evaluate_filler(build_model("full"), markers, clips, setup,
-                                             bar.update, members)
+                                             bar.update, members, starts)
         by_marker, by_gap = summaries(errors)
         files = {config.out / name: content for name, content in filler.files().items()}
         files[config.out / "errors.csv"] = errors.to_csv(index=False, float_format="%.5g")

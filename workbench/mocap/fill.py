@@ -36,6 +36,9 @@ class FillConfig:
     seed: int = 0
     heading_jitter_rad: float = 0.3
     """Training segments are turned to run along +x, then by this much at random."""
+    steps_before: int = 0
+    """Steps the network was trained before this training (``continue_from``); they also
+    offset the seed of the segments drawn, so continued training sees new ones."""
 
 
 def _centred(markers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -98,6 +101,20 @@ class GapFiller:
         self.head = torch.nn.Linear(2 * config.hidden, 3 * markers)
         self.losses: list[float] = []
 
+    def continue_from(self, trained: "GapFiller") -> "GapFiller":
+        """Start from ``trained``'s weights (same markers and layer sizes); ``train`` then
+        goes on from them, recording the steps they had (``FillConfig.steps_before``)."""
+        import dataclasses
+
+        if (trained.markers, trained.config.hidden, trained.config.layers) != (
+                self.markers, self.config.hidden, self.config.layers):
+            raise ValueError("the network to continue has other markers or layer sizes")
+        self.lstm.load_state_dict(trained.lstm.state_dict())
+        self.head.load_state_dict(trained.head.state_dict())
+        before = trained.config.steps_before + trained.config.steps
+        self.config = dataclasses.replace(self.config, steps_before=before)
+        return self
+
     def _forward(self, inputs):
         """The first guess (the inputs' positions) plus the network's correction."""
         out, _ = self.lstm(inputs)
@@ -109,7 +126,8 @@ class GapFiller:
 
         from workbench.mocap.markers import occlusion_mask
 
-        config, rng = self.config, np.random.default_rng(self.config.seed)
+        config = self.config
+        rng = np.random.default_rng(config.seed + config.steps_before)
         tracks = [t for t in trajectories if len(t) >= 8]
         parameters = list(self.lstm.parameters()) + list(self.head.parameters())
         optimiser = torch.optim.Adam(parameters, lr=config.learning_rate)

@@ -68,9 +68,11 @@ def held_out_clips(names, config: FillEvaluation) -> list[str]:
 
 
 def evaluate_filler(model, markers: pd.DataFrame, clips: dict[str, object],
-                    config: FillEvaluation = FillEvaluation(), progress=None, members=()):
+                    config: FillEvaluation = FillEvaluation(), progress=None, members=(),
+                    starts=()):
     """Train ``config.networks`` networks on ``clips`` (name → Clip) less the held-out ones,
-    joining ``members`` (networks trained before on the same split); returns (filler or
+    joining ``members`` (networks trained before on the same split); new network k starts
+    from ``starts[k]``'s weights where given (trained on the same split). Returns (filler or
     ensemble, errors table with clip, method, marker, gap_frames, error_m)."""
     import dataclasses
 
@@ -84,6 +86,8 @@ def evaluate_filler(model, markers: pd.DataFrame, clips: dict[str, object],
     for _ in range(config.networks):
         settings = dataclasses.replace(config.fill, seed=config.fill.seed + len(networks))
         network = GapFiller(len(markers), settings, tuple(markers.name))
+        if len(networks) - len(members) < len(starts):
+            network.continue_from(starts[len(networks) - len(members)])
         networks.append(network.train([tracks[n] for n in names if n not in test], progress))
     filler = networks[0] if len(networks) == 1 else FillerEnsemble(networks)
     rows = []
