@@ -8,7 +8,7 @@ occlusions and noise; the table gives their mean, ik_errors_by_seed.csv each. Al
 one batch per condition, one shared set of marker offsets; the smoothness prior's per-joint
 accelerations (specs/joint_accelerations.csv) come from the 28 clips the filler trained on.
 
-Run: python scripts/ik_evaluation.py --out reports/mocap_ik
+Run: python scripts/ik_evaluation.py --out reports/mocap_ik [--fill FILLER_FOLDER]
 """
 
 from __future__ import annotations
@@ -35,6 +35,8 @@ def _rms_deg(errors: np.ndarray) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--fill", type=Path, default=ROOT / "reports" / "mocap_fill",
+                        help="the trained filler folder (default: the committed one)")
     args = parser.parse_args()
     import matplotlib
 
@@ -50,8 +52,7 @@ def main() -> None:
 
     model, markers = build_model("full"), load_markers()
     truth = [load_clip(n).qpos for n in CLIPS]
-    filler, blstm = filler_for_ik(MarkersToClips(fill=str(ROOT / "reports" / "mocap_fill")),
-                                   markers)
+    filler, blstm = filler_for_ik(MarkersToClips(fill=str(args.fill)), markers)
     prior = default_ik_config()  # per-joint accelerations from the 28 training clips
     conditions = {"exact": (0.0, 0.0, prior, None), "noise 5 mm": (0.0, 0.005, prior, None),
                   "20 % missing, bridged": (0.2, 0.005, prior, None),

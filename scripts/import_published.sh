@@ -15,3 +15,6 @@ bin=${OSTRICH_BIN:-.venv/bin}
   --header "Imported by scripts/import_published.sh (ostrich-import mjcf) from the OstrichRL
 model, commit 206a603: ostrich.xml (full), ostrich_neck.xml (neck),
 ostrich_legs_torque.xml (legs-torque). MIT licence; see specs/PROVENANCE.md."
+# The published wrapping makes 27 muscles' lengths jump within the joint limits; repair it
+# (full and neck repaired, the published paths kept as variants published and published-neck).
+bash "$(dirname "$0")/repair_paths.sh"

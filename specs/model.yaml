@@ -1,10 +1,13 @@
 # Imported by scripts/import_published.sh (ostrich-import mjcf) from the OstrichRL
 # model, commit 206a603: ostrich.xml (full), ostrich_neck.xml (neck),
 # ostrich_legs_torque.xml (legs-torque). MIT licence; see specs/PROVENANCE.md.
+# Wrap repairs by ostrich-repair-paths --repair full=published --repair neck=published-neck (report: reports/path_repairs/).
 variants:
   full: {model_name: ostrich}
   neck: {model_name: ostrich_neck}
   legs-torque: {model_name: ostrich_legs_torque}
+  published: {model_name: ostrich}
+  published-neck: {model_name: ostrich_neck}
 option: {timestep: 0.0025}
 compiler: {balanceinertia: true}
 statistic:

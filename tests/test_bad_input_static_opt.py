@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from tests.conftest import assert_writes_nothing
 from workbench.control.cli import static_opt_main
 
+RANKIN = Path(__file__).resolve().parents[1] / "models" / "rankin2016"
 CASES = {
     "nan residual weight": (["--residual-weight", "nan", "--out-file", "{tmp}/s.npz"],
                             "--residual-weight must be a positive number"),
@@ -15,6 +18,9 @@ CASES = {
     "unknown clip": (["--clip", "none", "--out-file", "{tmp}/s.npz"], "no clip 'none'"),
     "clip in another folder": (["--clip", "../cassie/0001"], "must be a plain name"),
     "out is a folder": (["--out-file", "{tmp}"], "is a directory"),
+    "variant the tables lack": (["--tables", str(RANKIN / "tables"), "--specs",
+                                 str(RANKIN / "specs"), "--variant", "published",
+                                 "--out-file", "{tmp}/s.npz"], "no such variant"),
 }
 
 

@@ -75,11 +75,7 @@ def test_steep_continuous_length_is_not_a_jump():
     assert scan_jumps(model, muscle_joints(model), base_poses=2, steps=5).empty
 
 
-def test_the_published_gastrocnemius_jump_at_the_ankle(models):
-    """The issue's example: l_gl's length at (l_knee_y, l_knee_z, l_ankle_y) = (1.2, -0.5,
-    -2.125) is 0.794 m and at ankle -2.13 it is 0.700 m (MuJoCo directly); the scan from other
-    base poses finds that jump along l_ankle_y between the two."""
-    model = models["full"]
+def _gl_lengths(model) -> dict[float, float]:
     gl = [m for m in muscle_joints(model) if m.muscle == "l_gl"]
     at = {}
     for ankle in (-2.125, -2.13):
@@ -88,8 +84,21 @@ def test_the_published_gastrocnemius_jump_at_the_ankle(models):
         data.qpos[:] = pose
         mujoco.mj_forward(model, data)
         at[ankle] = data.ten_length[gl[0].tendon]
-    if abs(at[-2.125] - at[-2.13]) < MIN_JUMP_M:
-        pytest.fail("the published jump is gone: update this test with the fixed tables")
+    return at
+
+
+def test_the_published_gastrocnemius_jump_at_the_ankle(models):
+    """The issue's example: l_gl's length at (l_knee_y, l_knee_z, l_ankle_y) = (1.2, -0.5,
+    -2.125) is 0.794 m and at ankle -2.13 it is 0.700 m (MuJoCo directly) in the published
+    wrapping (variant ``published``); the scan from other base poses finds that jump along
+    l_ankle_y between the two. The repaired ``full`` changes by under a millimetre there."""
+    model = models["published"]
+    gl = [m for m in muscle_joints(model) if m.muscle == "l_gl"]
+    at = _gl_lengths(model)
+    assert at[-2.125] == pytest.approx(0.794, abs=5e-4) and \
+        at[-2.13] == pytest.approx(0.700, abs=5e-4)
+    repaired = _gl_lengths(models["full"])
+    assert abs(repaired[-2.125] - repaired[-2.13]) < 1e-3
     table = scan_jumps(model, gl, base_poses=2, steps=100, seed=1)
     ankle = table[table.joint == "l_ankle_y"]
     assert len(ankle) >= 1 and ankle.joint_before.between(-2.13, -2.125).all()

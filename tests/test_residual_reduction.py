@@ -37,6 +37,29 @@ def test_a_pass_lowers_the_residual_and_moves_only_the_root_translation(models):
     assert np.array_equal(reduced.clip.qpos[:, 3:], segment.qpos[:, 3:])  # rotations, joints
     assert np.abs(reduced.root_shift[:, :3]).max() < 0.1
     assert reduced.clip.xipos.shape == segment.xipos.shape
+    assert np.array_equal(reduced.result.stance, reduced.first.stance)  # held, not re-detected
+
+
+def test_a_given_stance_replaces_the_thresholds(models):
+    """``stance=`` says which feet are down: the cyclic segment lifted 0.5 m (no foot below the
+    thresholds) with the stance of the segment as measured gets ground forces exactly in those
+    frames; a wrong shape is refused."""
+    from workbench.control.static_optimization import static_optimization
+
+    clip = load_clip("cyclic")
+    part = dict(qpos=clip.qpos[:60], qvel=clip.qvel[:60], xipos=clip.xipos[:60],
+                ximat=clip.ximat[:60])
+    measured = static_optimization(models["full"], dataclasses.replace(clip, **part))
+    assert measured.stance.any() and not measured.stance.all()
+    qpos = part["qpos"].copy()
+    qpos[:, 2] += 0.5
+    lifted = dataclasses.replace(clip, **{**part, "qpos": qpos})
+    held = static_optimization(models["full"], lifted, stance=measured.stance)
+    assert np.array_equal(held.stance, measured.stance)
+    pushed = np.linalg.norm(held.contact_forces, axis=2) > 1.0
+    assert pushed.any() and not (pushed & ~measured.stance).any()
+    with pytest.raises(ValueError, match="stance must have shape"):
+        static_optimization(models["full"], lifted, stance=measured.stance[:10])
 
 
 def test_a_clip_that_never_touches_the_floor_gets_no_pass(models):

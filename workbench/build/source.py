@@ -41,7 +41,7 @@ class ModelSource:
 
     def copy(self) -> "ModelSource":
         return ModelSource({k: v.copy() for k, v in self.tables.items()},
-                           yaml.safe_load(yaml.safe_dump(self.settings)),
+                           yaml.safe_load(yaml.safe_dump(self.settings, sort_keys=False)),
                            self.mesh_dir, dict(self.origin))
 
 

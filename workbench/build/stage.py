@@ -17,7 +17,7 @@ from workbench.build.source import load_source
 from workbench.build.writer import model_files, write_import
 from workbench.config import option, path_field
 
-Variant = Literal["full", "neck", "legs-torque"]
+Variant = Literal["full", "neck", "legs-torque", "published", "published-neck"]
 
 
 @dataclass
@@ -25,7 +25,9 @@ class BuildConfig:
     """What ``ostrich-build`` builds and where it writes it."""
 
     variant: Variant = option("model variant: full (legs and neck, 120 muscles), neck (rib cage "
-                              "fixed, 52 neck muscles) or legs-torque (motors, no muscles)", "full")
+                              "fixed, 52 neck muscles), legs-torque (motors, no muscles), or "
+                              "published / published-neck (full and neck with the published "
+                              "OstrichRL wrapping, before ostrich-repair-paths)", "full")
     out: Path | None = path_field("folder for the self-contained ostrich.xml and its meshes")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")

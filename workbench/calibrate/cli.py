@@ -35,3 +35,31 @@ def main(argv: list[str] | None = None) -> int:
             print(f"updated {len(diff)} value(s) in {table}" if diff else f"{table} unchanged")
 
     return run_cli(calibrate, (TableError, ValueError, FileNotFoundError))
+
+
+def repair_main(argv: list[str] | None = None) -> int:
+    """``ostrich-repair-paths``: see ``workbench.calibrate.repair_stage``."""
+    from workbench.calibrate.repair_stage import RepairPathsConfig, run_repair
+
+    config = parse_config(RepairPathsConfig, argv, "ostrich-repair-paths",
+                          "Find the wrap geoms that make muscle-tendon lengths jump within the "
+                          "joint limits, repair each with the least change that removes its "
+                          "jumps, and write the repaired tables with the original variant kept "
+                          "under another name.")
+
+    def repair():
+        from workbench.calibrate.repair_stage import REPORT
+        from workbench.outputs import replace_directory
+
+        result = run_repair(config)
+        for found in result.results:
+            print(f"{found.variant}: {len(found.before)} jumps before, {len(found.repairs)} "
+                  f"repairs, {len(found.after)} jumps in the final scan"
+                  + (f"; not repaired: {', '.join(found.unrepaired)}" if found.unrepaired else ""))
+            for repair in found.repairs:
+                print(f"  {repair.geom}: {repair.kind}, {repair.description} (lengths change "
+                      f"{repair.length_change_rms_m * 1000:.1f} mm RMS)")
+        replace_directory(config.out, result.files, f"{REPORT}/repairs.csv")
+        print(f"wrote {config.out}")
+
+    return run_cli(repair, (TableError, ValueError, FileNotFoundError))

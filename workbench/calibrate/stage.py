@@ -35,7 +35,8 @@ RESOLUTION_M = 1e-6
 class CalibrateConfig:
     """What ``ostrich-calibrate`` computes and writes."""
 
-    variant: Literal["full", "neck"] = option("model variant whose muscles are calibrated", "full")
+    variant: Literal["full", "neck", "published", "published-neck"] = option(
+        "model variant whose muscles are calibrated", "full")
     out: Path | None = path_field("folder for length_ranges.csv, the report and its figures")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")

@@ -16,7 +16,9 @@ does not lower the median residual force is undone and ends the reduction (on
 clips of about a second, shorter than the 2 s the cutoff leaves alone, passes can
 move the root by decimetres and raise the residuals). A clip in which no foot is
 ever in stance gets no pass: no ground force exists to agree with, and passes moved
-such clips' roots by 1–2 m, letting the bird fall.
+such clips' roots by 1–2 m, letting the bird fall. Stance is detected once, on the clip as
+given, and held in every pass: detected again on a moved clip, a sinking root invented
+contact (clip 0026: stance frames per foot went from 65/8 to 36/36 as the root sank 2 m).
 
 The trunk's mass and centre of mass are left as tabulated: with ground forces as
 unknowns of the optimisation they are not identifiable from the motion alone
@@ -133,7 +135,8 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 3, progres
         qpos = clip.qpos.copy()
         qpos[:, :ROOT_DOFS] += trial
         moved = with_qpos(model, dataclasses.replace(clip, name=f"{clip.name}_rra"), qpos)
-        attempt = static_optimization(model, moved, progress=progress, **options)
+        attempt = static_optimization(model, moved, progress=progress, stance=first.stance,
+                                      **options)
         row = _figures(model, attempt, trial, number)
         row["kept"] = row["residual_force_median_bw"] < rows[-1]["residual_force_median_bw"]
         rows.append(row)

@@ -208,8 +208,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         stance_speed_m_s: float = 2.0, measured_forces: np.ndarray | None = None,
                         progress=None, feet: tuple[str, ...] = FEET,
                         stance_from_clip: bool = False, weighting: str = "uniform",
-                        activation_dynamics: bool = False,
-                        contact_points: Points = "geoms") -> StaticOptimizationResult:
+                        activation_dynamics: bool = False, contact_points: Points = "geoms",
+                        stance: np.ndarray | None = None) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -225,7 +225,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     (:func:`workbench.gait.stance_thresholds`) replace the two constants.
     ``weighting`` ('uniform' or 'volume', used when ``muscle_weights`` is not given) and
     ``activation_dynamics``: see the module docstring. ``contact_points``: where the
-    ground pushes each foot (``workbench.control.foot_contact``).
+    ground pushes each foot (``workbench.control.foot_contact``). ``stance`` (frames, feet;
+    bool), where given, says which feet are down instead of the thresholds.
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
@@ -243,7 +244,9 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     points, moments = np.zeros((frames, len(feet), 3)), np.zeros((frames, len(feet), 3))
     residuals, infeasible = np.zeros((frames, ROOT_DOFS)), np.zeros(frames, dtype=bool)
     reserves = np.zeros((frames, model.nv - ROOT_DOFS))
-    stance = np.zeros((frames, len(feet)), dtype=bool)
+    given, stance = stance, np.zeros((frames, len(feet)), dtype=bool)
+    if given is not None and np.shape(given) != stance.shape:
+        raise ValueError(f"stance must have shape {stance.shape}, got {np.shape(given)}")
     if measured_forces is not None and np.shape(measured_forces) != (frames, len(feet), 3):
         raise ValueError(f"measured_forces must have shape ({frames}, {len(feet)}, 3), "
                          f"got {np.shape(measured_forces)}")
@@ -258,8 +261,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         speed = np.zeros(len(feet)) if previous is None else \
             np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
         previous = positions
-        stance[index] = contact_from_kinematics(positions @ frame.up, speed, stance_height_m,
-                                                stance_speed_m_s)
+        stance[index] = given[index] if given is not None else contact_from_kinematics(
+            positions @ frame.up, speed, stance_height_m, stance_speed_m_s)
         solve_contacts = stance[index] & (measured_forces is None)
         bounds = activation_bounds(activations[index - 1], clip.timestep_s, dyn[:, 0], dyn[:, 1]) \
             if activation_dynamics and index else None
@@ -321,6 +324,9 @@ class StaticOptimizationConfig:
     """What ``ostrich-static-opt`` solves and writes."""
 
     clip: str = option("motion clip (see workbench.mocap.list_clips())", "cyclic")
+    variant: Literal["full", "published"] = option(
+        "model variant: full (wrapping repaired by ostrich-repair-paths) or published (the "
+        "published OstrichRL wrapping, for comparison)", "full")
     out_file: Path | None = path_field("per-frame result file to write (.npz)", old_flags=("--out",))
     residual_weight: float = option("weight of squared root residuals (N, N m)", 1e3)
     reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
@@ -347,7 +353,7 @@ class StaticOptimizationConfig:
 
 
 def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
-    """Static optimisation of ``config.clip`` on the built full model."""
+    """Static optimisation of ``config.clip`` on the built model (``config.variant``)."""
     from tqdm.auto import tqdm
 
     from workbench.build import build_model, load_source
@@ -365,8 +371,12 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     if (config.tables is None) != (config.specs is None):
         raise ValueError("give --tables and --specs together (another model), or neither")
     source = load_source(config.tables, config.specs)
-    model = build_model("full", source)
-    clip = load_clip(config.clip, source.settings["variants"]["full"].get("model_name", "ostrich"))
+    if config.variant not in source.variants:
+        raise ValueError(f"--variant {config.variant}: the model's tables have no such variant "
+                         f"({', '.join(source.variants)})")
+    model = build_model(config.variant, source)
+    clip = load_clip(config.clip,
+                     source.settings["variants"][config.variant].get("model_name", "ostrich"))
     options = dict(feet=tuple(config.feet), stance_from_clip=config.stance_from_clip,
                    residual_weight=config.residual_weight, reserve_weight=config.reserve_weight,
                    stance_height_m=config.stance_height_m, stance_speed_m_s=config.stance_speed_m_s,

@@ -1,0 +1,100 @@
+"""``ostrich-repair-paths``: find the wrap geoms that make muscle lengths jump, repair them, and
+write the repaired tables (the original variant kept under a new name) with a report."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from workbench.config import option, path_field
+
+REPORT = "path_repairs"
+"""The report's folder inside ``--out``."""
+
+
+@dataclass
+class RepairPathsConfig:
+    """What ``ostrich-repair-paths`` reads, repairs and writes."""
+
+    out: Path | None = path_field("new folder: muscle_tables/ and specs/ (the repaired tables) "
+                                  f"and {REPORT}/ (the report) (required)")
+    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
+    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
+    repair: list[str] = option("VARIANT=KEEP_AS: repair VARIANT, keeping its original rows as "
+                               "variant KEEP_AS (repeatable)", ["full=published"])
+    jump_poses: int = option("random base poses from which every crossed joint is swept for "
+                             "muscle-length jumps, per repair round", 10)
+    jump_steps: int = option("steps of each path-jump sweep over a joint's range", 100)
+    verify_poses: int = option("further base poses of the final scan of the repaired model", 20)
+    rounds: int = option("repair rounds, each from new base poses", 3)
+    seed: int = option("random seed of the base poses", 0)
+    progress: bool = option("show progress bars", False)
+
+
+@dataclass
+class RepairPathsResult:
+    results: list
+    """One ``PathRepairs`` per repaired variant."""
+    files: dict[Path, bytes | str]
+
+
+def _pairs(config: RepairPathsConfig) -> list[tuple[str, str]]:
+    pairs = []
+    for item in config.repair:
+        variant, _, keep = item.partition("=")
+        if not variant or not keep:
+            raise ValueError(f"--repair {item!r}: give VARIANT=KEEP_AS, e.g. full=published")
+        pairs.append((variant, keep))
+    return pairs
+
+
+def run_repair(config: RepairPathsConfig) -> RepairPathsResult:
+    """Repair each ``--repair`` variant in turn (``workbench.calibrate.path_repairs``)."""
+    from tqdm.auto import tqdm
+
+    from workbench.build.source import load_source
+    from workbench.calibrate.path_repairs import repair_paths
+    from workbench.calibrate.repair_output import (curves_png, repairs_table, source_files,
+                                                   split_variant)
+    from workbench.outputs import check_new_output
+
+    if config.out is None:
+        raise ValueError("give --out FOLDER (a new folder)")
+    for name in ("jump_poses", "jump_steps", "verify_poses", "rounds"):
+        if getattr(config, name) < 1:
+            raise ValueError(f"--{name.replace('_', '-')} must be at least 1")
+    check_new_output(config.out, directory=True)
+    source, pairs = load_source(config.tables, config.specs), _pairs(config)
+    keeps = [keep for _, keep in pairs]
+    for variant, keep in pairs:
+        if variant not in source.variants:
+            raise ValueError(f"--repair {variant}={keep}: no variant {variant!r} "
+                             f"(the tables have {', '.join(source.variants)})")
+        if keep in source.variants or keeps.count(keep) > 1:
+            raise ValueError(f"--repair {variant}={keep}: variant {keep!r} exists already; "
+                             f"name another to keep the original {variant!r} as")
+    results, report = [], Path(config.out) / REPORT
+    files: dict[Path, bytes | str] = {}
+    for variant, keep in pairs:
+        with tqdm(desc=f"repairing {variant}", disable=not config.progress) as bar:
+            result = repair_paths(source, variant, config.jump_poses, config.jump_steps,
+                                  config.seed, config.rounds, config.verify_poses, bar.update)
+        source = split_variant(source, result, keep)
+        results.append(result)
+        files[report / f"{variant}_moment_arms.png"] = curves_png(source, result, keep)
+        for name, table in (("before", result.before), ("after", result.after)):
+            files[report / f"{variant}_path_jumps_{name}.csv"] = table.to_csv(index=False)
+    files[report / "repairs.csv"] = repairs_table(results).to_csv(index=False,
+                                                                   float_format="%.6g")
+    files.update(source_files(source, Path(config.out) / "muscle_tables",
+                              Path(config.out) / "specs", _header(config, source)))
+    return RepairPathsResult(results, files)
+
+
+def _header(config: RepairPathsConfig, source) -> str:
+    previous = Path(source.origin.get("bodies", "specs/bodies.csv")).parent / "model.yaml"
+    lines = [line[2:] for line in previous.read_text().splitlines() if line.startswith("# ")] \
+        if previous.is_file() else []
+    return "\n".join(lines + [f"Wrap repairs by ostrich-repair-paths --repair "
+                              f"{' --repair '.join(config.repair)} (report: path_repairs/ of its --out)."])
+
