@@ -17,4 +17,4 @@ for table in bodies cameras geoms joints lights motors sensors sites; do
 done
 cp "$tmp"/out/specs/model.yaml specs/
 rm -rf reports/path_repairs
-cp -r "$tmp"/out/path_repairs reports/path_repairs
+cp -r "$tmp"/out/path_repairs reports/path_repairs  # with its README.md

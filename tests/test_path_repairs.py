@@ -117,7 +117,7 @@ def test_the_command_writes_tables_that_build_both_variants(source, tmp_path, ca
     report; a used --out or a bad --repair is refused."""
     from workbench.build.source import load_source
     from workbench.calibrate.cli import repair_main
-    from workbench.calibrate.repair_output import source_files
+    from workbench.build.writer import source_files
 
     small = _only(source, KEPT)
     written = tmp_path / "small"

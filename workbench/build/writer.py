@@ -18,7 +18,7 @@ import yaml
 
 from workbench.build.importer import ImportedModel
 from workbench.build.schema import MUSCLE_TABLES, SPEC_TABLES
-from workbench.build.source import SETTINGS_FILE
+from workbench.build.source import SETTINGS_FILE, ModelSource
 from workbench.build.tables import csv_text
 from workbench.outputs import write_files_atomically
 
@@ -38,6 +38,27 @@ def import_files(imported: ImportedModel, tables_dir: Path, specs_dir: Path,
         imported.settings, sort_keys=False, default_flow_style=None, width=100)
     for name, source in imported.mesh_files.items():
         files[specs_dir / "meshes" / name] = source.read_bytes()
+    return files
+
+
+def source_files(source: ModelSource, tables_dir: Path, specs_dir: Path,
+                 header: str = "") -> dict[Path, bytes | str]:
+    """Every table, ``model.yaml`` (after ``header`` as comment lines), the meshes and the
+    specs folder's other files (marker set, provenance notes)."""
+    files: dict[Path, bytes | str] = {}
+    for tables, folder in ((SPEC_TABLES, specs_dir), (MUSCLE_TABLES, tables_dir)):
+        for name, columns in tables.items():
+            files[folder / f"{name}.csv"] = csv_text(source.tables[name].to_dict("records"),
+                                                     columns)
+    comment = "".join(f"# {line}\n" for line in header.splitlines())
+    files[specs_dir / SETTINGS_FILE] = comment + yaml.safe_dump(
+        source.settings, sort_keys=False, default_flow_style=None, width=100)
+    for mesh in sorted(Path(source.mesh_dir).glob("*")):
+        if mesh.is_file():
+            files[specs_dir / "meshes" / mesh.name] = mesh.read_bytes()
+    for other in sorted(Path(source.mesh_dir).parent.glob("*")):  # markers, provenance, ...
+        if other.is_file() and specs_dir / other.name not in files:
+            files[specs_dir / other.name] = other.read_bytes()
     return files
 
 

@@ -129,15 +129,16 @@ def _end_inside_candidates(model, poses, geom: int, row: dict) -> list[tuple[str
     if row["type"] == "cylinder":
         axis = _axis(row)
         for kind, where in (("shrink", centre), ("through joint", joint)):
-            fit = CLEARANCE * nearest_approach(model, poses, geom, where, axis)
-            new = min(radius, fit)
-            found.append((kind, f"cylinder through {_text(where)} (the {name} joint centre)"
-                          if kind == "through joint" else "cylinder in place",
-                          _moved(row, where, new)))
-    fit = CLEARANCE * nearest_approach(model, poses, geom, joint, None)
-    sphere = _moved(row, joint, min(radius, fit))
-    sphere.update(type="sphere", size_m=(sphere["size_m"][0], 0.0, 0.0))
-    found.append(("sphere at joint", f"sphere at {_text(joint)} (the {name} joint centre)",
+            new = min(radius, CLEARANCE * nearest_approach(model, poses, geom, where, axis))
+            place = (f"through {_text(where)} (the {name} joint centre)"
+                     if kind == "through joint" else "in place")
+            found.append((kind, f"cylinder {place}, radius {new * 1000:.1f} mm (was "
+                          f"{radius * 1000:.1f})", _moved(row, where, new)))
+    new = min(radius, CLEARANCE * nearest_approach(model, poses, geom, joint, None))
+    sphere = _moved(row, joint, new)
+    sphere.update(type="sphere", size_m=(new, 0.0, 0.0))
+    found.append(("sphere at joint", f"sphere at {_text(joint)} (the {name} joint centre), "
+                  f"radius {new * 1000:.1f} mm (was a cylinder of {radius * 1000:.1f})",
                   sphere))
     return found
 

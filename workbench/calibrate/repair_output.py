@@ -8,18 +8,14 @@ one, so the original model stays buildable and comparable. Lengths in metres.
 from __future__ import annotations
 
 import io
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pandas as pd
-import yaml
 
 from workbench.build import build_model
 from workbench.build.importer import merge_variants
-from workbench.build.schema import MUSCLE_TABLES, SPEC_TABLES
-from workbench.build.source import SETTINGS_FILE, TABLE_COLUMNS, ModelSource
-from workbench.build.tables import csv_text
+from workbench.build.source import TABLE_COLUMNS, ModelSource
 from workbench.calibrate.path_repairs import PathRepairs, Repair, involving
 from workbench.kinematics import dense_tendon_jacobian
 
@@ -80,27 +76,6 @@ def as_imported(frame: pd.DataFrame, table: str, order: list[str]) -> pd.DataFra
         for variant in names:
             per_variant[variant][table].append(plain)
     return pd.DataFrame(merge_variants(per_variant)[table], columns=frame.columns)
-
-
-def source_files(source: ModelSource, tables_dir: Path, specs_dir: Path,
-                 header: str = "") -> dict[Path, bytes | str]:
-    """Every table, ``model.yaml`` (after ``header`` as comment lines), the meshes and the
-    specs folder's other files (marker set, provenance notes)."""
-    files: dict[Path, bytes | str] = {}
-    for tables, folder in ((SPEC_TABLES, specs_dir), (MUSCLE_TABLES, tables_dir)):
-        for name, columns in tables.items():
-            files[folder / f"{name}.csv"] = csv_text(source.tables[name].to_dict("records"),
-                                                     columns)
-    comment = "".join(f"# {line}\n" for line in header.splitlines())
-    files[specs_dir / SETTINGS_FILE] = comment + yaml.safe_dump(
-        source.settings, sort_keys=False, default_flow_style=None, width=100)
-    for mesh in sorted(Path(source.mesh_dir).glob("*")):
-        if mesh.is_file():
-            files[specs_dir / "meshes" / mesh.name] = mesh.read_bytes()
-    for other in sorted(Path(source.mesh_dir).parent.glob("*")):  # markers, provenance, ...
-        if other.is_file() and specs_dir / other.name not in files:
-            files[specs_dir / other.name] = other.read_bytes()
-    return files
 
 
 def repairs_table(results: list[PathRepairs]) -> pd.DataFrame:

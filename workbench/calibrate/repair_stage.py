@@ -54,8 +54,8 @@ def run_repair(config: RepairPathsConfig) -> RepairPathsResult:
 
     from workbench.build.source import load_source
     from workbench.calibrate.path_repairs import repair_paths
-    from workbench.calibrate.repair_output import (curves_png, repairs_table, source_files,
-                                                   split_variant)
+    from workbench.build.writer import source_files
+    from workbench.calibrate.repair_output import curves_png, repairs_table, split_variant
     from workbench.outputs import check_new_output
 
     if config.out is None:
@@ -84,8 +84,9 @@ def run_repair(config: RepairPathsConfig) -> RepairPathsResult:
         files[report / f"{variant}_moment_arms.png"] = curves_png(source, result, keep)
         for name, table in (("before", result.before), ("after", result.after)):
             files[report / f"{variant}_path_jumps_{name}.csv"] = table.to_csv(index=False)
-    files[report / "repairs.csv"] = repairs_table(results).to_csv(index=False,
-                                                                   float_format="%.6g")
+    table = repairs_table(results)
+    files[report / "repairs.csv"] = table.to_csv(index=False, float_format="%.6g")
+    files[report / "README.md"] = readme(config, results, table)
     files.update(source_files(source, Path(config.out) / "muscle_tables",
                               Path(config.out) / "specs", _header(config, source)))
     return RepairPathsResult(results, files)
@@ -98,3 +99,32 @@ def _header(config: RepairPathsConfig, source) -> str:
     return "\n".join(lines + [f"Wrap repairs by ostrich-repair-paths --repair "
                               f"{' --repair '.join(config.repair)} (report: path_repairs/ of its --out)."])
 
+
+
+def readme(config: RepairPathsConfig, results: list, table) -> str:
+    """The report's summary: the command, jumps before and after, each repair."""
+    lines = ["# Wrap repairs", "",
+             f"Made by `ostrich-repair-paths --repair {' --repair '.join(config.repair)}` "
+             f"(base poses: {config.jump_poses} per round, at most {config.rounds} rounds, "
+             f"then {config.verify_poses} others; seed {config.seed}). Method: the module "
+             "docstring of `workbench.calibrate.path_repairs`.", ""]
+    for result in results:
+        lines += [f"- `{result.variant}`: {len(result.before)} jumps in "
+                  f"{result.before.muscle.nunique() if len(result.before) else 0} muscles "
+                  f"before; {len(result.after)} in the final scan; "
+                  f"{len(result.repairs)} wrap geoms repaired"
+                  + (f"; not repaired: {', '.join(result.unrepaired)}" if result.unrepaired
+                     else "") + "."]
+    lines += ["", "| variant | wrap geom | repair | change | jumps before | length change "
+              "RMS (mm) | moment-arm change RMS (mm) |", "|---|---|---|---|---|---|---|"]
+    for row in table.itertuples():
+        lines.append(f"| {row.variant} | `{row.geom}` | {row.repair} | {row.change} | "
+                     f"{row.jumps_before} | {row.length_change_rms_m * 1000:.1f} | "
+                     f"{row.moment_arm_change_rms_m * 1000:.1f} |")
+    lines += ["", "Changes are RMS over random poses within the joint limits, over the muscles "
+              "that use the geom or its side site, against the path before the repair. "
+              "Files: `repairs.csv` (this table), `VARIANT_path_jumps_before.csv` and "
+              "`_after.csv` (columns as `ostrich-calibrate`'s `path_jumps.csv`), "
+              "`VARIANT_moment_arms.png` (length and moment arm before and after, one muscle "
+              "and joint per repair)."]
+    return "\n".join(lines) + "\n"

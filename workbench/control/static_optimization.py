@@ -173,6 +173,11 @@ class _Frame:
         return total
 
 
+SOLVER = dict(verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000, polishing=True)
+"""OSQP's settings; a frame that still has not converged after ``RETRY_ITERATIONS`` is solved
+again adapting the step size every 25 iterations (0026's frame 3 on the repaired paths)."""
+
+
 def _solve(muscle, contact, rhs, open_columns, weights, residual_weight, reserve_weight,
            epsilon, bounds=None):
     import osqp
@@ -188,13 +193,18 @@ def _solve(muscle, contact, rhs, open_columns, weights, residual_weight, reserve
     low, high = bounds if bounds is not None else (np.zeros(n_muscles), np.ones(n_muscles))
     lower = np.concatenate([rhs, low, np.zeros(n_contact)])
     upper = np.concatenate([rhs, high, upper_contact])
+    arguments = (sparse.diags(cost, format="csc"), np.zeros(len(cost)), constraints.tocsc(),
+                 lower, upper)
     problem = osqp.OSQP()
-    problem.setup(sparse.diags(cost, format="csc"), np.zeros(len(cost)), constraints.tocsc(),
-                  lower, upper, verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000,
-                  polishing=True)
+    problem.setup(*arguments, **SOLVER)
     result = problem.solve(raise_error=False)
     if "maximum iterations" in str(result.info.status).lower():  # slow, not infeasible: go on
         problem.update_settings(max_iter=RETRY_ITERATIONS)
+        result = problem.solve(raise_error=False)
+    if "maximum iterations" in str(result.info.status).lower():  # step size adapted more often
+        problem = osqp.OSQP()
+        problem.setup(*arguments, **{**SOLVER, "max_iter": RETRY_ITERATIONS,
+                                     "adaptive_rho_interval": 25})
         result = problem.solve(raise_error=False)
     if "interrupt" in str(result.info.status).lower():  # OSQP catches Ctrl-C itself
         raise KeyboardInterrupt
