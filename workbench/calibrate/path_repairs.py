@@ -153,8 +153,10 @@ def _text(vector) -> str:
     return "(" + ", ".join(f"{v:.4g}" for v in vector) + ") m"
 
 
-def _side_candidates(model, geom: int, row: dict, sites: pd.DataFrame) -> list[tuple[str, str, dict]]:
-    """Side sites of ``geom`` on its own body, turned about its axis (cylinders only)."""
+def _side_candidates(model, geom: int, row: dict, sites: pd.DataFrame,
+                     variant: str) -> list[tuple[str, str, dict]]:
+    """Side sites of ``geom`` on its own body (their rows of ``variant``), turned about its axis
+    (cylinders only)."""
     if row["type"] != "cylinder":
         return []
     centre, axis = np.array([row[f"pos_{c}_m"] for c in "xyz"]), _axis(row)
@@ -164,9 +166,10 @@ def _side_candidates(model, geom: int, row: dict, sites: pd.DataFrame) -> list[t
         if model.site_bodyid[side] != own:
             continue
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, side)
-        start = sites.loc[sites.name == name, ["pos_x_m", "pos_y_m", "pos_z_m"]].iloc[0]
+        site_row = _row(sites, name, variant)
+        start = np.array([site_row[f"pos_{c}_m"] for c in "xyz"], dtype=float)
         for degrees in TURNS_DEG:
-            turned = centre + _turn(axis, np.radians(degrees)) @ (start.to_numpy(float) - centre)
+            turned = centre + _turn(axis, np.radians(degrees)) @ (start - centre)
             found.append(("turn side site", f"side site {name} turned {degrees:+d}° about the "
                           "axis", {name: {f"pos_{c}_m": float(v) for c, v in zip("xyz", turned)}}))
     return found
@@ -263,7 +266,7 @@ def _candidates(bench: _Workbench, model, geom_name: str, causes: set[str]) -> l
     if "end inside" in causes:
         found += _end_inside_candidates(model, random_poses(model, 2000, bench.seed), geom, row)
     if causes - {"end inside"}:
-        found += _side_candidates(model, geom, row, bench.source.tables["sites"])
+        found += _side_candidates(model, geom, row, bench.source.tables["sites"], bench.variant)
     return found
 
 
