@@ -48,13 +48,27 @@ def _pairs(config: RepairPathsConfig) -> list[tuple[str, str]]:
     return pairs
 
 
+def _checked_pairs(config: RepairPathsConfig, variants: list[str]) -> list[tuple[str, str]]:
+    """The ``--repair`` pairs, each naming a variant of the tables and a new name to keep it."""
+    pairs = _pairs(config)
+    keeps = [keep for _, keep in pairs]
+    for variant, keep in pairs:
+        if variant not in variants:
+            raise ValueError(f"--repair {variant}={keep}: no variant {variant!r} "
+                             f"(the tables have {', '.join(variants)})")
+        if keep in variants or keeps.count(keep) > 1:
+            raise ValueError(f"--repair {variant}={keep}: variant {keep!r} exists already; "
+                             f"name another to keep the original {variant!r} as")
+    return pairs
+
+
 def run_repair(config: RepairPathsConfig) -> RepairPathsResult:
     """Repair each ``--repair`` variant in turn (``workbench.calibrate.path_repairs``)."""
     from tqdm.auto import tqdm
 
     from workbench.build.source import load_source
-    from workbench.calibrate.path_repairs import repair_paths
     from workbench.build.writer import source_files
+    from workbench.calibrate.path_repairs import repair_paths
     from workbench.calibrate.repair_output import curves_png, repairs_table, split_variant
     from workbench.outputs import check_new_output
 
@@ -64,15 +78,8 @@ def run_repair(config: RepairPathsConfig) -> RepairPathsResult:
         if getattr(config, name) < 1:
             raise ValueError(f"--{name.replace('_', '-')} must be at least 1")
     check_new_output(config.out, directory=True)
-    source, pairs = load_source(config.tables, config.specs), _pairs(config)
-    keeps = [keep for _, keep in pairs]
-    for variant, keep in pairs:
-        if variant not in source.variants:
-            raise ValueError(f"--repair {variant}={keep}: no variant {variant!r} "
-                             f"(the tables have {', '.join(source.variants)})")
-        if keep in source.variants or keeps.count(keep) > 1:
-            raise ValueError(f"--repair {variant}={keep}: variant {keep!r} exists already; "
-                             f"name another to keep the original {variant!r} as")
+    source = load_source(config.tables, config.specs)
+    pairs = _checked_pairs(config, source.variants)
     results, report = [], Path(config.out) / REPORT
     files: dict[Path, bytes | str] = {}
     for variant, keep in pairs:
