@@ -15,6 +15,8 @@ CASES = {
                             "--residual-weight must be a positive number"),
     "negative reserve weight": (["--reserve-weight", "-1", "--out-file", "{tmp}/s.npz"],
                                 "--reserve-weight must be a positive number"),
+    "negative root shift bound": (["--max-root-shift-m", "-0.01", "--out-file", "{tmp}/s.npz"],
+                                  "--max-root-shift-m must be 0 or more"),
     "unknown clip": (["--clip", "none", "--out-file", "{tmp}/s.npz"], "no clip 'none'"),
     "clip in another folder": (["--clip", "../cassie/0001"], "must be a plain name"),
     "out is a folder": (["--out-file", "{tmp}"], "is a directory"),

@@ -76,3 +76,35 @@ def test_a_clip_that_never_touches_the_floor_gets_no_pass(models):
     assert len(reduced.passes) == 1 and "no pass" in reduced.note
     assert reduced.passes.attrs["note"] == reduced.note
     assert not reduced.root_shift.any() and np.array_equal(reduced.clip.qpos, qpos)
+
+
+def test_a_root_shift_bound_is_kept():
+    """``bounded_step`` by hand: the step is scaled by the largest fraction keeping every root
+    translation within the bound (here 0.5 of it), rotations follow the same fraction, and
+    no bound takes the whole step."""
+    from workbench.control.residual_reduction import bounded_step
+
+    shift = np.zeros((3, 6))
+    shift[0, 0] = 0.01
+    step = np.zeros((3, 6))
+    step[0, 0], step[1, 2], step[2, 1] = 0.02, -0.01, 0.004
+    moved, fraction = bounded_step(shift, step, 0.02)
+    assert fraction == pytest.approx(0.5)
+    assert np.abs(moved[:, :3]).max() == pytest.approx(0.02)
+    assert np.allclose(moved, shift + 0.5 * step)
+    assert bounded_step(shift, step, None)[1] == 1.0
+    assert bounded_step(shift + step * 0.5, step, 0.02)[1] == 0.0
+
+
+def test_reduction_within_a_root_shift_bound(models):
+    """On the cyclic segment the unbounded pass moves the root by more than 5 mm; bounded to
+    5 mm it stays within it and still lowers the residual."""
+    clip = load_clip("cyclic")
+    segment = dataclasses.replace(clip, qpos=clip.qpos[:120], qvel=clip.qvel[:120],
+                                  xipos=clip.xipos[:120], ximat=clip.ximat[:120])
+    free = reduce_residuals(models["full"], segment, passes=1)
+    assert np.abs(free.root_shift[:, :3]).max() > 0.005
+    bounded = reduce_residuals(models["full"], segment, passes=1, max_root_shift_m=0.005)
+    assert np.abs(bounded.root_shift[:, :3]).max() <= 0.005 + 1e-12
+    before, after = bounded.passes.residual_force_median_bw
+    assert after < before and bounded.passes.kept.all()

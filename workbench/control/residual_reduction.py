@@ -115,10 +115,26 @@ def _figures(model, result: StaticOptimizationResult, shift: np.ndarray, number:
             "root_shift_max_rad": float(np.abs(shift[:, 3:ROOT_DOFS]).max())}
 
 
+def bounded_step(shift: np.ndarray, step: np.ndarray,
+                 bound_m: float | None) -> tuple[np.ndarray, float]:
+    """``shift + a * step`` with the largest ``a`` in [0, 1] that keeps every root translation
+    within ``bound_m`` (m) of the clip's (None: no bound, ``a`` = 1); and ``a``."""
+    if bound_m is None:
+        return shift + step, 1.0
+    current, change = shift[:, :TRANSLATIONS], step[:, :TRANSLATIONS]
+    moving = np.abs(change) > 0
+    limits = (bound_m - current[moving] * np.sign(change[moving])) / np.abs(change[moving])
+    fraction = float(np.clip(limits.min(initial=1.0), 0.0, 1.0))
+    return shift + fraction * step, fraction
+
+
 def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 3, progress=None,
-                     **options) -> ResidualReduction:
+                     max_root_shift_m: float | None = None, **options) -> ResidualReduction:
     """``passes`` rounds of static optimisation and root-trajectory change (module docstring);
-    ``options`` go to :func:`static_optimization`. Pass 0 is the clip as given."""
+    ``options`` go to :func:`static_optimization`. Pass 0 is the clip as given.
+    ``max_root_shift_m``: no root translation moves further than this from the clip's (m; a
+    pass's change is scaled down to stay within it; Hicks et al. 2015 accept RRA changes of
+    about 0.02 m); None: no bound."""
     from workbench.mocap.clips import with_qpos
 
     shift = np.zeros((clip.frames, ROOT_DOFS))
@@ -131,7 +147,11 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 3, progres
         return ResidualReduction(clip, result, table, shift, first, NO_STANCE)
     for number in range(1, passes + 1):
         acceleration = root_acceleration_change(model, result.qpos, result.residuals)
-        trial = shift + smooth_double_integral(acceleration, clip.timestep_s)
+        trial, fraction = bounded_step(shift, smooth_double_integral(acceleration,
+                                                                     clip.timestep_s),
+                                       max_root_shift_m)
+        if fraction == 0.0:  # the bound is reached: nothing left to change
+            break
         qpos = clip.qpos.copy()
         qpos[:, :ROOT_DOFS] += trial
         moved = with_qpos(model, dataclasses.replace(clip, name=f"{clip.name}_rra"), qpos)

@@ -356,6 +356,9 @@ class StaticOptimizationConfig:
                                        "dynamics reach from the previous frame's", False)
     residual_passes: int = option("passes of residual reduction (RRA-like: the root's "
                                   "translation changed until the ground can carry it; 0: none)", 0)
+    max_root_shift_m: float = option("residual reduction moves no root translation further "
+                                     "than this from the clip's, m (Hicks et al. 2015 accept "
+                                     "about 0.02; 0: no bound)", 0.0)
     contact_points: Literal["geoms", "com"] = option(
         "where the ground may push each foot: the centres of its collision geoms (a moving "
         "centre of pressure and a free moment) or its centre of mass", "geoms")
@@ -374,6 +377,8 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     check_output(config.out_file, option="--out-file")
     if config.residual_passes < 0:
         raise ValueError(f"--residual-passes must be at least 0, got {config.residual_passes}")
+    if not (np.isfinite(config.max_root_shift_m) and config.max_root_shift_m >= 0):
+        raise ValueError(f"--max-root-shift-m must be 0 or more, got {config.max_root_shift_m}")
     for name in ("residual_weight", "reserve_weight", "stance_height_m", "stance_speed_m_s"):
         value = getattr(config, name)
         if not (np.isfinite(value) and value > 0):
@@ -398,6 +403,7 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
             from workbench.control.residual_reduction import reduce_residuals
 
             reduced = reduce_residuals(model, clip, config.residual_passes, progress=bar.update,
+                                       max_root_shift_m=config.max_root_shift_m or None,
                                        **options)
             result = dataclasses.replace(reduced.result, root_shift=reduced.root_shift,
                                          reduction_passes=reduced.passes)
