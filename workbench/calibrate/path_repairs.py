@@ -207,9 +207,13 @@ class _Workbench:
         return dedupe(scan_jumps(model, chosen, self.jump_poses, self.jump_steps, self.seed))
 
 
+def _named_in(table: pd.DataFrame, name: str, variant: str) -> pd.Series:
+    """Which rows of ``table`` are ``name``'s in ``variant``."""
+    return (table.name == name) & table.variants.map(lambda v: v == "*" or variant in v.split())
+
+
 def _set_cells(table: pd.DataFrame, name: str, cells: dict, variant: str) -> None:
-    rows = table.index[(table.name == name) &
-                       table.variants.map(lambda v: v == "*" or variant in v.split())]
+    rows = table.index[_named_in(table, name, variant)]
     for column, value in cells.items():
         for row in rows:
             table.at[row, column] = value
@@ -254,9 +258,7 @@ def _affected(model: mujoco.MjModel, geom: int) -> list[int]:
 
 
 def _row(table: pd.DataFrame, name: str, variant: str) -> dict:
-    rows = table[(table.name == name) &
-                 table.variants.map(lambda v: v == "*" or variant in v.split())]
-    return rows.iloc[0].to_dict()
+    return table[_named_in(table, name, variant)].iloc[0].to_dict()
 
 
 def _candidates(bench: _Workbench, model, geom_name: str, causes: set[str]) -> list:
