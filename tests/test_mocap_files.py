@@ -298,6 +298,8 @@ def test_filler_training_continues_from_a_trained_folder(models, tmp_path):
     assert np.array_equal(unchanged.fill(observed), start.fill(observed))
     assert not np.allclose(continued.fill(observed), start.fill(observed))
     assert (continued.config.steps_before, continued.config.learning_rate) == (4, 1e-3)
+    assert main(["train-filler", "--steps", "0", "--held-out", "2", "--mirror-probability",
+                 "1.5", "--out", str(tmp_path / "no")]) == 2
     for refused in (["--hidden", "16"], ["--held-out", "3"]):
         assert main(["train-filler", "--steps", "1", "--continue-from", str(first),
                      "--held-out", "2", *refused, "--out", str(tmp_path / "no")]) == 2

@@ -169,6 +169,31 @@ def test_blstm_gap_filler_learns_and_keeps_what_was_seen(models):
     assert np.isfinite(filled).all()
 
 
+def test_mirroring_a_segment_by_hand_and_in_training(models):
+    """Mirrored left for right: r_/l_ twins swap, the lateral (y) coordinate changes sign,
+    unpaired markers stay; twice is the identity. Training with every segment mirrored sees
+    other data than without (other losses) and needs the markers' names."""
+    from workbench.mocap.fill import FillConfig, GapFiller, mirror_order, mirrored
+
+    names = ("head", "r_toe", "spine", "l_toe")
+    order = mirror_order(names)
+    assert order.tolist() == [0, 3, 2, 1]
+    segment = np.arange(24, dtype=float).reshape(2, 4, 3)
+    flipped = mirrored(segment, order)
+    assert flipped[0, 1].tolist() == [9.0, -10.0, 11.0]  # l_toe's x, -y, z in r_toe's place
+    assert flipped[1, 0].tolist() == [12.0, -13.0, 14.0]
+    assert np.array_equal(mirrored(flipped, order), segment)
+    model, markers = models["full"], load_markers()
+    tracks = [marker_positions(model, load_clip("0047").qpos, markers)]
+    settings = dict(hidden=16, layers=1, steps=5, batch=4)
+    plain = GapFiller(14, FillConfig(**settings), tuple(markers.name)).train(tracks)
+    mirror = GapFiller(14, FillConfig(**settings, mirror_probability=1.0),
+                       tuple(markers.name)).train(tracks)
+    assert not np.allclose(plain.losses, mirror.losses)
+    with pytest.raises(ValueError, match="names"):
+        GapFiller(14, FillConfig(**settings, mirror_probability=1.0)).train(tracks)
+
+
 def test_ik_with_a_gap_filler_keeps_its_filled_samples_at_their_noise(models):
     """20 % of the markers hidden in runs: with an oracle filler (the true markers) kept at
     5 mm the legs come out as well as without gaps (< 3 degrees); without any filling the hidden

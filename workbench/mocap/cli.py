@@ -192,6 +192,8 @@ class TrainFillerCommand:
         "--held-out and --hidden); --steps more steps are trained")
     learning_rate: float = option("initial step size of Adam (it decays, cosine, to a twentieth of it)",
                                   2e-3)
+    mirror_probability: float = option("share of training segments mirrored left for right "
+                                       "(r_ and l_ markers swapped, lateral axis reversed)", 0.0)
     out: Path | None = path_field("new folder: filler.pt, filler.json (and filler_1.pt ... "
                                   "for an ensemble), errors.csv, by_marker.csv, by_gap.csv, "
                                   "fill_errors.png (required)")
@@ -238,12 +240,16 @@ def _train_filler(argv: list[str]) -> int:
             raise ValueError("give --out FOLDER")
         if config.networks < (0 if config.members_from else 1):
             raise ValueError("--networks must be at least 1 (0 only with --members-from)")
+        if not 0.0 <= config.mirror_probability <= 1.0:
+            raise ValueError(f"--mirror-probability must be within 0 and 1, got "
+                             f"{config.mirror_probability}")
         check_new_output(config.out, directory=True)
         clips = {n: load_clip(n) for n in published_clips()}
         setup = FillEvaluation(config.held_out, seed=config.seed, networks=config.networks,
                                fill=FillConfig(hidden=config.hidden, steps=config.steps,
                                                seed=config.seed,
-                                               learning_rate=config.learning_rate))
+                                               learning_rate=config.learning_rate,
+                                               mirror_probability=config.mirror_probability))
         markers = load_markers()
         held_out = held_out_clips(clips, setup)
         members = _ensemble_members(config.members_from, held_out, markers)

@@ -39,6 +39,10 @@ class FillConfig:
     steps_before: int = 0
     """Steps the network was trained before this training (``continue_from``); they also
     offset the seed of the segments drawn, so continued training sees new ones."""
+    mirror_probability: float = 0.0
+    """Share of training segments mirrored left for right (the lateral axis of the turned
+    segment reversed, each ``r_`` marker swapped with its ``l_`` one): the bird's bilateral
+    symmetry doubles the gaits seen. Needs the markers' names."""
 
 
 def _centred(markers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -65,6 +69,24 @@ def _heading_rotation(centre: np.ndarray) -> np.ndarray:
 def _yaw(angle: float) -> np.ndarray:
     cos, sin = np.cos(angle), np.sin(angle)
     return np.array([[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]])
+
+
+def mirror_order(names) -> np.ndarray:
+    """Marker indices with each ``r_`` name swapped for its ``l_`` twin (and back); names
+    without a twin keep their place."""
+    names = list(names)
+    twin = {"r_": "l_", "l_": "r_"}
+    return np.array([names.index(twin[n[:2]] + n[2:])
+                     if n[:2] in twin and twin[n[:2]] + n[2:] in names else k
+                     for k, n in enumerate(names)])
+
+
+def mirrored(segment: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """A turned segment (frames, markers, 3; x along the travel, z up) mirrored left for
+    right: lateral coordinate reversed, twin markers swapped."""
+    flipped = segment[:, order].copy()
+    flipped[..., 1] *= -1.0
+    return flipped
 
 
 def _inputs(relative: np.ndarray, missing: np.ndarray) -> np.ndarray:
@@ -129,6 +151,9 @@ class GapFiller:
         config = self.config
         rng = np.random.default_rng(config.seed + config.steps_before)
         tracks = [t for t in trajectories if len(t) >= 8]
+        if config.mirror_probability > 0 and len(self.names) != self.markers:
+            raise ValueError("mirroring needs the markers' names")
+        order = mirror_order(self.names) if config.mirror_probability > 0 else None
         parameters = list(self.lstm.parameters()) + list(self.head.parameters())
         optimiser = torch.optim.Adam(parameters, lr=config.learning_rate)
         schedule = torch.optim.lr_scheduler.CosineAnnealingLR(
@@ -146,6 +171,8 @@ class GapFiller:
                                               track[start:start + length]))
                 turn = _yaw(rng.normal(0.0, config.heading_jitter_rad)) @ _heading_rotation(centre)
                 segment = (track[start:start + length] - centre[:, None]) @ turn.T
+                if order is not None and rng.random() < config.mirror_probability:
+                    segment = mirrored(segment, order)
                 pad = config.segment_frames - length
                 batch_in.append(np.pad(_inputs(segment, missing), ((0, pad), (0, 0))))
                 batch_out.append(np.pad(segment.reshape(length, -1), ((0, pad), (0, 0))))
