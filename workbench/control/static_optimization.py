@@ -24,7 +24,8 @@ activation dynamics can reach from the previous frame's in one clip step
 (full excitation up, none down; MuJoCo's dynamics, integrated in sub-steps),
 so that the excitations that produce them exist within [0, 1]; they are found
 by inverting the same step.
-Solver: OSQP. Frames it cannot solve are flagged (``infeasible``), not hidden.
+Solver: OSQP (``workbench.control.qp``). Frames it cannot solve are flagged (``infeasible``),
+not hidden.
 """
 
 from __future__ import annotations
@@ -38,12 +39,12 @@ from typing import Literal
 
 import mujoco
 import numpy as np
-from scipy import sparse
 from scipy.signal import savgol_filter
 
 from workbench.control.activation import (activation_bounds, excitations_from_activations,
                                           excitations_through_steps, volume_weights)
 from workbench.control.foot_contact import FootContacts, Points
+from workbench.control.qp import ROOT_DOFS, solve_frame
 from workbench.kinematics import dense_tendon_jacobian, up_direction
 from workbench.config import option, path_field
 from workbench.gait import contact_from_kinematics
@@ -51,10 +52,6 @@ from workbench.mocap.clips import Clip
 
 FEET = ("r_pes", "l_pes")
 PYRAMID_MU = 0.7
-ROOT_DOFS = 6
-RETRY_ITERATIONS = 200_000
-"""OSQP iterations a frame gets when the first 20,000 did not converge (it then continues from
-where it stopped: redundant foot contact points make some frames converge slowly)."""
 
 
 @dataclass
@@ -92,7 +89,20 @@ class StaticOptimizationResult:
     centre of pressure (a free moment; zero for one contact point)."""
 
 
-def smoothed_derivatives(qpos: np.ndarray, timestep: float, window: int = 9,
+SMOOTHING_WINDOW = 9
+"""Frames of the Savitzky–Golay window that smooths and differentiates a clip (0.225 s at 40 Hz)."""
+
+
+def interior_frames(frames: int, window: int = SMOOTHING_WINDOW) -> np.ndarray:
+    """(frames,) True where the smoothing window lies wholly inside the clip. In the first and
+    last ``window // 2`` frames the derivatives come from a polynomial fitted off-centre (an
+    extrapolation), so their accelerations, and the residuals they imply, are less reliable."""
+    inside = np.zeros(frames, dtype=bool)
+    inside[window // 2:frames - window // 2] = True
+    return inside
+
+
+def smoothed_derivatives(qpos: np.ndarray, timestep: float, window: int = SMOOTHING_WINDOW,
                          order: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Smoothed positions, velocities and accelerations (Savitzky–Golay)."""
     smooth = savgol_filter(qpos, window, order, axis=0, mode="interp")
@@ -173,45 +183,6 @@ class _Frame:
         return total
 
 
-SOLVER = dict(verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000, polishing=True)
-"""OSQP's settings; a frame that still has not converged after ``RETRY_ITERATIONS`` is solved
-again adapting the step size every 25 iterations (0026's frame 3 on the repaired paths)."""
-
-
-def _solve(muscle, contact, rhs, open_columns, weights, residual_weight, reserve_weight,
-           epsilon, bounds=None):
-    import osqp
-
-    n_muscles, n_contact, nv = muscle.shape[1], contact.shape[1], muscle.shape[0]
-    equality = np.hstack([muscle, contact, np.eye(nv)])  # last nv: root residuals, then reserves
-    cost = np.concatenate([2 * weights, np.full(n_contact, 2 * epsilon),
-                           np.full(ROOT_DOFS, 2 * residual_weight),
-                           np.full(nv - ROOT_DOFS, 2 * reserve_weight)])
-    upper_contact = np.where(open_columns, np.inf, 0.0)
-    constraints = sparse.vstack([sparse.csc_matrix(equality),
-                                 sparse.eye(n_muscles + n_contact, n_muscles + n_contact + nv)])
-    low, high = bounds if bounds is not None else (np.zeros(n_muscles), np.ones(n_muscles))
-    lower = np.concatenate([rhs, low, np.zeros(n_contact)])
-    upper = np.concatenate([rhs, high, upper_contact])
-    arguments = (sparse.diags(cost, format="csc"), np.zeros(len(cost)), constraints.tocsc(),
-                 lower, upper)
-    problem = osqp.OSQP()
-    problem.setup(*arguments, **SOLVER)
-    result = problem.solve(raise_error=False)
-    if "maximum iterations" in str(result.info.status).lower():  # slow, not infeasible: go on
-        problem.update_settings(max_iter=RETRY_ITERATIONS)
-        result = problem.solve(raise_error=False)
-    if "maximum iterations" in str(result.info.status).lower():  # step size adapted more often
-        problem = osqp.OSQP()
-        problem.setup(*arguments, **{**SOLVER, "max_iter": RETRY_ITERATIONS,
-                                     "adaptive_rho_interval": 25})
-        result = problem.solve(raise_error=False)
-    if "interrupt" in str(result.info.status).lower():  # OSQP catches Ctrl-C itself
-        raise KeyboardInterrupt
-    solved = result.info.status in ("solved", "solved inaccurate")
-    return result.x, not solved
-
-
 def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: float = 1e3,
                         reserve_weight: float = 1e2, muscle_weights: np.ndarray | None = None,
                         epsilon: float = 1e-8, stance_height_m: float = 0.07,
@@ -277,8 +248,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         bounds = activation_bounds(activations[index - 1], clip.timestep_s, dyn[:, 0], dyn[:, 1]) \
             if activation_dynamics and index else None
         open_columns = frame.contacts.open_columns(solve_contacts)
-        x, failed = _solve(muscle, contact, rhs, open_columns, weights, residual_weight,
-                           reserve_weight, epsilon, bounds)
+        x, failed = solve_frame(muscle, contact, rhs, open_columns, weights, residual_weight,
+                                reserve_weight, epsilon, bounds)
         infeasible[index] = failed
         activations[index] = np.clip(x[:len(muscles)], *(bounds or (0, 1)))
         beta = x[len(muscles):len(muscles) + contact.shape[1]]
