@@ -3,8 +3,12 @@
 For each clip: duty factor per foot, the root residual force (median and 95th percentile,
 body weights) and moment (median, body weight x COM height), peak vertical ground force (body
 weights), reserve torques relative to the joint torques (RMS over the clip, median over
-joints), before and after ``--passes`` passes of residual reduction, and the largest root shift.
-Static optimisation as ``ostrich-static-opt`` runs it by default (contact at the foot geoms).
+joints), before and after ``--passes`` passes of residual reduction whose root changes stay
+within ``--max-root-shift-m`` (default 0.02 m, what Hicks et al. 2015 accept for RRA), and the
+largest root shift. The residual force's median and 95th percentile are given over all frames
+and (``_interior``) over the frames whose smoothing window lies inside the clip (not the 4 at
+each end, whose accelerations are extrapolated). Static optimisation as ``ostrich-static-opt``
+runs it by default (contact at the foot geoms).
 
 Run: python scripts/residuals_by_clip.py --passes 4 --out reports/residuals/residuals_by_clip.csv
 """
@@ -19,13 +23,16 @@ import pandas as pd
 
 
 def _row(model, result, weight: float, label: str) -> dict:
-    from workbench.control.static_optimization import ROOT_DOFS
+    from workbench.control.static_optimization import ROOT_DOFS, interior_frames
 
     force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
+    inside = force[interior_frames(len(force))]
     torques = _joint_torques(model, result)  # the reserves' share of each joint's torque (RMS)
     share = np.sqrt((result.reserves ** 2).mean(axis=0)) / np.sqrt((torques ** 2).mean(axis=0))
     return {f"{label}_residual_force_median_bw": float(np.median(force)),
             f"{label}_residual_force_p95_bw": float(np.percentile(force, 95)),
+            f"{label}_residual_force_median_bw_interior": float(np.median(inside)),
+            f"{label}_residual_force_p95_bw_interior": float(np.percentile(inside, 95)),
             f"{label}_peak_vertical_force_bw": float(result.contact_forces[..., 2].sum(axis=1).max()
                                                      / weight),
             f"{label}_reserve_share_median": float(np.median(share[np.isfinite(share)])),
@@ -54,6 +61,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--passes", type=int, default=2)
     parser.add_argument("--clips", nargs="*", default=None)
+    parser.add_argument("--max-root-shift-m", type=float, default=0.02,
+                        help="bound on the root's change (m); 0: no bound")
     args = parser.parse_args()
     import mujoco
 
@@ -69,7 +78,8 @@ def main() -> None:
     height = float(data.subtree_com[0][2])
     rows = []
     for name in args.clips or list_clips():
-        reduced = reduce_residuals(model, load_clip(name), args.passes)
+        reduced = reduce_residuals(model, load_clip(name), args.passes,
+                                   max_root_shift_m=args.max_root_shift_m or None)
         first = reduced.first
         row = {"clip": name, "frames": first.time_s.size,
                "duty_right": first.stance[:, 0].mean(), "duty_left": first.stance[:, 1].mean()}

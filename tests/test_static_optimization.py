@@ -10,7 +10,8 @@ import pytest
 
 from workbench.control.cli import static_opt_main
 from workbench.control.static_optimization import (PYRAMID_MU, _Frame, excitations_from_activations,
-                                                   smoothed_derivatives, static_optimization)
+                                                   interior_frames, smoothed_derivatives,
+                                                   static_optimization)
 from workbench.mocap import load_clip
 
 
@@ -137,3 +138,19 @@ def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tm
         supplied[:6] += data_file["residuals"][index]
         supplied[6:] += data_file["reserves"][index]
         assert np.abs(supplied - required).max() < 1e-3 * max(1.0, np.abs(required).max())
+
+
+def test_interior_frames_are_where_the_smoothed_acceleration_is_trustworthy():
+    """A 1.5 Hz sine (about an ostrich's stride rate) sampled at 40 Hz: where the smoothing
+    window lies inside the clip the acceleration is within 8 % of the exact one's amplitude
+    (the filter's attenuation); at the ends, which interior_frames leaves out, the error is
+    more than 2.5 times that."""
+    time = np.arange(40) * 0.025
+    omega = 2 * np.pi * 1.5
+    qpos = np.sin(omega * time + 0.3)[:, None]
+    _, _, acceleration = smoothed_derivatives(qpos, 0.025)
+    error = np.abs(acceleration[:, 0] + omega ** 2 * np.sin(omega * time + 0.3))
+    inside = interior_frames(40)
+    assert inside.sum() == 32 and not inside[:4].any() and not inside[-4:].any()
+    assert error[inside].max() < 0.08 * omega ** 2
+    assert error[~inside].max() > 2.5 * error[inside].max()

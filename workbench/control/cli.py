@@ -27,6 +27,7 @@ def rollout_main(argv: list[str] | None = None) -> int:
 
 def static_opt_main(argv: list[str] | None = None) -> int:
     from workbench.control.static_optimization import StaticOptimizationConfig
+    from workbench.control.static_optimization import interior_frames
     from workbench.control.static_optimization import run as solve
 
     config = parse_config(StaticOptimizationConfig, argv, "ostrich-static-opt",
@@ -36,10 +37,12 @@ def static_opt_main(argv: list[str] | None = None) -> int:
     def main():
         result = solve(config)
         force = np.linalg.norm(result.residuals[:, :3], axis=1)
+        inside = force[interior_frames(len(force))]
         print(f"{config.clip}: {len(result.time_s)} frames in {result.seconds:.1f} s, "
               f"{int(result.infeasible.sum())} infeasible; root residual force median "
-              f"{np.median(force):.1f} N, max {force.max():.1f} N; reserve torque median "
-              f"{np.median(np.abs(result.reserves)):.3f} N m")
+              f"{np.median(force):.1f} N, max {force.max():.1f} N (frames whose smoothing "
+              f"window is inside the clip: max {inside.max() if inside.size else np.nan:.1f} N); "
+              f"reserve torque median {np.median(np.abs(result.reserves)):.3f} N m")
         passes = result.reduction_passes
         if passes is not None:
             print("residual reduction (body weights; moment in body weight x COM height):")
