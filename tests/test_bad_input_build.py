@@ -162,3 +162,36 @@ def test_a_geom_solmix_follows_what_this_mujoco_has(table_copy, capsys):
         assert code == 2 and not (table_copy / "out").exists()
         for fragment in ("geoms.csv", "line 2 (floor)", "column 'solmix'", "removed in MuJoCo 4.1"):
             assert fragment in message
+
+
+def test_a_variant_is_any_name_the_tables_define(table_copy, capsys, refused, models):
+    """``--variant`` takes the names of the tables' model.yaml, not a fixed list: with the
+    published variant renamed (as ``ostrich-repair-paths --repair full=NAME`` may name it) the
+    new name builds the same model in every command, and the old one is refused naming the
+    known ones."""
+    import re
+
+    import mujoco
+    import numpy as np
+
+    from workbench.build import build_model, load_source
+    from workbench.control.cli import static_opt_main
+
+    token = re.compile(r"(?<![\w-])published(?![\w-])")
+    for path in list((table_copy / "muscle_tables").glob("*.csv")) + [
+            *(table_copy / "specs").glob("*.csv"), table_copy / "specs" / "model.yaml"]:
+        path.write_text(token.sub("before-repair", path.read_text()))
+    where = ["--tables", str(table_copy / "muscle_tables"), "--specs", str(table_copy / "specs")]
+    assert build_main([*where, "--variant", "before-repair"]) == 0
+    assert "built before-repair: 31 bodies, 56 joints, 120 actuators" in capsys.readouterr().out
+    renamed = build_model("before-repair", load_source(table_copy / "muscle_tables",
+                                                       table_copy / "specs"))
+    lengths = []
+    for model in (renamed, models["published"]):
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        lengths.append(data.ten_length.copy())
+    assert np.array_equal(*lengths)
+    refused(build_main([*where, "--variant", "published"]), "unknown variant 'published'",
+            "before-repair")
+    refused(static_opt_main([*where, "--variant", "published"]), "before-repair")

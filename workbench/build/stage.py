@@ -17,17 +17,15 @@ from workbench.build.source import load_source
 from workbench.build.writer import model_files, write_import
 from workbench.config import option, path_field
 
-Variant = Literal["full", "neck", "legs-torque", "published", "published-neck"]
-
-
 @dataclass
 class BuildConfig:
     """What ``ostrich-build`` builds and where it writes it."""
 
-    variant: Variant = option("model variant: full (legs and neck, 120 muscles), neck (rib cage "
-                              "fixed, 52 neck muscles), legs-torque (motors, no muscles), or "
-                              "published / published-neck (full and neck with the published "
-                              "OstrichRL wrapping, before ostrich-repair-paths)", "full")
+    variant: str = option("model variant, a name in the tables' model.yaml; the project's: full "
+                          "(legs and neck, 120 muscles), neck (rib cage fixed, 52 neck muscles), "
+                          "legs-torque (motors, no muscles), or published / published-neck (full "
+                          "and neck with the published OstrichRL wrapping, before "
+                          "ostrich-repair-paths)", "full")
     out: Path | None = path_field("folder for the self-contained ostrich.xml and its meshes")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
@@ -258,7 +256,7 @@ class ExportConfig:
 
     out_file: Path | None = path_field("the .osim file to write (required; not overwritten)",
                                        old_flags=("--out",))
-    variant: Variant = option("model variant to export", "full")
+    variant: str = option("model variant to export, a name in the tables' model.yaml", "full")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
     report: Path | None = path_field("also check the exported model's lengths and moment arms "

@@ -8,7 +8,6 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
 
 import mujoco
 import numpy as np
@@ -35,8 +34,9 @@ RESOLUTION_M = 1e-6
 class CalibrateConfig:
     """What ``ostrich-calibrate`` computes and writes."""
 
-    variant: Literal["full", "neck", "published", "published-neck"] = option(
-        "model variant whose muscles are calibrated", "full")
+    variant: str = option("model variant whose muscles are calibrated, a name in the tables' "
+                          "model.yaml (the project's: full, neck, published, published-neck)",
+                          "full")
     out: Path | None = path_field("folder for length_ranges.csv, the report and its figures")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")

@@ -305,9 +305,10 @@ class StaticOptimizationConfig:
     """What ``ostrich-static-opt`` solves and writes."""
 
     clip: str = option("motion clip (see workbench.mocap.list_clips())", "cyclic")
-    variant: Literal["full", "published"] = option(
-        "model variant: full (wrapping repaired by ostrich-repair-paths) or published (the "
-        "published OstrichRL wrapping, for comparison)", "full")
+    variant: str = option(
+        "model variant, a name in the tables' model.yaml: for the project's, full (wrapping "
+        "repaired by ostrich-repair-paths) or published (the published OstrichRL wrapping, for "
+        "comparison)", "full")
     out_file: Path | None = path_field("per-frame result file to write (.npz)", old_flags=("--out",))
     residual_weight: float = option("weight of squared root residuals (N, N m)", 1e3)
     reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
@@ -363,6 +364,9 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     model = build_model(config.variant, source)
     clip = load_clip(config.clip,
                      source.settings["variants"][config.variant].get("model_name", "ostrich"))
+    if clip.qpos.shape[1] != model.nq:
+        raise ValueError(f"clip {clip.name} has {clip.qpos.shape[1]} joint positions per frame, "
+                         f"variant {config.variant} {model.nq}: a clip of another model")
     options = dict(feet=tuple(config.feet), stance_from_clip=config.stance_from_clip,
                    residual_weight=config.residual_weight, reserve_weight=config.reserve_weight,
                    stance_height_m=config.stance_height_m, stance_speed_m_s=config.stance_speed_m_s,
