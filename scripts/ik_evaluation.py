@@ -9,6 +9,8 @@ one batch per condition, one shared set of marker offsets; the smoothness prior'
 accelerations (specs/joint_accelerations.csv) come from the 28 clips the filler trained on.
 
 Run: python scripts/ik_evaluation.py --out reports/mocap_ik [--fill FILLER_FOLDER]
+Choosing between fillers or IK settings is done on other clips (the held-out 0068 and 0082 that
+this evaluation does not use): ``--clips 0068 0082 --out FOLDER``.
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--fill", type=Path, default=ROOT / "reports" / "mocap_fill",
                         help="the trained filler folder (default: the committed one)")
+    parser.add_argument("--clips", nargs="+", default=list(CLIPS),
+                        help="clips whose synthetic markers are fitted (default: the five)")
     args = parser.parse_args()
     import matplotlib
 
@@ -51,7 +55,7 @@ def main() -> None:
     from workbench.outputs import replace_directory
 
     model, markers = build_model("full"), load_markers()
-    truth = [load_clip(n).qpos for n in CLIPS]
+    truth = [load_clip(n).qpos for n in args.clips]
     filler, blstm = filler_for_ik(MarkersToClips(fill=str(args.fill)), markers)
     prior = default_ik_config()  # per-joint accelerations from the 28 training clips
     conditions = {"exact": (0.0, 0.0, prior, None), "noise 5 mm": (0.0, 0.005, prior, None),
@@ -82,7 +86,7 @@ def main() -> None:
     per_joint.T.plot.bar(ax=axis, width=0.8)
     axis.axhline(3.0, color="k", lw=0.8, ls="--", label="goal 3 deg")
     axis.set_ylabel("RMS error (deg)")
-    axis.set_title(f"Leg joints from synthetic markers of clips {', '.join(CLIPS)}")
+    axis.set_title(f"Leg joints from synthetic markers of clips {', '.join(args.clips)}")
     axis.legend(fontsize=8)
     figure.tight_layout()
     buffer = io.BytesIO()

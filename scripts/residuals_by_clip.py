@@ -11,6 +11,7 @@ each end, whose accelerations are extrapolated). Static optimisation as ``ostric
 runs it by default (contact at the foot geoms).
 
 Run: python scripts/residuals_by_clip.py --passes 4 --out reports/residuals/residuals_by_clip.csv
+(also writes residuals_by_clip.png beside it; ``--from-table CSV`` redraws it from a table).
 """
 
 from __future__ import annotations
@@ -56,6 +57,40 @@ def _joint_torques(model, result) -> np.ndarray:
     return np.array(out)
 
 
+GOALS_BW = {"median": 0.05, "95th percentile": 0.15}
+"""Issue 9's goals for the root residual force, after Hicks et al. 2015 (body weights)."""
+
+
+def figure_png(table: pd.DataFrame) -> bytes:
+    """Per clip, the residual force's median and 95th percentile (interior frames) before
+    and after the reduction, against the goals; a log scale, as the clips span 0.01-2 BW."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(2, 1, figsize=(13, 6.5), sharex=True)
+    where = np.arange(len(table))
+    for axis, (statistic, goal) in zip(axes, GOALS_BW.items()):
+        key = "median" if statistic == "median" else "p95"
+        for offset, label in ((-0.2, "before"), (0.2, "after")):
+            column = f"{label}_residual_force_{key}_bw_interior"
+            axis.bar(where + offset, table[column], 0.4, label=f"{label} reduction")
+        axis.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal} BW")
+        axis.set_yscale("log")
+        axis.set_ylabel(f"{statistic} (BW)")
+        axis.legend(fontsize=8, loc="upper right")
+    axes[0].set_title("Root residual force per clip, frames whose smoothing window is inside "
+                      "the clip")
+    axes[1].set_xticks(where, table.clip.astype(str), rotation=90)
+    figure.tight_layout()
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=90)
+    return buffer.getvalue()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True)
@@ -63,13 +98,20 @@ def main() -> None:
     parser.add_argument("--clips", nargs="*", default=None)
     parser.add_argument("--max-root-shift-m", type=float, default=0.02,
                         help="bound on the root's change (m); 0: no bound")
+    parser.add_argument("--from-table", type=Path, default=None,
+                        help="only draw the figure of this residuals table")
     args = parser.parse_args()
+    from workbench.outputs import write_files_atomically
+
+    if args.from_table:
+        table = pd.read_csv(args.from_table, dtype={"clip": str})
+        write_files_atomically({args.out: figure_png(table)})
+        return
     import mujoco
 
     from workbench.build import build_model
     from workbench.control.residual_reduction import reduce_residuals
     from workbench.mocap.clips import list_clips, load_clip
-    from workbench.outputs import write_files_atomically
 
     model = build_model("full")
     weight = float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
@@ -92,7 +134,8 @@ def main() -> None:
         rows.append(row)
         print(name, {k: round(v, 3) for k, v in row.items() if isinstance(v, float)}, flush=True)
     table = pd.DataFrame(rows)
-    write_files_atomically({args.out: table.to_csv(index=False, float_format="%.4g")})
+    write_files_atomically({args.out: table.to_csv(index=False, float_format="%.4g"),
+                            args.out.with_suffix(".png"): figure_png(table)})
 
 
 if __name__ == "__main__":
