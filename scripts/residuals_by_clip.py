@@ -63,7 +63,8 @@ GOALS_BW = {"median": 0.05, "95th percentile": 0.15}
 
 def figure_png(table: pd.DataFrame) -> bytes:
     """Per clip, the residual force's median and 95th percentile (interior frames) before
-    and after the reduction, against the goals; a log scale, as the clips span 0.01-2 BW."""
+    and after the reduction, against the goals; a log scale from 0.001 BW, as the clips span
+0.01-2 BW."""
     import io
 
     import matplotlib
@@ -80,11 +81,12 @@ def figure_png(table: pd.DataFrame) -> bytes:
             axis.bar(where + offset, table[column], 0.4, label=f"{label} reduction")
         axis.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal} BW")
         axis.set_yscale("log")
+        axis.set_ylim(1e-3, 5)  # standing clips reach 1e-8: the floor keeps the rest readable
         axis.set_ylabel(f"{statistic} (BW)")
-        axis.legend(fontsize=8, loc="upper right")
+        axis.legend(fontsize=8, loc="lower left", ncols=3)
     axes[0].set_title("Root residual force per clip, frames whose smoothing window is inside "
                       "the clip")
-    axes[1].set_xticks(where, table.clip.astype(str), rotation=90)
+    axes[1].set_xticks(where, table["clip"].astype(str), rotation=90)
     figure.tight_layout()
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=90)
