@@ -1,8 +1,11 @@
-"""Stance detection on every published clip: fixed thresholds vs each clip's own (Otsu) vs force.
+"""Stance detection on every published clip: fixed thresholds vs each clip's own (Otsu) vs the
+fixed thresholds with planted toes vs force.
 
-For each clip: duty factor per foot, the root residual force and the peak vertical ground force
-of static optimisation with the fixed thresholds (--stance-height-m 0.07, --stance-speed-m-s 2.0)
-and with --stance-from-clip, and the frames where the two disagree. The force method: the clip
+For each clip: duty factor per foot, the root residual force (median and 95th percentile, over
+all frames and over the interior frames whose smoothing window lies inside the clip) and the
+peak vertical ground force of static optimisation with the fixed thresholds (--stance-height-m
+0.07, --stance-speed-m-s 2.0), with --stance-from-clip and with --toe-stance, and the frames
+where the first two disagree. The force method: the clip
 replayed in MuJoCo with contacts on (mj_forward at each frame's qpos and qvel); a foot is in
 stance where MuJoCo's contact force on it exceeds 2 % of body weight. The frames where it
 disagrees with each kinematic method are counted.
@@ -37,7 +40,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     from workbench.build import build_model
-    from workbench.control.static_optimization import static_optimization
+    from workbench.control.static_optimization import interior_frames, static_optimization
     from workbench.mocap.clips import list_clips, load_clip
     from workbench.outputs import write_files_atomically
 
@@ -48,14 +51,20 @@ def main() -> None:
         clip = load_clip(name)
         fixed = static_optimization(model, clip)
         own = static_optimization(model, clip, stance_from_clip=True)
+        toes = static_optimization(model, clip, toe_stance=True)
+        inside = interior_frames(clip.frames)
         by_force = force_stance(model, clip, weight)
         row = {"clip": name, "frames": clip.frames}
-        for label, result in (("fixed", fixed), ("clip", own)):
+        for label, result in (("fixed", fixed), ("clip", own), ("toes", toes)):
             duty = result.stance.mean(axis=0)
             force = np.linalg.norm(result.residuals[:, :3], axis=1)
             row.update({f"{label}_duty_right": duty[0], f"{label}_duty_left": duty[1],
                         f"{label}_residual_median_bw": float(np.median(force) / weight),
                         f"{label}_residual_p95_bw": float(np.percentile(force, 95) / weight),
+                        f"{label}_residual_median_bw_interior":
+                            float(np.median(force[inside]) / weight),
+                        f"{label}_residual_p95_bw_interior":
+                            float(np.percentile(force[inside], 95) / weight),
                         f"{label}_peak_vertical_force_bw":
                             float((result.contact_forces[..., 2]).sum(axis=1).max() / weight),
                         f"force_vs_{label}_disagreeing_frames_pct":
@@ -68,8 +77,10 @@ def main() -> None:
     print(table[["clip", "fixed_duty_right", "clip_duty_right", "force_duty_right",
                  "fixed_residual_median_bw", "clip_residual_median_bw", "disagreeing_frames_pct",
                  "force_vs_clip_disagreeing_frames_pct"]].round(3).to_string())
-    print(f"median over clips: residual {table.fixed_residual_median_bw.median():.3f} BW fixed, "
-          f"{table.clip_residual_median_bw.median():.3f} BW from the clip")
+    for label in ("fixed", "clip", "toes"):
+        print(f"{label}: median over clips of the residual median "
+              f"{table[f'{label}_residual_median_bw'].median():.3f} BW, of the interior 95th "
+              f"percentile {table[f'{label}_residual_p95_bw_interior'].median():.3f} BW")
 
 
 if __name__ == "__main__":

@@ -154,3 +154,43 @@ def test_interior_frames_are_where_the_smoothed_acceleration_is_trustworthy():
     assert inside.sum() == 32 and not inside[:4].any() and not inside[-4:].any()
     assert error[inside].max() < 0.08 * omega ** 2
     assert error[~inside].max() > 2.5 * error[inside].max()
+
+
+def test_toe_stance_by_hand(models):
+    """One pose held for 10 frames, then the bird lifted 5 cm per frame (2 m/s). While held, a
+    foot is on its toes exactly when its lowest collision geom (MuJoCo's geom_xpos) is within
+    5 cm of the lowest of both feet; from the last held frame on (central differences reach
+    1 m/s there) no foot is. Slid at 2 m/s along the floor, the feet are never planted."""
+    from workbench.control.foot_contact import toe_stance
+
+    model = models["full"]
+    contacts = _Frame(model, np.array([], dtype=int), np.ones(0)).contacts
+    standing = load_clip("cyclic").qpos[20]
+    data = mujoco.MjData(model)
+    data.qpos[:] = standing
+    mujoco.mj_kinematics(model, data)
+    lowest = np.array([data.geom_xpos[geoms, 2].min() for geoms in contacts.geoms])
+    expected = lowest < lowest.min() + 0.05
+    held = np.repeat(standing[None], 20, axis=0)
+    root_z, root_x = model.joint("root_z").qposadr[0], model.joint("root_x").qposadr[0]
+    lifted = held.copy()
+    lifted[10:, root_z] += 0.05 * np.arange(1, 11)
+    stance = toe_stance(model, contacts, lifted, 0.025)
+    assert expected.any() and (stance[:9] == expected).all()
+    assert not stance[9:].any()
+    slid = held.copy()
+    slid[:, root_x] += 0.05 * np.arange(20)  # 2 m/s at 40 Hz
+    assert not toe_stance(model, contacts, slid, 0.025).any()
+
+
+def test_toe_stance_adds_the_planted_frames_to_the_thresholds(models, segment, solved):
+    """With ``toe_stance`` a foot stands where the thresholds or its planted toes say so."""
+    from workbench.control.foot_contact import toe_stance
+
+    model = models["full"]
+    on_toes = toe_stance(model, _Frame(model, np.array([], dtype=int), np.ones(0)).contacts,
+                         smoothed_derivatives(segment.qpos, segment.timestep_s)[0],
+                         segment.timestep_s)
+    with_toes = static_optimization(model, segment, toe_stance=True)
+    assert np.array_equal(with_toes.stance, solved.stance | on_toes)
+    assert (with_toes.stance & ~solved.stance).any()

@@ -85,3 +85,39 @@ class FootContacts:
             centres[foot] = normal @ points / normal.sum() if normal.sum() > 1e-9 else points[0]
             moments[foot] = np.cross(points - centres[foot], point_forces).sum(axis=0)
         return forces, centres, moments
+
+
+TOE_HEIGHT_M = 0.05
+"""A foot's lowest contact point counts as on the floor within this height above the clip's
+floor (the lowest 5 % of the lowest points' heights): a few centimetres of marker and IK error."""
+TOE_SPEED_M_S = 1.0
+"""...and as planted while slower than this: a foot in swing moves at 5–11 m/s, a planted toe
+at 0.1–0.7 m/s in the published running clips (the foot rolling over it)."""
+
+
+def toe_stance(model: mujoco.MjModel, contacts: FootContacts, qpos: np.ndarray,
+               timestep_s: float, height_m: float = TOE_HEIGHT_M,
+               speed_m_s: float = TOE_SPEED_M_S) -> np.ndarray:
+    """(frames, feet) True where a foot's lowest contact point (along ``contacts.up``) is on
+    the floor and planted: within ``height_m`` of the clip's floor (the 5th percentile over
+    frames of the lowest point of all feet) and slower than ``speed_m_s`` (central
+    differences, m/s). At toe-off the toes stay down while the rest of the foot rises."""
+    data = mujoco.MjData(model)
+    per_frame = []
+    for values in qpos:
+        data.qpos[:] = values
+        mujoco.mj_kinematics(model, data)
+        per_frame.append(contacts.positions(data))
+    stance = np.zeros((len(qpos), len(contacts.bodies)), dtype=bool)
+    heights = [np.array([f[foot] @ contacts.up for f in per_frame])
+               for foot in range(len(contacts.bodies))]
+    floor = np.percentile(np.min([h.min(axis=1) for h in heights], axis=0), 5)
+    for foot, height in enumerate(heights):
+        points = np.array([f[foot] for f in per_frame])  # frames, points, 3
+        speed = (np.linalg.norm(np.gradient(points, timestep_s, axis=0), axis=2)
+                 if len(points) > 1 else np.zeros(points.shape[:2]))
+        lowest = height.argmin(axis=1)
+        frames = np.arange(len(qpos))
+        stance[:, foot] = ((height[frames, lowest] < floor + height_m)
+                           & (speed[frames, lowest] < speed_m_s))
+    return stance

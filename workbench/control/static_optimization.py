@@ -44,6 +44,7 @@ from scipy.signal import savgol_filter
 from workbench.control.activation import (activation_bounds, excitations_from_activations,
                                           excitations_through_steps, volume_weights)
 from workbench.control.foot_contact import FootContacts, Points
+from workbench.control.foot_contact import toe_stance as foot_stance_on_toes
 from workbench.control.qp import ROOT_DOFS, solve_frame
 from workbench.kinematics import dense_tendon_jacobian, up_direction
 from workbench.config import option, path_field
@@ -190,7 +191,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         progress=None, feet: tuple[str, ...] = FEET,
                         stance_from_clip: bool = False, weighting: str = "uniform",
                         activation_dynamics: bool = False, contact_points: Points = "geoms",
-                        stance: np.ndarray | None = None) -> StaticOptimizationResult:
+                        stance: np.ndarray | None = None,
+                        toe_stance: bool = False) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -208,6 +210,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     ``activation_dynamics``: see the module docstring. ``contact_points``: where the
     ground pushes each foot (``workbench.control.foot_contact``). ``stance`` (frames, feet;
     bool), where given, says which feet are down instead of the thresholds.
+    ``toe_stance``: a foot also stands while its lowest contact point is on the floor and
+    planted (:func:`workbench.control.foot_contact.toe_stance`), as through toe-off.
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
@@ -234,6 +238,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     if stance_from_clip:
         stance_height_m, stance_speed_m_s = clip_stance_thresholds(inverse, qpos, feet,
                                                                    clip.timestep_s)
+    on_toes = foot_stance_on_toes(inverse, frame.contacts, qpos, clip.timestep_s) \
+        if toe_stance and given is None else np.zeros_like(stance)
     previous = None
     for index in range(frames):
         muscle, contact, rhs, positions = frame.matrices(qpos[index], qvel[index], qacc[index])
@@ -242,8 +248,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         speed = np.zeros(len(feet)) if previous is None else \
             np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
         previous = positions
-        stance[index] = given[index] if given is not None else contact_from_kinematics(
-            positions @ frame.up, speed, stance_height_m, stance_speed_m_s)
+        stance[index] = given[index] if given is not None else on_toes[index] | \
+            contact_from_kinematics(positions @ frame.up, speed, stance_height_m, stance_speed_m_s)
         solve_contacts = stance[index] & (measured_forces is None)
         bounds = activation_bounds(activations[index - 1], clip.timestep_s, dyn[:, 0], dyn[:, 1]) \
             if activation_dynamics and index else None
@@ -314,6 +320,9 @@ class StaticOptimizationConfig:
     reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
     stance_height_m: float = option("a foot below this (centre of mass) and slow is in stance", 0.07)
     stance_speed_m_s: float = option("a foot slower than this and low is in stance", 2.0)
+    toe_stance: bool = option("a foot also stands while its lowest contact point is on the floor "
+                              "(within 5 cm of the clip's lowest) and slower than 1 m/s, as "
+                              "through toe-off when the rest of the foot has risen", False)
     stance_from_clip: bool = option("derive each foot's stance height and speed thresholds from "
                                     "its own trajectory in the clip (Otsu's split) instead of "
                                     "--stance-height-m / --stance-speed-m-s", False)
@@ -368,6 +377,7 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
         raise ValueError(f"clip {clip.name} has {clip.qpos.shape[1]} joint positions per frame, "
                          f"variant {config.variant} {model.nq}: a clip of another model")
     options = dict(feet=tuple(config.feet), stance_from_clip=config.stance_from_clip,
+                   toe_stance=config.toe_stance,
                    residual_weight=config.residual_weight, reserve_weight=config.reserve_weight,
                    stance_height_m=config.stance_height_m, stance_speed_m_s=config.stance_speed_m_s,
                    weighting=config.weighting, activation_dynamics=config.activation_dynamics,
