@@ -26,8 +26,7 @@ def rollout_main(argv: list[str] | None = None) -> int:
 
 
 def static_opt_main(argv: list[str] | None = None) -> int:
-    from workbench.control.static_optimization import StaticOptimizationConfig
-    from workbench.control.static_optimization import interior_frames
+    from workbench.control.static_optimization import StaticOptimizationConfig, interior_frames
     from workbench.control.static_optimization import run as solve
 
     config = parse_config(StaticOptimizationConfig, argv, "ostrich-static-opt",
