@@ -70,10 +70,10 @@ def test_ctrl_c_during_static_optimisation_stops_it_and_writes_nothing(tmp_path)
     process = subprocess.Popen(
         [sys.executable, "-c", "from workbench.control.cli import static_opt_main; "
          "raise SystemExit(static_opt_main())", "--clip", "cyclic", "--out-file", str(out)],
-        stderr=subprocess.PIPE, text=True)
+        stderr=subprocess.PIPE, text=True,  # Ctrl-C as in a terminal, also from a background job
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(6)  # into the per-frame solves (imports and model build take ~3 s)
-    # OSQP takes Ctrl-C itself while it solves; one arriving during its solution polishing is
-    # lost (a known window of the solver), so press again, as a user would, if it goes on
+    # press again, as a user would, if it goes on (a compiled solver may hold the signal)
     for _ in range(3):
         process.send_signal(signal.SIGINT)
         try:

@@ -1,21 +1,39 @@
-"""One frame's static-optimisation QP (the problem of ``static_optimization``'s docstring),
-solved by OSQP: activations, contact pyramid weights, root residuals and joint reserves."""
+"""One frame's static-optimisation QP (the problem of ``static_optimization``'s docstring):
+activations, contact pyramid weights, root residuals and joint reserves.
+
+The residuals and reserves enter the balance with identity columns, so they are eliminated
+(each is what the balance leaves over, ``rhs - muscle @ a - contact @ w``) and the QP becomes
+a bounded least-squares problem in the activations and pyramid weights alone:
+
+    min  Σ weight_i a_i² + ε Σ w_k² + residual_weight |r|² + reserve_weight |s|²
+    subject to  low ≤ a ≤ high,  w ≥ 0 (closed pyramid columns held at 0),
+
+solved exactly by SciPy's bounded-variable least squares (``lsq_linear(method="bvls")``, an
+active-set method that ends at the optimum). The balance then holds to rounding, with no
+iteration limit to run into: OSQP, used before, took up to 200,000 iterations on frames with
+both feet down and still gave up on some (39 of 202 frames of clip 0026 with toe stance).
+"""
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import sparse
 
 ROOT_DOFS = 6
 """The root's free joint: three slides and three hinges carry the residuals."""
-RETRY_ITERATIONS = 200_000
-"""OSQP iterations a frame gets when the first 20,000 did not converge (it then continues from
-where it stopped: redundant foot contact points make some frames converge slowly)."""
 
 
-SOLVER = dict(verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000, polishing=True)
-"""OSQP's settings; a frame that still has not converged after ``RETRY_ITERATIONS`` is solved
-again adapting the step size every 25 iterations (0026's frame 3 on the repaired paths)."""
+def _system(muscle, contact, rhs, columns, weights, residual_weight, reserve_weight, epsilon):
+    """The least-squares matrix and target of the eliminated problem (module docstring)."""
+    nv, n_muscles = muscle.shape
+    rows = np.sqrt(np.concatenate([np.full(ROOT_DOFS, residual_weight),
+                                   np.full(nv - ROOT_DOFS, reserve_weight)]))
+    used = contact[:, columns]
+    matrix = np.vstack([
+        rows[:, None] * np.hstack([muscle, used]),
+        np.hstack([np.diag(np.sqrt(weights)), np.zeros((n_muscles, len(columns)))]),
+        np.hstack([np.zeros((len(columns), n_muscles)), np.sqrt(epsilon) * np.eye(len(columns))])])
+    target = np.concatenate([rows * rhs, np.zeros(n_muscles + len(columns))])
+    return matrix, target
 
 
 def solve_frame(muscle, contact, rhs, open_columns, weights, residual_weight, reserve_weight,
@@ -24,33 +42,22 @@ def solve_frame(muscle, contact, rhs, open_columns, weights, residual_weight, re
     reserves) and whether it failed. ``muscle`` (nv x muscles) and ``contact`` (nv x pyramid
     weights) map unknowns to generalised forces that must sum to ``rhs`` (nv); pyramid weights
     outside ``open_columns`` are held at 0; ``bounds``: (low, high) activations, else [0, 1]."""
-    import osqp
+    from scipy.optimize import lsq_linear
 
-    n_muscles, n_contact, nv = muscle.shape[1], contact.shape[1], muscle.shape[0]
-    equality = np.hstack([muscle, contact, np.eye(nv)])  # last nv: root residuals, then reserves
-    cost = np.concatenate([2 * weights, np.full(n_contact, 2 * epsilon),
-                           np.full(ROOT_DOFS, 2 * residual_weight),
-                           np.full(nv - ROOT_DOFS, 2 * reserve_weight)])
-    upper_contact = np.where(open_columns, np.inf, 0.0)
-    constraints = sparse.vstack([sparse.csc_matrix(equality),
-                                 sparse.eye(n_muscles + n_contact, n_muscles + n_contact + nv)])
+    n_muscles, n_contact = muscle.shape[1], contact.shape[1]
+    columns = np.flatnonzero(open_columns)
+    matrix, target = _system(muscle, contact, rhs, columns, weights, residual_weight,
+                             reserve_weight, epsilon)
     low, high = bounds if bounds is not None else (np.zeros(n_muscles), np.ones(n_muscles))
-    lower = np.concatenate([rhs, low, np.zeros(n_contact)])
-    upper = np.concatenate([rhs, high, upper_contact])
-    arguments = (sparse.diags(cost, format="csc"), np.zeros(len(cost)), constraints.tocsc(),
-                 lower, upper)
-    problem = osqp.OSQP()
-    problem.setup(*arguments, **SOLVER)
-    result = problem.solve(raise_error=False)
-    if "maximum iterations" in str(result.info.status).lower():  # slow, not infeasible: go on
-        problem.update_settings(max_iter=RETRY_ITERATIONS)
-        result = problem.solve(raise_error=False)
-    if "maximum iterations" in str(result.info.status).lower():  # step size adapted more often
-        problem = osqp.OSQP()
-        problem.setup(*arguments, **{**SOLVER, "max_iter": RETRY_ITERATIONS,
-                                     "adaptive_rho_interval": 25})
-        result = problem.solve(raise_error=False)
-    if "interrupt" in str(result.info.status).lower():  # OSQP catches Ctrl-C itself
-        raise KeyboardInterrupt
-    solved = result.info.status in ("solved", "solved inaccurate")
-    return result.x, not solved
+    low, high = np.asarray(low, float), np.asarray(high, float)
+    pinned = high - low <= 1e-12  # bvls needs low < high: such an activation is fixed
+    high = np.where(pinned, low + 1e-12, high)
+    lower = np.concatenate([low, np.zeros(len(columns))])
+    upper = np.concatenate([high, np.full(len(columns), np.inf)])
+    solution = lsq_linear(matrix, target, method="bvls", bounds=(lower, upper))
+    values = np.clip(solution.x, lower, upper)  # bvls may end a rounding error outside
+    x = np.zeros(n_muscles + n_contact + muscle.shape[0])
+    x[:n_muscles] = np.where(pinned, low, values[:n_muscles])
+    x[n_muscles + columns] = values[n_muscles:]
+    x[n_muscles + n_contact:] = rhs - muscle @ x[:n_muscles] - contact @ x[n_muscles:-len(rhs)]
+    return x, not solution.success

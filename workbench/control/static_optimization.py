@@ -24,8 +24,8 @@ activation dynamics can reach from the previous frame's in one clip step
 (full excitation up, none down; MuJoCo's dynamics, integrated in sub-steps),
 so that the excitations that produce them exist within [0, 1]; they are found
 by inverting the same step.
-Solver: OSQP (``workbench.control.qp``). Frames it cannot solve are flagged (``infeasible``),
-not hidden.
+Solver: exact bounded least squares (``workbench.control.qp``). Frames it cannot solve are
+flagged (``infeasible``), not hidden.
 """
 
 from __future__ import annotations
