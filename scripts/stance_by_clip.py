@@ -3,9 +3,9 @@ fixed thresholds with planted toes vs force.
 
 For each clip: duty factor per foot, the root residual force (median and 95th percentile, over
 all frames and over the interior frames whose smoothing window lies inside the clip) and the
-peak vertical ground force of static optimisation with the fixed thresholds (--stance-height-m
-0.07, --stance-speed-m-s 2.0), with --stance-from-clip and with --toe-stance, and the frames
-where the first two disagree. The force method: the clip
+peak vertical ground force of static optimisation with the fixed thresholds alone
+(--stance-height-m 0.07, --stance-speed-m-s 2.0, --no-toe-stance), with --stance-from-clip
+(--no-toe-stance) and with the fixed thresholds and --toe-stance (the default). The force method: the clip
 replayed in MuJoCo with contacts on (mj_forward at each frame's qpos and qvel); a foot is in
 stance where MuJoCo's contact force on it exceeds 2 % of body weight. The frames where it
 disagrees with each kinematic method are counted.
@@ -49,8 +49,8 @@ def main() -> None:
     rows = []
     for name in list_clips():
         clip = load_clip(name)
-        fixed = static_optimization(model, clip)
-        own = static_optimization(model, clip, stance_from_clip=True)
+        fixed = static_optimization(model, clip, toe_stance=False)
+        own = static_optimization(model, clip, stance_from_clip=True, toe_stance=False)
         toes = static_optimization(model, clip, toe_stance=True)
         inside = interior_frames(clip.frames)
         by_force = force_stance(model, clip, weight)

@@ -160,7 +160,8 @@ def test_toe_stance_by_hand(models):
     """One pose held for 10 frames, then the bird lifted 5 cm per frame (2 m/s). While held, a
     foot is on its toes exactly when its lowest collision geom (MuJoCo's geom_xpos) is within
     5 cm of the lowest of both feet; from the last held frame on (central differences reach
-    1 m/s there) no foot is. Slid at 2 m/s along the floor, the feet are never planted."""
+    1 m/s there) no foot is. Slid at 2 m/s along the floor, the feet are never planted. Held
+    10 cm up it stands as on the floor; 20 cm up (beyond a foot's height, 15 cm) it never does."""
     from workbench.control.foot_contact import toe_stance
 
     model = models["full"]
@@ -181,16 +182,23 @@ def test_toe_stance_by_hand(models):
     slid = held.copy()
     slid[:, root_x] += 0.05 * np.arange(20)  # 2 m/s at 40 Hz
     assert not toe_stance(model, contacts, slid, 0.025).any()
+    raised = held.copy()
+    raised[:, root_z] += 0.1
+    assert np.array_equal(toe_stance(model, contacts, raised, 0.025),
+                          np.repeat(expected[None], 20, axis=0))
+    raised[:, root_z] += 0.1
+    assert not toe_stance(model, contacts, raised, 0.025).any()
 
 
 def test_toe_stance_adds_the_planted_frames_to_the_thresholds(models, segment, solved):
-    """With ``toe_stance`` a foot stands where the thresholds or its planted toes say so."""
+    """With ``toe_stance`` (the default) a foot stands where the thresholds or its planted
+    toes say so; without it, where the thresholds do."""
     from workbench.control.foot_contact import toe_stance
 
     model = models["full"]
     on_toes = toe_stance(model, _Frame(model, np.array([], dtype=int), np.ones(0)).contacts,
                          smoothed_derivatives(segment.qpos, segment.timestep_s)[0],
                          segment.timestep_s)
-    with_toes = static_optimization(model, segment, toe_stance=True)
-    assert np.array_equal(with_toes.stance, solved.stance | on_toes)
-    assert (with_toes.stance & ~solved.stance).any()
+    thresholds = static_optimization(model, segment, toe_stance=False)
+    assert np.array_equal(solved.stance, thresholds.stance | on_toes)
+    assert (solved.stance & ~thresholds.stance).any()

@@ -93,15 +93,21 @@ floor (the lowest 5 % of the lowest points' heights): a few centimetres of marke
 TOE_SPEED_M_S = 1.0
 """...and as planted while slower than this: a foot in swing moves at 5–11 m/s, a planted toe
 at 0.1–0.7 m/s in the published running clips (the foot rolling over it)."""
+FLOOR_OFFSET_M = 0.15
+"""The clip's floor is taken for the ground only within this height of the world's (z = 0; a
+foot's height): the published clips' floors lie between -3 and +9 cm. A clip whose feet stay
+higher never stands on its toes (it is not on the ground, e.g. a clip lifted off it)."""
 
 
 def toe_stance(model: mujoco.MjModel, contacts: FootContacts, qpos: np.ndarray,
                timestep_s: float, height_m: float = TOE_HEIGHT_M,
-               speed_m_s: float = TOE_SPEED_M_S) -> np.ndarray:
+               speed_m_s: float = TOE_SPEED_M_S,
+               floor_offset_m: float = FLOOR_OFFSET_M) -> np.ndarray:
     """(frames, feet) True where a foot's lowest contact point (along ``contacts.up``) is on
     the floor and planted: within ``height_m`` of the clip's floor (the 5th percentile over
     frames of the lowest point of all feet) and slower than ``speed_m_s`` (central
-    differences, m/s). At toe-off the toes stay down while the rest of the foot rises."""
+    differences, m/s). At toe-off the toes stay down while the rest of the foot rises. No
+    frame stands if the clip's floor is more than ``floor_offset_m`` from the world's."""
     data = mujoco.MjData(model)
     per_frame = []
     for values in qpos:
@@ -112,6 +118,8 @@ def toe_stance(model: mujoco.MjModel, contacts: FootContacts, qpos: np.ndarray,
     heights = [np.array([f[foot] @ contacts.up for f in per_frame])
                for foot in range(len(contacts.bodies))]
     floor = np.percentile(np.min([h.min(axis=1) for h in heights], axis=0), 5)
+    if abs(floor) > floor_offset_m:
+        return stance
     for foot, height in enumerate(heights):
         points = np.array([f[foot] for f in per_frame])  # frames, points, 3
         speed = (np.linalg.norm(np.gradient(points, timestep_s, axis=0), axis=2)

@@ -192,7 +192,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         stance_from_clip: bool = False, weighting: str = "uniform",
                         activation_dynamics: bool = False, contact_points: Points = "geoms",
                         stance: np.ndarray | None = None,
-                        toe_stance: bool = False) -> StaticOptimizationResult:
+                        toe_stance: bool = True) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -210,8 +210,9 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     ``activation_dynamics``: see the module docstring. ``contact_points``: where the
     ground pushes each foot (``workbench.control.foot_contact``). ``stance`` (frames, feet;
     bool), where given, says which feet are down instead of the thresholds.
-    ``toe_stance``: a foot also stands while its lowest contact point is on the floor and
-    planted (:func:`workbench.control.foot_contact.toe_stance`), as through toe-off.
+    ``toe_stance`` (default): a foot also stands while its lowest contact point is on the
+    floor and planted (:func:`workbench.control.foot_contact.toe_stance`), as through
+    toe-off; False: the thresholds alone.
     """
     start = clock.perf_counter()
     inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
@@ -322,7 +323,8 @@ class StaticOptimizationConfig:
     stance_speed_m_s: float = option("a foot slower than this and low is in stance", 2.0)
     toe_stance: bool = option("a foot also stands while its lowest contact point is on the floor "
                               "(within 5 cm of the clip's lowest) and slower than 1 m/s, as "
-                              "through toe-off when the rest of the foot has risen", False)
+                              "through toe-off when the rest of the foot has risen; "
+                              "--no-toe-stance: the thresholds alone", True)
     stance_from_clip: bool = option("derive each foot's stance height and speed thresholds from "
                                     "its own trajectory in the clip (Otsu's split) instead of "
                                     "--stance-height-m / --stance-speed-m-s", False)
