@@ -1,17 +1,25 @@
 #!/usr/bin/env bash
-# Static optimisation of `cyclic` with uniform and volume weighting, with and without the
-# activation-dynamics bounds, compared with the guinea-fowl EMG in one report
-# (reports/emg_variants/). Parameters are mechanical choices; none is tuned on the EMG.
+# The committed EMG reports of static optimisation on `cyclic`, compared with the guinea-fowl EMG:
+#   reports/emg_cyclic       the defaults (uniform weighting, toe stance, contact at the foot geoms)
+#   reports/emg_path_repair  the published wrapping against the repaired one, otherwise the defaults
+#   reports/emg_variants     uniform and volume weighting, with and without the activation-
+#                            dynamics bounds
+# Parameters are mechanical choices; none is tuned on the EMG. Run: bash scripts/emg_reports.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 "$BIN/ostrich-static-opt" --clip cyclic --out-file "$WORK/uniform.npz"
+"$BIN/ostrich-static-opt" --clip cyclic --variant published --out-file "$WORK/published.npz"
 "$BIN/ostrich-static-opt" --clip cyclic --weighting volume --out-file "$WORK/volume.npz"
 "$BIN/ostrich-static-opt" --clip cyclic --activation-dynamics --out-file "$WORK/dynamics.npz"
 "$BIN/ostrich-static-opt" --clip cyclic --weighting volume --activation-dynamics \
     --out-file "$WORK/volume_dynamics.npz"
+"$BIN/ostrich-emg-report" --out reports/emg_cyclic --excitations "$WORK/uniform.npz"
+"$BIN/ostrich-emg-report" --out reports/emg_path_repair \
+    --excitations "published_paths=$WORK/published.npz" \
+    --excitations "repaired_paths=$WORK/uniform.npz"
 "$BIN/ostrich-emg-report" --out reports/emg_variants \
     --excitations "uniform=$WORK/uniform.npz" --excitations "volume=$WORK/volume.npz" \
     --excitations "dynamics=$WORK/dynamics.npz" \
