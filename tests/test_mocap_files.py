@@ -173,6 +173,10 @@ def test_ostrich_mocap_ik_turns_trc_and_c3d_files_into_clips_the_task_plays(mode
     assert min(env.step(np.zeros(env.action_spec().shape)).reward for _ in range(10)) > 0.99
     # a second run does not replace the folder
     assert main(["ik", "--files", str(tmp_path / "0026.c3d"), "--out", str(out)]) == 2
+    # a negative floor noise is refused before anything is written
+    assert main(["ik", "--files", str(tmp_path / "0026.c3d"), "--floor-noise-m", "-1",
+                 "--out", str(tmp_path / "other")]) == 2
+    assert not (tmp_path / "other").exists()
 
 
 def test_ostrich_mocap_fill_writes_a_complete_csv(tmp_path):

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 
+from workbench.kinematics import subtree
 from workbench.mocap.clips import load_clip
 from workbench.mocap.ik import IKConfig, solve_ik
 from workbench.mocap.kinematics_torch import TorchKinematics
@@ -232,3 +233,38 @@ def test_joint_acceleration_scales_by_hand(models, tmp_path):
         load_joint_accelerations(tmp_path / "b.csv")
     committed = load_joint_accelerations()
     assert set(committed) == {model.joint(j).name for j in range(model.njnt)}
+
+
+def test_ik_keeps_the_feet_out_of_the_clips_floor(models):
+    """Exact markers of the 52 frames of clip 0047 with the right toe and mtp markers pushed 4 cm
+    down on frames 4 and 5, where that foot stands (a foot through the floor): with the floor
+    prior (the default) the right foot's geoms, by MuJoCo's kinematics, sink clearly less deep
+    below the clip's floor than without it (the markers, as noisy as the prior, still pull),
+    and the frames of its swing fit as well."""
+    model, markers = models["full"], load_markers()
+    truth = load_clip("0047").qpos  # 52 frames
+    observed, _ = synthetic_markers(model, truth, markers, 0.0, 0.0)
+    names = list(markers.name)
+    observed[4:6, [names.index("r_toe"), names.index("r_mtp")], 2] -= 0.04
+    data = mujoco.MjData(model)
+    feet = set(subtree(model, model.body("r_pes").id))
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in feet
+             and (model.geom_contype[g] or model.geom_conaffinity[g])]
+
+    def lowest(qpos):
+        heights = []
+        for values in qpos:
+            data.qpos[:] = values
+            mujoco.mj_kinematics(model, data)
+            heights.append(data.geom_xpos[geoms, 2].min())
+        return np.array(heights)
+
+    floor = np.percentile(lowest(truth), 5)
+    with_floor = solve_ik(model, [observed], markers).qpos[0]
+    without = solve_ik(model, [observed], markers, IKConfig(floor_noise_m=0.0)).qpos[0]
+    depth_with = (floor - lowest(with_floor)[4:6]).clip(min=0).max()
+    depth_without = (floor - lowest(without)[4:6]).clip(min=0).max()
+    assert geoms and depth_without > 0.02 and depth_with < 0.8 * depth_without
+    kept = np.r_[15:52]
+    assert _leg_rmse_deg(model, with_floor[kept], truth[kept]) < 1.0
+

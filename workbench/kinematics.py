@@ -44,3 +44,13 @@ def quat_matrix(quat_wxyz) -> np.ndarray:
     matrix = np.zeros(9)
     mujoco.mju_quat2Mat(matrix, quat / np.linalg.norm(quat))
     return matrix.reshape(3, 3)
+
+
+def subtree(model: mujoco.MjModel, body: int) -> list[int]:
+    """``body`` and every body below it (ids)."""
+    def ancestors(other: int):
+        while other > 0:
+            other = int(model.body_parentid[other])
+            yield other
+
+    return [b for b in range(model.nbody) if b == body or body in ancestors(b)]

@@ -20,19 +20,9 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from workbench.kinematics import subtree
+
 Points = Literal["geoms", "com"]
-
-
-def subtree(model: mujoco.MjModel, body: int) -> list[int]:
-    """``body`` and every body below it."""
-    return [b for b in range(model.nbody)
-            if b == body or any(a == body for a in _ancestors(model, b))]
-
-
-def _ancestors(model, body: int):
-    while body > 0:
-        body = model.body_parentid[body]
-        yield body
 
 
 class FootContacts:

@@ -9,6 +9,7 @@ of the IK's smoothness prior).
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,6 +83,9 @@ class IKCommand:
                        "folder (ostrich-mocap train-filler)", "none")
     rate_hz: float = option("rate of the clips written (Hz)", 40.0)
     iterations: int = option("Levenberg-Marquardt steps of the fit", 40)
+    floor_noise_m: float = option("the feet may not sink below each clip's floor: a geom that "
+                                  "does costs as a marker this noisy that far off (m; 0: no "
+                                  "floor, e.g. uneven ground)", 0.005)
     joint_accelerations: Path | None = path_field("per-joint acceleration scales of the "
                                                   "smoothness prior (joint, acceleration_per_s2; "
                                                   "default: specs/joint_accelerations.csv)")
@@ -107,11 +111,15 @@ def _ik(argv: list[str]) -> int:
 
         if not config.files or config.out is None:
             raise ValueError("give --files FILE (repeatable) and --out FOLDER")
+        if not (math.isfinite(config.floor_noise_m) and config.floor_noise_m >= 0):
+            raise ValueError(f"--floor-noise-m must be 0 or a positive number, got "
+                             f"{config.floor_noise_m}")
         check_new_output(config.out, directory=True)
         markers = load_markers(config.markers)
         accelerations = load_joint_accelerations(config.joint_accelerations)
         setup = MarkersToClips(config.rate_hz, config.scale, config.fill, config.up or None,
                                config.ground, IKConfig(iterations=config.iterations,
+                                                       floor_noise_m=config.floor_noise_m,
                                                        joint_accelerations=accelerations))
         with tqdm(total=config.iterations, desc="inverse kinematics") as bar:
             result = markers_to_clips(build_model("full"), config.files, markers, setup,

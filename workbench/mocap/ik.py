@@ -11,7 +11,10 @@ posteriori estimate with Gaussian terms, each with a physical scale in
 * smoothness: each joint's deviation from the mean of its neighbouring frames,
   its acceleration scale × timestep² / 2 (a joint accelerating at that rate
   deviates that much; per joint from recorded clips, ``joint_acceleration_scales``),
-  which carries frames whose markers are hidden;
+  which carries frames whose markers are hidden (each frame is pulled towards its
+  neighbours' current mean, so at the fixed point this penalises frame-to-frame changes, a
+  first-difference prior; a true second-difference one fitted worse on held-out clips);
+* the floor: the feet's collision geoms below each clip's floor, ``floor_noise_m``;
 * the markers' offsets: distance from the table's positions, ``offset_prior_m``.
 
 The poses are solved by batched Levenberg–Marquardt: the markers' Jacobian
@@ -62,6 +65,11 @@ class IKConfig:
     mirror-image knee or hip the default pose may lead to."""
     gap_guess_fraction: float = 0.4
     """Share of ``iterations`` spent on that first stage."""
+    floor_noise_m: float = 0.005
+    """The feet's collision geoms may not sink below each clip's floor (the 5th percentile
+    over its frames of the lowest geom centre, once the poses have settled, when the offsets
+    start to be fitted): a geom below it costs
+    as a marker that far off with this noise (the markers' own). 0: no floor (uneven ground)."""
     filled_noise_m: float = 0.0
     """If > 0, the final stage keeps the filled samples as observations this noisy (about the
     filling's own RMS error, e.g. 0.04 for the trained BLSTM); 0: observed samples only."""
@@ -140,6 +148,7 @@ class _Problem:
         as observations with noise ``config.filled_noise_m``."""
         import torch
 
+        from workbench.kinematics import subtree
         from workbench.mocap.kinematics_torch import TorchKinematics
 
         self.fk, self.config = TorchKinematics(model), config
@@ -155,6 +164,12 @@ class _Problem:
         self.target = torch.nan_to_num(torch.as_tensor(observed)).reshape(len(observed), -1)
         self.table = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
         self.bodies = [model.body(b).id for b in markers.body]
+        below = {b for f in ("r_pes", "l_pes") for b in subtree(model, model.body(f).id)}
+        self.geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in below
+                      and (model.geom_contype[g] or model.geom_conaffinity[g])]
+        self.geom_bodies = [int(model.geom_bodyid[g]) for g in self.geoms]
+        self.geom_offsets = torch.as_tensor(model.geom_pos[self.geoms])
+        self.floor = None  # (frames,) once set_floor has run
         neck = [model.jnt_qposadr[j] for j in range(model.njnt)
                 if model.joint(j).name.startswith("v")]
         self.neck = torch.zeros(model.nq, dtype=torch.float64)
@@ -168,6 +183,30 @@ class _Problem:
         self.high = torch.full((model.nq,), torch.inf, dtype=torch.float64)
         self.low[model.jnt_qposadr[limited]] = torch.as_tensor(model.jnt_range[limited, 0])
         self.high[model.jnt_qposadr[limited]] = torch.as_tensor(model.jnt_range[limited, 1])
+
+    def geom_heights(self, qpos):
+        """Heights (frames, geoms) of the feet's collision geoms' centres, m."""
+        return self.fk.points(qpos, self.geom_bodies, self.geom_offsets)[..., 2]
+
+    def set_floor(self, qpos):
+        """Each clip's floor from ``qpos``: the 5th percentile of its frames' lowest geom."""
+        import torch
+
+        lowest = self.geom_heights(qpos).min(dim=1).values.numpy()
+        floor = np.concatenate([np.full(b - a, np.percentile(lowest[a:b], 5))
+                                for a, b in zip(self.starts[:-1], self.starts[1:])])
+        self.floor = torch.as_tensor(floor)
+
+    def floor_error(self, qpos):
+        """How far each geom is below its clip's floor (frames, geoms), scaled to marker noise;
+        and its Jacobian (frames, geoms, nq)."""
+        import torch
+
+        points, jacobian = self.fk.point_jacobian(qpos, self.geom_bodies, self.geom_offsets)
+        scale = self.config.marker_noise_m / self.config.floor_noise_m
+        depth = (self.floor[:, None] - points[..., 2]).clamp(min=0.0)
+        active = (depth > 0).to(qpos.dtype)
+        return depth * scale, -jacobian[..., 2, :] * (scale * active)[..., None]
 
     def clamp(self, qpos):
         """``qpos`` with the limited joints moved into their ranges."""
@@ -198,7 +237,10 @@ class _Problem:
         """Per frame (frames,): the negative log posterior's share of the frame (``error``:
         the marker errors at ``qpos`` where already known)."""
         error = self.marker_error(qpos, offsets) if error is None else error
-        return ((error ** 2).sum(dim=1) / self.config.marker_noise_m ** 2
+        floor = 0.0
+        if self.floor is not None:
+            floor = (self.floor_error(qpos)[0] ** 2).sum(dim=1) / self.config.marker_noise_m ** 2
+        return (floor + (error ** 2).sum(dim=1) / self.config.marker_noise_m ** 2
                 + (self.neck * (qpos - self.fk.qpos0) ** 2).sum(dim=1)
                 + (self.smooth * (qpos - anchor) ** 2).sum(dim=1))
 
@@ -222,6 +264,10 @@ def _step(problem: _Problem, qpos, offsets, damping):
     hessian = noise * jac.transpose(1, 2) @ jac + torch.diag_embed(prior.expand_as(qpos))
     gradient = (noise * (jac.transpose(1, 2) @ error[..., None])[..., 0]
                 + problem.neck * (qpos - problem.fk.qpos0) + problem.smooth * (qpos - anchor))
+    if problem.floor is not None:
+        depth, floor_jac = problem.floor_error(qpos)
+        hessian = hessian + noise * floor_jac.transpose(1, 2) @ floor_jac
+        gradient = gradient + noise * (floor_jac.transpose(1, 2) @ depth[..., None])[..., 0]
     diagonal = torch.diagonal(hessian, dim1=1, dim2=2)
     damped = hessian + torch.diag_embed(damping[:, None] * (diagonal + 1e-9))
     trial = qpos - torch.linalg.solve(damped, gradient[..., None])[..., 0]
@@ -258,6 +304,8 @@ def _fit(problem: _Problem, qpos, offsets, iterations: int, fit_offsets_after: i
     damping = torch.full((len(qpos),), 1e-3, dtype=torch.float64)
     history = []
     for step in range(iterations):
+        if step == fit_offsets_after and problem.config.floor_noise_m > 0:
+            problem.set_floor(qpos)  # once the poses have settled
         qpos, cost, damping = _step(problem, qpos, offsets, damping)
         if step >= fit_offsets_after:
             offsets = _solve_offsets(problem, qpos)
