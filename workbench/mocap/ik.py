@@ -37,6 +37,8 @@ import numpy as np
 import pandas as pd
 
 TRUNK_MARKERS = ("spine", "r_breast", "l_breast")
+FEET = ("r_pes", "l_pes")
+"""The bodies whose subtrees' collision geoms the floor prior keeps above the floor."""
 
 
 @dataclass
@@ -68,8 +70,8 @@ class IKConfig:
     floor_noise_m: float = 0.005
     """The feet's collision geoms may not sink below each clip's floor (the 5th percentile
     over its frames of the lowest geom centre, once the poses have settled, when the offsets
-    start to be fitted): a geom below it costs
-    as a marker that far off with this noise (the markers' own). 0: no floor (uneven ground)."""
+    start to be fitted): a geom below it costs as a marker that far off with this noise (the
+    markers' own). 0: no floor (uneven ground)."""
     filled_noise_m: float = 0.0
     """If > 0, the final stage keeps the filled samples as observations this noisy (about the
     filling's own RMS error, e.g. 0.04 for the trained BLSTM); 0: observed samples only."""
@@ -164,7 +166,8 @@ class _Problem:
         self.target = torch.nan_to_num(torch.as_tensor(observed)).reshape(len(observed), -1)
         self.table = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
         self.bodies = [model.body(b).id for b in markers.body]
-        below = {b for f in ("r_pes", "l_pes") for b in subtree(model, model.body(f).id)}
+        feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in FEET]
+        below = {b for f in feet if f >= 0 for b in subtree(model, f)}
         self.geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in below
                       and (model.geom_contype[g] or model.geom_conaffinity[g])]
         self.geom_bodies = [int(model.geom_bodyid[g]) for g in self.geoms]
@@ -200,8 +203,6 @@ class _Problem:
     def floor_error(self, qpos):
         """How far each geom is below its clip's floor (frames, geoms), scaled to marker noise;
         and its Jacobian (frames, geoms, nq)."""
-        import torch
-
         points, jacobian = self.fk.point_jacobian(qpos, self.geom_bodies, self.geom_offsets)
         scale = self.config.marker_noise_m / self.config.floor_noise_m
         depth = (self.floor[:, None] - points[..., 2]).clamp(min=0.0)
