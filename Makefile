@@ -46,6 +46,7 @@ benchmark: setup
 	$(BIN)/python benchmarks/inertia_consequence.py
 	$(BIN)/python benchmarks/opensim_vs_mujoco.py --seconds 1.0
 	$(BIN)/python benchmarks/ik_speed.py
+	$(BIN)/python benchmarks/static_opt_solver.py
 
 fidelity: setup
 	$(BIN)/python scripts/compare_with_published.py
