@@ -25,8 +25,8 @@ OSQP_RETRY_ITERATIONS = 200_000
 def osqp_solve(muscle, contact, rhs, open_columns, weights, residual_weight, reserve_weight,
                epsilon, bounds=None):
     """The QP in its original form (residuals and reserves as unknowns), solved by OSQP as the
-    workbench did until December 2026 (a retry with more iterations, then with the step size
-    adapted every 25 iterations)."""
+    workbench did until December 2026 (going on for more iterations, then solved again with the
+    step size adapted every 25 iterations)."""
     import osqp
     from scipy import sparse
 
@@ -44,14 +44,17 @@ def osqp_solve(muscle, contact, rhs, open_columns, weights, residual_weight, res
     upper = np.concatenate([rhs, high, np.where(open_columns, np.inf, 0.0)])
     arguments = (sparse.diags(cost, format="csc"), np.zeros(len(cost)), constraints.tocsc(),
                  lower, upper)
-    for settings in (OSQP_SETTINGS, {**OSQP_SETTINGS, "max_iter": OSQP_RETRY_ITERATIONS},
-                     {**OSQP_SETTINGS, "max_iter": OSQP_RETRY_ITERATIONS,
-                      "adaptive_rho_interval": 25}):
-        problem = osqp.OSQP()
-        problem.setup(*arguments, **settings)
+    problem = osqp.OSQP()
+    problem.setup(*arguments, **OSQP_SETTINGS)
+    result = problem.solve(raise_error=False)
+    if "maximum iterations" in str(result.info.status).lower():  # go on from where it stopped
+        problem.update_settings(max_iter=OSQP_RETRY_ITERATIONS)
         result = problem.solve(raise_error=False)
-        if "maximum iterations" not in str(result.info.status).lower():
-            break
+    if "maximum iterations" in str(result.info.status).lower():
+        problem = osqp.OSQP()
+        problem.setup(*arguments, **{**OSQP_SETTINGS, "max_iter": OSQP_RETRY_ITERATIONS,
+                                     "adaptive_rho_interval": 25})
+        result = problem.solve(raise_error=False)
     return result.x, result.info.status not in ("solved", "solved inaccurate")
 
 
