@@ -88,3 +88,6 @@ def test_variants_keep_the_balance_and_the_bounds(models, segment):
     assert not np.allclose(varied.activations, plain.activations)
     with pytest.raises(ValueError, match="unknown weighting"):
         static_optimization(model, segment, weighting="mass")
+    for bad in (-np.ones(len(plain.muscle_names)), np.ones(3)):
+        with pytest.raises(ValueError, match="muscle_weights"):
+            static_optimization(model, segment, muscle_weights=bad)

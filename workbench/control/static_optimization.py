@@ -43,8 +43,7 @@ from scipy.signal import savgol_filter
 
 from workbench.control.activation import (activation_bounds, excitations_from_activations,
                                           excitations_through_steps, volume_weights)
-from workbench.control.foot_contact import FootContacts, Points
-from workbench.control.foot_contact import toe_stance as foot_stance_on_toes
+from workbench.control.foot_contact import FootContacts, Points, toe_stance as foot_stance_on_toes
 from workbench.control.qp import ROOT_DOFS, solve_frame
 from workbench.kinematics import dense_tendon_jacobian, up_direction
 from workbench.config import option, path_field
@@ -220,8 +219,10 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
     if weighting not in ("uniform", "volume"):
         raise ValueError(f"unknown weighting {weighting!r}; use uniform or volume")
-    weights = np.asarray(muscle_weights) if muscle_weights is not None else (
+    weights = np.asarray(muscle_weights, float) if muscle_weights is not None else (
         volume_weights(model, muscles) if weighting == "volume" else np.ones(len(muscles)))
+    if weights.shape != (len(muscles),) or not (np.isfinite(weights) & (weights >= 0)).all():
+        raise ValueError(f"muscle_weights must be {len(muscles)} numbers >= 0, one per muscle")
     dyn = model.actuator_dynprm[muscles]
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
     frame = _Frame(inverse, muscles, weights, tuple(feet), contact_points)
