@@ -77,13 +77,17 @@ def figure_png(table: pd.DataFrame) -> bytes:
     for axis, (statistic, goal) in zip(axes, GOALS_BW.items()):
         key = "median" if statistic == "median" else "p95"
         for offset, label in ((-0.2, "before"), (0.2, "after")):
-            column = f"{label}_residual_force_{key}_bw_interior"
-            axis.bar(where + offset, table[column], 0.4, label=f"{label} reduction")
+            values = table[f"{label}_residual_force_{key}_bw_interior"].to_numpy()
+            bars = axis.bar(where + offset, values, 0.4, label=f"{label} reduction")
+            low = values < 1e-3  # off the scale: a mark at its foot says so
+            axis.scatter(where[low] + offset, np.full(low.sum(), 1.4e-3), marker="v", s=14,
+                         color=bars.patches[0].get_facecolor(),
+                         label="below 0.001 BW" if label == "after" and low.any() else None)
         axis.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal} BW")
         axis.set_yscale("log")
-        axis.set_ylim(1e-3, 5)  # standing clips reach 1e-8: the floor keeps the rest readable
+        axis.set_ylim(1e-3, 40)  # standing clips reach 1e-8: the floor keeps the rest readable
         axis.set_ylabel(f"{statistic} (BW)")
-        axis.legend(fontsize=8, loc="lower left", ncols=3)
+        axis.legend(fontsize=8, loc="upper center", ncols=4)  # above the bars
     axes[0].set_title("Root residual force per clip, frames whose smoothing window is inside "
                       "the clip")
     axes[1].set_xticks(where, table["clip"].astype(str), rotation=90)
