@@ -5,10 +5,10 @@ For each clip: duty factor per foot, the root residual force (median and 95th pe
 all frames and over the interior frames whose smoothing window lies inside the clip) and the
 peak vertical ground force of static optimisation with the fixed thresholds alone
 (--stance-height-m 0.07, --stance-speed-m-s 2.0, --no-toe-stance), with --stance-from-clip
-(--no-toe-stance) and with the fixed thresholds and --toe-stance (the default). The force method: the clip
-replayed in MuJoCo with contacts on (mj_forward at each frame's qpos and qvel); a foot is in
-stance where MuJoCo's contact force on it exceeds 2 % of body weight. The frames where it
-disagrees with each kinematic method are counted.
+(--no-toe-stance) and with the fixed thresholds and --toe-stance (the default). The force
+method: the clip replayed in MuJoCo with contacts on (mj_forward at each frame's qpos and
+qvel); a foot is in stance where MuJoCo's contact force on it exceeds 2 % of body weight. The
+frames where it disagrees with each kinematic method are counted.
 
 Run: python scripts/stance_by_clip.py --out reports/stance/stance_by_clip.csv
 """

@@ -38,6 +38,16 @@ def contact_events(time: np.ndarray, contact: np.ndarray) -> tuple[np.ndarray, n
     return np.asarray(time)[1:][change == 1], np.asarray(time)[1:][change == -1]
 
 
+FLOOR_PERCENTILE = 5.0
+"""A clip's floor: this percentile over its frames of the lowest contact point's height."""
+
+
+def clip_floor(lowest_m: np.ndarray) -> float:
+    """A clip's floor height (m) from its frames' lowest contact-point heights (m): their
+    ``FLOOR_PERCENTILE``-th percentile, so that a few frames sunk by marker error do not set it."""
+    return float(np.percentile(lowest_m, FLOOR_PERCENTILE))
+
+
 def contact_from_force(force_z: np.ndarray, threshold_n: float = 20.0) -> np.ndarray:
     """Contact where the vertical foot force exceeds ``threshold_n`` (N)."""
     return np.asarray(force_z) > threshold_n

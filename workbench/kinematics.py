@@ -54,3 +54,10 @@ def subtree(model: mujoco.MjModel, body: int) -> list[int]:
             yield other
 
     return [b for b in range(model.nbody) if b == body or body in ancestors(b)]
+
+
+def collision_geoms(model: mujoco.MjModel, body: int) -> list[int]:
+    """The geoms that can collide (contype or conaffinity set) on ``body`` and below it."""
+    below = set(subtree(model, body))
+    return [g for g in range(model.ngeom) if model.geom_bodyid[g] in below
+            and (model.geom_contype[g] or model.geom_conaffinity[g])]

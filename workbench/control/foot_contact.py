@@ -20,7 +20,8 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from workbench.kinematics import subtree
+from workbench.gait import clip_floor
+from workbench.kinematics import collision_geoms
 
 Points = Literal["geoms", "com"]
 
@@ -35,10 +36,7 @@ class FootContacts:
         self.model, self.bodies, self.pyramid, self.up = model, bodies, pyramid, up
         self.geoms = []  # per foot: collision geom ids, or [] for the centre of mass
         for body in bodies:
-            below = set(subtree(model, body))
-            found = [g for g in range(model.ngeom) if model.geom_bodyid[g] in below
-                     and (model.geom_contype[g] or model.geom_conaffinity[g])]
-            self.geoms.append(found if points == "geoms" else [])
+            self.geoms.append(collision_geoms(model, body) if points == "geoms" else [])
         self.counts = np.array([max(1, len(g)) for g in self.geoms])
 
     def positions(self, data: mujoco.MjData) -> list[np.ndarray]:
@@ -107,7 +105,7 @@ def toe_stance(model: mujoco.MjModel, contacts: FootContacts, qpos: np.ndarray,
     stance = np.zeros((len(qpos), len(contacts.bodies)), dtype=bool)
     heights = [np.array([f[foot] @ contacts.up for f in per_frame])
                for foot in range(len(contacts.bodies))]
-    floor = np.percentile(np.min([h.min(axis=1) for h in heights], axis=0), 5)
+    floor = clip_floor(np.min([h.min(axis=1) for h in heights], axis=0))
     if abs(floor) > floor_offset_m:
         return stance
     for foot, height in enumerate(heights):

@@ -150,7 +150,7 @@ class _Problem:
         as observations with noise ``config.filled_noise_m``."""
         import torch
 
-        from workbench.kinematics import subtree
+        from workbench.kinematics import collision_geoms
         from workbench.mocap.kinematics_torch import TorchKinematics
 
         self.fk, self.config = TorchKinematics(model), config
@@ -167,9 +167,7 @@ class _Problem:
         self.table = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
         self.bodies = [model.body(b).id for b in markers.body]
         feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in FEET]
-        below = {b for f in feet if f >= 0 for b in subtree(model, f)}
-        self.geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in below
-                      and (model.geom_contype[g] or model.geom_conaffinity[g])]
+        self.geoms = [g for f in feet if f >= 0 for g in collision_geoms(model, f)]
         self.geom_bodies = [int(model.geom_bodyid[g]) for g in self.geoms]
         self.geom_offsets = torch.as_tensor(model.geom_pos[self.geoms])
         self.floor = None  # (frames,) once set_floor has run
@@ -192,11 +190,14 @@ class _Problem:
         return self.fk.points(qpos, self.geom_bodies, self.geom_offsets)[..., 2]
 
     def set_floor(self, qpos):
-        """Each clip's floor from ``qpos``: the 5th percentile of its frames' lowest geom."""
+        """Each clip's floor from ``qpos`` (``workbench.gait.clip_floor`` of its frames' lowest
+        geom)."""
         import torch
 
+        from workbench.gait import clip_floor
+
         lowest = self.geom_heights(qpos).min(dim=1).values.numpy()
-        floor = np.concatenate([np.full(b - a, np.percentile(lowest[a:b], 5))
+        floor = np.concatenate([np.full(b - a, clip_floor(lowest[a:b]))
                                 for a, b in zip(self.starts[:-1], self.starts[1:])])
         self.floor = torch.as_tensor(floor)
 
@@ -240,7 +241,8 @@ class _Problem:
         error = self.marker_error(qpos, offsets) if error is None else error
         floor = 0.0
         if self.floor is not None:
-            floor = (self.floor_error(qpos)[0] ** 2).sum(dim=1) / self.config.marker_noise_m ** 2
+            depth = (self.floor[:, None] - self.geom_heights(qpos)).clamp(min=0.0)
+            floor = (depth ** 2).sum(dim=1) / self.config.floor_noise_m ** 2
         return (floor + (error ** 2).sum(dim=1) / self.config.marker_noise_m ** 2
                 + (self.neck * (qpos - self.fk.qpos0) ** 2).sum(dim=1)
                 + (self.smooth * (qpos - anchor) ** 2).sum(dim=1))
