@@ -3,7 +3,7 @@
 #   reports/emg_cyclic       the defaults (uniform weighting, toe stance, contact at the foot geoms)
 #   reports/emg_path_repair  the published wrapping against the repaired one, otherwise the defaults
 #   reports/emg_variants     uniform and volume weighting, with and without the activation-
-#                            dynamics bounds
+#                            dynamics bounds; uniform on the clip after residual reduction
 # Parameters are mechanical choices; none is tuned on the EMG. Run: bash scripts/emg_reports.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,6 +16,7 @@ trap 'rm -rf "$WORK"' EXIT
 "$BIN/ostrich-static-opt" --clip cyclic --activation-dynamics --out-file "$WORK/dynamics.npz"
 "$BIN/ostrich-static-opt" --clip cyclic --weighting volume --activation-dynamics \
     --out-file "$WORK/volume_dynamics.npz"
+"$BIN/ostrich-static-opt" --clip cyclic --residual-passes 2 --out-file "$WORK/reduced.npz"
 "$BIN/ostrich-emg-report" --out reports/emg_cyclic --excitations "$WORK/uniform.npz"
 "$BIN/ostrich-emg-report" --out reports/emg_path_repair \
     --excitations "published_paths=$WORK/published.npz" \
@@ -23,4 +24,5 @@ trap 'rm -rf "$WORK"' EXIT
 "$BIN/ostrich-emg-report" --out reports/emg_variants \
     --excitations "uniform=$WORK/uniform.npz" --excitations "volume=$WORK/volume.npz" \
     --excitations "dynamics=$WORK/dynamics.npz" \
-    --excitations "volume_dynamics=$WORK/volume_dynamics.npz"
+    --excitations "volume_dynamics=$WORK/volume_dynamics.npz" \
+    --excitations "residuals_reduced=$WORK/reduced.npz"

@@ -4,13 +4,13 @@ For each clip: duty factor per foot, the root residual force (median and 95th pe
 body weights) and moment (median, body weight x COM height), peak vertical ground force (body
 weights), reserve torques relative to the joint torques (RMS over the clip, median over
 joints), before and after ``--passes`` passes of residual reduction whose root changes stay
-within ``--max-root-shift-m`` (default 0.02 m, what Hicks et al. 2015 accept for RRA), and the
-largest root shift. The residual force's median and 95th percentile are given over all frames
+within ``--max-root-shift-m`` and ``--max-root-turn-deg`` (default 0.02 m and 2 degrees, what
+Hicks et al. 2015 accept for RRA), and the largest root shift and turn. The residual force's median and 95th percentile are given over all frames
 and (``_interior``) over the frames whose smoothing window lies inside the clip (not the 4 at
 each end, whose accelerations are extrapolated). Static optimisation as ``ostrich-static-opt``
 runs it by default (contact at the foot geoms).
 
-Run: python scripts/residuals_by_clip.py --passes 4 --out reports/residuals/residuals_by_clip.csv
+Run: python scripts/residuals_by_clip.py --passes 3 --out reports/residuals/residuals_by_clip.csv
 (also writes residuals_by_clip.png beside it; ``--from-table CSV`` redraws it from a table).
 """
 
@@ -28,6 +28,8 @@ def _row(model, result, weight: float, label: str) -> dict:
 
     force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
     inside = force[interior_frames(len(force))]
+    moment = np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1)
+    moment_inside = moment[interior_frames(len(force))]
     torques = _joint_torques(model, result)  # the reserves' share of each joint's torque (RMS)
     share = np.sqrt((result.reserves ** 2).mean(axis=0)) / np.sqrt((torques ** 2).mean(axis=0))
     return {f"{label}_residual_force_median_bw": float(np.median(force)),
@@ -37,18 +39,19 @@ def _row(model, result, weight: float, label: str) -> dict:
             f"{label}_peak_vertical_force_bw": float(result.contact_forces[..., 2].sum(axis=1).max()
                                                      / weight),
             f"{label}_reserve_share_median": float(np.median(share[np.isfinite(share)])),
-            f"{label}_residual_moment_median": float(np.median(
-                np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1)))}
+            f"{label}_residual_moment_median": float(np.median(moment)),
+            f"{label}_residual_moment_median_interior": float(np.median(moment_inside)),
+            f"{label}_residual_moment_p95_interior": float(np.percentile(moment_inside, 95))}
 
 
 def _joint_torques(model, result) -> np.ndarray:
-    """(frames, nv - 6) inverse-dynamics joint torques of the solved motion (contacts off)."""
-    import copy
-
+    """(frames, nv - 6) inverse-dynamics joint torques of the solved motion (contacts off, no
+    joint damping: as static optimisation computes them)."""
     import mujoco
 
-    inverse = copy.deepcopy(model)
-    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    from workbench.control.static_optimization import inverse_model
+
+    inverse = inverse_model(model)
     data, out = mujoco.MjData(inverse), []
     for qpos, qvel, qacc in zip(result.qpos, result.qvel, result.qacc):
         data.qpos[:], data.qvel[:], data.qacc[:] = qpos, qvel, qacc
@@ -57,14 +60,17 @@ def _joint_torques(model, result) -> np.ndarray:
     return np.array(out)
 
 
-GOALS_BW = {"median": 0.05, "95th percentile": 0.15}
-"""Issue 9's goals for the root residual force, after Hicks et al. 2015 (body weights)."""
+PANELS = (("residual_force_median_bw_interior", "force, median (BW)", 0.05),
+          ("residual_force_p95_bw_interior", "force, 95th pct (BW)", 0.15),
+          ("residual_moment_median_bw_h_interior", "moment, median (BW h)", 0.02))
+"""Figure panels: column (after before_/after_), axis label, and issue 9's goal after Hicks
+et al. 2015 (body weights; body weight x COM height)."""
 
 
 def figure_png(table: pd.DataFrame) -> bytes:
-    """Per clip, the residual force's median and 95th percentile (interior frames) before
-    and after the reduction, against the goals; a log scale from 0.001 BW, as the clips span
-0.01-2 BW."""
+    """Per clip, the residual force's median and 95th percentile and the residual moment's
+    median (interior frames) before and after the reduction, against the goals; a log scale
+    from 0.001, as the clips span 0.001-2 BW."""
     import io
 
     import matplotlib
@@ -72,25 +78,24 @@ def figure_png(table: pd.DataFrame) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axes = plt.subplots(2, 1, figsize=(13, 6.5), sharex=True)
+    panels = [panel for panel in PANELS if f"after_{panel[0]}" in table]  # older tables
+    figure, axes = plt.subplots(len(panels), 1, figsize=(13, 3.2 * len(panels)), sharex=True)
     where = np.arange(len(table))
-    for axis, (statistic, goal) in zip(axes, GOALS_BW.items()):
-        key = "median" if statistic == "median" else "p95"
+    for axis, (column, statistic, goal) in zip(axes, panels):
         for offset, label in ((-0.2, "before"), (0.2, "after")):
-            values = table[f"{label}_residual_force_{key}_bw_interior"].to_numpy()
+            values = table[f"{label}_{column}"].to_numpy()
             bars = axis.bar(where + offset, values, 0.4, label=f"{label} reduction")
             low = values < 1e-3  # off the scale: a mark at its foot says so
             axis.scatter(where[low] + offset, np.full(low.sum(), 1.4e-3), marker="v", s=14,
                          color=bars.patches[0].get_facecolor(),
-                         label="below 0.001 BW" if label == "after" and low.any() else None)
-        axis.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal} BW")
+                         label="below 0.001" if label == "after" and low.any() else None)
+        axis.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal}")
         axis.set_yscale("log")
         axis.set_ylim(1e-3, 40)  # standing clips reach 1e-8: the floor keeps the rest readable
-        axis.set_ylabel(f"{statistic} (BW)")
+        axis.set_ylabel(statistic)
         axis.legend(fontsize=8, loc="upper center", ncols=4)  # above the bars
-    axes[0].set_title("Root residual force per clip, frames whose smoothing window is inside "
-                      "the clip")
-    axes[1].set_xticks(where, table["clip"].astype(str), rotation=90)
+    axes[0].set_title("Root residuals per clip, frames whose smoothing window is inside the clip")
+    axes[-1].set_xticks(where, table["clip"].astype(str), rotation=90)
     figure.tight_layout()
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=90)
@@ -103,7 +108,9 @@ def main() -> None:
     parser.add_argument("--passes", type=int, default=2)
     parser.add_argument("--clips", nargs="*", default=None)
     parser.add_argument("--max-root-shift-m", type=float, default=0.02,
-                        help="bound on the root's change (m); 0: no bound")
+                        help="bound on the root translations' change (m)")
+    parser.add_argument("--max-root-turn-deg", type=float, default=2.0,
+                        help="bound on the root rotations' change (degrees; 0: none)")
     parser.add_argument("--from-table", type=Path, default=None,
                         help="only draw the figure of this residuals table")
     args = parser.parse_args()
@@ -127,16 +134,19 @@ def main() -> None:
     rows = []
     for name in args.clips or list_clips():
         reduced = reduce_residuals(model, load_clip(name), args.passes,
-                                   max_root_shift_m=args.max_root_shift_m or None)
+                                   max_root_shift_m=args.max_root_shift_m,
+                                   max_root_turn_rad=np.deg2rad(args.max_root_turn_deg))
         first = reduced.first
         row = {"clip": name, "frames": first.time_s.size,
                "duty_right": first.stance[:, 0].mean(), "duty_left": first.stance[:, 1].mean()}
         for label, result in (("before", first), ("after", reduced.result)):
             values = _row(model, result, weight, label)
-            values[f"{label}_residual_moment_median"] /= weight * height
-            row.update({k.replace("moment_median", "moment_median_bw_h"): v
-                        for k, v in values.items()})
+            for key in [k for k in values if "moment" in k]:
+                values[key] /= weight * height
+            row.update({k.replace("moment_median", "moment_median_bw_h")
+                        .replace("moment_p95", "moment_p95_bw_h"): v for k, v in values.items()})
         row["root_shift_max_m"] = float(np.abs(reduced.root_shift[:, :3]).max())
+        row["root_turn_max_deg"] = float(np.rad2deg(np.abs(reduced.root_shift[:, 3:6]).max()))
         rows.append(row)
         print(name, {k: round(v, 3) for k, v in row.items() if isinstance(v, float)}, flush=True)
     table = pd.DataFrame(rows)

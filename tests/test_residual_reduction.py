@@ -1,43 +1,132 @@
-"""Residual reduction: the regularised double integration by hand, and a pass on a clip segment
-lowering the root residual force while joint angles and root rotations stay as measured."""
+"""Residual reduction: the linearised root balance against MuJoCo's inverse dynamics, the
+per-frame ground force and the bounded root change on made-up problems, and passes on a clip
+segment lowering the root residuals within their bounds while the joints stay as measured."""
 
 from __future__ import annotations
 
 import dataclasses
 
+import mujoco
 import numpy as np
 import pytest
 
-from workbench.control.residual_reduction import reduce_residuals, smooth_double_integral
+from workbench.control.residual_reduction import (RootProblem, frame_residuals, reduce_residuals,
+                                                   root_change, root_problem)
+from workbench.control.static_optimization import inverse_model
 from workbench.mocap import load_clip
 
 
-def test_fast_motion_is_followed_and_slow_drift_is_not():
-    """x = A sin(w t) has x'' = -A w^2 sin(w t): at 2 Hz (above the 0.5 Hz cutoff) the
-    integral recovers x to within the filter's w^4 / (w^4 + w_c^4) = 0.996; a 0.05 Hz component
-    of the same acceleration amplitude gives back almost nothing of its 10 m swing."""
-    dt, time = 0.025, np.arange(800) * 0.025
-    fast = 2 * np.pi * 2.0
-    acceleration = -0.01 * fast ** 2 * np.sin(fast * time)
-    recovered = smooth_double_integral(acceleration[:, None], dt)[:, 0]
-    middle = slice(100, -100)
-    assert recovered[middle] == pytest.approx(0.01 * np.sin(fast * time[middle]), abs=4e-4)
-    slow = 2 * np.pi * 0.05
-    drift = smooth_double_integral((-0.01 * fast ** 2 * np.sin(slow * time))[:, None], dt)
-    assert np.abs(drift).max() < 0.02 * 0.01 * fast ** 2 / slow ** 2
-
-
-def test_a_pass_lowers_the_residual_and_moves_only_the_root_translation(models):
+def _segment(frames: int = 120):
     clip = load_clip("cyclic")
-    segment = dataclasses.replace(clip, qpos=clip.qpos[:120], qvel=clip.qvel[:120],
-                                  xipos=clip.xipos[:120], ximat=clip.ximat[:120])
-    reduced = reduce_residuals(models["full"], segment, passes=1)
-    before, after = reduced.passes.residual_force_median_bw
-    assert after < 0.8 * before and reduced.passes.kept.all()  # measured 0.094 -> 0.065 BW
-    assert np.array_equal(reduced.clip.qpos[:, 3:], segment.qpos[:, 3:])  # rotations, joints
-    assert np.abs(reduced.root_shift[:, :3]).max() < 0.1
+    return dataclasses.replace(clip, qpos=clip.qpos[:frames], qvel=clip.qvel[:frames],
+                               xipos=clip.xipos[:frames], ximat=clip.ximat[:frames])
+
+
+def _moved(model, clip, change):
+    from workbench.mocap.clips import with_qpos
+
+    qpos = clip.qpos.copy()
+    qpos[:, :6] += change
+    return with_qpos(model, clip, qpos)
+
+
+def _inverse_root_rows(model, clip):
+    """MuJoCo's inverse dynamics (contacts and damping off) at the clip's smoothed motion."""
+    from workbench.control.static_optimization import smoothed_derivatives
+
+    inverse = inverse_model(model)
+    data, rows = mujoco.MjData(inverse), []
+    for pose, velocity, acceleration in zip(*smoothed_derivatives(clip.qpos, clip.timestep_s)):
+        data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
+        mujoco.mj_inverse(inverse, data)
+        rows.append(data.qfrc_inverse[:6].copy())
+    return np.array(rows)
+
+
+def test_the_linearised_root_balance_is_mujocos_after_a_translation(models):
+    """The bias plus H (S delta) equals MuJoCo's inverse dynamics of the clip moved by delta:
+    to rounding for a translation (1 cm at 3 Hz), within 3 % of the change for a 1 degree turn
+    (its gravity and velocity terms are left to the next pass)."""
+    model, clip = models["full"], _segment(60)
+    stance = np.zeros((clip.frames, 2), dtype=bool)
+    problem = root_problem(model, clip, stance)
+    time = np.arange(clip.frames) * clip.timestep_s
+    wave = np.sin(2 * np.pi * 3.0 * time)
+    for change, tolerance in (((0.01, 0.0, 0.006, 0, 0, 0), 1e-7),
+                              ((0, 0, 0, 0.0, np.deg2rad(1.0), 0.0), 0.03)):
+        delta = wave[:, None] * np.array(change)
+        predicted = frame_residuals(problem, delta) / problem.scale
+        measured = _inverse_root_rows(model, _moved(model, clip, delta))
+        before = problem.bias / problem.scale
+        error = np.abs(predicted - measured).max()
+        assert error <= tolerance * np.abs(measured - before).max() + 1e-6
+
+
+def test_each_frame_gets_the_nearest_force_its_pyramid_allows():
+    """By hand, one column that can only push up: a force wanted forwards stays a residual,
+    one wanted upwards is carried, one wanted downwards cannot be (the ground does not pull)."""
+    push_up = np.zeros((6, 1))
+    push_up[2] = 1.0
+    bias = np.array([[0.3, 0, 0.5, 0, 0, 0], [0, 0, -0.5, 0, 0, 0], [0, 0, 0.2, 0, 0, 0]])
+    problem = RootProblem(bias, np.zeros((3, 6, 6)), [push_up, push_up, np.zeros((6, 0))],
+                          np.zeros((3, 3)), np.ones(6))
+    residuals = frame_residuals(problem, np.zeros((3, 6)))
+    assert residuals[0] == pytest.approx([0.3, 0, 0, 0, 0, 0])
+    assert residuals[1] == pytest.approx([0, 0, -0.5, 0, 0, 0])
+    assert residuals[2] == pytest.approx([0, 0, 0.2, 0, 0, 0])  # in flight: all of it
+
+
+def test_a_flight_wobble_is_taken_out_within_the_bound():
+    """A made-up flight (no contact, unit inertia on the slides): the bias is what a 5 mm
+    wobble at 4 Hz accelerates, so moving the root by minus that wobble cancels it. With a
+    1 cm bound the change takes out nearly all of it; with a 1 mm bound it stays within 1 mm
+    and takes out less."""
+    from scipy.signal import savgol_filter
+
+    frames, dt = 80, 0.025
+    second = savgol_filter(np.eye(frames), 9, 3, deriv=2, delta=dt, axis=0, mode="interp")
+    wobble = np.zeros((frames, 6))
+    wobble[:, 0] = 0.005 * np.sin(2 * np.pi * 4.0 * np.arange(frames) * dt)
+    inertia = np.zeros((frames, 6, 6))
+    inertia[:, [0, 1, 2], [0, 1, 2]] = 1.0
+    problem = RootProblem(second @ wobble, inertia, [np.zeros((6, 0))] * frames, second,
+                          np.ones(6))
+    before = np.abs(problem.bias).max()
+    wide = root_change(problem, np.full(6, 0.01), dofs=3)
+    assert np.abs(frame_residuals(problem, wide)).max() < 0.02 * before
+    assert np.abs(wide[:, 3:]).max() == 0.0
+    tight = root_change(problem, np.full(6, 0.001), dofs=3)
+    assert np.abs(tight).max() <= 0.001 + 1e-12
+    assert 0.3 * before < np.abs(frame_residuals(problem, tight)).max()  # measured 0.46
+
+
+def test_reduction_lowers_the_residuals_within_the_bounds(models):
+    """Two passes on the cyclic segment: the root within 2 cm and 2 degrees of the clip, the
+    joints untouched, stance held, and the 95th-percentile residual force and the median
+    moment far lower (measured 0.36 -> 0.03 BW and 0.08 -> 0.02 BW h on the whole clip)."""
+    segment = _segment()
+    reduced = reduce_residuals(models["full"], segment, passes=2)
+    passes = reduced.passes
+    assert passes.kept.all() and len(passes) == 3
+    assert passes.residual_force_p95_bw.iloc[-1] < 0.3 * passes.residual_force_p95_bw.iloc[0]
+    assert (passes.residual_moment_median_bw_h.iloc[-1]
+            < 0.5 * passes.residual_moment_median_bw_h.iloc[0])
+    assert np.abs(reduced.root_shift[:, :3]).max() <= 0.02 + 1e-12
+    assert np.abs(reduced.root_shift[:, 3:]).max() <= np.deg2rad(2.0) + 1e-12
+    assert np.array_equal(reduced.clip.qpos[:, 6:], segment.qpos[:, 6:])  # the joints
+    assert np.allclose(reduced.clip.qpos[:, :6] - segment.qpos[:, :6], reduced.root_shift)
     assert reduced.clip.xipos.shape == segment.xipos.shape
     assert np.array_equal(reduced.result.stance, reduced.first.stance)  # held, not re-detected
+
+
+def test_rotations_stay_as_measured_when_their_bound_is_zero(models):
+    segment = _segment(80)
+    reduced = reduce_residuals(models["full"], segment, passes=1, max_root_shift_m=0.005,
+                               max_root_turn_rad=0.0)
+    assert np.array_equal(reduced.clip.qpos[:, 3:], segment.qpos[:, 3:])
+    assert np.abs(reduced.root_shift[:, :3]).max() <= 0.005 + 1e-12
+    before, after = reduced.passes.residual_force_median_bw
+    assert after < before
 
 
 def test_a_given_stance_replaces_the_thresholds(models):
@@ -76,35 +165,3 @@ def test_a_clip_that_never_touches_the_floor_gets_no_pass(models):
     assert len(reduced.passes) == 1 and "no pass" in reduced.note
     assert reduced.passes.attrs["note"] == reduced.note
     assert not reduced.root_shift.any() and np.array_equal(reduced.clip.qpos, qpos)
-
-
-def test_a_root_shift_bound_is_kept():
-    """``bounded_step`` by hand: the step is scaled by the largest fraction keeping every root
-    translation within the bound (here 0.5 of it), rotations follow the same fraction, and
-    no bound takes the whole step."""
-    from workbench.control.residual_reduction import bounded_step
-
-    shift = np.zeros((3, 6))
-    shift[0, 0] = 0.01
-    step = np.zeros((3, 6))
-    step[0, 0], step[1, 2], step[2, 1] = 0.02, -0.01, 0.004
-    moved, fraction = bounded_step(shift, step, 0.02)
-    assert fraction == pytest.approx(0.5)
-    assert np.abs(moved[:, :3]).max() == pytest.approx(0.02)
-    assert np.allclose(moved, shift + 0.5 * step)
-    assert bounded_step(shift, step, None)[1] == 1.0
-    assert bounded_step(shift + step * 0.5, step, 0.02)[1] == 0.0
-
-
-def test_reduction_within_a_root_shift_bound(models):
-    """On the cyclic segment the unbounded pass moves the root by more than 5 mm; bounded to
-    5 mm it stays within it and still lowers the residual."""
-    clip = load_clip("cyclic")
-    segment = dataclasses.replace(clip, qpos=clip.qpos[:120], qvel=clip.qvel[:120],
-                                  xipos=clip.xipos[:120], ximat=clip.ximat[:120])
-    free = reduce_residuals(models["full"], segment, passes=1)
-    assert np.abs(free.root_shift[:, :3]).max() > 0.005
-    bounded = reduce_residuals(models["full"], segment, passes=1, max_root_shift_m=0.005)
-    assert np.abs(bounded.root_shift[:, :3]).max() <= 0.005 + 1e-12
-    before, after = bounded.passes.residual_force_median_bw
-    assert after < before and bounded.passes.kept.all()

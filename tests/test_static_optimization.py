@@ -39,6 +39,7 @@ def test_solution_meets_the_inverse_dynamics(models, segment, solved):
 
     model = copy.deepcopy(models["full"])
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    model.dof_damping[:] = 0.0  # static optimisation leaves the model's joint damping out
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
     frame = _Frame(model, muscles, np.ones(len(muscles)))
     qpos, qvel, qacc = smoothed_derivatives(segment.qpos, segment.timestep_s)
@@ -120,6 +121,7 @@ def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tm
     data_file = np.load(out)
     model = copy.deepcopy(models["full"])
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    model.dof_damping[:] = 0.0  # static optimisation leaves the model's joint damping out
     data = mujoco.MjData(model)
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
     bodies = [model.body(name).id for name in data_file["contact_bodies"]]
@@ -202,3 +204,20 @@ def test_toe_stance_adds_the_planted_frames_to_the_thresholds(models, segment, s
     thresholds = static_optimization(model, segment, toe_stance=False)
     assert np.array_equal(solved.stance, thresholds.stance | on_toes)
     assert (solved.stance & ~thresholds.stance).any()
+
+
+def test_the_models_joint_damping_is_left_out_unless_asked_for(models):
+    """In flight the root residual is the root rows of inverse dynamics alone, so keeping the
+    model's damping adds exactly damping x velocity there (MuJoCo's passive force, by hand
+    from ``dof_damping``); the inverse model keeps no damping by default."""
+    from workbench.control.static_optimization import inverse_model
+
+    model, clip = models["full"], load_clip("cyclic")
+    part = dataclasses.replace(clip, qpos=clip.qpos[:40], qvel=clip.qvel[:40],
+                               xipos=clip.xipos[:40], ximat=clip.ximat[:40])
+    stance = np.zeros((40, 2), dtype=bool)  # all flight: no ground force to share the load
+    without = static_optimization(model, part, stance=stance)
+    kept = static_optimization(model, part, stance=stance, model_damping=True)
+    assert model.dof_damping[:6].min() > 0 and not inverse_model(model).dof_damping.any()
+    expected = model.dof_damping[:6] * without.qvel[:, :6]
+    assert kept.residuals - without.residuals == pytest.approx(expected, abs=1e-6)

@@ -21,9 +21,11 @@ import mujoco
 import numpy as np
 
 from workbench.gait import clip_floor
-from workbench.kinematics import collision_geoms
+from workbench.kinematics import collision_geoms, up_direction
 
 Points = Literal["geoms", "com"]
+PYRAMID_MU = 0.7
+"""Friction coefficient of each contact point's 4-sided pyramid."""
 
 
 class FootContacts:
@@ -73,6 +75,31 @@ class FootContacts:
             centres[foot] = normal @ points / normal.sum() if normal.sum() > 1e-9 else points[0]
             moments[foot] = np.cross(points - centres[foot], point_forces).sum(axis=0)
         return forces, centres, moments
+
+
+def ground_frame(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit vectors: up (against gravity) and two horizontal axes (world frame)."""
+    up = up_direction(model)
+    axis = np.eye(3)[int(np.argmin(np.abs(up)))]  # the world axis most nearly horizontal
+    first = axis - np.dot(axis, up) * up
+    first /= np.linalg.norm(first)
+    return up, first, np.cross(up, first)
+
+
+def foot_contacts(model: mujoco.MjModel, feet, points: Points = "geoms",
+                  mu: float = PYRAMID_MU) -> FootContacts:
+    """The contact points of the named foot bodies, each with a 4-sided friction pyramid of
+    coefficient ``mu`` about the up direction (edges in the world frame)."""
+    bodies = []
+    for name in feet:
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if body < 0:
+            raise ValueError(f"no foot body {name!r} in the model")
+        bodies.append(body)
+    up, first, second = ground_frame(model)
+    edges = [mu * first, -mu * first, mu * second, -mu * second]
+    pyramid = np.array([up + e for e in edges]).T  # 3 x 4, world frame
+    return FootContacts(model, bodies, pyramid, up, points)
 
 
 TOE_HEIGHT_M = 0.05

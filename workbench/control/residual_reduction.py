@@ -1,28 +1,43 @@
-"""Residual reduction in the spirit of OpenSim's RRA: a root trajectory that the ground forces
-can carry.
+"""Residual reduction in the spirit of OpenSim's RRA: the root trajectory changed, within
+bounds, so that ground forces can carry the motion.
 
-Static optimisation needs root residuals r (6 generalised forces on the root's
-three slides and three hinges) where the motion's accelerations cannot come from
-gravity, the muscles and the ground: in flight no horizontal force exists, and
-marker noise puts accelerations where no foot is down. Each pass solves static
-optimisation, then changes only the root's translational accelerations by
-Δq̈ = −H_tt⁻¹ r_t (H_tt the slides' block of the joint-space inertia matrix at
-each frame), which cancels the residual force if the rest of the solution stays, and turns Δq̈ into a root
-trajectory change by a regularised double integration that follows it above
-``CUTOFF_HZ`` and leaves slower drift alone, so the bird keeps its average
-position, heading and speed. Joint angles are not
-touched. Each pass's residuals and the root change are reported; a pass that
-does not lower the median residual force is undone and ends the reduction (on
-clips of about a second, shorter than the 2 s the cutoff leaves alone, passes can
-move the root by decimetres and raise the residuals). A clip in which no foot is
-ever in stance gets no pass: no ground force exists to agree with, and passes moved
-such clips' roots by 1–2 m, letting the bird fall. Stance is detected once, on the clip as
-given, and held in every pass: detected again on a moved clip, a sinking root invented
-contact (clip 0026: stance frames per foot went from 65/8 to 36/36 as the root sank 2 m).
+Static optimisation leaves root residuals (generalised forces on the root's three slides
+and three hinges) wherever the motion's accelerations cannot come from gravity and the
+ground: in flight no force exists at all, and marker noise puts accelerations where no
+foot is down. The root rows of the balance hold no muscle (no muscle changes length when
+the whole bird moves), so there the residual of frame t is
 
-The trunk's mass and centre of mass are left as tabulated: with ground forces as
-unknowns of the optimisation they are not identifiable from the motion alone
-(they are, where force-plate data are given).
+    r_t = b_t - C_t beta_t,
+
+b_t the root rows of inverse dynamics (contacts off), C_t those of the pyramid forces
+(weights beta_t >= 0 on the stance feet, none in flight). Changing the root's six
+coordinates by delta changes the Savitzky-Golay accelerations by S'' delta and velocities by
+S' delta (both linear), so to first order b_t changes by
+
+    H_t (S'' delta)_t + P_t delta_t + V_t (S' delta)_t,
+
+H_t the root block of the joint-space inertia matrix and P_t, V_t the derivatives of b_t by
+the root's positions and velocities (central differences of MuJoCo's inverse dynamics).
+Translating the whole bird changes nothing else, so for the slides this is exact; for a turn
+the contact points' moment arms turn too, which a pass leaves out and the next pass,
+linearised again at the moved pose, takes in. One pass solves
+
+    min over delta   sum_t min over beta_t >= 0 of |W (b_t + change_t - C_t beta_t)|^2
+                     + SHIFT_COST_BW^2 sum_t |delta_t / bound|^2
+    subject to       |delta_t,k| <= bound_k (translations in m, rotations in rad),
+
+W dividing forces by body weight and moments by body weight x COM height. Each frame's
+inner problem is non-negative least squares; its value is the squared distance of a point
+to a convex cone, convex and differentiable in it, with gradient H^T times the frame's
+residual, so the outer problem goes to L-BFGS-B with the bounds. Each pass's static
+optimisation on the moved clip is reported; a pass that does not lower the residuals' RMS
+is undone and ends the reduction. Joint angles are not touched.
+
+Stance is detected once, on the clip as given, and held in every pass: detected again on a
+moved clip, a sinking root invented contact. A clip in which no foot is ever in stance gets
+no pass: no ground force exists to agree with. The trunk's mass and centre of mass are left
+as tabulated: with ground forces as unknowns of the optimisation they are not identifiable
+from the motion alone (they are where force-plate data are given).
 """
 
 from __future__ import annotations
@@ -34,8 +49,10 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.control.static_optimization import (ROOT_DOFS, StaticOptimizationResult,
-                                                   static_optimization)
+from workbench.control.foot_contact import foot_contacts
+from workbench.control.static_optimization import (FEET, ROOT_DOFS, SMOOTHING_WINDOW,
+                                                   StaticOptimizationResult, inverse_model,
+                                                   smoothed_derivatives, static_optimization)
 from workbench.kinematics import up_direction
 from workbench.mocap.clips import Clip
 
@@ -47,9 +64,10 @@ class ResidualReduction:
     clip: Clip
     result: StaticOptimizationResult
     passes: pd.DataFrame
-    """pass, median/95th-percentile root residual force (body weights), median residual
-    moment (body weight × COM height), largest root shift so far (m, rad), and whether the
-    pass was kept (it lowered the median residual force)."""
+    """pass, the root residuals' RMS over frames of |(force / body weight, moment / (body
+    weight x COM height))| (what a pass minimises), median/95th-percentile root residual force
+    (body weights), median residual moment (body weight x COM height), largest root change
+    so far (m, rad), and whether the pass was kept (it lowered the RMS)."""
     root_shift: np.ndarray
     """(frames, 6) change of the root's qpos (m for slides, rad for hinges)."""
     first: StaticOptimizationResult | None = None
@@ -58,85 +76,180 @@ class ResidualReduction:
     """Why no pass was made, where none was."""
 
 
-TRANSLATIONS = 3
-"""Root dofs a pass changes: the three slides. Changing the three root rotations as well
-(dofs = 6) halved the median residual moment on ``cyclic`` but turned the trunk by up to 35°
-and raised the 95th-percentile force: rotations are left as measured."""
-CUTOFF_HZ = 0.5
-"""Slowest root motion a pass may change: slower drifts (periods over 2 s, several strides)
-belong to the measured trajectory and stay."""
-
-
+MAX_SHIFT_M = 0.02
+"""Default bound on each root translation's change: Hicks et al. 2015 (and OpenSim's RRA
+guidelines) accept peak changes of about 2 cm."""
+MAX_TURN_RAD = np.deg2rad(2.0)
+"""Default bound on each root rotation's change: 2 degrees, the same guidelines' figure."""
+SHIFT_COST_BW = 0.01
+"""A root coordinate moved by its whole bound costs as much as a residual of 1 % of body
+weight in that frame: the smallest change that removes the residual is preferred."""
 NO_STANCE = ("no foot is in stance in any frame, so no ground force can carry the motion; "
              "moving the root would only let the bird fall (metres on such clips): no pass made")
 
 
-def smooth_double_integral(acceleration: np.ndarray, timestep: float,
-                           cutoff_hz: float = CUTOFF_HZ) -> np.ndarray:
-    """Positions x (frames, k) whose second differences follow ``acceleration``:
-    minimise |D2 x - a|^2 + w^4 |x|^2 with w = 2 pi cutoff, so components faster than the
-    cutoff are followed and slower ones (drift) are not."""
-    from scipy import sparse
-    from scipy.sparse.linalg import spsolve
+@dataclass
+class RootProblem:
+    """Each frame's root rows, scaled (forces by body weight, moments by body weight x COM
+    height): ``bias`` (frames, 6) of inverse dynamics, ``inertia`` (frames, 6, 6) the root
+    block of the inertia matrix, ``contact`` per frame (6, open pyramid weights); ``second``
+    and ``first`` the (frames, frames) Savitzky-Golay derivative operators (1/s^2, 1/s);
+    ``pose`` and ``rate`` (frames, 6, 6) the bias's derivatives by the root's positions and
+    velocities (None: zero); ``scale`` (6,) what the rows were multiplied by."""
 
-    frames = len(acceleration)
-    second = sparse.diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(frames - 2, frames)) / timestep ** 2
-    penalty = (2 * np.pi * cutoff_hz) ** 4
-    system = (second.T @ second + penalty * sparse.eye(frames)).tocsc()
-    return np.column_stack([spsolve(system, second.T @ column[1:-1])
-                            for column in acceleration.T])
+    bias: np.ndarray
+    inertia: np.ndarray
+    contact: list[np.ndarray]
+    second: np.ndarray
+    scale: np.ndarray
+    first: np.ndarray | None = None
+    pose: np.ndarray | None = None
+    rate: np.ndarray | None = None
+
+    def change(self, delta: np.ndarray) -> np.ndarray:
+        """(frames, 6) scaled change of the bias for the root change ``delta`` (m, rad)."""
+        total = np.einsum("tij,tj->ti", self.inertia, self.second @ delta)
+        if self.pose is not None:
+            total += np.einsum("tij,tj->ti", self.pose, delta)
+            total += np.einsum("tij,tj->ti", self.rate, self.first @ delta)
+        return total
+
+    def change_gradient(self, rows: np.ndarray) -> np.ndarray:
+        """(frames, 6) the gradient by delta of sum_t rows_t . change_t (the adjoint)."""
+        total = self.second.T @ np.einsum("tij,ti->tj", self.inertia, rows)
+        if self.pose is not None:
+            total += np.einsum("tij,ti->tj", self.pose, rows)
+            total += self.first.T @ np.einsum("tij,ti->tj", self.rate, rows)
+        return total
 
 
-def root_acceleration_change(model: mujoco.MjModel, qpos: np.ndarray, residuals: np.ndarray,
-                             dofs: int = TRANSLATIONS) -> np.ndarray:
-    """(frames, 6) Δq̈ = −H⁻¹ r over the first ``dofs`` root dofs (H their block of the
-    joint-space inertia matrix) at each frame's pose; zero for the other root dofs."""
-    data, change = mujoco.MjData(model), np.zeros_like(residuals)
-    full = np.zeros((model.nv, model.nv))
-    for frame, (pose, residual) in enumerate(zip(qpos, residuals)):
-        data.qpos[:] = pose
-        mujoco.mj_fwdPosition(model, data)
-        mujoco.mj_fullM(model, data, full)
-        change[frame, :dofs] = -np.linalg.solve(full[:dofs, :dofs], residual[:dofs])
-    return change
-
-
-def _figures(model, result: StaticOptimizationResult, shift: np.ndarray, number: int) -> dict:
+def residual_scale(model: mujoco.MjModel) -> np.ndarray:
+    """(6,) 1 / body weight (N) for the slides and 1 / (body weight x COM height) (N m) for
+    the hinges, the COM height at the model's reference pose."""
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
     height = float(data.subtree_com[0] @ up_direction(model))
-    force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
-    moment = np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1) / (weight * height)
-    return {"pass": number, "residual_force_median_bw": float(np.median(force)),
+    return np.r_[np.full(3, 1 / weight), np.full(3, 1 / (weight * height))]
+
+
+def root_problem(model: mujoco.MjModel, clip: Clip, stance: np.ndarray, feet=FEET,
+                 contact_points="geoms", model_damping: bool = False) -> RootProblem:
+    """The linearised root balance of ``clip`` at its pose (module docstring); ``feet``,
+    ``contact_points`` and ``model_damping`` as in :func:`static_optimization`."""
+    from scipy.signal import savgol_filter
+
+    inverse = inverse_model(model, model_damping)
+    contacts = foot_contacts(inverse, feet, contact_points)
+    qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
+    scale = residual_scale(model)
+    data, full = mujoco.MjData(inverse), np.zeros((model.nv, model.nv))
+    bias, inertia, contact, pose_rows, rate_rows = [], [], [], [], []
+    for pose, velocity, acceleration, down in zip(qpos, qvel, qacc, stance):
+        data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
+        mujoco.mj_inverse(inverse, data)
+        mujoco.mj_fullM(inverse, data, full)
+        bias.append(scale * data.qfrc_inverse[:ROOT_DOFS])
+        inertia.append(scale[:, None] * full[:ROOT_DOFS, :ROOT_DOFS])
+        open_columns = contacts.open_columns(np.asarray(down, bool))
+        contact.append(scale[:, None] * contacts.matrix(data)[:ROOT_DOFS, open_columns])
+        pose_rows.append(scale[:, None] * _root_derivative(inverse, data, pose, velocity,
+                                                           acceleration, "qpos"))
+        rate_rows.append(scale[:, None] * _root_derivative(inverse, data, pose, velocity,
+                                                           acceleration, "qvel"))
+    second, first = (savgol_filter(np.eye(len(qpos)), SMOOTHING_WINDOW, 3, deriv=order,
+                                   delta=clip.timestep_s, axis=0, mode="interp")
+                     for order in (2, 1))
+    return RootProblem(np.array(bias), np.array(inertia), contact, second, scale, first,
+                       np.array(pose_rows), np.array(rate_rows))
+
+
+def _root_derivative(model, data, pose, velocity, acceleration, by: str,
+                     step: float = 1e-6) -> np.ndarray:
+    """(6, 6) derivative of the root rows of inverse dynamics by the root's positions or
+    velocities (``by``: "qpos" or "qvel"), central differences."""
+    columns = []
+    for dof in range(ROOT_DOFS):
+        rows = []
+        for sign in (1.0, -1.0):
+            data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
+            getattr(data, by)[dof] += sign * step
+            mujoco.mj_inverse(model, data)
+            rows.append(data.qfrc_inverse[:ROOT_DOFS].copy())
+        columns.append((rows[0] - rows[1]) / (2 * step))
+    return np.array(columns).T
+
+
+def frame_residuals(problem: RootProblem, change: np.ndarray) -> np.ndarray:
+    """(frames, 6) scaled root residuals after the root change ``change`` (frames, 6; m, rad),
+    each frame's ground forces the best its pyramids allow."""
+    from scipy.optimize import nnls
+
+    wanted = problem.bias + problem.change(change)
+    residuals = wanted.copy()
+    for frame, columns in enumerate(problem.contact):
+        if columns.shape[1]:
+            weights, _ = nnls(columns, wanted[frame])
+            residuals[frame] -= columns @ weights
+    return residuals
+
+
+def root_change(problem: RootProblem, bound: np.ndarray, start: np.ndarray | None = None,
+                dofs: int = ROOT_DOFS) -> np.ndarray:
+    """(frames, 6) the root change (m, rad) from the clip after one pass: ``problem`` is
+    linearised at the clip moved by ``start`` (the change so far); the result minimises the
+    module docstring's objective with each coordinate within ``bound`` (6,) of the clip's.
+    Only the first ``dofs`` root coordinates change."""
+    from scipy.optimize import minimize
+
+    frames = len(problem.bias)
+    start = np.zeros((frames, ROOT_DOFS)) if start is None else start
+    unit = np.asarray(bound, float)[:dofs]
+
+    def objective(flat):
+        change = start.copy()
+        change[:, :dofs] = flat.reshape(frames, dofs) * unit
+        residuals = frame_residuals(problem, change - start)  # the problem is linearised at start
+        weights = change[:, :dofs] / unit
+        gradient = (problem.change_gradient(residuals)[:, :dofs] * unit
+                    + SHIFT_COST_BW ** 2 * weights)
+        value = 0.5 * (residuals ** 2).sum() + 0.5 * SHIFT_COST_BW ** 2 * (weights ** 2).sum()
+        return value, gradient.ravel()
+
+    initial = (start[:, :dofs] / unit).ravel()
+    solution = minimize(objective, initial, jac=True, method="L-BFGS-B",
+                        bounds=[(-1.0, 1.0)] * initial.size,
+                        options={"maxiter": 2000, "maxcor": 20})
+    change = start.copy()
+    change[:, :dofs] = solution.x.reshape(frames, dofs) * unit
+    return change
+
+
+def _figures(model, result: StaticOptimizationResult, shift: np.ndarray, number: int) -> dict:
+    scale = residual_scale(model)
+    force = np.linalg.norm(result.residuals[:, :3], axis=1) * scale[0]
+    moment = np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1) * scale[3]
+    return {"pass": number, "residual_rms": float(np.sqrt(np.mean(force ** 2 + moment ** 2))),
+            "residual_force_median_bw": float(np.median(force)),
             "residual_force_p95_bw": float(np.percentile(force, 95)),
             "residual_moment_median_bw_h": float(np.median(moment)),
             "root_shift_max_m": float(np.abs(shift[:, :3]).max()),
             "root_shift_max_rad": float(np.abs(shift[:, 3:ROOT_DOFS]).max())}
 
 
-def bounded_step(shift: np.ndarray, step: np.ndarray,
-                 bound_m: float | None) -> tuple[np.ndarray, float]:
-    """``shift + a * step`` with the largest ``a`` in [0, 1] that keeps every root translation
-    within ``bound_m`` (m) of the clip's (None: no bound, ``a`` = 1); and ``a``."""
-    if bound_m is None:
-        return shift + step, 1.0
-    current, change = shift[:, :TRANSLATIONS], step[:, :TRANSLATIONS]
-    moving = np.abs(change) > 0
-    limits = (bound_m - current[moving] * np.sign(change[moving])) / np.abs(change[moving])
-    fraction = float(np.clip(limits.min(initial=1.0), 0.0, 1.0))
-    return shift + fraction * step, fraction
-
-
-def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 3, progress=None,
-                     max_root_shift_m: float | None = None, **options) -> ResidualReduction:
-    """``passes`` rounds of static optimisation and root-trajectory change (module docstring);
-    ``options`` go to :func:`static_optimization`. Pass 0 is the clip as given.
-    ``max_root_shift_m``: no root translation moves further than this from the clip's (m; a
-    pass's change is scaled down to stay within it; Hicks et al. 2015 accept RRA changes of
-    about 0.02 m); None: no bound."""
+def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 2, progress=None,
+                     max_root_shift_m: float = MAX_SHIFT_M,
+                     max_root_turn_rad: float = MAX_TURN_RAD, **options) -> ResidualReduction:
+    """``passes`` rounds of root change and static optimisation (module docstring);
+    ``options`` go to :func:`static_optimization`. Pass 0 is the clip as given. No root
+    translation moves further than ``max_root_shift_m`` (m) from the clip's and no root
+    rotation further than ``max_root_turn_rad`` (rad; 0: rotations stay as measured)."""
     from workbench.mocap.clips import with_qpos
 
+    if not (max_root_shift_m > 0 and max_root_turn_rad >= 0):
+        raise ValueError("the root's bounds must be a translation > 0 m and a rotation >= 0 rad")
+    bound = np.r_[np.full(3, max_root_shift_m), np.full(3, max_root_turn_rad)]
+    dofs = ROOT_DOFS if max_root_turn_rad > 0 else 3
     shift = np.zeros((clip.frames, ROOT_DOFS))
     current, rows = clip, []
     result = first = static_optimization(model, current, progress=progress, **options)
@@ -145,22 +258,20 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 3, progres
         table = pd.DataFrame(rows)
         table.attrs["note"] = NO_STANCE  # for whoever prints the table
         return ResidualReduction(clip, result, table, shift, first, NO_STANCE)
+    contact = {key: options[key] for key in ("feet", "contact_points", "model_damping")
+               if key in options}
     for number in range(1, passes + 1):
-        acceleration = root_acceleration_change(model, result.qpos, result.residuals)
-        trial, fraction = bounded_step(shift, smooth_double_integral(acceleration,
-                                                                     clip.timestep_s),
-                                       max_root_shift_m)
-        if fraction == 0.0:  # the bound is reached: nothing left to change
-            break
+        problem = root_problem(model, current, first.stance, **contact)
+        trial = root_change(problem, bound, shift, dofs)
         qpos = clip.qpos.copy()
         qpos[:, :ROOT_DOFS] += trial
         moved = with_qpos(model, dataclasses.replace(clip, name=f"{clip.name}_rra"), qpos)
         attempt = static_optimization(model, moved, progress=progress, stance=first.stance,
                                       **options)
         row = _figures(model, attempt, trial, number)
-        row["kept"] = row["residual_force_median_bw"] < rows[-1]["residual_force_median_bw"]
+        row["kept"] = row["residual_rms"] < rows[-1]["residual_rms"]
         rows.append(row)
-        if not row["kept"]:  # a pass that does not lower the median residual is undone
+        if not row["kept"]:  # a pass that does not lower the residuals is undone
             break
         shift, current, result = trial, moved, attempt
     return ResidualReduction(current, result, pd.DataFrame(rows), shift, first)

@@ -43,15 +43,15 @@ from scipy.signal import savgol_filter
 
 from workbench.control.activation import (activation_bounds, excitations_from_activations,
                                           excitations_through_steps, volume_weights)
-from workbench.control.foot_contact import FootContacts, Points, toe_stance as foot_stance_on_toes
+from workbench.control.foot_contact import (PYRAMID_MU, Points, foot_contacts, ground_frame,
+                                            toe_stance as foot_stance_on_toes)
 from workbench.control.qp import ROOT_DOFS, solve_frame
-from workbench.kinematics import dense_tendon_jacobian, up_direction
+from workbench.kinematics import dense_tendon_jacobian
 from workbench.config import option, path_field
 from workbench.gait import contact_from_kinematics
 from workbench.mocap.clips import Clip
 
 FEET = ("r_pes", "l_pes")
-PYRAMID_MU = 0.7
 
 
 @dataclass
@@ -127,15 +127,6 @@ def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timest
     return stance_thresholds(positions @ up, speed)
 
 
-def ground_frame(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Unit vectors: up (against gravity) and two horizontal axes (world frame)."""
-    up = up_direction(model)
-    axis = np.eye(3)[int(np.argmin(np.abs(up)))]  # the world axis most nearly horizontal
-    first = axis - np.dot(axis, up) * up
-    first /= np.linalg.norm(first)
-    return up, first, np.cross(up, first)
-
-
 class _Frame:
     """The QP matrices of one frame."""
 
@@ -144,16 +135,8 @@ class _Frame:
         self.model, self.muscles, self.weights = model, muscles, weights
         self.data = mujoco.MjData(model)
         self.tendons = model.actuator_trnid[muscles, 0]
-        self.feet = []
-        for name in feet:
-            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-            if body < 0:
-                raise ValueError(f"no foot body {name!r} in the model")
-            self.feet.append(body)
-        self.up, first, second = ground_frame(model)
-        edges = [PYRAMID_MU * first, -PYRAMID_MU * first, PYRAMID_MU * second, -PYRAMID_MU * second]
-        self.pyramid = np.array([self.up + e for e in edges]).T  # 3 x 4, world frame
-        self.contacts = FootContacts(model, self.feet, self.pyramid, self.up, points)
+        self.contacts = foot_contacts(model, feet, points)
+        self.feet, self.up, self.pyramid = self.contacts.bodies, self.contacts.up, self.contacts.pyramid
 
     def matrices(self, qpos, qvel, qacc):
         model, data = self.model, self.data
@@ -183,6 +166,20 @@ class _Frame:
         return total
 
 
+def inverse_model(model: mujoco.MjModel, model_damping: bool = False) -> mujoco.MjModel:
+    """A copy of ``model`` for inverse dynamics: contacts off (the feet's forces are unknowns
+    of the QP) and, unless ``model_damping``, no joint damping. The published ostrich gives
+    every joint, the root's included, the same damping (5 N m s/rad, its default class): a
+    simulation aid, not a tissue property. On ``cyclic`` it is 99 % of the mtp's RMS
+    inverse-dynamics torque and 78 % of the ankle's, torques the muscles would have to
+    supply in swing, and 18 N (2 % of body weight) of fore-aft drag on the root."""
+    inverse = copy.deepcopy(model)
+    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    if not model_damping:
+        inverse.dof_damping[:] = 0.0
+    return inverse
+
+
 def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: float = 1e3,
                         reserve_weight: float = 1e2, muscle_weights: np.ndarray | None = None,
                         epsilon: float = 1e-8, stance_height_m: float = 0.07,
@@ -190,8 +187,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         progress=None, feet: tuple[str, ...] = FEET,
                         stance_from_clip: bool = False, weighting: str = "uniform",
                         activation_dynamics: bool = False, contact_points: Points = "geoms",
-                        stance: np.ndarray | None = None,
-                        toe_stance: bool = True) -> StaticOptimizationResult:
+                        stance: np.ndarray | None = None, toe_stance: bool = True,
+                        model_damping: bool = False) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -211,11 +208,11 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     bool), where given, says which feet are down instead of the thresholds.
     ``toe_stance`` (default): a foot also stands while its lowest contact point is on the
     floor and planted (:func:`workbench.control.foot_contact.toe_stance`), as through
-    toe-off; False: the thresholds alone.
+    toe-off; False: the thresholds alone. ``model_damping``: keep the model's joint damping
+    in the inverse dynamics (:func:`inverse_model`; default: none).
     """
     start = clock.perf_counter()
-    inverse = copy.deepcopy(model)  # contacts off: the feet's forces are unknowns of the QP
-    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    inverse = inverse_model(model, model_damping)
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
     if weighting not in ("uniform", "volume"):
         raise ValueError(f"unknown weighting {weighting!r}; use uniform or volume")
@@ -339,13 +336,19 @@ class StaticOptimizationConfig:
     activation_dynamics: bool = option("bound each frame's activations by what activation "
                                        "dynamics reach from the previous frame's", False)
     residual_passes: int = option("passes of residual reduction (RRA-like: the root's "
-                                  "translation changed until the ground can carry it; 0: none)", 0)
+                                  "trajectory changed, within bounds, until the ground can carry "
+                                  "it; 2 suffice; 0: none)", 0)
     max_root_shift_m: float = option("residual reduction moves no root translation further "
                                      "than this from the clip's, m (Hicks et al. 2015 accept "
-                                     "about 0.02; 0: no bound)", 0.0)
+                                     "about 0.02)", 0.02)
+    max_root_turn_deg: float = option("...nor any root rotation further than this, degrees "
+                                      "(the same guidelines' 2; 0: rotations as measured)", 2.0)
     contact_points: Literal["geoms", "com"] = option(
         "where the ground may push each foot: the centres of its collision geoms (a moving "
         "centre of pressure and a free moment) or its centre of mass", "geoms")
+    model_damping: bool = option("keep the model's joint damping in the inverse dynamics (the "
+                                 "published ostrich's 5 N m s/rad on every joint, a simulation "
+                                 "aid); default: none", False)
     progress: bool = option("show a progress bar", False)
 
 
@@ -361,8 +364,11 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     check_output(config.out_file, option="--out-file")
     if config.residual_passes < 0:
         raise ValueError(f"--residual-passes must be at least 0, got {config.residual_passes}")
-    if not (np.isfinite(config.max_root_shift_m) and config.max_root_shift_m >= 0):
-        raise ValueError(f"--max-root-shift-m must be 0 or more, got {config.max_root_shift_m}")
+    if not (np.isfinite(config.max_root_shift_m) and config.max_root_shift_m > 0):
+        raise ValueError(f"--max-root-shift-m must be a positive number, got "
+                         f"{config.max_root_shift_m}")
+    if not (np.isfinite(config.max_root_turn_deg) and config.max_root_turn_deg >= 0):
+        raise ValueError(f"--max-root-turn-deg must be 0 or more, got {config.max_root_turn_deg}")
     for name in ("residual_weight", "reserve_weight", "stance_height_m", "stance_speed_m_s"):
         value = getattr(config, name)
         if not (np.isfinite(value) and value > 0):
@@ -384,14 +390,15 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
                    residual_weight=config.residual_weight, reserve_weight=config.reserve_weight,
                    stance_height_m=config.stance_height_m, stance_speed_m_s=config.stance_speed_m_s,
                    weighting=config.weighting, activation_dynamics=config.activation_dynamics,
-                   contact_points=config.contact_points)
+                   contact_points=config.contact_points, model_damping=config.model_damping)
     with tqdm(total=clip.frames * (1 + config.residual_passes),
               desc=f"static optimisation {clip.name}", disable=not config.progress) as bar:
         if config.residual_passes:
             from workbench.control.residual_reduction import reduce_residuals
 
             reduced = reduce_residuals(model, clip, config.residual_passes, progress=bar.update,
-                                       max_root_shift_m=config.max_root_shift_m or None,
+                                       max_root_shift_m=config.max_root_shift_m,
+                                       max_root_turn_rad=np.deg2rad(config.max_root_turn_deg),
                                        **options)
             result = dataclasses.replace(reduced.result, root_shift=reduced.root_shift,
                                          reduction_passes=reduced.passes)
