@@ -72,3 +72,25 @@ def test_an_activation_pinned_by_its_bounds_is_held_there():
     x, failed = solve_frame(muscle, contact, rhs, np.ones(contact.shape[1], bool), weights,
                             RESIDUAL, RESERVE, EPSILON, (low, high))
     assert not failed and x[2] == 0.4
+
+
+def test_a_frame_whose_bvls_fails_is_solved_by_the_trust_region_method(monkeypatch):
+    """Where LAPACK's SVD inside BVLS does not converge (LinAlgError), the frame is solved by
+    SciPy's trust-region method instead: the same optimum as BVLS gives when it works."""
+    import scipy.optimize
+
+    muscle, contact, rhs, weights = _problem(2)
+    open_columns = np.ones(contact.shape[1], bool)
+    arguments = (muscle, contact, rhs, open_columns, weights, RESIDUAL, RESERVE, EPSILON)
+    exact, _ = solve_frame(*arguments)
+    original = scipy.optimize.lsq_linear
+
+    def failing_bvls(*args, method="trf", **kwargs):
+        if method == "bvls":
+            raise np.linalg.LinAlgError("SVD did not converge in Linear Least Squares")
+        return original(*args, method=method, **kwargs)
+
+    monkeypatch.setattr(scipy.optimize, "lsq_linear", failing_bvls)
+    fallback, failed = solve_frame(*arguments)
+    assert not failed
+    assert np.allclose(fallback, exact, rtol=1e-5, atol=1e-6 * np.abs(exact).max())

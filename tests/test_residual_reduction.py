@@ -101,9 +101,9 @@ def test_a_flight_wobble_is_taken_out_within_the_bound():
 
 
 def test_reduction_lowers_the_residuals_within_the_bounds(models):
-    """Two passes on the cyclic segment: the root within 2 cm and 2 degrees of the clip, the
-    joints untouched, stance held, and the 95th-percentile residual force and the median
-    moment far lower (measured 0.36 -> 0.03 BW and 0.08 -> 0.02 BW h on the whole clip)."""
+    """Two passes on the cyclic segment: the root within 2 cm and 2 degrees of the clip and
+    smooth, the joints untouched, stance held, and the 95th-percentile residual force and the
+    median moment far lower (measured 0.61 -> 0.14 BW and 0.081 -> 0.018 BW h)."""
     segment = _segment()
     reduced = reduce_residuals(models["full"], segment, passes=2)
     passes = reduced.passes
@@ -113,6 +113,8 @@ def test_reduction_lowers_the_residuals_within_the_bounds(models):
             < 0.5 * passes.residual_moment_median_bw_h.iloc[0])
     assert np.abs(reduced.root_shift[:, :3]).max() <= 0.02 + 1e-12
     assert np.abs(reduced.root_shift[:, 3:]).max() <= np.deg2rad(2.0) + 1e-12
+    plain = np.diff(reduced.root_shift[:, :3], 2, axis=0) / segment.timestep_s ** 2
+    assert np.abs(plain).max() < 30.0  # smooth: measured 13 m/s^2; a 40 Hz zigzag within 2 cm: 128
     assert np.array_equal(reduced.clip.qpos[:, 6:], segment.qpos[:, 6:])  # the joints
     assert np.allclose(reduced.clip.qpos[:, :6] - segment.qpos[:, :6], reduced.root_shift)
     assert reduced.clip.xipos.shape == segment.xipos.shape
@@ -165,3 +167,25 @@ def test_a_clip_that_never_touches_the_floor_gets_no_pass(models):
     assert len(reduced.passes) == 1 and "no pass" in reduced.note
     assert reduced.passes.attrs["note"] == reduced.note
     assert not reduced.root_shift.any() and np.array_equal(reduced.clip.qpos, qpos)
+
+
+def test_the_command_writes_the_reduced_solution_and_its_root_shift(tmp_path):
+    """``ostrich-static-opt --residual-passes 1`` on clip 0047 with rotations held: the file's
+    root shift stays within the translation bound, its rotations are zero, its qpos is the
+    clip's plus the shift (smoothed as every solution's), and its residual force is lower than
+    the plain run's."""
+    from workbench.control.cli import static_opt_main
+    from workbench.control.static_optimization import smoothed_derivatives
+
+    plain, reduced = tmp_path / "plain.npz", tmp_path / "reduced.npz"
+    assert static_opt_main(["--clip", "0047", "--out-file", str(plain)]) == 0
+    assert static_opt_main(["--clip", "0047", "--residual-passes", "1", "--max-root-shift-m",
+                            "0.01", "--max-root-turn-deg", "0", "--out-file", str(reduced)]) == 0
+    before, after = np.load(plain), np.load(reduced)
+    shift = after["root_shift"]
+    assert 0 < np.abs(shift[:, :3]).max() <= 0.01 + 1e-12 and not shift[:, 3:].any()
+    qpos = load_clip("0047").qpos.copy()
+    qpos[:, :6] += shift
+    assert np.allclose(after["qpos"], smoothed_derivatives(qpos, 0.025)[0], atol=1e-9)
+    force = [np.median(np.linalg.norm(f["residuals"][:, :3], axis=1)) for f in (before, after)]
+    assert force[1] < 0.8 * force[0]

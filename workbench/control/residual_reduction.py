@@ -23,10 +23,12 @@ the contact points' moment arms turn too, which a pass leaves out and the next p
 linearised again at the moved pose, takes in. One pass solves
 
     min over delta   sum_t min over beta_t >= 0 of |W (b_t + change_t - C_t beta_t)|^2
+                     + ROUGHNESS_COST^2 sum_t |W H_t (D delta)_t|^2
                      + SHIFT_COST_BW^2 sum_t |delta_t / bound|^2
     subject to       |delta_t,k| <= bound_k (translations in m, rotations in rad),
 
-W dividing forces by body weight and moments by body weight x COM height. Each frame's
+W dividing forces by body weight and moments by body weight x COM height, D the plain
+second difference (so that the change itself is smooth). Each frame's
 inner problem is non-negative least squares; its value is the squared distance of a point
 to a convex cone, convex and differentiable in it, with gradient H^T times the frame's
 residual, so the outer problem goes to L-BFGS-B with the bounds. Each pass's static
@@ -84,6 +86,12 @@ MAX_TURN_RAD = np.deg2rad(2.0)
 SHIFT_COST_BW = 0.01
 """A root coordinate moved by its whole bound costs as much as a residual of 1 % of body
 weight in that frame: the smallest change that removes the residual is preferred."""
+ROUGHNESS_COST = 0.1
+"""The change's own accelerations (plain second differences), at the generalised forces they
+need, cost as residuals this much smaller: a smooth change, whose plain and smoothed
+accelerations agree, pays 1 % of the squared residual it removes; a frame-to-frame zigzag,
+which the Savitzky-Golay smoothing hides from static optimisation, pays in full (without
+this term the root zigzagged between its bounds at 40 Hz)."""
 NO_STANCE = ("no foot is in stance in any frame, so no ground force can carry the motion; "
              "moving the root would only let the bird fall (metres on such clips): no pass made")
 
@@ -105,6 +113,7 @@ class RootProblem:
     first: np.ndarray | None = None
     pose: np.ndarray | None = None
     rate: np.ndarray | None = None
+    timestep_s: float = 0.025
 
     def change(self, delta: np.ndarray) -> np.ndarray:
         """(frames, 6) scaled change of the bias for the root change ``delta`` (m, rad)."""
@@ -113,6 +122,23 @@ class RootProblem:
             total += np.einsum("tij,tj->ti", self.pose, delta)
             total += np.einsum("tij,tj->ti", self.rate, self.first @ delta)
         return total
+
+    def roughness(self, delta: np.ndarray) -> tuple[float, np.ndarray]:
+        """Half the sum over frames of |H_t (D delta)_t|^2, D the plain second difference
+        (1/s^2), and its gradient by delta: the change's own accelerations at the
+        generalised forces they need (scaled as residuals)."""
+        frames = len(delta)
+        if frames < 3:
+            return 0.0, np.zeros_like(delta)
+        step = 1.0 / self.timestep_s ** 2
+        plain = (delta[2:] - 2 * delta[1:-1] + delta[:-2]) * step
+        forces = np.einsum("tij,tj->ti", self.inertia[1:-1], plain)
+        back = np.einsum("tij,ti->tj", self.inertia[1:-1], forces) * step
+        gradient = np.zeros_like(delta)
+        gradient[2:] += back
+        gradient[1:-1] -= 2 * back
+        gradient[:-2] += back
+        return 0.5 * float((forces ** 2).sum()), gradient
 
     def change_gradient(self, rows: np.ndarray) -> np.ndarray:
         """(frames, 6) the gradient by delta of sum_t rows_t . change_t (the adjoint)."""
@@ -161,7 +187,7 @@ def root_problem(model: mujoco.MjModel, clip: Clip, stance: np.ndarray, feet=FEE
                                    delta=clip.timestep_s, axis=0, mode="interp")
                      for order in (2, 1))
     return RootProblem(np.array(bias), np.array(inertia), contact, second, scale, first,
-                       np.array(pose_rows), np.array(rate_rows))
+                       np.array(pose_rows), np.array(rate_rows), clip.timestep_s)
 
 
 def _root_derivative(model, data, pose, velocity, acceleration, by: str,
@@ -211,9 +237,11 @@ def root_change(problem: RootProblem, bound: np.ndarray, start: np.ndarray | Non
         change[:, :dofs] = flat.reshape(frames, dofs) * unit
         residuals = frame_residuals(problem, change - start)  # the problem is linearised at start
         weights = change[:, :dofs] / unit
-        gradient = (problem.change_gradient(residuals)[:, :dofs] * unit
-                    + SHIFT_COST_BW ** 2 * weights)
-        value = 0.5 * (residuals ** 2).sum() + 0.5 * SHIFT_COST_BW ** 2 * (weights ** 2).sum()
+        rough, rough_gradient = problem.roughness(change)
+        gradient = ((problem.change_gradient(residuals) + ROUGHNESS_COST ** 2 * rough_gradient)
+                    [:, :dofs] * unit + SHIFT_COST_BW ** 2 * weights)
+        value = (0.5 * (residuals ** 2).sum() + ROUGHNESS_COST ** 2 * rough
+                 + 0.5 * SHIFT_COST_BW ** 2 * (weights ** 2).sum())
         return value, gradient.ravel()
 
     initial = (start[:, :dofs] / unit).ravel()
