@@ -3,7 +3,9 @@
 #   reports/emg_cyclic       the defaults (uniform weighting, toe stance, contact at the foot geoms)
 #   reports/emg_path_repair  the published wrapping against the repaired one, otherwise the defaults
 #   reports/emg_variants     uniform and volume weighting, with and without the activation-
-#                            dynamics bounds; uniform on the clip after residual reduction
+#                            dynamics bounds; uniform on the clip after residual reduction;
+#                            uniform with the model's joint damping kept (the default before
+#                            2026-12-18, a simulation aid of the published model)
 # Parameters are mechanical choices; none is tuned on the EMG. Run: bash scripts/emg_reports.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,12 +19,16 @@ trap 'rm -rf "$WORK"' EXIT
 "$BIN/ostrich-static-opt" --clip cyclic --weighting volume --activation-dynamics \
     --out-file "$WORK/volume_dynamics.npz"
 "$BIN/ostrich-static-opt" --clip cyclic --residual-passes 2 --out-file "$WORK/reduced.npz"
+"$BIN/ostrich-static-opt" --clip cyclic --model-damping --out-file "$WORK/damped.npz"
 "$BIN/ostrich-emg-report" --out reports/emg_cyclic --excitations "$WORK/uniform.npz"
+cp reports/emg_path_repair/README.md "$WORK/path_repair_readme.md"  # the report replaces the folder
 "$BIN/ostrich-emg-report" --out reports/emg_path_repair \
     --excitations "published_paths=$WORK/published.npz" \
     --excitations "repaired_paths=$WORK/uniform.npz"
+cp "$WORK/path_repair_readme.md" reports/emg_path_repair/README.md
 "$BIN/ostrich-emg-report" --out reports/emg_variants \
     --excitations "uniform=$WORK/uniform.npz" --excitations "volume=$WORK/volume.npz" \
     --excitations "dynamics=$WORK/dynamics.npz" \
     --excitations "volume_dynamics=$WORK/volume_dynamics.npz" \
-    --excitations "residuals_reduced=$WORK/reduced.npz"
+    --excitations "residuals_reduced=$WORK/reduced.npz" \
+    --excitations "model_damping=$WORK/damped.npz"
