@@ -2,8 +2,8 @@
 
 For each clip: duty factor per foot, the root residual force (median and 95th percentile,
 body weights) and moment (median, body weight x COM height), peak vertical ground force (body
-weights), reserve torques relative to the joint torques (RMS over the clip, median over
-joints), before and after ``--passes`` passes of residual reduction whose root changes stay
+weights), reserve torques relative to the joint torques (RMS over the interior frames, median
+over all joints, the legs' and the neck's), before and after ``--passes`` passes of residual reduction whose root changes stay
 within ``--max-root-shift-m`` and ``--max-root-turn-deg`` (default 0.02 m and 2 degrees, what
 Hicks et al. 2015 accept for RRA), and the largest root shift and turn. The residual force's median and 95th percentile are given over all frames
 and (``_interior``) over the frames whose smoothing window lies inside the clip (not the 4 at
@@ -31,14 +31,20 @@ def _row(model, result, weight: float, label: str) -> dict:
     moment = np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1)
     moment_inside = moment[interior_frames(len(force))]
     torques = _joint_torques(model, result)  # the reserves' share of each joint's torque (RMS)
-    share = np.sqrt((result.reserves ** 2).mean(axis=0)) / np.sqrt((torques ** 2).mean(axis=0))
+    reserves, torques = (values[interior_frames(len(force))] for values in (result.reserves,
+                                                                            torques))
+    share = np.sqrt((reserves ** 2).mean(axis=0)) / np.sqrt((torques ** 2).mean(axis=0))
+    legs = np.array([name.startswith(("r_", "l_")) for name in result.joint_names[ROOT_DOFS:]])
+    finite = np.isfinite(share)
     return {f"{label}_residual_force_median_bw": float(np.median(force)),
             f"{label}_residual_force_p95_bw": float(np.percentile(force, 95)),
             f"{label}_residual_force_median_bw_interior": float(np.median(inside)),
             f"{label}_residual_force_p95_bw_interior": float(np.percentile(inside, 95)),
             f"{label}_peak_vertical_force_bw": float(result.contact_forces[..., 2].sum(axis=1).max()
                                                      / weight),
-            f"{label}_reserve_share_median": float(np.median(share[np.isfinite(share)])),
+            f"{label}_reserve_share_median": float(np.median(share[finite])),
+            f"{label}_reserve_share_legs_median": float(np.median(share[finite & legs])),
+            f"{label}_reserve_share_neck_median": float(np.median(share[finite & ~legs])),
             f"{label}_residual_moment_median": float(np.median(moment)),
             f"{label}_residual_moment_median_interior": float(np.median(moment_inside)),
             f"{label}_residual_moment_p95_interior": float(np.percentile(moment_inside, 95))}
