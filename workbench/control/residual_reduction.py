@@ -52,9 +52,9 @@ import numpy as np
 import pandas as pd
 
 from workbench.control.foot_contact import foot_contacts
-from workbench.control.static_optimization import (FEET, ROOT_DOFS, SMOOTHING_WINDOW,
-                                                   StaticOptimizationResult, inverse_model,
-                                                   smoothed_derivatives, static_optimization)
+from workbench.control.smoothing import derivative_operator, smoothed_derivatives
+from workbench.control.static_optimization import (FEET, ROOT_DOFS, StaticOptimizationResult,
+                                                   inverse_model, static_optimization)
 from workbench.kinematics import up_direction
 from workbench.mocap.clips import Clip
 
@@ -163,8 +163,6 @@ def root_problem(model: mujoco.MjModel, clip: Clip, stance: np.ndarray, feet=FEE
                  contact_points="geoms", model_damping: bool = False) -> RootProblem:
     """The linearised root balance of ``clip`` at its pose (module docstring); ``feet``,
     ``contact_points`` and ``model_damping`` as in :func:`static_optimization`."""
-    from scipy.signal import savgol_filter
-
     inverse = inverse_model(model, model_damping)
     contacts = foot_contacts(inverse, feet, contact_points)
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
@@ -183,9 +181,7 @@ def root_problem(model: mujoco.MjModel, clip: Clip, stance: np.ndarray, feet=FEE
                                                            acceleration, "qpos"))
         rate_rows.append(scale[:, None] * _root_derivative(inverse, data, pose, velocity,
                                                            acceleration, "qvel"))
-    second, first = (savgol_filter(np.eye(len(qpos)), SMOOTHING_WINDOW, 3, deriv=order,
-                                   delta=clip.timestep_s, axis=0, mode="interp")
-                     for order in (2, 1))
+    second, first = (derivative_operator(len(qpos), clip.timestep_s, order) for order in (2, 1))
     return RootProblem(np.array(bias), np.array(inertia), contact, second, scale, first,
                        np.array(pose_rows), np.array(rate_rows), clip.timestep_s)
 

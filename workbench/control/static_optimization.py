@@ -39,13 +39,14 @@ from typing import Literal
 
 import mujoco
 import numpy as np
-from scipy.signal import savgol_filter
 
 from workbench.control.activation import (activation_bounds, excitations_from_activations,
                                           excitations_through_steps, volume_weights)
 from workbench.control.foot_contact import (PYRAMID_MU, Points, foot_contacts, ground_frame,
                                             toe_stance as foot_stance_on_toes)
 from workbench.control.qp import ROOT_DOFS, solve_frame
+from workbench.control.smoothing import (SMOOTHING_WINDOW, interior_frames,  # noqa: F401
+                                         smoothed_derivatives)
 from workbench.kinematics import dense_tendon_jacobian
 from workbench.config import option, path_field
 from workbench.gait import contact_from_kinematics
@@ -87,28 +88,6 @@ class StaticOptimizationResult:
     contact_moments: np.ndarray | None = None
     """(frames, feet, 3) N m, world frame: the moment of each foot's contact forces about its
     centre of pressure (a free moment; zero for one contact point)."""
-
-
-SMOOTHING_WINDOW = 9
-"""Frames of the Savitzky–Golay window that smooths and differentiates a clip (0.225 s at 40 Hz)."""
-
-
-def interior_frames(frames: int, window: int = SMOOTHING_WINDOW) -> np.ndarray:
-    """(frames,) True where the smoothing window lies wholly inside the clip. In the first and
-    last ``window // 2`` frames the derivatives come from a polynomial fitted off-centre (an
-    extrapolation), so their accelerations, and the residuals they imply, are less reliable."""
-    inside = np.zeros(frames, dtype=bool)
-    inside[window // 2:frames - window // 2] = True
-    return inside
-
-
-def smoothed_derivatives(qpos: np.ndarray, timestep: float, window: int = SMOOTHING_WINDOW,
-                         order: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Smoothed positions, velocities and accelerations (Savitzky–Golay)."""
-    smooth = savgol_filter(qpos, window, order, axis=0, mode="interp")
-    velocity = savgol_filter(qpos, window, order, deriv=1, delta=timestep, axis=0, mode="interp")
-    acceleration = savgol_filter(qpos, window, order, deriv=2, delta=timestep, axis=0, mode="interp")
-    return smooth, velocity, acceleration
 
 
 def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timestep: float):
@@ -341,8 +320,9 @@ class StaticOptimizationConfig:
     max_root_shift_m: float = option("residual reduction moves no root translation further "
                                      "than this from the clip's, m (Hicks et al. 2015 accept "
                                      "about 0.02)", 0.02)
-    max_root_turn_deg: float = option("...nor any root rotation further than this, degrees "
-                                      "(the same guidelines' 2; 0: rotations as measured)", 2.0)
+    max_root_turn_deg: float = option("residual reduction turns no root rotation further than "
+                                      "this from the clip's, degrees (the same guidelines' 2; "
+                                      "0: rotations as measured)", 2.0)
     contact_points: Literal["geoms", "com"] = option(
         "where the ground may push each foot: the centres of its collision geoms (a moving "
         "centre of pressure and a free moment) or its centre of mass", "geoms")
