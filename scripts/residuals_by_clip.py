@@ -126,17 +126,13 @@ def main() -> None:
         table = pd.read_csv(args.from_table, dtype={"clip": str})
         write_files_atomically({args.out: figure_png(table)})
         return
-    import mujoco
-
     from workbench.build import build_model
-    from workbench.control.residual_reduction import reduce_residuals
+    from workbench.control.residual_reduction import reduce_residuals, residual_scale
     from workbench.mocap.clips import list_clips, load_clip
 
     model = build_model("full")
-    weight = float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    height = float(data.subtree_com[0][2])
+    scale = residual_scale(model)  # body weight; body weight x standing COM height
+    weight, height = 1 / scale[0], scale[0] / scale[3]
     rows = []
     for name in args.clips or list_clips():
         reduced = reduce_residuals(model, load_clip(name), args.passes,

@@ -189,3 +189,30 @@ def test_the_command_writes_the_reduced_solution_and_its_root_shift(tmp_path):
     assert np.allclose(after["qpos"], smoothed_derivatives(qpos, 0.025)[0], atol=1e-9)
     force = [np.median(np.linalg.norm(f["residuals"][:, :3], axis=1)) for f in (before, after)]
     assert force[1] < 0.8 * force[0]
+
+
+def test_the_moment_scale_uses_the_standing_com_height(models):
+    """Body weight by hand from the masses; the COM height above the feet's lowest contact
+    point at the reference pose, from MuJoCo's subtree COM and geom positions: about 1 m for
+    the ostrich, and positive for Rankin's, whose root sits at the origin above its feet."""
+    from pathlib import Path
+
+    from workbench.build import build_model, load_source
+    from workbench.control.residual_reduction import residual_scale
+
+    model = models["full"]
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    weight = model.body_mass.sum() * 9.81
+    lowest = min(data.geom_xpos[g][2] for g in range(model.ngeom)  # any colliding leg geom
+                 if mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY,
+                                      model.geom_bodyid[g]).startswith(("r_", "l_"))
+                 and model.geom_contype[g] | model.geom_conaffinity[g])
+    scale = residual_scale(model)
+    assert 1 / scale[0] == pytest.approx(weight, rel=1e-3)
+    height = scale[0] / scale[3]
+    assert 0.9 < height < 1.1 and height <= data.subtree_com[0][2] - lowest + 1e-9
+    rankin = Path(__file__).resolve().parents[1] / "models" / "rankin2016"
+    other = build_model("full", load_source(rankin / "tables", rankin / "specs"))
+    assert 0.8 < residual_scale(other, ("R_pes", "L_pes"))[0] / residual_scale(
+        other, ("R_pes", "L_pes"))[3] < 1.3

@@ -55,7 +55,6 @@ from workbench.control.foot_contact import foot_contacts
 from workbench.control.smoothing import derivative_operator, smoothed_derivatives
 from workbench.control.static_optimization import (FEET, ROOT_DOFS, StaticOptimizationResult,
                                                    inverse_model, static_optimization)
-from workbench.kinematics import up_direction
 from workbench.mocap.clips import Clip
 
 
@@ -149,13 +148,17 @@ class RootProblem:
         return total
 
 
-def residual_scale(model: mujoco.MjModel) -> np.ndarray:
+def residual_scale(model: mujoco.MjModel, feet=FEET) -> np.ndarray:
     """(6,) 1 / body weight (N) for the slides and 1 / (body weight x COM height) (N m) for
-    the hinges, the COM height at the model's reference pose."""
+    the hinges: the COM's height above the feet's lowest contact point at the model's
+    reference pose (the standing height; measured from the world origin instead, a model
+    whose root sits at the origin, as Rankin's, gave a negative height)."""
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
-    height = float(data.subtree_com[0] @ up_direction(model))
+    contacts = foot_contacts(model, feet)
+    lowest = min(float((points @ contacts.up).min()) for points in contacts.positions(data))
+    height = float(data.subtree_com[0] @ contacts.up) - lowest
     return np.r_[np.full(3, 1 / weight), np.full(3, 1 / (weight * height))]
 
 
@@ -166,7 +169,7 @@ def root_problem(model: mujoco.MjModel, clip: Clip, stance: np.ndarray, feet=FEE
     inverse = inverse_model(model, model_damping)
     contacts = foot_contacts(inverse, feet, contact_points)
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
-    scale = residual_scale(model)
+    scale = residual_scale(model, feet)
     data, full = mujoco.MjData(inverse), np.zeros((model.nv, model.nv))
     bias, inertia, contact, pose_rows, rate_rows = [], [], [], [], []
     for pose, velocity, acceleration, down in zip(qpos, qvel, qacc, stance):
@@ -250,7 +253,7 @@ def root_change(problem: RootProblem, bound: np.ndarray, start: np.ndarray | Non
 
 
 def _figures(model, result: StaticOptimizationResult, shift: np.ndarray, number: int) -> dict:
-    scale = residual_scale(model)
+    scale = residual_scale(model, result.feet)
     force = np.linalg.norm(result.residuals[:, :3], axis=1) * scale[0]
     moment = np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1) * scale[3]
     return {"pass": number, "residual_rms": float(np.sqrt(np.mean(force ** 2 + moment ** 2))),
