@@ -10,8 +10,9 @@ a bounded least-squares problem in the activations and pyramid weights alone:
 
 solved exactly by SciPy's bounded-variable least squares (``lsq_linear(method="bvls")``, an
 active-set method that ends at the optimum; where LAPACK's SVD inside it fails to converge,
-as on one frame of ``cyclic`` after residual reduction, the trust-region method takes that
-frame instead, to a tolerance of 1e-12). The balance then holds to rounding, with no
+as on single frames after residual reduction (which frames depends on the BLAS threads), the
+trust-region method with LSMR, which needs no SVD, takes that frame instead, to a tolerance
+of 1e-12). The balance then holds to rounding, with no
 iteration limit to run into: OSQP, used before, took up to 200,000 iterations on frames with
 both feet down and still gave up on some (39 of 202 frames of clip 0026 with toe stance).
 """
@@ -60,7 +61,7 @@ def solve_frame(muscle, contact, rhs, open_columns, weights, residual_weight, re
         solution = lsq_linear(matrix, target, method="bvls", bounds=(lower, upper))
     except np.linalg.LinAlgError:  # LAPACK's SVD inside BVLS, on rare frames (cyclic, moved)
         solution = lsq_linear(matrix, target, method="trf", bounds=(lower, upper), tol=1e-12,
-                              max_iter=10000)
+                              lsq_solver="lsmr", lsmr_tol=1e-12, max_iter=10000)  # no SVD
     values = np.clip(solution.x, lower, upper)  # bvls may end a rounding error outside
     x = np.zeros(n_muscles + n_contact + muscle.shape[0])
     x[:n_muscles] = np.where(pinned, low, values[:n_muscles])
