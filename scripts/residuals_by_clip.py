@@ -3,10 +3,10 @@
 For each clip: duty factor per foot, the root residual force (median and 95th percentile,
 body weights) and moment (median, body weight x COM height), peak vertical ground force (body
 weights), reserve torques relative to the joint torques (RMS over the interior frames, median
-over all joints, the legs' and the neck's), before and after ``--passes`` passes of residual reduction whose root changes stay
-within ``--max-root-shift-m`` and ``--max-root-turn-deg`` (default 0.02 m and 2 degrees, what
-Hicks et al. 2015 accept for RRA), and the largest root shift and turn. The residual force's median and 95th percentile are given over all frames
-and (``_interior``) over the frames whose smoothing window lies inside the clip (not the 4 at
+over all joints, the legs' and the neck's), before and after ``--passes`` passes of residual
+reduction whose root changes stay within ``--max-root-shift-m`` and ``--max-root-turn-deg``
+(default 0.02 m and 2 degrees, what Hicks et al. 2015 accept for RRA), and the largest root
+shift and turn. The residual force's median and 95th percentile are given over all frames and (``_interior``) over the frames whose smoothing window lies inside the clip (not the 4 at
 each end, whose accelerations are extrapolated). Static optimisation as ``ostrich-static-opt``
 runs it by default (contact at the foot geoms).
 
@@ -23,31 +23,29 @@ import numpy as np
 import pandas as pd
 
 
-def _row(model, result, weight: float, label: str) -> dict:
+def _row(model, result, weight: float, height: float, label: str) -> dict:
     from workbench.control.static_optimization import ROOT_DOFS, interior_frames
 
+    inside = interior_frames(len(result.residuals))
     force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
-    inside = force[interior_frames(len(force))]
-    moment = np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1)
-    moment_inside = moment[interior_frames(len(force))]
+    moment = np.linalg.norm(result.residuals[:, 3:ROOT_DOFS], axis=1) / (weight * height)
     torques = _joint_torques(model, result)  # the reserves' share of each joint's torque (RMS)
-    reserves, torques = (values[interior_frames(len(force))] for values in (result.reserves,
-                                                                            torques))
-    share = np.sqrt((reserves ** 2).mean(axis=0)) / np.sqrt((torques ** 2).mean(axis=0))
+    share = (np.sqrt((result.reserves[inside] ** 2).mean(axis=0))
+             / np.sqrt((torques[inside] ** 2).mean(axis=0)))
     legs = np.array([name.startswith(("r_", "l_")) for name in result.joint_names[ROOT_DOFS:]])
     finite = np.isfinite(share)
     return {f"{label}_residual_force_median_bw": float(np.median(force)),
             f"{label}_residual_force_p95_bw": float(np.percentile(force, 95)),
-            f"{label}_residual_force_median_bw_interior": float(np.median(inside)),
-            f"{label}_residual_force_p95_bw_interior": float(np.percentile(inside, 95)),
+            f"{label}_residual_force_median_bw_interior": float(np.median(force[inside])),
+            f"{label}_residual_force_p95_bw_interior": float(np.percentile(force[inside], 95)),
             f"{label}_peak_vertical_force_bw": float(result.contact_forces[..., 2].sum(axis=1).max()
                                                      / weight),
             f"{label}_reserve_share_median": float(np.median(share[finite])),
             f"{label}_reserve_share_legs_median": float(np.median(share[finite & legs])),
             f"{label}_reserve_share_neck_median": float(np.median(share[finite & ~legs])),
-            f"{label}_residual_moment_median": float(np.median(moment)),
-            f"{label}_residual_moment_median_interior": float(np.median(moment_inside)),
-            f"{label}_residual_moment_p95_interior": float(np.percentile(moment_inside, 95))}
+            f"{label}_residual_moment_median_bw_h": float(np.median(moment)),
+            f"{label}_residual_moment_median_bw_h_interior": float(np.median(moment[inside])),
+            f"{label}_residual_moment_p95_bw_h_interior": float(np.percentile(moment[inside], 95))}
 
 
 def _joint_torques(model, result) -> np.ndarray:
@@ -142,11 +140,7 @@ def main() -> None:
         row = {"clip": name, "frames": first.time_s.size,
                "duty_right": first.stance[:, 0].mean(), "duty_left": first.stance[:, 1].mean()}
         for label, result in (("before", first), ("after", reduced.result)):
-            values = _row(model, result, weight, label)
-            for key in [k for k in values if "moment" in k]:
-                values[key] /= weight * height
-            row.update({k.replace("moment_median", "moment_median_bw_h")
-                        .replace("moment_p95", "moment_p95_bw_h"): v for k, v in values.items()})
+            row.update(_row(model, result, weight, height, label))
         row["root_shift_max_m"] = float(np.abs(reduced.root_shift[:, :3]).max())
         row["root_turn_max_deg"] = float(np.rad2deg(np.abs(reduced.root_shift[:, 3:6]).max()))
         rows.append(row)
