@@ -22,3 +22,9 @@ for motion in Walk Run; do
     "$BIN/ostrich-import" mot "$SRC/Ostrich_$motion.mot" --tables "$OUT/tables" --specs "$OUT/specs" \
         --name "$name" --out-file "clips/Rankin2016_Ostrich/$name.npz"
 done
+# The run is one stride (0.75 s) that starts and ends in the right leg's swing: repeated three
+# times so that static optimisation and the EMG report see whole strides (strike to strike).
+rm -f clips/Rankin2016_Ostrich/rankin2016_run_cyclic.npz
+"$BIN/ostrich-mocap" cyclic --clip rankin2016_run --model Rankin2016_Ostrich --tables "$OUT/tables" \
+    --specs "$OUT/specs" --frames 0:30 --repeats 3 \
+    --out-file clips/Rankin2016_Ostrich/rankin2016_run_cyclic.npz

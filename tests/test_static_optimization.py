@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from workbench.control.cli import static_opt_main
-from workbench.control.static_optimization import (PYRAMID_MU, _Frame, excitations_from_activations,
+from workbench.control.static_optimization import (PYRAMID_MU, FrameBalance,
+                                                   excitations_from_activations,
                                                    interior_frames, smoothed_derivatives,
                                                    static_optimization)
 from workbench.mocap import load_clip
@@ -42,7 +43,7 @@ def test_solution_meets_the_inverse_dynamics(models, segment, solved):
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     model.dof_damping[:] = 0.0  # static optimisation leaves the model's joint damping out
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
-    frame = _Frame(model, muscles, np.ones(len(muscles)))
+    frame = FrameBalance(model, muscles, np.ones(len(muscles)))
     qpos, qvel, qacc = smoothed_derivatives(segment.qpos, segment.timestep_s)
     for index in (5, 20, 35):
         muscle, contact, rhs, _ = frame.matrices(qpos[index], qvel[index], qacc[index])
@@ -111,6 +112,41 @@ def test_measured_ground_forces_are_applied_instead_of_solved(models, segment):
         static_optimization(models["full"], segment, measured_forces=np.zeros((3, 2, 3)))
 
 
+def test_measured_loads_at_their_centres_of_pressure_reproduce_the_solved_ones(models, segment,
+                                                                             solved):
+    """Each foot's solved resultant (force, centre of pressure, free moment; the contact model
+    at the foot geoms) given back as a measurement leaves the muscles as they were: the loads
+    are applied by the point Jacobian, not the solver's pyramid columns."""
+    again = static_optimization(models["full"], segment, measured_forces=solved.contact_forces,
+                                measured_points=solved.contact_points,
+                                measured_moments=solved.contact_moments)
+    assert np.array_equal(again.contact_points, solved.contact_points)
+    assert np.array_equal(again.contact_moments, solved.contact_moments)
+    difference = np.abs(again.activations - solved.activations)
+    assert np.median(difference) < 1e-6 and np.percentile(difference, 99) < 0.02
+    at_com = static_optimization(models["full"], segment, measured_forces=solved.contact_forces)
+    assert np.abs(at_com.activations - solved.activations).max() > 0.05  # where they act matters
+    with pytest.raises(ValueError, match="need measured_forces"):
+        static_optimization(models["full"], segment, measured_points=solved.contact_points)
+
+
+def test_applied_loads_equal_mujocos_own(models, segment):
+    """FrameBalance.applied against mj_applyFT: forces at world points with free moments."""
+    model = models["full"]
+    frame = FrameBalance(model, np.array([], dtype=int), np.ones(0))
+    qpos, qvel, qacc = smoothed_derivatives(segment.qpos, segment.timestep_s)
+    frame.matrices(qpos[10], qvel[10], qacc[10])
+    rng = np.random.default_rng(3)
+    forces, moments = rng.normal(0, 300, (2, 3)), rng.normal(0, 20, (2, 3))
+    points = frame.data.xipos[list(frame.feet)] + rng.normal(0, 0.1, (2, 3))
+    expected = sum(_applied(model, frame.data, body, forces[k], points[k], moments[k])
+                   for k, body in enumerate(frame.feet))
+    assert np.allclose(frame.applied(forces, points, moments), expected, rtol=1e-12, atol=1e-9)
+    at_com = sum(_applied(model, frame.data, body, forces[k], frame.data.xipos[body],
+                          np.zeros(3)) for k, body in enumerate(frame.feet))
+    assert np.allclose(frame.applied(forces), at_com, rtol=1e-12, atol=1e-9)
+
+
 def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tmp_path, capsys):
     """Independent of the solver's matrices: MuJoCo's inverse dynamics, its actuator forces at the
     solved activations (mj_fwdActuation) and the ground forces applied at the stored points."""
@@ -145,7 +181,7 @@ def test_toe_stance_by_hand(models):
     from workbench.control.foot_contact import toe_stance
 
     model = models["full"]
-    contacts = _Frame(model, np.array([], dtype=int), np.ones(0)).contacts
+    contacts = FrameBalance(model, np.array([], dtype=int), np.ones(0)).contacts
     standing = load_clip("cyclic").qpos[20]
     data = mujoco.MjData(model)
     data.qpos[:] = standing
@@ -176,7 +212,7 @@ def test_toe_stance_adds_the_planted_frames_to_the_thresholds(models, segment, s
     from workbench.control.foot_contact import toe_stance
 
     model = models["full"]
-    on_toes = toe_stance(model, _Frame(model, np.array([], dtype=int), np.ones(0)).contacts,
+    on_toes = toe_stance(model, FrameBalance(model, np.array([], dtype=int), np.ones(0)).contacts,
                          smoothed_derivatives(segment.qpos, segment.timestep_s)[0],
                          segment.timestep_s)
     thresholds = static_optimization(model, segment, toe_stance=False)

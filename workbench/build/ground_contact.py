@@ -46,6 +46,8 @@ class FootLoad:
     """Column prefix of the force (e.g. ``ground_force_v``: columns ``…vx``, ``…vy``, ``…vz``)."""
     point: str
     """Column prefix of the point of application (``ground_force_p``)."""
+    torque: str = ""
+    """Column prefix of the free torque (``ground_torque_``; empty: none)."""
 
 
 @dataclass
@@ -79,7 +81,7 @@ def read_external_loads(path: Path | str) -> tuple[list[FootLoad], Path]:
                 raise OsimError(f"{path}: ExternalForce on {text.get('applied_to_body')!r} has "
                                 f"{frame} {text[frame]!r}; only 'ground' is supported")
         loads.append(FootLoad(text["applied_to_body"], text["force_identifier"],
-                              text["point_identifier"]))
+                              text["point_identifier"], text.get("torque_identifier", "")))
     datafile = root.findtext(".//datafile")
     if not loads or not datafile:
         raise OsimError(f"{path}: no ExternalForce with a datafile; not an ExternalLoads file")
@@ -171,6 +173,48 @@ def contact_rows(model: mujoco.MjModel, contacts: list[FootContact],
                              quat_y=0.0, quat_z=0.0, contype=1, conaffinity=0, group=0,
                              rgba=(0.8, 0.3, 0.2, 1.0)))
     return rows
+
+
+@dataclass
+class MeasuredLoads:
+    """Measured ground loads at a clip's frames, the feet in the order asked for; every
+    array (frames, feet, 3), world (ground) frame."""
+
+    forces: np.ndarray
+    """N, the ground's force on each foot (zero while the foot is off the plates)."""
+    points: np.ndarray
+    """m, where it acts (the centre of pressure)."""
+    moments: np.ndarray
+    """N m, the free moment about that point."""
+
+
+def measured_ground_loads(path: Path | str, feet, frames: int, timestep_s: float,
+                          start_s: float | None = None) -> MeasuredLoads:
+    """The ground loads of an OpenSim ExternalLoads file (``path``: forces, centres of
+    pressure and free torques, all in ground) at ``frames`` clip frames ``timestep_s`` (s)
+    apart, the first at ``start_s`` of the data file's clock (None: its first time), for
+    the bodies ``feet``; a foot the file does not load gets none. The record must cover
+    the clip's time span."""
+    loads, datafile = read_external_loads(path)
+    data = read_mot(datafile, angles=False)
+    start = float(data["time_s"].iloc[0]) if start_s is None else float(start_s)
+    times = start + timestep_s * np.arange(frames)
+    span = data["time_s"].iloc[0], data["time_s"].iloc[-1]
+    if times[0] < span[0] - 1e-9 or times[-1] > span[1] + 1e-9:
+        raise OsimError(f"{datafile}: the forces cover {span[0]:g}-{span[1]:g} s, the clip "
+                        f"{times[0]:g}-{times[-1]:g} s")
+    unknown = sorted({load.body for load in loads} - set(feet))
+    if unknown:
+        raise OsimError(f"{path}: loads {', '.join(unknown)}, not among the feet "
+                        f"{', '.join(feet)}")
+    sampled = resampled_forces(data, times)
+    arrays = [np.zeros((frames, len(feet), 3)) for _ in range(3)]
+    for load in loads:
+        foot = list(feet).index(load.body)
+        for array, prefix in zip(arrays, (load.force, load.point, load.torque)):
+            if prefix:
+                array[:, foot] = _columns(sampled, prefix, datafile)
+    return MeasuredLoads(*arrays)
 
 
 def resampled_forces(forces: pd.DataFrame, times: np.ndarray) -> pd.DataFrame:

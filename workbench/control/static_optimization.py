@@ -30,7 +30,6 @@ flagged (``infeasible``), not hidden.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import time as clock
 from dataclasses import dataclass, field
@@ -42,17 +41,16 @@ import numpy as np
 
 from workbench.control.activation import (activation_bounds, excitations_from_activations,
                                           excitations_through_steps, volume_weights)
-from workbench.control.foot_contact import (PYRAMID_MU, Points, foot_contacts, ground_frame,
+from workbench.control.foot_contact import (PYRAMID_MU, Points, ground_frame,  # noqa: F401
                                             toe_stance as foot_stance_on_toes)
+from workbench.control.frame_balance import (FEET, FrameBalance, clip_stance_thresholds,  # noqa: F401
+                                             inverse_model)
 from workbench.control.qp import ROOT_DOFS, solve_frame
 from workbench.control.smoothing import (SMOOTHING_WINDOW, interior_frames,  # noqa: F401
                                          smoothed_derivatives)
-from workbench.kinematics import dense_tendon_jacobian
 from workbench.config import option, path_field
 from workbench.gait import contact_from_kinematics
 from workbench.mocap.clips import Clip
-
-FEET = ("r_pes", "l_pes")
 
 
 @dataclass
@@ -93,75 +91,6 @@ class StaticOptimizationResult:
     solved on is ``com_adjustment.shifted_model(model, com_shift)``); None: not reduced."""
 
 
-def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timestep: float):
-    """Per-foot stance thresholds (m, m/s) from the feet's centres of mass over ``qpos``."""
-    from workbench.gait import stance_thresholds
-
-    data = mujoco.MjData(model)
-    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
-    positions = np.empty((len(qpos), len(ids), 3))
-    for index, values in enumerate(qpos):
-        data.qpos[:] = values
-        mujoco.mj_kinematics(model, data)
-        positions[index] = data.xipos[ids]
-    up = ground_frame(model)[0]
-    speed = np.linalg.norm(np.gradient(positions, timestep, axis=0), axis=2)
-    return stance_thresholds(positions @ up, speed)
-
-
-class _Frame:
-    """The QP matrices of one frame."""
-
-    def __init__(self, model: mujoco.MjModel, muscles: np.ndarray, weights: np.ndarray,
-                 feet: tuple[str, ...] = FEET, points: Points = "geoms"):
-        self.model, self.muscles, self.weights = model, muscles, weights
-        self.data = mujoco.MjData(model)
-        self.tendons = model.actuator_trnid[muscles, 0]
-        self.contacts = foot_contacts(model, feet, points)
-        self.feet, self.up, self.pyramid = self.contacts.bodies, self.contacts.up, self.contacts.pyramid
-
-    def matrices(self, qpos, qvel, qacc):
-        model, data = self.model, self.data
-        data.qpos[:], data.qvel[:], data.qacc[:] = qpos, qvel, qacc
-        mujoco.mj_inverse(model, data)
-        torque = data.qfrc_inverse.copy()
-        jacobian = dense_tendon_jacobian(model, data)[self.tendons]  # muscles x nv
-        lengths, velocities = data.ten_length[self.tendons], jacobian @ qvel
-        gains, passive = np.empty(len(self.muscles)), np.empty(len(self.muscles))
-        for k, actuator in enumerate(self.muscles):
-            prm = model.actuator_gainprm[actuator, :9]
-            lengthrange, acc0 = model.actuator_lengthrange[actuator], model.actuator_acc0[actuator]
-            gains[k] = mujoco.mju_muscleGain(lengths[k], velocities[k], lengthrange, acc0, prm)
-            passive[k] = mujoco.mju_muscleBias(lengths[k], lengthrange, acc0, prm)
-        muscle = (jacobian * gains[:, None]).T  # nv x muscles
-        contact = self.contacts.matrix(data)  # nv x (4 x contact points)
-        return muscle, contact, torque - jacobian.T @ passive, data.xipos[self.feet].copy()
-
-    def applied(self, forces: np.ndarray) -> np.ndarray:
-        """Generalised force of given world-frame foot forces (feet, 3) at the feet's centres
-        of mass, at the pose of the last :meth:`matrices` call."""
-        total = np.zeros(self.model.nv)
-        for body, force in zip(self.feet, forces):
-            point = np.zeros((3, self.model.nv))
-            mujoco.mj_jacBodyCom(self.model, self.data, point, None, body)
-            total += point.T @ force
-        return total
-
-
-def inverse_model(model: mujoco.MjModel, model_damping: bool = False) -> mujoco.MjModel:
-    """A copy of ``model`` for inverse dynamics: contacts off (the feet's forces are unknowns
-    of the QP) and, unless ``model_damping``, no joint damping. The published ostrich gives
-    every joint, the root's included, the same damping (5 N m s/rad, its default class): a
-    simulation aid, not a tissue property. On ``cyclic`` it is 99 % of the mtp's RMS
-    inverse-dynamics torque and 78 % of the ankle's, torques the muscles would have to
-    supply in swing, and 18 N (2 % of body weight) of fore-aft drag on the root."""
-    inverse = copy.deepcopy(model)
-    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    if not model_damping:
-        inverse.dof_damping[:] = 0.0
-    return inverse
-
-
 def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: float = 1e3,
                         reserve_weight: float = 1e2, muscle_weights: np.ndarray | None = None,
                         epsilon: float = 1e-8, stance_height_m: float = 0.07,
@@ -170,7 +99,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
                         stance_from_clip: bool = False, weighting: str = "uniform",
                         activation_dynamics: bool = False, contact_points: Points = "geoms",
                         stance: np.ndarray | None = None, toe_stance: bool = True,
-                        model_damping: bool = False) -> StaticOptimizationResult:
+                        model_damping: bool = False, measured_points: np.ndarray | None = None,
+                        measured_moments: np.ndarray | None = None) -> StaticOptimizationResult:
     """Activations, excitations, foot forces, root residuals and joint reserves per clip frame.
 
     Weights are per squared unit: activations (muscle_weights, default 1),
@@ -179,8 +109,12 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     cannot, e.g. a joint crossed by muscles pulling one way only. A foot is in
     stance while its centre of mass is below ``stance_height_m`` and slower
     than ``stance_speed_m_s`` (on the cyclic running clip: duty factor ~0.37).
-    ``measured_forces`` (frames, feet, 3; N, world frame, at each foot's centre
-    of mass), where a force plate gave them, are applied instead of solved.
+    ``measured_forces`` (frames, feet, 3; N, world frame), where a force plate gave them,
+    are applied instead of solved: at ``measured_points`` (frames, feet, 3; m, world frame;
+    the centres of pressure), else at each foot's centre of mass, with the free moments
+    ``measured_moments`` (frames, feet, 3; N m, world frame) where given
+    (:func:`workbench.build.ground_contact.measured_ground_loads` reads them from OpenSim's
+    ExternalLoads).
     ``feet``: the bodies the ground may push (heights measured against gravity).
     ``stance_from_clip``: per-foot thresholds from the clip's own foot trajectories
     (:func:`workbench.gait.stance_thresholds`) replace the two constants.
@@ -204,7 +138,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         raise ValueError(f"muscle_weights must be {len(muscles)} numbers >= 0, one per muscle")
     dyn = model.actuator_dynprm[muscles]
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
-    frame = _Frame(inverse, muscles, weights, tuple(feet), contact_points)
+    frame = FrameBalance(inverse, muscles, weights, tuple(feet), contact_points)
     frames = len(qpos)
     activations, forces = np.zeros((frames, len(muscles))), np.zeros((frames, len(feet), 3))
     points, moments = np.zeros((frames, len(feet), 3)), np.zeros((frames, len(feet), 3))
@@ -213,9 +147,13 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     given, stance = stance, np.zeros((frames, len(feet)), dtype=bool)
     if given is not None and np.shape(given) != stance.shape:
         raise ValueError(f"stance must have shape {stance.shape}, got {np.shape(given)}")
-    if measured_forces is not None and np.shape(measured_forces) != (frames, len(feet), 3):
-        raise ValueError(f"measured_forces must have shape ({frames}, {len(feet)}, 3), "
-                         f"got {np.shape(measured_forces)}")
+    for name, values in (("measured_forces", measured_forces), ("measured_points", measured_points),
+                         ("measured_moments", measured_moments)):
+        if values is not None and np.shape(values) != (frames, len(feet), 3):
+            raise ValueError(f"{name} must have shape ({frames}, {len(feet)}, 3), "
+                             f"got {np.shape(values)}")
+    if measured_forces is None and (measured_points is not None or measured_moments is not None):
+        raise ValueError("measured_points and measured_moments need measured_forces")
     if stance_from_clip:
         stance_height_m, stance_speed_m_s = clip_stance_thresholds(inverse, qpos, feet,
                                                                    clip.timestep_s)
@@ -225,7 +163,8 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     for index in range(frames):
         muscle, contact, rhs, positions = frame.matrices(qpos[index], qvel[index], qacc[index])
         if measured_forces is not None:
-            rhs = rhs - frame.applied(measured_forces[index])
+            rhs = rhs - frame.applied(*(None if values is None else values[index] for values in
+                                        (measured_forces, measured_points, measured_moments)))
         speed = np.zeros(len(feet)) if previous is None else \
             np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
         previous = positions
@@ -245,7 +184,10 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
             forces[index], points[index], moments[index] = frame.contacts.resultants(frame.data,
                                                                                       beta)
         else:
-            forces[index], points[index] = measured_forces[index], positions
+            forces[index] = measured_forces[index]
+            points[index] = positions if measured_points is None else measured_points[index]
+            if measured_moments is not None:
+                moments[index] = measured_moments[index]
         residuals[index] = x[-model.nv:][:ROOT_DOFS]
         reserves[index] = x[-model.nv:][ROOT_DOFS:]
         if progress:
@@ -337,7 +279,32 @@ class StaticOptimizationConfig:
     model_damping: bool = option("keep the model's joint damping in the inverse dynamics (the "
                                  "published ostrich's 5 N m s/rad on every joint, a simulation "
                                  "aid); default: none", False)
+    ground_forces: Path | None = path_field(
+        "measured ground forces: an OpenSim ExternalLoads file (.xml) and the data file it "
+        "names, forces, centres of pressure and free torques in ground, applied instead of "
+        "solved; a foot stands while it carries over 5 %% of body weight")
+    ground_forces_start_s: float | None = option(
+        "time in the force record of the clip's first frame, s (default: the record's first)",
+        None)
     progress: bool = option("show a progress bar", False)
+
+
+LOADED_STANCE_FRACTION = 0.05
+"""With measured ground forces, a foot stands while it carries more than this fraction of body
+weight (a force plate's usual event threshold, about 40 N for an ostrich)."""
+
+
+def measured_ground_options(model: mujoco.MjModel, path: Path, feet: tuple[str, ...], clip: Clip,
+                            start_s: float | None) -> dict:
+    """:func:`static_optimization`'s keyword arguments for the measured loads of ``path``
+    (an OpenSim ExternalLoads file) at ``clip``'s frames, stance where a foot is loaded."""
+    from workbench.build.ground_contact import measured_ground_loads
+
+    loads = measured_ground_loads(path, feet, clip.frames, clip.timestep_s, start_s)
+    weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
+    stance = loads.forces @ ground_frame(model)[0] > LOADED_STANCE_FRACTION * weight
+    return dict(measured_forces=loads.forces, measured_points=loads.points,
+                measured_moments=loads.moments, stance=stance, toe_stance=False)
 
 
 def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
@@ -381,6 +348,12 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
                    stance_height_m=config.stance_height_m, stance_speed_m_s=config.stance_speed_m_s,
                    weighting=config.weighting, activation_dynamics=config.activation_dynamics,
                    contact_points=config.contact_points, model_damping=config.model_damping)
+    if config.ground_forces is not None:
+        if config.residual_passes:
+            raise ValueError("--ground-forces with --residual-passes: residual reduction "
+                             "solves the ground forces it moves the root against; give one")
+        options.update(measured_ground_options(model, config.ground_forces, tuple(config.feet),
+                                               clip, config.ground_forces_start_s))
     with tqdm(total=clip.frames * (1 + config.residual_passes),
               desc=f"static optimisation {clip.name}", disable=not config.progress) as bar:
         if config.residual_passes:

@@ -31,8 +31,28 @@ class CyclicConfig:
     repeats: int = option("how many times the section is repeated", 4)
     blend: int = option("frames on each side of a join replaced by a smooth (C1) curve", 4)
     name: str = option("name of the new clip (default: CLIP_cyclic)", "")
-    model: str = option("model whose clips these are (clips/<model>/)", "ostrich")
+    model: str = option("model whose clips these are (clips/<model>/); another model than the "
+                        "ostrich also needs --tables and --specs", "ostrich")
+    tables: Path | None = path_field("muscle tables of another model (default: the project's "
+                                     "ostrich)")
+    specs: Path | None = path_field("skeleton specs of that model")
     out_file: Path | None = path_field("clip file to write (.npz, required; not overwritten)")
+
+
+def _clip_model(config: CyclicConfig):
+    """The model whose clips ``config.model`` names: the project's ostrich, or the one that
+    ``config.tables`` and ``config.specs`` describe (its first variant)."""
+    from workbench.build import build_model, load_source
+
+    if (config.tables is None) != (config.specs is None):
+        raise ValueError("give --tables and --specs together (another model), or neither")
+    if config.tables is None:
+        if config.model != "ostrich":
+            raise ValueError(f"--model {config.model}: clips of another model than the ostrich "
+                             "need that model's --tables and --specs")
+        return build_model("full")
+    source = load_source(config.tables, config.specs)
+    return build_model(next(iter(source.variants)), source)
 
 
 def _cyclic(argv: list[str]) -> int:
@@ -41,7 +61,6 @@ def _cyclic(argv: list[str]) -> int:
                           "smoothly.")
 
     def main():
-        from workbench.build import build_model
         from workbench.mocap.clips import clip_bytes, load_clip
         from workbench.mocap.cyclic import cyclic_clip
         from workbench.outputs import check_new_output, write_files_atomically
@@ -54,8 +73,12 @@ def _cyclic(argv: list[str]) -> int:
         except ValueError:
             raise ValueError(f"--frames must be START:STOP (two frame numbers), got "
                              f"{config.frames!r}") from None
+        model = _clip_model(config)
         source = load_clip(config.clip, config.model)
-        model = build_model("full")
+        if source.qpos.shape[1] != model.nq:
+            raise ValueError(f"clip {config.clip} has {source.qpos.shape[1]} joint positions per "
+                             f"frame, the model {model.nq}: give the clip's model with --tables "
+                             "and --specs")
         clip, joins = cyclic_clip(model, source, start, stop, config.repeats, config.blend,
                                   config.name or None)
         write_files_atomically({Path(config.out_file): clip_bytes(clip)})

@@ -3,8 +3,9 @@
 The paper made ``cyclic`` by repeating the middle of one running clip and
 smoothing the joins. Here the section's frames ``start`` … ``stop`` (``stop``
 exclusive: the frame after the section, where the next repeat begins) are made
-periodic: the forward root translation (``root_x``) advances by the section's
-displacement each repeat, every other joint gets a linear ramp over the section
+periodic: the forward root translation advances by the section's displacement each repeat
+(``root_x`` where the model has one, else the slide joint that moves furthest over the
+section, e.g. an OpenSim model's ``pelvis_tx``), every other joint gets a linear ramp over the section
 that removes its mismatch at the join, q(stop) = q(start). The repeats are then
 joined C1-continuously: over ``blend`` frames on each side of every join the
 positions are replaced by the cubic Hermite curve that meets the positions and
@@ -22,6 +23,7 @@ import numpy as np
 from workbench.mocap.clips import Clip, with_qpos
 
 FORWARD = "root_x"
+"""The ostrich's forward root translation."""
 
 
 @dataclass
@@ -44,6 +46,19 @@ def _hermite(q0, v0, q1, v1, frames: int, timestep: float) -> np.ndarray:
             + (-2 * s ** 3 + 3 * s ** 2) * q1 + (s ** 3 - s ** 2) * duration * v1)
 
 
+def forward_joint(clip: Clip, displacement: np.ndarray) -> int | None:
+    """Index of the clip's forward root translation: ``root_x`` where the clip has it, else the
+    root translation (one of the first three joints, named ``*_tx``, ``*_ty`` or ``*_tz`` as
+    OpenSim's are) with the largest ``displacement`` (m) over the section; None: neither."""
+    if FORWARD in clip.joint_names:
+        return clip.joint_names.index(FORWARD)
+    slides = [index for index, name in enumerate(clip.joint_names[:3])
+              if name.endswith(("_tx", "_ty", "_tz"))]
+    if not slides:
+        return None
+    return max(slides, key=lambda index: abs(displacement[index]))
+
+
 def cyclic_qpos(clip: Clip, start: int, stop: int, repeats: int = 4,
                 blend: int = 4) -> tuple[np.ndarray, Joins]:
     """The cyclic joint positions (repeats x (stop - start) frames) and the join figures."""
@@ -55,8 +70,8 @@ def cyclic_qpos(clip: Clip, start: int, stop: int, repeats: int = 4,
         raise ValueError(f"the section needs at least {4 * blend} frames and one repeat, got "
                          f"{length} frames and {repeats} repeats")
     dt, section = clip.timestep_s, clip.qpos[start:stop + 1]
-    forward = clip.joint_names.index(FORWARD) if FORWARD in clip.joint_names else None
     mismatch = section[-1] - section[0]
+    forward = forward_joint(clip, mismatch)
     advance = np.zeros_like(mismatch)
     if forward is not None:
         advance[forward] = mismatch[forward]

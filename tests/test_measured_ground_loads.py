@@ -1,0 +1,111 @@
+"""Measured ground loads (OpenSim ExternalLoads) in static optimisation, on Rankin et al.'s own
+model, run and force-plate record; and ``ostrich-mocap cyclic`` on that model's clips."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from workbench.build import build_model, load_source
+from workbench.build.ground_contact import measured_ground_loads
+from workbench.build.osim import OsimError
+from workbench.control.cli import static_opt_main
+from workbench.mocap.cli import main as mocap_main
+from workbench.mocap.clips import load_clip
+from workbench.mocap.cyclic import cyclic_clip
+from tests.conftest import file_imbalance
+
+ROOT = Path(__file__).resolve().parents[1]
+RANKIN = ROOT / "reference_data" / "rankin2016"
+MODEL = ROOT / "models" / "rankin2016"
+LOADS = RANKIN / "Ostrich_Run_GRF_ground.xml"
+FEET = ("R_pes", "L_pes")
+MODEL_ARGS = ["--tables", str(MODEL / "tables"), "--specs", str(MODEL / "specs")]
+
+
+@pytest.fixture(scope="module")
+def rankin():
+    return build_model("full", load_source(MODEL / "tables", MODEL / "specs"))
+
+
+def _record_rows():
+    """The force record's rows (time first), read from the text directly: the data file
+    that the ExternalLoads file names, its points in ground."""
+    lines = (RANKIN / "Ostrich_Run_GRF_ground.mot").read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip() == "endheader")
+    header = lines[start + 1].split()
+    return header, np.loadtxt(lines[start + 2:])
+
+
+def test_loads_at_the_records_own_times_are_its_rows():
+    """Clip frames 25 ms apart from the record's first time fall on its 5 ms rows: each foot
+    gets its own columns (the XML names R_pes 'ground_force_*', L_pes '1_ground_force_*')."""
+    header, rows = _record_rows()
+    loads = measured_ground_loads(LOADS, FEET, 20, 0.025)
+    for frame in (0, 9, 13, 19):
+        row = rows[np.argmin(np.abs(rows[:, 0] - (rows[0, 0] + 0.025 * frame)))]
+        for foot, prefix in ((0, ""), (1, "1_")):
+            columns = {name: row[header.index(f"{prefix}ground_{name}")]
+                       for name in ("force_vx", "force_vy", "force_vz", "force_px",
+                                    "force_py", "force_pz", "torque_x", "torque_y", "torque_z")}
+            assert np.allclose(loads.forces[frame, foot], [columns["force_vx"],
+                               columns["force_vy"], columns["force_vz"]])
+            assert np.allclose(loads.points[frame, foot], [columns["force_px"],
+                               columns["force_py"], columns["force_pz"]])
+            assert np.allclose(loads.moments[frame, foot], [columns["torque_x"],
+                               columns["torque_y"], columns["torque_z"]])
+    assert loads.forces[:, 0, 1].max() > 1800  # the right foot's peak, about 2.4 body weights
+
+
+def test_loads_refuse_a_clip_beyond_the_record_and_feet_it_does_not_name():
+    with pytest.raises(OsimError, match="the forces cover"):
+        measured_ground_loads(LOADS, FEET, 200, 0.025)
+    with pytest.raises(OsimError, match="not among the feet"):
+        measured_ground_loads(LOADS, ("R_pes",), 20, 0.025)
+
+
+def test_static_opt_applies_the_record_and_its_file_balances(rankin, tmp_path, capsys):
+    """``--ground-forces``: the file's ground forces are the record's, at its centres of
+    pressure with its free torques; a foot stands where it carries > 5 % of body weight; the
+    balance recomputes from the file with MuJoCo alone."""
+    out = tmp_path / "run.npz"
+    assert static_opt_main(["--clip", "rankin2016_run", *MODEL_ARGS, "--feet", "R_pes",
+                            "--feet", "L_pes", "--ground-forces", str(LOADS),
+                            "--out-file", str(out)]) == 0
+    result = dict(np.load(out))
+    loads = measured_ground_loads(LOADS, FEET, len(result["time_s"]), 0.025)
+    assert np.array_equal(result["contact_forces"], loads.forces)
+    assert np.array_equal(result["contact_points"], loads.points)
+    weight = rankin.body_mass.sum() * np.linalg.norm(rankin.opt.gravity)
+    assert np.array_equal(result["stance"], loads.forces[..., 1] > 0.05 * weight)  # y is up
+    assert 0 < result["stance"][:, 0].mean() < 1
+    assert file_imbalance(rankin, result, range(len(result["time_s"]))) < 1e-6
+    capsys.readouterr()
+    bad = tmp_path / "bad.npz"
+    assert static_opt_main(["--clip", "rankin2016_run", *MODEL_ARGS, "--feet", "R_pes",
+                            "--feet", "L_pes", "--ground-forces", str(LOADS),
+                            "--residual-passes", "1", "--out-file", str(bad)]) == 2
+    assert "--ground-forces with --residual-passes" in capsys.readouterr().err
+    assert not bad.exists()
+
+
+def test_cyclic_clips_of_another_model(rankin, tmp_path, capsys):
+    """Rankin's run, one stride, repeated: its forward translation (pelvis_tx, not the
+    ostrich's root_x) advances by the stride each repeat; the clip needs its model's tables."""
+    source = load_clip("rankin2016_run", "Rankin2016_Ostrich")
+    clip, _ = cyclic_clip(rankin, source, 0, 30, repeats=3)
+    forward = source.joint_names.index("pelvis_tx")
+    stride = source.qpos[30, forward] - source.qpos[0, forward]
+    assert clip.qpos[60, forward] - clip.qpos[30, forward] == pytest.approx(stride)
+    assert np.all(np.diff(clip.qpos[:, forward]) > 0)  # running forward throughout
+    shipped = load_clip("rankin2016_run_cyclic", "Rankin2016_Ostrich")
+    assert np.allclose(shipped.qpos, clip.qpos, atol=1e-12)  # scripts/import_rankin2016.sh
+    assert mocap_main(["cyclic", "--clip", "rankin2016_run", "--model", "Rankin2016_Ostrich",
+                       "--frames", "0:30", "--out-file", str(tmp_path / "c.npz")]) == 2
+    assert "need that model's --tables and --specs" in capsys.readouterr().err
+    assert mocap_main(["cyclic", "--clip", "rankin2016_run", "--model", "Rankin2016_Ostrich",
+                       *MODEL_ARGS, "--frames", "0:30", "--repeats", "2",
+                       "--out-file", str(tmp_path / "c.npz")]) == 0
+    assert np.load(tmp_path / "c.npz")["qpos"].shape == (60, rankin.nq)

@@ -1,0 +1,96 @@
+"""One frame's balance for static optimisation: the QP's matrices from MuJoCo's inverse
+dynamics, the generalised forces of given foot loads, and the inverse-dynamics model itself.
+
+Units: N and N m (generalised forces), m (lengths, points, world frame), m/s, rad/s.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+
+from workbench.control.foot_contact import Points, foot_contacts, ground_frame
+from workbench.kinematics import dense_tendon_jacobian
+
+FEET = ("r_pes", "l_pes")
+"""The ostrich's feet: the bodies the ground may push."""
+
+
+def inverse_model(model: mujoco.MjModel, model_damping: bool = False) -> mujoco.MjModel:
+    """A copy of ``model`` for inverse dynamics: contacts off (the feet's forces are unknowns
+    of the QP) and, unless ``model_damping``, no joint damping. The published ostrich gives
+    every joint, the root's included, the same damping (5 N m s/rad, its default class): a
+    simulation aid, not a tissue property. On ``cyclic`` it is 99 % of the mtp's RMS
+    inverse-dynamics torque and 78 % of the ankle's, torques the muscles would have to
+    supply in swing, and 18 N (2 % of body weight) of fore-aft drag on the root."""
+    inverse = copy.deepcopy(model)
+    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    if not model_damping:
+        inverse.dof_damping[:] = 0.0
+    return inverse
+
+
+def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timestep: float):
+    """Per-foot stance thresholds (m, m/s) from the feet's centres of mass over ``qpos``."""
+    from workbench.gait import stance_thresholds
+
+    data = mujoco.MjData(model)
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
+    positions = np.empty((len(qpos), len(ids), 3))
+    for index, values in enumerate(qpos):
+        data.qpos[:] = values
+        mujoco.mj_kinematics(model, data)
+        positions[index] = data.xipos[ids]
+    up = ground_frame(model)[0]
+    speed = np.linalg.norm(np.gradient(positions, timestep, axis=0), axis=2)
+    return stance_thresholds(positions @ up, speed)
+
+
+class FrameBalance:
+    """The QP matrices of one frame (module docstring of ``static_optimization``)."""
+
+    def __init__(self, model: mujoco.MjModel, muscles: np.ndarray, weights: np.ndarray,
+                 feet: tuple[str, ...] = FEET, points: Points = "geoms"):
+        self.model, self.muscles, self.weights = model, muscles, weights
+        self.data = mujoco.MjData(model)
+        self.tendons = model.actuator_trnid[muscles, 0]
+        self.contacts = foot_contacts(model, feet, points)
+        self.feet, self.up, self.pyramid = self.contacts.bodies, self.contacts.up, self.contacts.pyramid
+
+    def matrices(self, qpos, qvel, qacc):
+        model, data = self.model, self.data
+        data.qpos[:], data.qvel[:], data.qacc[:] = qpos, qvel, qacc
+        mujoco.mj_inverse(model, data)
+        torque = data.qfrc_inverse.copy()
+        jacobian = dense_tendon_jacobian(model, data)[self.tendons]  # muscles x nv
+        lengths, velocities = data.ten_length[self.tendons], jacobian @ qvel
+        gains, passive = np.empty(len(self.muscles)), np.empty(len(self.muscles))
+        for k, actuator in enumerate(self.muscles):
+            prm = model.actuator_gainprm[actuator, :9]
+            lengthrange, acc0 = model.actuator_lengthrange[actuator], model.actuator_acc0[actuator]
+            gains[k] = mujoco.mju_muscleGain(lengths[k], velocities[k], lengthrange, acc0, prm)
+            passive[k] = mujoco.mju_muscleBias(lengths[k], lengthrange, acc0, prm)
+        muscle = (jacobian * gains[:, None]).T  # nv x muscles
+        contact = self.contacts.matrix(data)  # nv x (4 x contact points)
+        return muscle, contact, torque - jacobian.T @ passive, data.xipos[self.feet].copy()
+
+    def applied(self, forces: np.ndarray, points: np.ndarray | None = None,
+                moments: np.ndarray | None = None) -> np.ndarray:
+        """Generalised force (nv,) of given foot forces (feet, 3; N, world frame) at world
+        ``points`` (feet, 3; m; None: the feet's centres of mass), with free ``moments``
+        (feet, 3; N m, world frame; None: none), at the pose of the last :meth:`matrices`
+        call."""
+        total = np.zeros(self.model.nv)
+        for index, (body, force) in enumerate(zip(self.feet, forces)):
+            translation, rotation = np.zeros((3, self.model.nv)), np.zeros((3, self.model.nv))
+            if points is None:
+                mujoco.mj_jacBodyCom(self.model, self.data, translation, rotation, body)
+            else:
+                mujoco.mj_jac(self.model, self.data, translation, rotation,
+                              np.asarray(points[index], float), body)
+            total += translation.T @ force
+            if moments is not None:
+                total += rotation.T @ moments[index]
+        return total
