@@ -1,14 +1,23 @@
-"""Our static optimisation on Rankin et al.'s (2016) own OpenSim ostrich, run and ground forces.
+"""Our static optimisation on Rankin et al.'s (2016) run and force plates: on Rankin's own OpenSim
+ostrich, and on ours.
 
 Rankin's OpenSim static optimisation (RSO) of this run agrees with the guinea-fowl EMG at a mean
-Jaccard of 0.44; ours on our ostrich and its clips at 0.28. This script asks whether the gap lies
-in the method or in the model and motion: it runs ``ostrich-static-opt``'s solver on Rankin's
-model (``models/rankin2016``), on Rankin's run (``rankin2016_run_cyclic``: the one recorded
-stride, 0.75 s, repeated three times by ``ostrich-mocap cyclic``, so that the report sees whole
-strides), with the ground's forces
+Jaccard of 0.44; ours on our ostrich and its clips at 0.28. This script asks where the gap lies:
+in the method, in the ground forces, or in the model. It runs ``ostrich-static-opt``'s solver on
+Rankin's run, the one recorded stride (0.75 s) repeated three times by ``ostrich-mocap cyclic``
+so that the report sees whole strides:
 
-* ``solved_contact``: solved at the heel and toe spheres placed from the walk's force plates
-  (``ostrich-import contact``), stance from the clip's own foot trajectories, as on our ostrich;
+* ``rankin_model``: Rankin's model (``models/rankin2016``) and run (``Rankin2016_Ostrich/
+  rankin2016_run_cyclic``, ``scripts/import_rankin2016.sh``);
+* ``ostrich``: our ostrich (``full``) and the run retargeted onto it (``rankin2016_run_cyclic``:
+  ``ostrich-mocap cyclic --clip rankin2016_run --frames 0:30 --repeats 3``). Both birds weigh
+  78.64 kg, so the record applies unscaled; it is y-up, ours z-up (``--ground-forces-up y``).
+
+Each with the ground's forces
+
+* ``solved_contact``: solved by the QP at the feet's contact geoms, as ``ostrich-static-opt``
+  does by default (Rankin's model: the heel and toe spheres placed from the walk's force plates,
+  ``ostrich-import contact``, stance from the clip's own foot trajectories);
 * ``measured_grf``: Rankin's force-plate record (``Ostrich_Run_GRF_ground.xml``: forces,
   centres of pressure and free torques), as Rankin's RSO had them; frame k of each repeat gets
   the record at the run's frame k, its centres of pressure carried forward by the repeat's
@@ -16,43 +25,73 @@ strides), with the ground's forces
 * ``measured_grf_dynamics``: the same, each frame's activations bounded by what activation
   dynamics reach from the previous frame's (``--activation-dynamics``).
 
-Uniform weighting (sum of squared activations, OpenSim's default), no activation dynamics, no
-joint damping: the project's defaults; nothing is tuned on the EMG. The report compares each
-with the EMG and with Rankin's own RSO and RCMCC timing (``reference_data/rankin2016/
-emg_muscle_map.csv`` maps the reference muscles onto Rankin's names).
+Uniform weighting (sum of squared activations, OpenSim's default), no joint damping: the
+project's defaults; nothing is tuned on the EMG. Each model gets its own EMG report
+(``--out``/``rankin_model``, ``--out``/``ostrich``), which compares it with the EMG and with
+Rankin's own RSO and RCMCC timing (``reference_data/rankin2016/emg_muscle_map.csv`` maps the
+reference muscles onto Rankin's names), and ``--out``/``summary.csv`` gathers every variant's
+Jaccard per muscle (the reports' summary convention), its root residual and ground force, and
+the right leg's reserves (the share of each joint's net torque, ``joint_loads.reserve_shares``;
+Rankin's left leg has no muscles).
 
-Run: python scripts/rankin2016_static_opt.py --out reports/emg_rankin2016 (about 10 s)
+Run: python scripts/rankin2016_static_opt.py --out reports/emg_rankin2016 (about 30 s)
 """
 
 from __future__ import annotations
 
 import argparse
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 RANKIN = ROOT / "models" / "rankin2016"
 LOADS = ROOT / "reference_data" / "rankin2016" / "Ostrich_Run_GRF_ground.xml"
-MUSCLE_MAP = ROOT / "reference_data" / "rankin2016" / "emg_muscle_map.csv"
-FEET = ("R_pes", "L_pes")
 SECTION = 30
-"""Frames of the run's one stride, as ``scripts/import_rankin2016.sh`` repeats it."""
+"""Frames of the run's one stride, as the cyclic clips repeat it."""
 
 
-def cyclic_loads(model, cyclic, forward: int) -> dict:
-    """``static_optimization``'s measured-load arguments for the cyclic run: the run's record
+@dataclass(frozen=True)
+class Subject:
+    """A model and its copy of the run."""
+
+    tables: Path | None
+    specs: Path | None
+    clips: str
+    """Clip folder (model name)."""
+    feet: tuple[str, str]
+    forward: str
+    """The root translation the run advances along."""
+    up: str
+    """The force record's vertical axis as the model sees it (``measured_ground_loads``)."""
+    muscle_map: Path | None
+    solved: dict
+    """How the solved-contact variant finds stance."""
+
+
+SUBJECTS = {
+    "rankin_model": Subject(RANKIN / "tables", RANKIN / "specs", "Rankin2016_Ostrich",
+                            ("R_pes", "L_pes"), "pelvis_tx", "",
+                            ROOT / "reference_data" / "rankin2016" / "emg_muscle_map.csv",
+                            dict(stance_from_clip=True)),
+    "ostrich": Subject(None, None, "ostrich", ("r_pes", "l_pes"), "root_x", "y", None, {})}
+
+
+def cyclic_loads(model, cyclic, subject: Subject) -> dict:
+    """``static_optimization``'s measured-load arguments for a cyclic run: the run's record
     at frame k of the section for frame k of every repeat, the centres of pressure moved by
-    the repeat's forward travel (joint ``forward``'s advance, along the world axis it
+    the repeat's forward travel (the forward joint's advance, along the world axis it
     slides)."""
     from workbench.build.ground_contact import measured_ground_loads
     from workbench.control.static_optimization import LOADED_STANCE_FRACTION, ground_frame
 
-    loads = measured_ground_loads(LOADS, FEET, SECTION, cyclic.timestep_s)
-    repeats = cyclic.frames // SECTION
+    loads = measured_ground_loads(LOADS, subject.feet, SECTION, cyclic.timestep_s, up=subject.up)
+    repeats, forward = cyclic.frames // SECTION, cyclic.joint_names.index(subject.forward)
     advance = (cyclic.qpos[SECTION, forward] - cyclic.qpos[0, forward]) \
-        * model.jnt_axis[forward]
+        * model.jnt_axis[model.joint(subject.forward).id]
     travel = np.repeat(np.arange(repeats), SECTION)[:, None, None] * advance
     forces, moments = (np.tile(values, (repeats, 1, 1)) for values in (loads.forces, loads.moments))
     points = np.tile(loads.points, (repeats, 1, 1)) + travel  # unloaded: no force to place
@@ -62,44 +101,71 @@ def cyclic_loads(model, cyclic, forward: int) -> dict:
                 stance=stance, toe_stance=False)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True, help="report folder (replaced)")
-    args = parser.parse_args()
-
+def subject_report(name: str, subject: Subject, out: Path, work: Path) -> list[dict]:
+    """Static optimisation of the subject's cyclic run in each variant, its EMG report in
+    ``out``; one summary row per variant."""
     from workbench.build import build_model, load_source
-    from workbench.control.static_optimization import static_optimization, write_result
+    from workbench.control.joint_loads import reserve_shares
+    from workbench.control.static_optimization import (ground_frame, interior_frames,
+                                                       static_optimization, write_result)
     from workbench.emg.cli import main as emg_report
     from workbench.mocap.clips import load_clip
 
-    model = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
-    clip = load_clip("rankin2016_run_cyclic", "Rankin2016_Ostrich")
+    model = build_model("full", load_source(subject.tables, subject.specs))
+    clip = load_clip("rankin2016_run_cyclic", subject.clips)
     if clip.frames % SECTION:
         raise SystemExit(f"{clip.name}: {clip.frames} frames, not repeats of {SECTION}")
-    forward = clip.joint_names.index("pelvis_tx")
-    measured = cyclic_loads(model, clip, forward)
-    variants = {"solved_contact": dict(stance_from_clip=True), "measured_grf": measured,
+    measured = cyclic_loads(model, clip, subject)
+    variants = {"solved_contact": subject.solved, "measured_grf": measured,
                 "measured_grf_dynamics": dict(measured, activation_dynamics=True)}
-    weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
-    recorded = measured["measured_forces"].sum(axis=1)[:, 1] / weight  # y is up
-    readme = args.out / "README.md"
-    kept = readme.read_bytes() if readme.is_file() else None  # the report replaces the folder
+    weight, up = model.body_mass.sum() * np.linalg.norm(model.opt.gravity), ground_frame(model)[0]
+    recorded = measured["measured_forces"].sum(axis=1) @ up / weight
+    files, rows = [], []
+    for label, options in variants.items():
+        result = static_optimization(model, clip, feet=subject.feet, **options)
+        path = write_result(result, work / f"{name}_{label}.npz")
+        files += ["--excitations", f"{label}={path}"]
+        force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
+        vertical = result.contact_forces.sum(axis=1) @ up / weight
+        shares = reserve_shares(model, result, frames=interior_frames(clip.frames))
+        right = shares[shares.joint.str.lower().str.startswith("r_")]  # Rankin's has muscles
+        rows.append({"model": name, "variant": label,
+                     "residual_force_median_bw": float(np.median(force)),
+                     "residual_force_p95_bw": float(np.percentile(force, 95)),
+                     "peak_vertical_force_bw": float(vertical.max()),
+                     "vertical_force_rms_from_record_bw":
+                         float(np.sqrt(np.mean((vertical - recorded) ** 2))),
+                     "reserve_share_right_leg_median": float(np.nanmedian(right.share)),
+                     "reserve_share_right_leg_max": float(np.nanmax(right.share)),
+                     "reserve_share_right_leg_max_joint":
+                         str(right.joint.iloc[int(np.nanargmax(right.share))])})
+    mapping = ["--muscle-map", str(subject.muscle_map)] if subject.muscle_map else []
+    if emg_report([*files, *mapping, "--out", str(out / name)]):
+        raise SystemExit(f"the EMG report of {name} failed")
+    summary = pd.read_csv(out / name / "summary.csv")
+    for row in rows:
+        row.update(jaccard_mean=float(summary[f"jaccard ({row['variant']})"].mean()),
+                   **{f"jaccard_{muscle}": value for muscle, value in
+                      zip(summary.reference_muscle, summary[f"jaccard ({row['variant']})"])})
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True,
+                        help="report folder (its reports replaced; a README.md kept)")
+    args = parser.parse_args()
+
+    from workbench.outputs import write_files_atomically
+
+    rows = []
     with tempfile.TemporaryDirectory() as work:
-        files = []
-        for label, options in variants.items():
-            result = static_optimization(model, clip, feet=FEET, **options)
-            path = write_result(result, Path(work) / f"{label}.npz")
-            files += ["--excitations", f"{label}={path}"]
-            force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
-            vertical = result.contact_forces.sum(axis=1)[:, 1] / weight
-            print(f"{label}: root residual force median {np.median(force):.3f} BW, 95th "
-                  f"percentile {np.percentile(force, 95):.3f} BW; vertical ground force peak "
-                  f"{vertical.max():.2f} BW, RMS from the record's "
-                  f"{np.sqrt(np.mean((vertical - recorded) ** 2)):.3f} BW")
-        code = emg_report([*files, "--muscle-map", str(MUSCLE_MAP), "--out", str(args.out)])
-    if kept is not None:
-        readme.write_bytes(kept)
-    raise SystemExit(code)
+        for name, subject in SUBJECTS.items():
+            rows += subject_report(name, subject, args.out, Path(work))
+    table = pd.DataFrame(rows)
+    write_files_atomically({args.out / "summary.csv":
+                            table.to_csv(index=False, float_format="%.4g").encode()})
+    print(table.iloc[:, :10].to_string(index=False, float_format="%.3f"))
 
 
 if __name__ == "__main__":

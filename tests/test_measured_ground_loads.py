@@ -109,3 +109,20 @@ def test_cyclic_clips_of_another_model(rankin, tmp_path, capsys):
                        *MODEL_ARGS, "--frames", "0:30", "--repeats", "2",
                        "--out-file", str(tmp_path / "c.npz")]) == 0
     assert np.load(tmp_path / "c.npz")["qpos"].shape == (60, rankin.nq)
+
+
+def test_the_shipped_ostrich_copy_of_the_cyclic_run_is_the_commands(models):
+    """clips/ostrich/rankin2016_run_cyclic: the retargeted run, 0:30 repeated three times."""
+    clip, _ = cyclic_clip(models["full"], load_clip("rankin2016_run"), 0, 30, repeats=3)
+    assert np.allclose(load_clip("rankin2016_run_cyclic").qpos, clip.qpos, atol=1e-12)
+
+
+def test_an_ostrich_clip_takes_a_y_up_record_turned(models):
+    """``up="y"``: every vector of the record turned a quarter turn about x (y up becomes
+    z up, z becomes -y), feet matched ignoring case (R_pes loads r_pes)."""
+    as_recorded = measured_ground_loads(LOADS, FEET, 20, 0.025)
+    turned = measured_ground_loads(LOADS, ("r_pes", "l_pes"), 20, 0.025, up="y")
+    for name in ("forces", "points", "moments"):
+        x, y, z = np.moveaxis(getattr(as_recorded, name), -1, 0)
+        assert np.array_equal(getattr(turned, name), np.stack([x, -z, y], axis=-1))
+    assert turned.forces[..., 2].max() > 1800  # vertical, now along z

@@ -61,3 +61,17 @@ def collision_geoms(model: mujoco.MjModel, body: int) -> list[int]:
     below = set(subtree(model, body))
     return [g for g in range(model.ngeom) if model.geom_bodyid[g] in below
             and (model.geom_contype[g] or model.geom_conaffinity[g])]
+
+
+Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+"""A quarter turn about x: a y-up vector v (OpenSim, most TRC files) is ``Y_UP_TO_Z_UP @ v``
+in z-up axes (+y becomes +z, +z becomes −y); its transpose turns back."""
+
+
+def turned_to_z_up(positions: np.ndarray, up: str) -> np.ndarray:
+    """Positions (..., 3) recorded with ``up`` (``y`` or ``z``) as the vertical, in z-up axes."""
+    if up == "z":
+        return positions
+    if up == "y":
+        return positions @ Y_UP_TO_Z_UP.T
+    raise ValueError(f"up must be 'y' or 'z', got {up!r}")

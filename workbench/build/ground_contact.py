@@ -31,7 +31,7 @@ import pandas as pd
 
 from workbench.build.osim import OsimError, read_mot
 from workbench.config import option, path_field
-from workbench.kinematics import up_direction
+from workbench.kinematics import turned_to_z_up, up_direction
 
 LOADED_FRACTION = 0.2
 """Load (fraction of body weight) above which a foot's centre of pressure is used."""
@@ -189,12 +189,17 @@ class MeasuredLoads:
 
 
 def measured_ground_loads(path: Path | str, feet, frames: int, timestep_s: float,
-                          start_s: float | None = None) -> MeasuredLoads:
+                          start_s: float | None = None, up: str = "") -> MeasuredLoads:
     """The ground loads of an OpenSim ExternalLoads file (``path``: forces, centres of
     pressure and free torques, all in ground) at ``frames`` clip frames ``timestep_s`` (s)
     apart, the first at ``start_s`` of the data file's clock (None: its first time), for
-    the bodies ``feet``; a foot the file does not load gets none. The record must cover
-    the clip's time span."""
+    the bodies ``feet`` (a load's body matched by name, then ignoring case: ``R_pes`` loads
+    ``r_pes``); a foot the file does not load gets none. ``up`` "y": the record is y-up
+    (OpenSim's convention) and the model z-up, so every vector is turned by
+    ``workbench.kinematics.Y_UP_TO_Z_UP``; "" or "z": as recorded. The record must cover the
+    clip's time span."""
+    if up not in ("", "y", "z"):
+        raise ValueError(f"up must be 'y' or 'z', got {up!r}")
     loads, datafile = read_external_loads(path)
     data = read_mot(datafile, angles=False)
     start = float(data["time_s"].iloc[0]) if start_s is None else float(start_s)
@@ -203,18 +208,24 @@ def measured_ground_loads(path: Path | str, feet, frames: int, timestep_s: float
     if times[0] < span[0] - 1e-9 or times[-1] > span[1] + 1e-9:
         raise OsimError(f"{datafile}: the forces cover {span[0]:g}-{span[1]:g} s, the clip "
                         f"{times[0]:g}-{times[-1]:g} s")
-    unknown = sorted({load.body for load in loads} - set(feet))
-    if unknown:
-        raise OsimError(f"{path}: loads {', '.join(unknown)}, not among the feet "
-                        f"{', '.join(feet)}")
     sampled = resampled_forces(data, times)
     arrays = [np.zeros((frames, len(feet), 3)) for _ in range(3)]
     for load in loads:
-        foot = list(feet).index(load.body)
+        foot = _loaded_foot(load.body, list(feet), path)
         for array, prefix in zip(arrays, (load.force, load.point, load.torque)):
             if prefix:
-                array[:, foot] = _columns(sampled, prefix, datafile)
+                array[:, foot] = turned_to_z_up(_columns(sampled, prefix, datafile), up or "z")
     return MeasuredLoads(*arrays)
+
+
+def _loaded_foot(body: str, feet: list[str], path) -> int:
+    """Index in ``feet`` of the load's ``body``: by name, else the one name equal ignoring case."""
+    if body in feet:
+        return feet.index(body)
+    same = [index for index, foot in enumerate(feet) if foot.lower() == body.lower()]
+    if len(same) != 1:
+        raise OsimError(f"{path}: loads {body}, not among the feet {', '.join(feet)}")
+    return same[0]
 
 
 def resampled_forces(forces: pd.DataFrame, times: np.ndarray) -> pd.DataFrame:

@@ -286,6 +286,10 @@ class StaticOptimizationConfig:
     ground_forces_start_s: float | None = option(
         "time in the force record of the clip's first frame, s (default: the record's first)",
         None)
+    ground_forces_up: Literal["", "y", "z"] = option(
+        "the force record's vertical axis: y (OpenSim's) for a z-up model turns every vector "
+        "a quarter turn about x, as ostrich-mocap ik --up y turns markers; default: as "
+        "recorded", "")
     progress: bool = option("show a progress bar", False)
 
 
@@ -295,12 +299,14 @@ weight (a force plate's usual event threshold, about 40 N for an ostrich)."""
 
 
 def measured_ground_options(model: mujoco.MjModel, path: Path, feet: tuple[str, ...], clip: Clip,
-                            start_s: float | None) -> dict:
+                            start_s: float | None = None, up: str = "") -> dict:
     """:func:`static_optimization`'s keyword arguments for the measured loads of ``path``
-    (an OpenSim ExternalLoads file) at ``clip``'s frames, stance where a foot is loaded."""
+    (an OpenSim ExternalLoads file; ``start_s``, ``up``: see
+    :func:`workbench.build.ground_contact.measured_ground_loads`) at ``clip``'s frames,
+    stance where a foot carries more than ``LOADED_STANCE_FRACTION`` of body weight."""
     from workbench.build.ground_contact import measured_ground_loads
 
-    loads = measured_ground_loads(path, feet, clip.frames, clip.timestep_s, start_s)
+    loads = measured_ground_loads(path, feet, clip.frames, clip.timestep_s, start_s, up)
     weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
     stance = loads.forces @ ground_frame(model)[0] > LOADED_STANCE_FRACTION * weight
     return dict(measured_forces=loads.forces, measured_points=loads.points,
@@ -353,7 +359,8 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
             raise ValueError("--ground-forces with --residual-passes: residual reduction "
                              "solves the ground forces it moves the root against; give one")
         options.update(measured_ground_options(model, config.ground_forces, tuple(config.feet),
-                                               clip, config.ground_forces_start_s))
+                                               clip, config.ground_forces_start_s,
+                                               config.ground_forces_up))
     with tqdm(total=clip.frames * (1 + config.residual_passes),
               desc=f"static optimisation {clip.name}", disable=not config.progress) as bar:
         if config.residual_passes:

@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.kinematics import Y_UP_TO_Z_UP, turned_to_z_up  # noqa: F401  (also from here)
+
 UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
 
@@ -42,20 +44,6 @@ def _scale(units: str, path: Path) -> float:
     if unit not in UNIT_SCALE:
         raise ValueError(f"{path}: unknown length unit {units!r}; known: m, cm, mm")
     return UNIT_SCALE[unit]
-
-
-Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
-"""A quarter turn about x: a y-up vector v (OpenSim, most TRC files) is ``Y_UP_TO_Z_UP @ v``
-in z-up axes (+y becomes +z, +z becomes −y); its transpose turns back."""
-
-
-def turned_to_z_up(positions: np.ndarray, up: str) -> np.ndarray:
-    """Positions (..., 3) recorded with ``up`` (``y`` or ``z``) as the vertical, in z-up axes."""
-    if up == "z":
-        return positions
-    if up == "y":
-        return positions @ Y_UP_TO_Z_UP.T
-    raise ValueError(f"up must be 'y' or 'z', got {up!r}")
 
 
 def read_trc(path: Path | str, up: str = "y") -> MarkerData:
