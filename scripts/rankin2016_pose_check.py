@@ -1,0 +1,178 @@
+"""How far the retargeted Rankin run sits from Rankin's own pose, segment by segment, and whether
+our hip can take Rankin's pose at all.
+
+Our femur, tibiotarsus and tarsometatarsus frames are Rankin's with the axes renamed (their
+muscle attachments agree within 0.1 mm), and our trunk frame is Rankin's pelvis frame moved
+rigidly (``hip_moment_arms.pelvis_transform``: 28 attachments within 0.05 mm; a pure pitch of
+28.65 degrees). So, frame by frame of ``rankin2016_run`` (ours, retargeted) against
+``Rankin2016_Ostrich/rankin2016_run`` (Rankin's model and motion), this writes:
+
+* each segment's world orientation difference (degrees) and each joint centre's distance (m);
+* Rankin's femur-in-pelvis orientation expressed in our hip's hinges (``r_hip_x``, ``_y``,
+  ``_z``, in that order, fitted by least squares from the retargeted angles), against our
+  joint limits.
+
+``--placements FILE`` (a virtual-marker placements table) retargets the run again with it
+first, e.g. one whose trunk markers were mapped through the pelvis transform (``--trunk-
+from-attachments`` writes and uses that one); the committed clip is never changed.
+
+Run: python scripts/rankin2016_pose_check.py --out reports/retarget_rankin2016/pose_check.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pandas as pd
+
+from hip_moment_arms import RENAMED, pelvis_transform
+
+ROOT = Path(__file__).resolve().parents[1]
+RANKIN = ROOT / "models" / "rankin2016"
+SEGMENTS = (("ostrich", "pelvis"), ("r_femur", "R_femur"), ("r_tibiotarsus", "R_tibiotarsus"),
+            ("r_tarsometatarsus", "R_tarsometatarsus"))
+HIPS = ("r_hip_x", "r_hip_y", "r_hip_z")
+
+
+def _turn_deg(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1))))
+
+
+def segment_rows(ours, rankin, our_qpos, their_qpos, pelvis_to_trunk) -> list[dict]:
+    """Per frame: world orientation differences (deg) and joint-centre distances (m)."""
+    from workbench.kinematics import Y_UP_TO_Z_UP
+
+    mine, theirs = mujoco.MjData(ours), mujoco.MjData(rankin)
+    rows = []
+    for frame, (q_ours, q_theirs) in enumerate(zip(our_qpos, their_qpos)):
+        mine.qpos[:], theirs.qpos[:] = q_ours, q_theirs
+        mujoco.mj_kinematics(ours, mine)
+        mujoco.mj_kinematics(rankin, theirs)
+        row = {"frame": frame}
+        for our_body, their_body in SEGMENTS:
+            frame_map = pelvis_to_trunk if their_body == "pelvis" else RENAMED
+            wanted = Y_UP_TO_Z_UP @ theirs.xmat[rankin.body(their_body).id].reshape(3, 3) \
+                @ frame_map.T
+            row[f"{our_body}_turn_deg"] = _turn_deg(
+                mine.xmat[ours.body(our_body).id].reshape(3, 3), wanted)
+            if their_body != "pelvis":
+                row[f"{our_body}_origin_m"] = float(np.linalg.norm(
+                    mine.xpos[ours.body(our_body).id]
+                    - Y_UP_TO_Z_UP @ theirs.xpos[rankin.body(their_body).id]))
+        rows.append(row)
+    return rows
+
+
+def rankin_hip_angles(ours, rankin, our_qpos, their_qpos, pelvis_to_trunk) -> np.ndarray:
+    """(frames, 3) rad: our hip hinges that put our femur in our trunk's frame as Rankin's sits
+    in its pelvis's (least squares from the retargeted angles; limits not applied)."""
+    from scipy.optimize import least_squares
+
+    mine, theirs = mujoco.MjData(ours), mujoco.MjData(rankin)
+    columns = [ours.joint(name).qposadr[0] for name in HIPS]
+    trunk, femur = ours.body("ostrich").id, ours.body("r_femur").id
+    angles = []
+    for q_ours, q_theirs in zip(our_qpos, their_qpos):
+        theirs.qpos[:] = q_theirs
+        mujoco.mj_kinematics(rankin, theirs)
+        relative = (theirs.xmat[rankin.body("pelvis").id].reshape(3, 3).T
+                    @ theirs.xmat[rankin.body("R_femur").id].reshape(3, 3))
+        wanted = pelvis_to_trunk @ relative @ RENAMED.T
+
+        def mismatch(values, q=q_ours.copy()):
+            q[columns] = values
+            mine.qpos[:] = q
+            mujoco.mj_kinematics(ours, mine)
+            return (mine.xmat[trunk].reshape(3, 3).T @ mine.xmat[femur].reshape(3, 3)
+                    - wanted).ravel()
+
+        angles.append(least_squares(mismatch, q_ours[columns]).x)
+    return np.array(angles)
+
+
+def trunk_placements(rotation: np.ndarray, shift: np.ndarray) -> pd.DataFrame:
+    """The virtual-marker placements with the trunk markers (spine, breasts) where our marker
+    table puts them on our trunk, mapped into Rankin's pelvis frame by the attachment fit
+    (``p_ours = R (RENAMED q) + t``); the committed table put them at the pelvis's centre of
+    mass plus our offsets with the axes renamed only, ignoring the frames' 28.65-degree pitch."""
+    from workbench.mocap.markers import load_markers
+
+    placements = load_markers(ROOT / "reference_data" / "rankin2016" / "virtual_markers.csv")
+    ours = load_markers().set_index("name")
+    for name in ("spine", "r_breast", "l_breast"):
+        position = ours.loc[name, ["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float)
+        row = placements.index[placements.name == name][0]
+        placements.loc[row, ["pos_x_m", "pos_y_m", "pos_z_m"]] = \
+            RENAMED.T @ rotation.T @ (position - shift)
+        placements.loc[row, "basis"] = "our trunk marker mapped by the pelvis attachment fit"
+    return placements
+
+
+def retargeted_run(placements: pd.DataFrame):
+    """The run retargeted onto our ostrich with ``placements`` (as scripts/retarget_rankin2016.py
+    does, the pose prior left out): the clip and its marker RMSE (m)."""
+    import dataclasses
+    import tempfile
+
+    from workbench.build import build_model
+    from workbench.mocap.from_markers import MarkersToClips, markers_to_clips
+    from workbench.mocap.ik_priors import default_ik_config
+    from workbench.mocap.marker_files import marker_csv_text
+    from workbench.mocap.markers import load_markers
+    from workbench.mocap.virtual_markers import osim_virtual_markers
+
+    source = ROOT / "reference_data" / "rankin2016"
+    with tempfile.TemporaryDirectory() as folder:
+        data, _ = osim_virtual_markers(source / "Rankin2016_Ostrich.osim",
+                                       source / "Ostrich_Run.mot", placements)
+        path = Path(folder) / "rankin2016_run.csv"
+        path.write_text(marker_csv_text(data))
+        setup = MarkersToClips(ik=dataclasses.replace(default_ik_config(), pose_prior=None))
+        result = markers_to_clips(build_model("full"), [path], load_markers(), setup)
+    return result.clips[0], float(result.report.marker_rmse_m.iloc[0])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True, help="CSV to write (not replaced)")
+    parser.add_argument("--trunk-from-attachments", action="store_true",
+                        help="retarget the run first with the trunk markers mapped through the "
+                             "pelvis attachment fit (trunk_placements)")
+    args = parser.parse_args()
+    from workbench.build import build_model, load_source
+    from workbench.mocap.clips import load_clip
+    from workbench.outputs import refuse_existing, write_files_atomically
+
+    refuse_existing(args.out, option="--out")
+    ours = build_model("full")
+    rankin = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
+    rotation, shift, residual = pelvis_transform(
+        pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
+        pd.read_csv(RANKIN / "tables" / "path_points.csv"))
+    clip, note = load_clip("rankin2016_run"), "the committed retarget"
+    if args.trunk_from_attachments:
+        clip, rmse = retargeted_run(trunk_placements(rotation, shift))
+        note = f"retargeted again, trunk markers from the attachments (marker RMSE {rmse * 1000:.1f} mm)"
+    theirs = load_clip("rankin2016_run", "Rankin2016_Ostrich").qpos
+    frames = min(len(clip.qpos), len(theirs))
+    pelvis_to_trunk = rotation @ RENAMED
+    table = pd.DataFrame(segment_rows(ours, rankin, clip.qpos[:frames], theirs[:frames],
+                                      pelvis_to_trunk))
+    hips = rankin_hip_angles(ours, rankin, clip.qpos[:frames], theirs[:frames], pelvis_to_trunk)
+    for index, name in enumerate(HIPS):
+        joint = ours.joint(name)
+        table[f"{name}_ours_deg"] = np.degrees(clip.qpos[:frames, joint.qposadr[0]])
+        table[f"{name}_as_rankin_deg"] = np.degrees(hips[:, index])
+        table[f"{name}_as_rankin_within_limits"] = (
+            (hips[:, index] >= joint.range[0]) & (hips[:, index] <= joint.range[1]))
+    write_files_atomically({args.out: table.to_csv(index=False, float_format="%.4g")})
+    print(f"{note}; pelvis attachments fitted within {residual * 1000:.2f} mm, the frames "
+          f"{_turn_deg(np.eye(3), rotation):.2f} degrees apart")
+    print(table.median(numeric_only=True).round(3).to_string())
+
+
+if __name__ == "__main__":
+    main()
