@@ -8,7 +8,12 @@ OpenSim model. ``placements_from_osim`` derives the paper's 14-marker set for a 
 model with a pelvis (Rankin et al. 2016): the joint centres (hip, knee, ankle, mtp: the
 origins of each joint's child frame), the toe at a given point of the pes, and the trunk
 markers at the pelvis's centre of mass plus the offsets our marker set uses (turned from
-our z-up axes into OpenSim's y-up axes). The head is left out: such a model has none.
+our z-up axes into OpenSim's y-up axes). That assumes the pelvis's frame is turned as our
+trunk's: Rankin's is pitched 28.65 degrees from ours (their shared muscle attachments say so),
+and the run retargeted through these placements has its trunk 20.8 degrees from Rankin's
+pelvis; ``scripts/rankin2016_pose_check.py`` maps them through the attachments instead and
+reports what follows (reports/retarget_rankin2016/README.md). The head is left out: such a
+model has none.
 ``osim_virtual_markers`` then places them for every frame of a motion (``.mot``, angles
 converted as its header says) with ``Body.findStationLocationInGround``; positions are
 turned to z up (OpenSim's y up) and in m. opensim is imported lazily.
