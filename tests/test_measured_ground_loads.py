@@ -126,3 +126,18 @@ def test_an_ostrich_clip_takes_a_y_up_record_turned(models):
         x, y, z = np.moveaxis(getattr(as_recorded, name), -1, 0)
         assert np.array_equal(getattr(turned, name), np.stack([x, -z, y], axis=-1))
     assert turned.forces[..., 2].max() > 1800  # vertical, now along z
+
+
+def test_static_opt_on_our_ostrich_takes_the_y_up_record(models, tmp_path):
+    """The retargeted run on our z-up ostrich with ``--ground-forces-up y``: the plates' loads
+    land on r_pes / l_pes turned to z up, and the file balances with MuJoCo alone."""
+    out = tmp_path / "ours.npz"
+    assert static_opt_main(["--clip", "rankin2016_run", "--ground-forces", str(LOADS),
+                            "--ground-forces-up", "y", "--out-file", str(out)]) == 0
+    result = dict(np.load(out))
+    assert list(result["contact_bodies"]) == ["r_pes", "l_pes"]
+    vertical = result["contact_forces"][..., 2]
+    assert vertical.max() > 1800 and vertical.min() >= 0  # up is z now, and pushes only
+    weight = models["full"].body_mass.sum() * np.linalg.norm(models["full"].opt.gravity)
+    assert np.array_equal(result["stance"], vertical > 0.05 * weight)
+    assert file_imbalance(models["full"], result, range(len(result["time_s"]))) < 1e-6
