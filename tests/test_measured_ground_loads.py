@@ -66,7 +66,7 @@ def test_loads_refuse_a_clip_beyond_the_record_and_feet_it_does_not_name():
         measured_ground_loads(LOADS, ("R_pes",), 20, 0.025)
 
 
-def test_static_opt_applies_the_record_and_its_file_balances(rankin, tmp_path, capsys):
+def test_static_opt_applies_the_record_and_its_file_balances(rankin, tmp_path):
     """``--ground-forces``: the file's ground forces are the record's, at its centres of
     pressure with its free torques; a foot stands where it carries > 5 % of body weight; the
     balance recomputes from the file with MuJoCo alone."""
@@ -82,13 +82,6 @@ def test_static_opt_applies_the_record_and_its_file_balances(rankin, tmp_path, c
     assert np.array_equal(result["stance"], loads.forces[..., 1] > 0.05 * weight)  # y is up
     assert 0 < result["stance"][:, 0].mean() < 1
     assert file_imbalance(rankin, result, range(len(result["time_s"]))) < 1e-6
-    capsys.readouterr()
-    bad = tmp_path / "bad.npz"
-    assert static_opt_main(["--clip", "rankin2016_run", *MODEL_ARGS, "--feet", "R_pes",
-                            "--feet", "L_pes", "--ground-forces", str(LOADS),
-                            "--residual-passes", "1", "--out-file", str(bad)]) == 2
-    assert "--ground-forces with --residual-passes" in capsys.readouterr().err
-    assert not bad.exists()
 
 
 def test_cyclic_clips_of_another_model(rankin, tmp_path, capsys):
@@ -141,3 +134,75 @@ def test_static_opt_on_our_ostrich_takes_the_y_up_record(models, tmp_path):
     weight = models["full"].body_mass.sum() * np.linalg.norm(models["full"].opt.gravity)
     assert np.array_equal(result["stance"], vertical > 0.05 * weight)
     assert file_imbalance(models["full"], result, range(len(result["time_s"]))) < 1e-6
+
+
+def _root_rows_less_loads(model, clip, loads, feet):
+    """MuJoCo alone: inverse dynamics' root rows (contacts and damping off) less those of the
+    loads at their world points (``mj_applyFT``), at the clip's smoothed motion."""
+    import copy
+
+    import mujoco
+
+    from workbench.control.smoothing import smoothed_derivatives
+
+    inverse = copy.deepcopy(model)
+    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    inverse.dof_damping[:] = 0.0
+    data, rows = mujoco.MjData(inverse), []
+    bodies = [inverse.body(name).id for name in feet]
+    for frame, (pose, velocity, acceleration) in enumerate(
+            zip(*smoothed_derivatives(clip.qpos, clip.timestep_s))):
+        data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
+        mujoco.mj_inverse(inverse, data)
+        applied = np.zeros(inverse.nv)
+        for foot, body in enumerate(bodies):
+            mujoco.mj_applyFT(inverse, data, loads.forces[frame, foot], loads.moments[frame, foot],
+                              loads.points[frame, foot], body, applied)
+        rows.append(data.qfrc_inverse[:6] - applied[:6])
+    return np.array(rows)
+
+
+def test_the_root_balance_with_measured_loads_is_mujocos_after_a_translation(rankin):
+    """With the plates' loads fixed at their world points, the linearised root rows after a
+    root translation equal MuJoCo's own (inverse dynamics less the loads) on the moved clip."""
+    from workbench.control.residual_reduction import frame_residuals, root_problem
+    from workbench.mocap.clips import with_qpos
+
+    clip = load_clip("rankin2016_run", "Rankin2016_Ostrich")
+    loads = measured_ground_loads(LOADS, FEET, clip.frames, clip.timestep_s)
+    problem = root_problem(rankin, clip, np.zeros((clip.frames, 2), bool), feet=FEET,
+                           measured=(loads.forces, loads.points, loads.moments))
+    assert np.allclose(problem.bias / problem.scale, _root_rows_less_loads(rankin, clip, loads,
+                                                                          FEET), atol=1e-6)
+    time = np.arange(clip.frames) * clip.timestep_s
+    delta = np.sin(2 * np.pi * 2.0 * time)[:, None] * np.array([0.01, 0.005, -0.008, 0, 0, 0])
+    qpos = clip.qpos.copy()
+    qpos[:, :6] += delta
+    expected = _root_rows_less_loads(rankin, with_qpos(rankin, clip, qpos), loads, FEET)
+    predicted = frame_residuals(problem, delta) / problem.scale
+    change = np.abs(expected - problem.bias / problem.scale).max()
+    assert change > 1.0 and np.abs(predicted - expected).max() < 1e-6 * change + 1e-6
+
+
+def test_residual_reduction_moves_the_root_against_the_plates(rankin, tmp_path):
+    """``--ground-forces`` with ``--residual-passes``: the record stays as measured, the root
+    residuals fall, and the file balances on the moved model with MuJoCo alone."""
+    from workbench.control.com_adjustment import shifted_model
+
+    out = tmp_path / "rra.npz"
+    assert static_opt_main(["--clip", "rankin2016_run", *MODEL_ARGS, "--feet", "R_pes",
+                            "--feet", "L_pes", "--ground-forces", str(LOADS),
+                            "--residual-passes", "2", "--out-file", str(out)]) == 0
+    result = dict(np.load(out))
+    loads = measured_ground_loads(LOADS, FEET, len(result["time_s"]), 0.025)
+    assert np.array_equal(result["contact_forces"], loads.forces)
+    assert np.abs(result["root_shift"]).max() > 0
+    before = static_opt_main(["--clip", "rankin2016_run", *MODEL_ARGS, "--feet", "R_pes",
+                              "--feet", "L_pes", "--ground-forces", str(LOADS),
+                              "--out-file", str(tmp_path / "before.npz")])
+    assert before == 0
+    first = np.load(tmp_path / "before.npz")["residuals"]
+    assert np.sqrt((result["residuals"][:, :3] ** 2).sum(1)).mean() < \
+        0.6 * np.sqrt((first[:, :3] ** 2).sum(1)).mean()
+    moved = shifted_model(rankin, result["com_shift"])
+    assert file_imbalance(moved, result, range(len(result["time_s"]))) < 1e-6

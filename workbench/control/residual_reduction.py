@@ -33,7 +33,10 @@ inner problem is non-negative least squares; its value is the squared distance o
 to a convex cone, convex and differentiable in it, with gradient H^T times the frame's
 residual, so the outer problem goes to L-BFGS-B with the bounds. Each pass's static
 optimisation on the moved clip is reported; a pass that does not lower the residuals' RMS
-is undone and ends the reduction. Joint angles are not touched.
+is undone and ends the reduction. Joint angles are not touched. Where a force plate gave the
+ground forces (``measured_forces`` and its points and moments among the options), they are
+fixed: C_t beta_t becomes their root rows at the measured world points, which stay put while
+the root moves (the derivatives P_t include that), as RRA applies them.
 
 Stance is detected once, on the clip as given, and held in every pass: detected again on a
 moved clip, a sinking root invented contact. A clip in which no foot is ever in stance gets
@@ -111,7 +114,9 @@ class RootProblem:
     block of the inertia matrix, ``contact`` per frame (6, open pyramid weights); ``second``
     and ``first`` the (frames, frames) Savitzky-Golay derivative operators (1/s^2, 1/s);
     ``pose`` and ``rate`` (frames, 6, 6) the bias's derivatives by the root's positions and
-    velocities (None: zero); ``scale`` (6,) what the rows were multiplied by."""
+    velocities (None: zero), the positions being the smoothed ones (``smooth``, the (frames,
+    frames) Savitzky-Golay operator; None: the change as given); ``scale`` (6,) what the rows
+    were multiplied by."""
 
     bias: np.ndarray
     inertia: np.ndarray
@@ -122,12 +127,14 @@ class RootProblem:
     pose: np.ndarray | None = None
     rate: np.ndarray | None = None
     timestep_s: float = 0.025
+    smooth: np.ndarray | None = None
 
     def change(self, delta: np.ndarray) -> np.ndarray:
         """(frames, 6) scaled change of the bias for the root change ``delta`` (m, rad)."""
         total = np.einsum("tij,tj->ti", self.inertia, self.second @ delta)
         if self.pose is not None:
-            total += np.einsum("tij,tj->ti", self.pose, delta)
+            moved = delta if self.smooth is None else self.smooth @ delta
+            total += np.einsum("tij,tj->ti", self.pose, moved)
             total += np.einsum("tij,tj->ti", self.rate, self.first @ delta)
         return total
 
@@ -152,7 +159,8 @@ class RootProblem:
         """(frames, 6) the gradient by delta of sum_t rows_t . change_t (the adjoint)."""
         total = self.second.T @ np.einsum("tij,ti->tj", self.inertia, rows)
         if self.pose is not None:
-            total += np.einsum("tij,ti->tj", self.pose, rows)
+            back = np.einsum("tij,ti->tj", self.pose, rows)
+            total += back if self.smooth is None else self.smooth.T @ back
             total += self.first.T @ np.einsum("tij,ti->tj", self.rate, rows)
         return total
 
@@ -173,41 +181,69 @@ def residual_scale(model: mujoco.MjModel, feet=FEET) -> np.ndarray:
 
 def root_problem(model: mujoco.MjModel, clip: Clip, stance: np.ndarray, feet=FEET,
                  contact_points="geoms", model_damping: bool = False,
-                 linearise: bool = True) -> RootProblem:
+                 linearise: bool = True, measured=None) -> RootProblem:
     """The linearised root balance of ``clip`` at its pose (module docstring); ``feet``,
     ``contact_points`` and ``model_damping`` as in :func:`static_optimization`. ``linearise``
     False leaves out the derivatives by the root's positions and velocities (``pose``, ``rate``
-    None: the balance at the clip's own root, as the centre-of-mass shift needs it)."""
+    None: the balance at the clip's own root, as the centre-of-mass shift needs it).
+    ``measured`` (forces, points, moments; each (frames, feet, 3), N / m / N m, world frame;
+    points and moments may be None), where a force plate gave the ground forces: they are
+    subtracted from the root rows at their world points, which stay where they were measured
+    as the root moves (as RRA applies them), and no pyramid is left to solve."""
     inverse = inverse_model(model, model_damping)
     contacts = foot_contacts(inverse, feet, contact_points)
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
     scale = residual_scale(model, feet)
+    loads = None if measured is None else _MeasuredRows(inverse, contacts.bodies, *measured)
     data, full = mujoco.MjData(inverse), np.zeros((model.nv, model.nv))
     bias, inertia, contact, pose_rows, rate_rows = [], [], [], [], []
-    for pose, velocity, acceleration, down in zip(qpos, qvel, qacc, stance):
+    for index, (pose, velocity, acceleration, down) in enumerate(zip(qpos, qvel, qacc, stance)):
         data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
+        less = None if loads is None else (lambda d, frame=index: loads.rows(d, frame))
         mujoco.mj_inverse(inverse, data)
         mujoco.mj_fullM(inverse, data, full)
-        bias.append(scale * data.qfrc_inverse[:ROOT_DOFS])
+        bias.append(scale * (data.qfrc_inverse[:ROOT_DOFS] - (less(data) if less else 0.0)))
         inertia.append(scale[:, None] * full[:ROOT_DOFS, :ROOT_DOFS])
-        open_columns = contacts.open_columns(np.asarray(down, bool))
-        contact.append(scale[:, None] * contacts.matrix(data)[:ROOT_DOFS, open_columns])
+        if loads is None:
+            open_columns = contacts.open_columns(np.asarray(down, bool))
+            contact.append(scale[:, None] * contacts.matrix(data)[:ROOT_DOFS, open_columns])
+        else:
+            contact.append(np.zeros((ROOT_DOFS, 0)))
         if linearise:
             pose_rows.append(scale[:, None] * _root_derivative(inverse, data, pose, velocity,
-                                                               acceleration, "qpos"))
+                                                               acceleration, "qpos", less))
             rate_rows.append(scale[:, None] * _root_derivative(inverse, data, pose, velocity,
                                                                acceleration, "qvel"))
-    second, first = (derivative_operator(len(qpos), clip.timestep_s, order) for order in (2, 1))
+    second, first, smooth = (derivative_operator(len(qpos), clip.timestep_s, order)
+                             for order in (2, 1, 0))
     pose_rows, rate_rows = (np.array(rows) if linearise else None
                             for rows in (pose_rows, rate_rows))
     return RootProblem(np.array(bias), np.array(inertia), contact, second, scale, first,
-                       pose_rows, rate_rows, clip.timestep_s)
+                       pose_rows, rate_rows, clip.timestep_s, smooth if linearise else None)
+
+
+class _MeasuredRows:
+    """The root rows of measured foot loads at a frame's pose (MuJoCo's ``mj_applyFT``)."""
+
+    def __init__(self, model, bodies, forces, points=None, moments=None):
+        self.model, self.bodies = model, bodies
+        self.forces, self.points, self.moments = forces, points, moments
+
+    def rows(self, data: mujoco.MjData, frame: int) -> np.ndarray:
+        total = np.zeros(self.model.nv)
+        for foot, body in enumerate(self.bodies):
+            point = data.xipos[body] if self.points is None else self.points[frame, foot]
+            moment = np.zeros(3) if self.moments is None else self.moments[frame, foot]
+            mujoco.mj_applyFT(self.model, data, np.asarray(self.forces[frame, foot], float),
+                              np.asarray(moment, float), np.asarray(point, float), body, total)
+        return total[:ROOT_DOFS]
 
 
 def _root_derivative(model, data, pose, velocity, acceleration, by: str,
-                     step: float = 1e-6) -> np.ndarray:
-    """(6, 6) derivative of the root rows of inverse dynamics by the root's positions or
-    velocities (``by``: "qpos" or "qvel"), central differences."""
+                     less=None, step: float = 1e-6) -> np.ndarray:
+    """(6, 6) derivative of the root rows of inverse dynamics (less the root rows ``less(data)``
+    where given, e.g. measured loads) by the root's positions or velocities (``by``: "qpos" or
+    "qvel"), central differences."""
     columns = []
     for dof in range(ROOT_DOFS):
         rows = []
@@ -215,7 +251,7 @@ def _root_derivative(model, data, pose, velocity, acceleration, by: str,
             data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
             getattr(data, by)[dof] += sign * step
             mujoco.mj_inverse(model, data)
-            rows.append(data.qfrc_inverse[:ROOT_DOFS].copy())
+            rows.append(data.qfrc_inverse[:ROOT_DOFS] - (less(data) if less else 0.0))
         columns.append((rows[0] - rows[1]) / (2 * step))
     return np.array(columns).T
 
@@ -311,6 +347,10 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 2, progres
         return ResidualReduction(clip, result, table, shift, first, NO_STANCE, com, model)
     contact = {key: options[key] for key in ("feet", "contact_points", "model_damping")
                if key in options}
+    if options.get("measured_forces") is not None:
+        contact["measured"] = tuple(options.get(key) for key in
+                                    ("measured_forces", "measured_points", "measured_moments"))
+    again = {key: value for key, value in options.items() if key != "stance"}  # held below
     for number in range(1, passes + 1):
         problem = root_problem(adjusted, current, first.stance, **contact)
         trial_com = com
@@ -322,7 +362,7 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 2, progres
         trial = root_change(problem, bound, shift, dofs)
         moved = _moved_clip(model, clip, trial)
         attempt = static_optimization(trial_model, moved, progress=progress,
-                                      stance=first.stance, **options)
+                                      stance=first.stance, **again)
         row = _figures(model, attempt, trial, number)
         row["com_shift_m"] = float(np.abs(trial_com).max())
         row["kept"] = row["residual_rms"] < rows[-1]["residual_rms"]

@@ -282,7 +282,8 @@ class StaticOptimizationConfig:
     ground_forces: Path | None = path_field(
         "measured ground forces: an OpenSim ExternalLoads file (.xml) and the data file it "
         "names, forces, centres of pressure and free torques in ground, applied instead of "
-        "solved; a foot stands while it carries over 5 %% of body weight")
+        "solved (residual reduction then moves the root against them, as RRA does); a foot "
+        "stands while it carries over 5 %% of body weight")
     ground_forces_start_s: float | None = option(
         "time in the force record of the clip's first frame, s (default: the record's first)",
         None)
@@ -355,9 +356,6 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
                    weighting=config.weighting, activation_dynamics=config.activation_dynamics,
                    contact_points=config.contact_points, model_damping=config.model_damping)
     if config.ground_forces is not None:
-        if config.residual_passes:
-            raise ValueError("--ground-forces with --residual-passes: residual reduction "
-                             "solves the ground forces it moves the root against; give one")
         options.update(measured_ground_options(model, config.ground_forces, tuple(config.feet),
                                                clip, config.ground_forces_start_s,
                                                config.ground_forces_up))
