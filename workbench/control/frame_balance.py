@@ -78,19 +78,25 @@ class FrameBalance:
 
     def applied(self, forces: np.ndarray, points: np.ndarray | None = None,
                 moments: np.ndarray | None = None) -> np.ndarray:
-        """Generalised force (nv,) of given foot forces (feet, 3; N, world frame) at world
-        ``points`` (feet, 3; m; None: the feet's centres of mass), with free ``moments``
-        (feet, 3; N m, world frame; None: none), at the pose of the last :meth:`matrices`
-        call."""
-        total = np.zeros(self.model.nv)
-        for index, (body, force) in enumerate(zip(self.feet, forces)):
-            translation, rotation = np.zeros((3, self.model.nv)), np.zeros((3, self.model.nv))
-            if points is None:
-                mujoco.mj_jacBodyCom(self.model, self.data, translation, rotation, body)
-            else:
-                mujoco.mj_jac(self.model, self.data, translation, rotation,
-                              np.asarray(points[index], float), body)
-            total += translation.T @ force
-            if moments is not None:
-                total += rotation.T @ moments[index]
-        return total
+        """:func:`applied_loads` on the feet at the pose of the last :meth:`matrices` call."""
+        return applied_loads(self.model, self.data, self.feet, forces, points, moments)
+
+
+def applied_loads(model: mujoco.MjModel, data: mujoco.MjData, bodies, forces: np.ndarray,
+                  points: np.ndarray | None = None,
+                  moments: np.ndarray | None = None) -> np.ndarray:
+    """Generalised force (nv,) of forces (bodies, 3; N, world frame) on ``bodies`` (ids) at
+    world ``points`` (bodies, 3; m; None: their centres of mass), with free ``moments``
+    (bodies, 3; N m, world frame; None: none), at ``data``'s pose (kinematics computed)."""
+    total = np.zeros(model.nv)
+    for index, (body, force) in enumerate(zip(bodies, forces)):
+        translation, rotation = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+        if points is None:
+            mujoco.mj_jacBodyCom(model, data, translation, rotation, body)
+        else:
+            mujoco.mj_jac(model, data, translation, rotation, np.asarray(points[index], float),
+                          body)
+        total += translation.T @ force
+        if moments is not None:
+            total += rotation.T @ moments[index]
+    return total

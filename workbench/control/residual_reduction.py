@@ -59,6 +59,7 @@ import pandas as pd
 from workbench.control.com_adjustment import (MAX_COM_SHIFT_M, com_shift, horizontal_axes,
                                               root_rows_by_shift, shifted_model)
 from workbench.control.foot_contact import foot_contacts
+from workbench.control.frame_balance import applied_loads
 from workbench.control.smoothing import derivative_operator, smoothed_derivatives
 from workbench.control.static_optimization import (FEET, ROOT_DOFS, StaticOptimizationResult,
                                                    inverse_model, static_optimization)
@@ -194,17 +195,19 @@ def root_problem(model: mujoco.MjModel, clip: Clip, stance: np.ndarray, feet=FEE
     contacts = foot_contacts(inverse, feet, contact_points)
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
     scale = residual_scale(model, feet)
-    loads = None if measured is None else _MeasuredRows(inverse, contacts.bodies, *measured)
+    forces, points, moments = measured if measured is not None else (None, None, None)
     data, full = mujoco.MjData(inverse), np.zeros((model.nv, model.nv))
     bias, inertia, contact, pose_rows, rate_rows = [], [], [], [], []
     for index, (pose, velocity, acceleration, down) in enumerate(zip(qpos, qvel, qacc, stance)):
         data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
-        less = None if loads is None else (lambda d, frame=index: loads.rows(d, frame))
+        less = None if forces is None else (lambda d, t=index: applied_loads(
+            inverse, d, contacts.bodies, forces[t], None if points is None else points[t],
+            None if moments is None else moments[t])[:ROOT_DOFS])
         mujoco.mj_inverse(inverse, data)
         mujoco.mj_fullM(inverse, data, full)
         bias.append(scale * (data.qfrc_inverse[:ROOT_DOFS] - (less(data) if less else 0.0)))
         inertia.append(scale[:, None] * full[:ROOT_DOFS, :ROOT_DOFS])
-        if loads is None:
+        if forces is None:
             open_columns = contacts.open_columns(np.asarray(down, bool))
             contact.append(scale[:, None] * contacts.matrix(data)[:ROOT_DOFS, open_columns])
         else:
@@ -220,23 +223,6 @@ def root_problem(model: mujoco.MjModel, clip: Clip, stance: np.ndarray, feet=FEE
                             for rows in (pose_rows, rate_rows))
     return RootProblem(np.array(bias), np.array(inertia), contact, second, scale, first,
                        pose_rows, rate_rows, clip.timestep_s, smooth if linearise else None)
-
-
-class _MeasuredRows:
-    """The root rows of measured foot loads at a frame's pose (MuJoCo's ``mj_applyFT``)."""
-
-    def __init__(self, model, bodies, forces, points=None, moments=None):
-        self.model, self.bodies = model, bodies
-        self.forces, self.points, self.moments = forces, points, moments
-
-    def rows(self, data: mujoco.MjData, frame: int) -> np.ndarray:
-        total = np.zeros(self.model.nv)
-        for foot, body in enumerate(self.bodies):
-            point = data.xipos[body] if self.points is None else self.points[frame, foot]
-            moment = np.zeros(3) if self.moments is None else self.moments[frame, foot]
-            mujoco.mj_applyFT(self.model, data, np.asarray(self.forces[frame, foot], float),
-                              np.asarray(moment, float), np.asarray(point, float), body, total)
-        return total[:ROOT_DOFS]
 
 
 def _root_derivative(model, data, pose, velocity, acceleration, by: str,
