@@ -101,13 +101,34 @@ def cyclic_loads(model, cyclic, subject: Subject) -> dict:
                 stance=stance, toe_stance=False)
 
 
+def variant_figures(model, result, recorded: np.ndarray, inside: np.ndarray) -> dict:
+    """One variant's root residual force (median, 95th percentile; BW), peak vertical ground
+    force (BW) and its RMS from the ``recorded`` total force (frames, 3; N), and the right
+    leg's reserve shares over the ``inside`` frames (Rankin's left leg has no muscles)."""
+    from workbench.control.joint_loads import reserve_shares
+    from workbench.control.static_optimization import ground_frame
+
+    weight, up = model.body_mass.sum() * np.linalg.norm(model.opt.gravity), ground_frame(model)[0]
+    force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
+    vertical = result.contact_forces.sum(axis=1) @ up / weight
+    shares = reserve_shares(model, result, frames=inside)
+    right = shares[shares.joint.str.lower().str.startswith("r_")]
+    return {"residual_force_median_bw": float(np.median(force)),
+            "residual_force_p95_bw": float(np.percentile(force, 95)),
+            "peak_vertical_force_bw": float(vertical.max()),
+            "vertical_force_rms_from_record_bw":
+                float(np.sqrt(np.mean((vertical - recorded @ up / weight) ** 2))),
+            "reserve_share_right_leg_median": float(np.nanmedian(right.share)),
+            "reserve_share_right_leg_max": float(np.nanmax(right.share)),
+            "reserve_share_right_leg_max_joint": str(right.joint.iloc[int(np.nanargmax(right.share))])}
+
+
 def subject_report(name: str, subject: Subject, out: Path, work: Path) -> list[dict]:
     """Static optimisation of the subject's cyclic run in each variant, its EMG report in
     ``out``; one summary row per variant."""
     from workbench.build import build_model, load_source
-    from workbench.control.joint_loads import reserve_shares
-    from workbench.control.static_optimization import (ground_frame, interior_frames,
-                                                       static_optimization, write_result)
+    from workbench.control.static_optimization import (interior_frames, static_optimization,
+                                                       write_result)
     from workbench.emg.cli import main as emg_report
     from workbench.mocap.clips import load_clip
 
@@ -118,27 +139,14 @@ def subject_report(name: str, subject: Subject, out: Path, work: Path) -> list[d
     measured = cyclic_loads(model, clip, subject)
     variants = {"solved_contact": subject.solved, "measured_grf": measured,
                 "measured_grf_dynamics": dict(measured, activation_dynamics=True)}
-    weight, up = model.body_mass.sum() * np.linalg.norm(model.opt.gravity), ground_frame(model)[0]
-    recorded = measured["measured_forces"].sum(axis=1) @ up / weight
+    recorded = measured["measured_forces"].sum(axis=1)
     files, rows = [], []
     for label, options in variants.items():
         result = static_optimization(model, clip, feet=subject.feet, **options)
         path = write_result(result, work / f"{name}_{label}.npz")
         files += ["--excitations", f"{label}={path}"]
-        force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
-        vertical = result.contact_forces.sum(axis=1) @ up / weight
-        shares = reserve_shares(model, result, frames=interior_frames(clip.frames))
-        right = shares[shares.joint.str.lower().str.startswith("r_")]  # Rankin's has muscles
         rows.append({"model": name, "variant": label,
-                     "residual_force_median_bw": float(np.median(force)),
-                     "residual_force_p95_bw": float(np.percentile(force, 95)),
-                     "peak_vertical_force_bw": float(vertical.max()),
-                     "vertical_force_rms_from_record_bw":
-                         float(np.sqrt(np.mean((vertical - recorded) ** 2))),
-                     "reserve_share_right_leg_median": float(np.nanmedian(right.share)),
-                     "reserve_share_right_leg_max": float(np.nanmax(right.share)),
-                     "reserve_share_right_leg_max_joint":
-                         str(right.joint.iloc[int(np.nanargmax(right.share))])})
+                     **variant_figures(model, result, recorded, interior_frames(clip.frames))})
     mapping = ["--muscle-map", str(subject.muscle_map)] if subject.muscle_map else []
     if emg_report([*files, *mapping, "--out", str(out / name)]):
         raise SystemExit(f"the EMG report of {name} failed")
