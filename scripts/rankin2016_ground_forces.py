@@ -40,8 +40,8 @@ def compare_gait(model, subject, gait: str):
     """One model's solved ground forces for ``gait`` against the record: the summary row and
     the per-frame vertical forces (BW) for the figure."""
     from workbench.build.ground_contact import measured_ground_loads
-    from workbench.control.static_optimization import (LOADED_STANCE_FRACTION, ground_frame,
-                                                       interior_frames, static_optimization)
+    from workbench.control.static_optimization import (ground_frame, interior_frames,
+                                                       loads_options, static_optimization)
     from workbench.mocap.clips import load_clip
 
     clip = load_clip(f"rankin2016_{gait}", subject.clips)
@@ -68,7 +68,7 @@ def compare_gait(model, subject, gait: str):
     row["cop_distance_median_m"] = float(np.median(np.linalg.norm(gap, axis=-1)[both])) \
         if both.any() else float("nan")
     row["cop_frames"] = int(both.sum())
-    recorded_stance = vertical_record > LOADED_STANCE_FRACTION
+    recorded_stance = loads_options(model, record)["stance"]
     row["stance_disagreement"] = float(np.mean(solved.stance[inside] != recorded_stance[inside]))
     return row, (solved.time_s, vertical_solved, vertical_record)
 

@@ -28,7 +28,8 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from hip_moment_arms import RENAMED, pelvis_transform
+from hip_moment_arms import RENAMED, pelvis_transform, with_rankin_hip
+from retarget_rankin2016 import GAITS, markers_files, retarget_setup
 
 ROOT = Path(__file__).resolve().parents[1]
 RANKIN = ROOT / "models" / "rankin2016"
@@ -66,31 +67,13 @@ def segment_rows(ours, rankin, our_qpos, their_qpos, pelvis_to_trunk) -> list[di
     return rows
 
 
-def rankin_hip_angles(ours, rankin, our_qpos, their_qpos, pelvis_to_trunk) -> np.ndarray:
+def rankin_hip_angles(ours, rankin, our_qpos, their_qpos, rotation) -> np.ndarray:
     """(frames, 3) rad: our hip hinges that put our femur in our trunk's frame as Rankin's sits
-    in its pelvis's (least squares from the retargeted angles; limits not applied)."""
-    from scipy.optimize import least_squares
-
-    mine, theirs = mujoco.MjData(ours), mujoco.MjData(rankin)
+    in its pelvis's (``hip_moment_arms.with_rankin_hip`` per frame, from the retargeted
+    angles; limits not applied); ``rotation`` the pelvis attachment fit's."""
     columns = [ours.joint(name).qposadr[0] for name in HIPS]
-    trunk, femur = ours.body("ostrich").id, ours.body("r_femur").id
-    angles = []
-    for q_ours, q_theirs in zip(our_qpos, their_qpos):
-        theirs.qpos[:] = q_theirs
-        mujoco.mj_kinematics(rankin, theirs)
-        relative = (theirs.xmat[rankin.body("pelvis").id].reshape(3, 3).T
-                    @ theirs.xmat[rankin.body("R_femur").id].reshape(3, 3))
-        wanted = pelvis_to_trunk @ relative @ RENAMED.T
-
-        def mismatch(values, q=q_ours.copy()):
-            q[columns] = values
-            mine.qpos[:] = q
-            mujoco.mj_kinematics(ours, mine)
-            return (mine.xmat[trunk].reshape(3, 3).T @ mine.xmat[femur].reshape(3, 3)
-                    - wanted).ravel()
-
-        angles.append(least_squares(mismatch, q_ours[columns]).x)
-    return np.array(angles)
+    return np.array([with_rankin_hip(ours, q_ours, rankin, q_theirs, rotation)[0][columns]
+                     for q_ours, q_theirs in zip(our_qpos, their_qpos)])
 
 
 def trunk_placements(rotation: np.ndarray, shift: np.ndarray) -> pd.DataFrame:
@@ -113,25 +96,16 @@ def trunk_placements(rotation: np.ndarray, shift: np.ndarray) -> pd.DataFrame:
 
 def retargeted_run(placements: pd.DataFrame):
     """The run retargeted onto our ostrich with ``placements`` (as scripts/retarget_rankin2016.py
-    does, the pose prior left out): the clip and its marker RMSE (m)."""
-    import dataclasses
+    does): the clip and its marker RMSE (m)."""
     import tempfile
 
     from workbench.build import build_model
-    from workbench.mocap.from_markers import MarkersToClips, markers_to_clips
-    from workbench.mocap.ik_priors import default_ik_config
-    from workbench.mocap.marker_files import marker_csv_text
+    from workbench.mocap.from_markers import markers_to_clips
     from workbench.mocap.markers import load_markers
-    from workbench.mocap.virtual_markers import osim_virtual_markers
 
-    source = ROOT / "reference_data" / "rankin2016"
     with tempfile.TemporaryDirectory() as folder:
-        data, _ = osim_virtual_markers(source / "Rankin2016_Ostrich.osim",
-                                       source / "Ostrich_Run.mot", placements)
-        path = Path(folder) / "rankin2016_run.csv"
-        path.write_text(marker_csv_text(data))
-        setup = MarkersToClips(ik=dataclasses.replace(default_ik_config(), pose_prior=None))
-        result = markers_to_clips(build_model("full"), [path], load_markers(), setup)
+        paths = markers_files(Path(folder), placements, {"run": GAITS["run"]})
+        result = markers_to_clips(build_model("full"), paths, load_markers(), retarget_setup())
     return result.clips[0], float(result.report.marker_rmse_m.iloc[0])
 
 
@@ -161,7 +135,7 @@ def main() -> None:
     pelvis_to_trunk = rotation @ RENAMED
     table = pd.DataFrame(segment_rows(ours, rankin, clip.qpos[:frames], theirs[:frames],
                                       pelvis_to_trunk))
-    hips = rankin_hip_angles(ours, rankin, clip.qpos[:frames], theirs[:frames], pelvis_to_trunk)
+    hips = rankin_hip_angles(ours, rankin, clip.qpos[:frames], theirs[:frames], rotation)
     for index, name in enumerate(HIPS):
         joint = ours.joint(name)
         table[f"{name}_ours_deg"] = np.degrees(clip.qpos[:frames, joint.qposadr[0]])

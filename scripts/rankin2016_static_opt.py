@@ -85,20 +85,18 @@ def cyclic_loads(model, cyclic, subject: Subject) -> dict:
     at frame k of the section for frame k of every repeat, the centres of pressure moved by
     the repeat's forward travel (the forward joint's advance, along the world axis it
     slides)."""
-    from workbench.build.ground_contact import measured_ground_loads
-    from workbench.control.static_optimization import LOADED_STANCE_FRACTION, ground_frame
+    from workbench.build.ground_contact import MeasuredLoads, measured_ground_loads
+    from workbench.control.static_optimization import loads_options
 
     loads = measured_ground_loads(LOADS, subject.feet, SECTION, cyclic.timestep_s, up=subject.up)
     repeats, forward = cyclic.frames // SECTION, cyclic.joint_names.index(subject.forward)
     advance = (cyclic.qpos[SECTION, forward] - cyclic.qpos[0, forward]) \
         * model.jnt_axis[model.joint(subject.forward).id]
     travel = np.repeat(np.arange(repeats), SECTION)[:, None, None] * advance
-    forces, moments = (np.tile(values, (repeats, 1, 1)) for values in (loads.forces, loads.moments))
-    points = np.tile(loads.points, (repeats, 1, 1)) + travel  # unloaded: no force to place
-    weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
-    stance = forces @ ground_frame(model)[0] > LOADED_STANCE_FRACTION * weight
-    return dict(measured_forces=forces, measured_points=points, measured_moments=moments,
-                stance=stance, toe_stance=False)
+    forces, points, moments = (np.tile(values, (repeats, 1, 1))
+                               for values in (loads.forces, loads.points, loads.moments))
+    # unloaded feet get the travel too: no force to place
+    return loads_options(model, MeasuredLoads(forces, points + travel, moments))
 
 
 def variant_figures(model, result, recorded: np.ndarray, inside: np.ndarray) -> dict:

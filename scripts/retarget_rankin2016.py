@@ -104,19 +104,31 @@ def _figure(angles: pd.DataFrame) -> bytes:
     return buffer.getvalue()
 
 
-def _markers_files(folder: Path) -> list[Path]:
+def markers_files(folder: Path, placements=None, gaits: dict = GAITS) -> list[Path]:
+    """Marker CSVs in ``folder`` of the virtual markers (``placements``; None:
+    ``virtual_markers.csv``) moved by each of ``gaits``' motions on Rankin's model."""
     from workbench.mocap.marker_files import marker_csv_text
     from workbench.mocap.markers import load_markers
     from workbench.mocap.virtual_markers import osim_virtual_markers
 
-    placements = load_markers(RANKIN / "virtual_markers.csv")
+    if placements is None:
+        placements = load_markers(RANKIN / "virtual_markers.csv")
     paths = []
-    for gait, stem in GAITS.items():
+    for gait, stem in gaits.items():
         data, _ = osim_virtual_markers(RANKIN / "Rankin2016_Ostrich.osim", RANKIN / f"{stem}.mot",
                                        placements)
         paths.append(folder / f"rankin2016_{gait}.csv")
         paths[-1].write_text(marker_csv_text(data))
     return paths
+
+
+def retarget_setup():
+    """The IK setup of the retarget: the defaults without the leg pose prior (learnt from the
+    OstrichRL bird's clips; Rankin's is another bird)."""
+    from workbench.mocap.from_markers import MarkersToClips
+    from workbench.mocap.ik_priors import default_ik_config
+
+    return MarkersToClips(ik=dataclasses.replace(default_ik_config(), pose_prior=None))
 
 
 def main() -> None:
@@ -127,8 +139,7 @@ def main() -> None:
     from workbench.build import build_model
     from workbench.build.osim import read_mot
     from workbench.mocap.clips import clip_bytes
-    from workbench.mocap.from_markers import MarkersToClips, markers_to_clips
-    from workbench.mocap.ik_priors import default_ik_config
+    from workbench.mocap.from_markers import markers_to_clips
     from workbench.mocap.markers import load_markers
     from workbench.outputs import refuse_existing, replace_directory, write_files_atomically
 
@@ -136,10 +147,9 @@ def main() -> None:
     for path in clip_files.values():
         refuse_existing(path, option="--clips-out")
     model = build_model("full")
-    # another bird: the leg pose prior learnt from the OstrichRL bird's clips is left out
-    setup = MarkersToClips(ik=dataclasses.replace(default_ik_config(), pose_prior=None))
     with tempfile.TemporaryDirectory() as folder:
-        result = markers_to_clips(model, _markers_files(Path(folder)), load_markers(), setup)
+        result = markers_to_clips(model, markers_files(Path(folder)), load_markers(),
+                                  retarget_setup())
     rows, angles = [], []
     for (gait, stem), clip, fit in zip(GAITS.items(), result.clips, result.report.itertuples()):
         motion = read_mot(RANKIN / f"{stem}.mot", {"pelvis_tx", "pelvis_ty", "pelvis_tz"})

@@ -303,11 +303,18 @@ def measured_ground_options(model: mujoco.MjModel, path: Path, feet: tuple[str, 
                             start_s: float | None = None, up: str = "") -> dict:
     """:func:`static_optimization`'s keyword arguments for the measured loads of ``path``
     (an OpenSim ExternalLoads file; ``start_s``, ``up``: see
-    :func:`workbench.build.ground_contact.measured_ground_loads`) at ``clip``'s frames,
-    stance where a foot carries more than ``LOADED_STANCE_FRACTION`` of body weight."""
+    :func:`workbench.build.ground_contact.measured_ground_loads`) at ``clip``'s frames
+    (:func:`loads_options`)."""
     from workbench.build.ground_contact import measured_ground_loads
 
-    loads = measured_ground_loads(path, feet, clip.frames, clip.timestep_s, start_s, up)
+    return loads_options(model, measured_ground_loads(path, feet, clip.frames, clip.timestep_s,
+                                                      start_s, up))
+
+
+def loads_options(model: mujoco.MjModel, loads) -> dict:
+    """:func:`static_optimization`'s keyword arguments for measured ``loads`` (a
+    ``ground_contact.MeasuredLoads``): applied as given, stance where a foot carries more than
+    ``LOADED_STANCE_FRACTION`` of body weight."""
     weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
     stance = loads.forces @ ground_frame(model)[0] > LOADED_STANCE_FRACTION * weight
     return dict(measured_forces=loads.forces, measured_points=loads.points,
