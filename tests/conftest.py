@@ -110,3 +110,32 @@ def file_imbalance(model, result, frames) -> float:
         supplied[6:] += result["reserves"][index]
         worst = max(worst, np.abs(supplied - required).max() / max(1.0, np.abs(required).max()))
     return worst
+
+
+def mujoco_root_rows(model, clip, loads=None, feet=()):
+    """(frames, 6) MuJoCo alone: the root rows of inverse dynamics (contacts and joint damping
+    off, as static optimisation computes it) at the clip's smoothed motion, less those of
+    ``loads`` (a ``MeasuredLoads``, on the bodies ``feet``) at their world points
+    (``mj_applyFT``), where given."""
+    import copy
+
+    import mujoco
+    import numpy as np
+
+    from workbench.control.smoothing import smoothed_derivatives
+
+    inverse = copy.deepcopy(model)
+    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    inverse.dof_damping[:] = 0.0
+    data, rows = mujoco.MjData(inverse), []
+    bodies = [inverse.body(name).id for name in feet]
+    for frame, (pose, velocity, acceleration) in enumerate(
+            zip(*smoothed_derivatives(clip.qpos, clip.timestep_s))):
+        data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
+        mujoco.mj_inverse(inverse, data)
+        applied = np.zeros(inverse.nv)
+        for foot, body in enumerate(bodies if loads is not None else []):
+            mujoco.mj_applyFT(inverse, data, loads.forces[frame, foot], loads.moments[frame, foot],
+                              loads.points[frame, foot], body, applied)
+        rows.append(data.qfrc_inverse[:6] - applied[:6])
+    return np.array(rows)

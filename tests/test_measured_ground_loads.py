@@ -15,7 +15,7 @@ from workbench.control.cli import static_opt_main
 from workbench.mocap.cli import main as mocap_main
 from workbench.mocap.clips import load_clip
 from workbench.mocap.cyclic import cyclic_clip
-from tests.conftest import file_imbalance
+from tests.conftest import file_imbalance, mujoco_root_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 RANKIN = ROOT / "reference_data" / "rankin2016"
@@ -136,32 +136,6 @@ def test_static_opt_on_our_ostrich_takes_the_y_up_record(models, tmp_path):
     assert file_imbalance(models["full"], result, range(len(result["time_s"]))) < 1e-6
 
 
-def _root_rows_less_loads(model, clip, loads, feet):
-    """MuJoCo alone: inverse dynamics' root rows (contacts and damping off) less those of the
-    loads at their world points (``mj_applyFT``), at the clip's smoothed motion."""
-    import copy
-
-    import mujoco
-
-    from workbench.control.smoothing import smoothed_derivatives
-
-    inverse = copy.deepcopy(model)
-    inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    inverse.dof_damping[:] = 0.0
-    data, rows = mujoco.MjData(inverse), []
-    bodies = [inverse.body(name).id for name in feet]
-    for frame, (pose, velocity, acceleration) in enumerate(
-            zip(*smoothed_derivatives(clip.qpos, clip.timestep_s))):
-        data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
-        mujoco.mj_inverse(inverse, data)
-        applied = np.zeros(inverse.nv)
-        for foot, body in enumerate(bodies):
-            mujoco.mj_applyFT(inverse, data, loads.forces[frame, foot], loads.moments[frame, foot],
-                              loads.points[frame, foot], body, applied)
-        rows.append(data.qfrc_inverse[:6] - applied[:6])
-    return np.array(rows)
-
-
 def test_the_root_balance_with_measured_loads_is_mujocos_after_a_translation(rankin):
     """With the plates' loads fixed at their world points, the linearised root rows after a
     root translation equal MuJoCo's own (inverse dynamics less the loads) on the moved clip."""
@@ -172,13 +146,13 @@ def test_the_root_balance_with_measured_loads_is_mujocos_after_a_translation(ran
     loads = measured_ground_loads(LOADS, FEET, clip.frames, clip.timestep_s)
     problem = root_problem(rankin, clip, np.zeros((clip.frames, 2), bool), feet=FEET,
                            measured=(loads.forces, loads.points, loads.moments))
-    assert np.allclose(problem.bias / problem.scale, _root_rows_less_loads(rankin, clip, loads,
-                                                                          FEET), atol=1e-6)
+    assert np.allclose(problem.bias / problem.scale, mujoco_root_rows(rankin, clip, loads, FEET),
+                       atol=1e-6)
     time = np.arange(clip.frames) * clip.timestep_s
     delta = np.sin(2 * np.pi * 2.0 * time)[:, None] * np.array([0.01, 0.005, -0.008, 0, 0, 0])
     qpos = clip.qpos.copy()
     qpos[:, :6] += delta
-    expected = _root_rows_less_loads(rankin, with_qpos(rankin, clip, qpos), loads, FEET)
+    expected = mujoco_root_rows(rankin, with_qpos(rankin, clip, qpos), loads, FEET)
     predicted = frame_residuals(problem, delta) / problem.scale
     change = np.abs(expected - problem.bias / problem.scale).max()
     assert change > 1.0 and np.abs(predicted - expected).max() < 1e-6 * change + 1e-6

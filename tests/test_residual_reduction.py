@@ -12,8 +12,8 @@ import pytest
 
 from workbench.control.residual_reduction import (RootProblem, frame_residuals, reduce_residuals,
                                                    root_change, root_problem)
-from workbench.control.static_optimization import inverse_model
 from workbench.mocap import load_clip
+from tests.conftest import mujoco_root_rows
 
 
 def _segment(frames: int = 120):
@@ -30,19 +30,6 @@ def _moved(model, clip, change):
     return with_qpos(model, clip, qpos)
 
 
-def _inverse_root_rows(model, clip):
-    """MuJoCo's inverse dynamics (contacts and damping off) at the clip's smoothed motion."""
-    from workbench.control.static_optimization import smoothed_derivatives
-
-    inverse = inverse_model(model)
-    data, rows = mujoco.MjData(inverse), []
-    for pose, velocity, acceleration in zip(*smoothed_derivatives(clip.qpos, clip.timestep_s)):
-        data.qpos[:], data.qvel[:], data.qacc[:] = pose, velocity, acceleration
-        mujoco.mj_inverse(inverse, data)
-        rows.append(data.qfrc_inverse[:6].copy())
-    return np.array(rows)
-
-
 def test_the_linearised_root_balance_is_mujocos_after_a_translation(models):
     """The bias plus H (S delta) equals MuJoCo's inverse dynamics of the clip moved by delta:
     to rounding for a translation (1 cm at 3 Hz), within 3 % of the change for a 1 degree turn
@@ -56,7 +43,7 @@ def test_the_linearised_root_balance_is_mujocos_after_a_translation(models):
                               ((0, 0, 0, 0.0, np.deg2rad(1.0), 0.0), 0.03)):
         delta = wave[:, None] * np.array(change)
         predicted = frame_residuals(problem, delta) / problem.scale
-        measured = _inverse_root_rows(model, _moved(model, clip, delta))
+        measured = mujoco_root_rows(model, _moved(model, clip, delta))
         before = problem.bias / problem.scale
         error = np.abs(predicted - measured).max()
         assert error <= tolerance * np.abs(measured - before).max() + 1e-6
