@@ -75,3 +75,82 @@ def turned_to_z_up(positions: np.ndarray, up: str) -> np.ndarray:
     if up == "y":
         return positions @ Y_UP_TO_Z_UP.T
     raise ValueError(f"up must be 'y' or 'z', got {up!r}")
+
+
+def _hinge_bodies(model: mujoco.MjModel) -> dict[int, list[int]]:
+    """Per body, its hinge joints (ids, in the model's order)."""
+    bodies: dict[int, list[int]] = {}
+    for joint in range(model.njnt):
+        if model.jnt_type[joint] == mujoco.mjtJoint.mjJNT_HINGE:
+            bodies.setdefault(int(model.jnt_bodyid[joint]), []).append(joint)
+    return bodies
+
+
+def _chain_rates(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(3, n) matrix mapping the hinge rates of a chain about ``axes`` (n, 3; the body's own
+    frame, first applied first) at ``angles`` to the body's angular velocity in its frame."""
+    columns, after = [], np.eye(3)
+    for axis, angle in zip(axes[::-1], angles[::-1]):
+        columns.append(after.T @ axis)
+        turn = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(turn, axis, angle)
+        after = quat_matrix(turn) @ after
+    return np.array(columns[::-1]).T
+
+
+def _chain_angles(axes: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """Angles of a three-hinge chain about ``axes`` (3, 3; each ± a coordinate axis of the
+    body's frame, all different) that make ``rotation`` (3, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    letters, signs = "", []
+    for axis in axes:
+        index = int(np.argmax(np.abs(axis)))
+        letters += "XYZ"[index]
+        signs.append(np.sign(axis[index]))
+        if abs(abs(axis[index]) - 1.0) > 1e-9:
+            raise ValueError(f"reordered_qpos: hinge axis {axis} is not a coordinate axis")
+    if len(set(letters)) != 3:
+        raise ValueError(f"reordered_qpos: hinge axes {letters} are not three different axes")
+    return np.array(signs) * Rotation.from_matrix(rotation).as_euler(letters)
+
+
+def reordered_qpos(source: mujoco.MjModel, target: mujoco.MjModel, qpos: np.ndarray,
+                   qvel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Joint positions (frames, nq; m, rad) and velocities (frames, nv) of ``source`` in the
+    joints of ``target``: the same model with some bodies' hinges in another order
+    (``workbench.build.hinge_order``). Every body keeps its orientation relative to its parent
+    (to rounding); a joint that keeps its place keeps its values. A reordered body needs three
+    hinges about its frame's coordinate axes (the ostrich's hips); angles are unwrapped over the
+    frames. Raises ValueError if the models' joints differ other than in order."""
+    names = [[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+             for m in (source, target)]
+    if sorted(names[0]) != sorted(names[1]) or source.nq != source.njnt or target.nq != target.njnt:
+        raise ValueError("reordered_qpos needs two hinge/slide models with the same joints")
+    qpos = np.atleast_2d(qpos)
+    take = [names[0].index(name) for name in names[1]]
+    moved = qpos[:, take].copy()
+    rates = None if qvel is None else np.atleast_2d(qvel)[:, take].copy()
+    for body, joints in _hinge_bodies(target).items():
+        old = [names[0].index(names[1][j]) for j in joints]
+        if old == sorted(old):
+            continue  # the source applies them in the same order
+        old = sorted(old)  # the source's order, in which its hinges turn the body
+        if len(joints) != 3:
+            raise ValueError(f"reordered_qpos: body {target.body(body).name!r} needs three "
+                             "hinges to be reordered")
+        axes_old, axes_new = source.jnt_axis[old], target.jnt_axis[joints]
+        for frame, values in enumerate(qpos):
+            rotation = np.eye(3)
+            for axis, angle in zip(axes_old, values[old]):
+                turn = np.zeros(4)
+                mujoco.mju_axisAngle2Quat(turn, axis, angle)
+                rotation = rotation @ quat_matrix(turn)
+            moved[frame, joints] = _chain_angles(axes_new, rotation)
+        moved[:, joints] = np.unwrap(moved[:, joints], axis=0)
+        if rates is not None:
+            for frame in range(len(qpos)):
+                spin = _chain_rates(axes_old, qpos[frame, old]) @ np.atleast_2d(qvel)[frame, old]
+                rates[frame, joints] = np.linalg.solve(
+                    _chain_rates(axes_new, moved[frame, joints]), spin)
+    return moved, rates

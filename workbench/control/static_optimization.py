@@ -50,7 +50,7 @@ from workbench.control.smoothing import (SMOOTHING_WINDOW, interior_frames,  # n
                                          smoothed_derivatives)
 from workbench.config import option, path_field
 from workbench.gait import contact_from_kinematics
-from workbench.mocap.clips import Clip
+from workbench.mocap.clips import Clip, check_clip_joints
 
 
 @dataclass
@@ -137,6 +137,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     if weights.shape != (len(muscles),) or not (np.isfinite(weights) & (weights >= 0)).all():
         raise ValueError(f"muscle_weights must be {len(muscles)} numbers >= 0, one per muscle")
     dyn = model.actuator_dynprm[muscles]
+    check_clip_joints(model, clip)
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
     frame = FrameBalance(inverse, muscles, weights, tuple(feet), contact_points)
     frames = len(qpos)

@@ -217,3 +217,35 @@ def with_qpos(model: mujoco.MjModel, clip: Clip, qpos: np.ndarray) -> Clip:
     keep = [moved.body_names.index(name) for name in clip.body_names]  # the clip's own bodies
     return dataclasses.replace(moved, body_names=clip.body_names, xipos=moved.xipos[:, keep],
                                ximat=moved.ximat[:, keep])
+
+
+def check_clip_joints(model: mujoco.MjModel, clip: Clip) -> None:
+    """Raise ValueError unless ``clip``'s columns are ``model``'s joints, in its order: a clip
+    of the same joints in another order (another hinge order of a body) holds angles of
+    another parametrisation, which ``reordered_clip`` converts."""
+    joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    if tuple(clip.joint_names) == joints:
+        return
+    if sorted(clip.joint_names) == sorted(joints):
+        first = next(k for k, (a, b) in enumerate(zip(clip.joint_names, joints)) if a != b)
+        raise ValueError(f"clip {clip.name}'s joints are the model's in another order (column "
+                         f"{first}: {clip.joint_names[first]}, the model's {joints[first]}): its "
+                         "angles belong to another hinge order; convert it with "
+                         "workbench.mocap.clips.reordered_clip")
+    missing = [name for name in joints if name not in clip.joint_names]
+    raise ValueError(f"clip {clip.name} is not a clip of this model: "
+                     + (f"it lacks the joint {missing[0]}" if missing else
+                        f"{len(clip.joint_names)} joints against the model's {len(joints)}"))
+
+
+def reordered_clip(source: mujoco.MjModel, target: mujoco.MjModel, clip: Clip) -> Clip:
+    """``clip`` of ``source`` as a clip of ``target``, the same model with some bodies' hinges
+    in another order (``workbench.build.hinge_order``): positions and velocities converted
+    (``workbench.kinematics.reordered_qpos``), body poses unchanged. Angles outside
+    ``target``'s limits are kept as they are."""
+    from workbench.kinematics import reordered_qpos
+
+    check_clip_joints(source, clip)
+    qpos, qvel = reordered_qpos(source, target, clip.qpos, clip.qvel)
+    return dataclasses.replace(clip, qpos=qpos, qvel=qvel,
+                               joint_names=_names(target, mujoco.mjtObj.mjOBJ_JOINT, target.njnt))
