@@ -94,9 +94,12 @@ def trunk_placements(rotation: np.ndarray, shift: np.ndarray) -> pd.DataFrame:
     return placements
 
 
-def retargeted_run(placements: pd.DataFrame):
-    """The run retargeted onto our ostrich with ``placements`` (as scripts/retarget_rankin2016.py
-    does): the clip and its marker RMSE (m)."""
+def retargeted_run(placements: pd.DataFrame, model=None, markers: pd.DataFrame | None = None,
+                   setup=None):
+    """The run retargeted onto our ostrich (``model``; None: ``full``) with ``placements`` (as
+    scripts/retarget_rankin2016.py does; ``markers``, ``setup``: our markers table and the
+    ``MarkersToClips``, None: the project's and ``retarget_setup()``): the clip and its marker
+    RMSE (m)."""
     import tempfile
 
     from workbench.build import build_model
@@ -105,7 +108,9 @@ def retargeted_run(placements: pd.DataFrame):
 
     with tempfile.TemporaryDirectory() as folder:
         paths = markers_files(Path(folder), placements, {"run": GAITS["run"]})
-        result = markers_to_clips(build_model("full"), paths, load_markers(), retarget_setup())
+        result = markers_to_clips(build_model("full") if model is None else model, paths,
+                                  load_markers() if markers is None else markers,
+                                  setup or retarget_setup())
     return result.clips[0], float(result.report.marker_rmse_m.iloc[0])
 
 

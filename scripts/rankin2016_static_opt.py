@@ -125,18 +125,27 @@ def subject_report(name: str, subject: Subject, out: Path, work: Path) -> list[d
     """Static optimisation of the subject's cyclic run in each variant, its EMG report in
     ``out``; one summary row per variant."""
     from workbench.build import build_model, load_source
-    from workbench.control.static_optimization import (interior_frames, static_optimization,
-                                                       write_result)
-    from workbench.emg.cli import main as emg_report
     from workbench.mocap.clips import load_clip
 
     model = build_model("full", load_source(subject.tables, subject.specs))
-    clip = load_clip("rankin2016_run_cyclic", subject.clips)
+    return clip_report(name, model, load_clip("rankin2016_run_cyclic", subject.clips), subject,
+                       out, work)
+
+
+def clip_report(name: str, model, clip, subject: Subject, out: Path, work: Path,
+                labels=("solved_contact", "measured_grf", "measured_grf_dynamics")) -> list[dict]:
+    """``subject_report`` for a given ``model`` and cyclic ``clip`` of the run, with the
+    variants in ``labels``."""
+    from workbench.control.static_optimization import (interior_frames, static_optimization,
+                                                       write_result)
+    from workbench.emg.cli import main as emg_report
+
     if clip.frames % SECTION:
         raise SystemExit(f"{clip.name}: {clip.frames} frames, not repeats of {SECTION}")
     measured = cyclic_loads(model, clip, subject)
     variants = {"solved_contact": subject.solved, "measured_grf": measured,
                 "measured_grf_dynamics": dict(measured, activation_dynamics=True)}
+    variants = {label: variants[label] for label in labels}
     recorded = measured["measured_forces"].sum(axis=1)
     files, rows = [], []
     for label, options in variants.items():

@@ -1,0 +1,211 @@
+"""Is our hip's parametrisation the gap? Rankin's run on our ostrich with a flexion-first hip.
+
+Our hip turns the femur by three hinges in the order x (abduction), y (flexion), z (long-axis
+rotation), with the published OstrichRL limits. At a running hip's flexion (y near -75 degrees)
+x and z are nearly parallel, and Rankin et al.'s (2016) femur pose in that run asks for x and z
+far outside the limits (``scripts/rankin2016_pose_check.py``). Rankin's OpenSim hip turns the
+same femur frame (ours is Rankin's with the axes renamed) by flexion first: in our axes the
+order y, x, z. This script builds that hip on a copy of our tables and sees what it changes.
+
+``flexion_first_source`` reorders each hip's three hinges to y, x, z in a copy of our tables
+(``workbench.build.hinge_order``), with Rankin's coordinate ranges mapped onto ours. The mapping is fitted,
+not assumed: Rankin's femur, posed over a 5 x 5 x 5 grid of his hip coordinates and placed in
+our trunk's frame through the pelvis attachment fit, is solved for our three hinges; each of our
+hinges comes out as one of Rankin's coordinates plus a constant (-extension - 0.5 rad, the
+28.65-degree pitch between his pelvis frame and our trunk; abduction; rotation; mirrored on the
+left) to 1e-5 rad, so Rankin's box of ranges becomes ours exactly. The muscles are unchanged
+(the tables' published length ranges); only the hip's hinges differ.
+
+Three copies of the run, each made cyclic (frames 0:30, three repeats) and solved by
+``ostrich-static-opt``'s solver with Rankin's force plates (``scripts/rankin2016_static_opt.py``:
+measured ground forces, and the same with activation dynamics):
+
+* ``committed``: the committed retarget (``clips/ostrich/rankin2016_run``);
+* ``trunk_fixed``: retargeted again with the trunk markers mapped through the pelvis attachment
+  fit (``rankin2016_pose_check.trunk_placements``), the published hip;
+* ``flexion_first``: the same markers on the flexion-first hip.
+
+Writes, into --out: an EMG report per copy (``<copy>/``), ``summary.csv`` (per copy and variant:
+Jaccard per muscle and mean, root residuals, the right leg's reserves), ``pose.csv`` (per copy:
+marker RMSE; medians over the run of each segment's turn from Rankin's pose and of the hip
+joint centre's distance; the frames with a hip hinge at a limit).
+
+Run: python scripts/hip_flexion_first.py --out reports/hip_flexion_first (about 2 min)
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from hip_moment_arms import RENAMED, pelvis_transform, relative_femur
+from rankin2016_pose_check import retargeted_run, segment_rows, trunk_placements
+from rankin2016_static_opt import SECTION, SUBJECTS, clip_report
+
+ROOT = Path(__file__).resolve().parents[1]
+RANKIN = ROOT / "models" / "rankin2016"
+ORDER = ("y", "x", "z")
+"""The flexion-first hinge order, in our axes (Rankin's extension, abduction, rotation)."""
+RANKIN_HIP = ("extension", "abduction", "rotation")
+LABELS = ("measured_grf", "measured_grf_dynamics")
+
+
+HIP_ORDERS = {f"{side}_femur": tuple(f"{side}_hip_{axis}" for axis in ORDER) for side in "rl"}
+"""Each femur's hinges, flexion first (``workbench.build.hinge_order.with_hinge_order``)."""
+
+
+def mapped_ranges(ours, rankin, rotation: np.ndarray) -> tuple[dict, float]:
+    """Rankin's hip coordinate ranges in our reordered hinges (rad), and the largest
+    deviation (rad) of our hinges from an affine function of Rankin's coordinates."""
+    from scipy.optimize import least_squares
+
+    ranges, worst = {}, 0.0
+    for side, their_side in (("r", "R"), ("l", "L")):
+        ours_names = [f"{side}_hip_{axis}" for axis in ORDER]
+        columns = [ours.joint(n).qposadr[0] for n in ours_names]
+        theirs = [rankin.joint(f"{their_side}_hip_{n}") for n in RANKIN_HIP]
+        samples = []
+        for fractions in itertools.product(np.linspace(0, 1, 5), repeat=3):
+            pose = rankin.qpos0.copy()
+            for joint, fraction in zip(theirs, fractions):
+                pose[joint.qposadr[0]] = joint.range[0] + fraction * (joint.range[1] - joint.range[0])
+            wanted = (rotation @ RENAMED) @ relative_femur(rankin, pose, "pelvis",
+                                                           f"{their_side}_femur") @ RENAMED.T
+
+            def mismatch(angles, moved=ours.qpos0.copy()):
+                moved[columns] = angles
+                return (relative_femur(ours, moved, "ostrich", f"{side}_femur") - wanted).ravel()
+
+            samples.append([*(pose[j.qposadr[0]] for j in theirs),
+                            *least_squares(mismatch, np.zeros(3)).x])
+        samples = np.array(samples)
+        design = np.c_[samples[:, :3], np.ones(len(samples))]
+        for k, name in enumerate(ours_names):
+            fit, *_ = np.linalg.lstsq(design, samples[:, 3 + k], rcond=None)
+            worst = max(worst, float(np.abs(design @ fit - samples[:, 3 + k]).max()))
+            ranges[name] = (float(samples[:, 3 + k].min()), float(samples[:, 3 + k].max()))
+    return ranges, worst
+
+
+def flexion_first_source(rankin, rotation: np.ndarray):
+    """Our tables with the flexion-first hips and Rankin's ranges (module docstring), and the
+    ranges (rad) and the mapping's fit error (rad)."""
+    from workbench.build import build_model, load_source
+    from workbench.build.hinge_order import with_hinge_order
+
+    reordered = with_hinge_order(load_source(), HIP_ORDERS)
+    ranges, worst = mapped_ranges(build_model("full", reordered), rankin, rotation)
+    return with_hinge_order(reordered, {}, ranges), ranges, worst
+
+
+SEGMENTS = ("femur", "tibiotarsus", "tarsometatarsus")
+"""The leg segments whose frames are Rankin's with the axes renamed (the pes's digits differ)."""
+LATERAL_M = 0.1
+"""How far beside each leg segment's origin its pinning marker sits (``pinned_markers``)."""
+
+
+def pinned_markers(placements: pd.DataFrame, markers: pd.DataFrame) -> tuple[pd.DataFrame,
+                                                                             pd.DataFrame]:
+    """The virtual-marker placements (Rankin's bodies) and our markers table, each with one more
+    marker per leg segment, ``LATERAL_M`` lateral of the segment's origin: with the two joint
+    centres on the segment, it fixes the segment's turn about its long axis, which joint-centre
+    markers alone leave to the IK's priors and fitted offsets. Our leg segments' frames are
+    Rankin's with the axes renamed (same origins), so the point is the same in both. The toe
+    markers are left out: the two models' toe points differ (by 8 cm), which only fitted offsets
+    absorb, and ``PINNED_SETUP`` holds every offset at the table's."""
+    placements = placements[~placements.name.str.endswith("_toe")]
+    markers = markers[~markers.name.str.endswith("_toe")]
+    theirs, ours = [placements], [markers]
+    for side, lateral in (("r", -1.0), ("l", 1.0)):
+        for segment in SEGMENTS:
+            point = np.array([0.0, lateral * LATERAL_M, 0.0])  # ours: y points left
+            name, basis = f"{side}_{segment}_lateral", f"{LATERAL_M} m lateral of the {segment}'s origin"
+            ours.append(pd.DataFrame([{"name": name, "body": f"{side}_{segment}",
+                                       **dict(zip(("pos_x_m", "pos_y_m", "pos_z_m"), point)),
+                                       "basis": basis}]))
+            theirs.append(pd.DataFrame([{"name": name, "body": f"{side.upper()}_{segment}",
+                                         **dict(zip(("pos_x_m", "pos_y_m", "pos_z_m"),
+                                                    RENAMED.T @ point)), "basis": basis}]))
+    return (pd.concat(theirs, ignore_index=True)[placements.columns],
+            pd.concat(ours, ignore_index=True)[markers.columns])
+
+
+def pinned_setup():
+    """The retarget's IK setup with every marker's offset held at the table's (a 10 µm prior):
+    the virtual markers are the same points on both models, so nothing is left to fit."""
+    import dataclasses
+
+    from retarget_rankin2016 import retarget_setup
+
+    setup = retarget_setup()
+    return dataclasses.replace(setup, ik=dataclasses.replace(setup.ik, offset_prior_m=1e-5))
+
+
+def pose_figures(model, clip, rankin, their_qpos, pelvis_to_trunk) -> dict:
+    """Medians over the run's frames of each segment's turn from Rankin's pose (deg) and of the
+    hip centre's distance (m); the share of frames with each right hip hinge at a limit."""
+    frames = min(clip.frames, len(their_qpos))
+    table = pd.DataFrame(segment_rows(model, rankin, clip.qpos[:frames], their_qpos[:frames],
+                                      pelvis_to_trunk))
+    figures = table.drop(columns="frame").median().to_dict()
+    for axis in "xyz":
+        joint = model.joint(f"r_hip_{axis}")
+        angle = clip.qpos[:frames, joint.qposadr[0]]
+        figures[f"r_hip_{axis}_at_limit_share"] = float(np.mean(
+            (angle <= joint.range[0] + 1e-3) | (angle >= joint.range[1] - 1e-3)))
+    return figures
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True,
+                        help="report folder (its reports replaced; a README.md kept)")
+    args = parser.parse_args()
+    from workbench.build import build_model, load_source
+    from workbench.mocap.clips import load_clip
+    from workbench.mocap.cyclic import cyclic_clip
+    from workbench.mocap.markers import load_markers
+    from workbench.outputs import write_files_atomically
+
+    rankin = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
+    rotation, shift, _ = pelvis_transform(pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
+                                          pd.read_csv(RANKIN / "tables" / "path_points.csv"))
+    their_qpos = load_clip("rankin2016_run", "Rankin2016_Ostrich").qpos
+    placements = trunk_placements(rotation, shift)
+    full = build_model("full")
+    rows, poses = [], []
+    source, ranges, worst = flexion_first_source(rankin, rotation)
+    flexion_first = build_model("full", source)
+    with tempfile.TemporaryDirectory() as work:
+        work = Path(work)
+        pinned_placements, pinned = pinned_markers(placements, load_markers())
+        copies = {"committed": (full, load_clip("rankin2016_run"), np.nan),
+                  "trunk_fixed": (full, *retargeted_run(placements, full)),
+                  "flexion_first": (flexion_first, *retargeted_run(placements, flexion_first)),
+                  "trunk_fixed_pinned": (full, *retargeted_run(pinned_placements, full, pinned,
+                                                               pinned_setup())),
+                  "flexion_first_pinned": (flexion_first, *retargeted_run(
+                      pinned_placements, flexion_first, pinned, pinned_setup()))}
+        for name, (model, clip, rmse) in copies.items():
+            poses.append({"copy": name, "marker_rmse_mm": rmse * 1000,
+                          **pose_figures(model, clip, rankin, their_qpos, rotation @ RENAMED)})
+            cyclic, _ = cyclic_clip(model, clip, 0, SECTION, repeats=3)
+            rows += [dict(row, model=name) for row in
+                     clip_report(name, model, cyclic, SUBJECTS["ostrich"], args.out, work, LABELS)]
+    ranges_text = "; ".join(f"{n} {np.degrees(a):.1f}…{np.degrees(b):.1f}°"
+                            for n, (a, b) in ranges.items())
+    write_files_atomically({
+        args.out / "summary.csv": pd.DataFrame(rows).to_csv(index=False, float_format="%.4g").encode(),
+        args.out / "pose.csv": pd.DataFrame(poses).to_csv(index=False, float_format="%.4g").encode()})
+    print(f"flexion-first ranges (fitted to {worst:.1e} rad): {ranges_text}")
+    print(pd.DataFrame(poses).T.to_string(float_format=lambda v: f"{v:.3f}"))
+    print(pd.DataFrame(rows).iloc[:, :10].to_string(index=False, float_format="%.3f"))
+
+
+if __name__ == "__main__":
+    main()
