@@ -82,7 +82,7 @@ def mapped_ranges(ours, rankin, rotation: np.ndarray) -> tuple[dict, float]:
                 return (relative_femur(ours, moved, "ostrich", f"{side}_femur") - wanted).ravel()
 
             samples.append([*(pose[j.qposadr[0]] for j in theirs),
-                            *least_squares(mismatch, np.zeros(3)).x])
+                            *least_squares(mismatch, np.zeros(3), xtol=1e-15, ftol=1e-15, gtol=1e-15).x])
         samples = np.array(samples)
         design = np.c_[samples[:, :3], np.ones(len(samples))]
         for k, name in enumerate(ours_names):
@@ -92,15 +92,55 @@ def mapped_ranges(ours, rankin, rotation: np.ndarray) -> tuple[dict, float]:
     return ranges, worst
 
 
-def flexion_first_source(rankin, rotation: np.ndarray):
-    """Our tables with the flexion-first hips and Rankin's ranges (module docstring), and the
-    ranges (rad) and the mapping's fit error (rad)."""
+VARIANT = "flexion-first"
+
+
+def variant_entry(rankin, rotation: np.ndarray) -> tuple[dict, float]:
+    """``model.yaml``'s entry for the flexion-first variant (``full`` with the hips reordered
+    and Rankin's ranges as their limits, rounded to 1e-4 rad), and the mapping's fit error."""
     from workbench.build import build_model, load_source
     from workbench.build.hinge_order import with_hinge_order
 
-    reordered = with_hinge_order(load_source(), HIP_ORDERS)
-    ranges, worst = mapped_ranges(build_model("full", reordered), rankin, rotation)
-    return with_hinge_order(reordered, {}, ranges), ranges, worst
+    reordered = build_model("full", with_hinge_order(load_source(), HIP_ORDERS))
+    ranges, worst = mapped_ranges(reordered, rankin, rotation)
+    return {"description": "full with each hip's hinges flexion first (y, x, z): Rankin et al. "
+                           "2016's hip, his coordinate ranges as limits (scripts/"
+                           "hip_flexion_first.py)",
+            "model_name": "ostrich", "base": "full",
+            "hinge_order": {body: list(order) for body, order in HIP_ORDERS.items()},
+            "joint_ranges_rad": {name: [round(low, 4), round(high, 4)]
+                                 for name, (low, high) in ranges.items()}}, worst
+
+
+def add_variant(specs: Path, entry: dict) -> None:
+    """Put ``entry`` into ``specs``/model.yaml as the ``VARIANT`` variant (replacing one of that
+    name), the rest of the file as it was (it is written as ``ostrich-import`` writes it)."""
+    import yaml
+
+    from workbench.outputs import write_files_atomically
+
+    path = specs / "model.yaml"
+    text = path.read_text()
+    header = "".join(line for line in text.splitlines(True) if line.startswith("#"))
+    settings = yaml.safe_load(text[len(header):])
+    settings["variants"][VARIANT] = entry
+    note = f"# Variant {VARIANT} added by scripts/hip_flexion_first.py --add-variant.\n"
+    write_files_atomically({path: (header if note in header else header + note) + yaml.safe_dump(
+        settings, sort_keys=False, default_flow_style=None, width=100)})
+
+
+def checked_variant(rankin, rotation: np.ndarray):
+    """The committed flexion-first variant, built; SystemExit unless its limits are still
+    Rankin's ranges mapped (``variant_entry``)."""
+    from workbench.build import build_model
+
+    model = build_model(VARIANT)
+    entry, _ = variant_entry(rankin, rotation)
+    for name, (low, high) in entry["joint_ranges_rad"].items():
+        if not np.allclose(model.joint(name).range, (low, high), atol=1e-6):
+            raise SystemExit(f"{VARIANT}'s {name} range {model.joint(name).range} is not Rankin's "
+                             f"mapped ({low}, {high}): run --add-variant specs")
+    return model
 
 
 SEGMENTS = ("femur", "tibiotarsus", "tarsometatarsus")
@@ -163,8 +203,11 @@ def pose_figures(model, clip, rankin, their_qpos, pelvis_to_trunk) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True,
-                        help="report folder (its reports replaced; a README.md kept)")
+    mode = parser.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--out", type=Path, help="report folder (its reports replaced; a README.md "
+                                               "kept)")
+    mode.add_argument("--add-variant", type=Path, metavar="SPECS",
+                      help=f"write the {VARIANT} variant into SPECS/model.yaml and stop")
     args = parser.parse_args()
     from workbench.build import build_model, load_source
     from workbench.mocap.clips import load_clip
@@ -175,12 +218,16 @@ def main() -> None:
     rankin = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
     rotation, shift, _ = pelvis_transform(pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
                                           pd.read_csv(RANKIN / "tables" / "path_points.csv"))
+    if args.add_variant:
+        entry, worst = variant_entry(rankin, rotation)
+        add_variant(args.add_variant, entry)
+        print(f"wrote variant {VARIANT} into {args.add_variant / 'model.yaml'} (Rankin's hip "
+              f"mapped to {worst:.1e} rad): {entry['joint_ranges_rad']}")
+        return
     their_qpos = load_clip("rankin2016_run", "Rankin2016_Ostrich").qpos
     placements = trunk_placements(rotation, shift)
-    full = build_model("full")
+    full, flexion_first = build_model("full"), checked_variant(rankin, rotation)
     rows, poses = [], []
-    source, ranges, worst = flexion_first_source(rankin, rotation)
-    flexion_first = build_model("full", source)
     with tempfile.TemporaryDirectory() as work:
         work = Path(work)
         pinned_placements, pinned = pinned_markers(placements, load_markers())
@@ -197,12 +244,9 @@ def main() -> None:
             cyclic, _ = cyclic_clip(model, clip, 0, SECTION, repeats=3)
             rows += [dict(row, model=name) for row in
                      clip_report(name, model, cyclic, SUBJECTS["ostrich"], args.out, work, LABELS)]
-    ranges_text = "; ".join(f"{n} {np.degrees(a):.1f}…{np.degrees(b):.1f}°"
-                            for n, (a, b) in ranges.items())
     write_files_atomically({
         args.out / "summary.csv": pd.DataFrame(rows).to_csv(index=False, float_format="%.4g").encode(),
         args.out / "pose.csv": pd.DataFrame(poses).to_csv(index=False, float_format="%.4g").encode()})
-    print(f"flexion-first ranges (fitted to {worst:.1e} rad): {ranges_text}")
     print(pd.DataFrame(poses).T.to_string(float_format=lambda v: f"{v:.3f}"))
     print(pd.DataFrame(rows).iloc[:, :10].to_string(index=False, float_format="%.3f"))
 

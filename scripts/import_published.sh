@@ -18,3 +18,5 @@ ostrich_legs_torque.xml (legs-torque). MIT licence; see specs/PROVENANCE.md."
 # The published wrapping makes 27 muscles' lengths jump within the joint limits; repair it
 # (full and neck repaired, the published paths kept as variants published and published-neck).
 bash "$(dirname "$0")/repair_paths.sh"
+# The flexion-first hip (full with the hips' hinges reordered, Rankin's ranges): a derived variant in model.yaml.
+"$bin/python" "$(dirname "$0")/hip_flexion_first.py" --add-variant specs

@@ -2,12 +2,28 @@
 # model, commit 206a603: ostrich.xml (full), ostrich_neck.xml (neck),
 # ostrich_legs_torque.xml (legs-torque). MIT licence; see specs/PROVENANCE.md.
 # Wrap repairs by ostrich-repair-paths --repair full=published --repair neck=published-neck (report: reports/path_repairs/).
+# Variant flexion-first added by scripts/hip_flexion_first.py --add-variant.
 variants:
   full: {model_name: ostrich}
   neck: {model_name: ostrich_neck}
   legs-torque: {model_name: ostrich_legs_torque}
   published: {model_name: ostrich}
   published-neck: {model_name: ostrich_neck}
+  flexion-first:
+    description: 'full with each hip''s hinges flexion first (y, x, z): Rankin et al. 2016''s hip, his
+      coordinate ranges as limits (scripts/hip_flexion_first.py)'
+    model_name: ostrich
+    base: full
+    hinge_order:
+      r_femur: [r_hip_y, r_hip_x, r_hip_z]
+      l_femur: [l_hip_y, l_hip_x, l_hip_z]
+    joint_ranges_rad:
+      r_hip_y: [-1.6345, 0.6344]
+      r_hip_x: [-0.7854, 0.7854]
+      r_hip_z: [-0.7854, 0.7854]
+      l_hip_y: [-1.6345, 0.6344]
+      l_hip_x: [-0.7854, 0.7854]
+      l_hip_z: [-0.7854, 0.7854]
 option: {timestep: 0.0025}
 compiler: {balanceinertia: true}
 statistic:

@@ -22,3 +22,19 @@ CASES = {
 def test_bad_input_is_one_line_and_writes_nothing(case, tmp_path, refused):
     argv, message = CASES[case]
     assert_writes_nothing(calibrate_main, argv, tmp_path, refused, message)
+
+
+def test_write_tables_of_a_derived_variant_is_refused(tmp_path, refused):
+    """flexion-first has no muscle rows of its own (model.yaml derives it from full): writing
+    its calibration would change full's; the copy of the tables stays as it was."""
+    import shutil
+
+    from workbench.build.source import DEFAULT_TABLES
+
+    tables = tmp_path / "tables"
+    shutil.copytree(DEFAULT_TABLES, tables)
+    before = (tables / "muscles.csv").read_bytes()
+    refused(calibrate_main(["--variant", "flexion-first", "--write-tables", "--tables",
+                            str(tables), "--samples", "10", "--jump-poses", "0"]),
+            "is derived from full in model.yaml and has no muscle rows of its own")
+    assert (tables / "muscles.csv").read_bytes() == before

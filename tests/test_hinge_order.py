@@ -1,5 +1,7 @@
 """Another hinge order for a body (workbench.build.hinge_order) and clips converted to it."""
 
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -9,6 +11,8 @@ from workbench.build.hinge_order import with_hinge_order
 from workbench.kinematics import reordered_qpos
 from workbench.mocap.clips import check_clip_joints, load_clip, reordered_clip
 
+ROOT = Path(__file__).resolve().parents[1]
+RANKIN = ROOT / "models" / "rankin2016"
 FLEXION_FIRST = {f"{side}_femur": (f"{side}_hip_y", f"{side}_hip_x", f"{side}_hip_z")
                  for side in "rl"}
 
@@ -90,3 +94,126 @@ def test_a_clip_of_the_other_order_is_refused(models):
         static_optimization(reordered, clip)
     with pytest.raises(ValueError, match="not a clip of this model"):
         check_clip_joints(published, load_clip("rankin2016_run", "Rankin2016_Ostrich"))
+
+
+def test_the_flexion_first_variant_is_full_with_its_hips_reordered(models):
+    published, _ = models
+    variant = build_model("flexion-first")
+    entry = load_source().settings["variants"]["flexion-first"]
+    assert variant.names.split(b"\0")[0] == b"ostrich"
+    expected = build_model("full", with_hinge_order(
+        load_source(), FLEXION_FIRST, {k: tuple(v) for k, v in entry["joint_ranges_rad"].items()}))
+    assert joint_names(variant) == joint_names(expected)
+    assert np.array_equal(variant.jnt_range, expected.jnt_range)
+    assert np.array_equal(variant.body_pos, published.body_pos) and variant.nu == published.nu
+
+
+def _pelvis_to_trunk() -> np.ndarray:
+    """Rankin's pelvis frame (axes renamed to ours) to our trunk's: the rigid fit (Kabsch) of
+    the right leg's shared pelvis attachments, computed here from the two path-point tables."""
+    import pandas as pd
+
+    from workbench.kinematics import Y_UP_TO_Z_UP
+
+    ours = pd.read_csv(ROOT / "muscle_tables" / "path_points.csv")
+    theirs = pd.read_csv(RANKIN / "tables" / "path_points.csv")
+    pairs = []
+    for row in ours[(ours.body == "ostrich") & ours.muscle.str.startswith("r_")].itertuples():
+        match = theirs[(theirs.muscle.str.lower() == row.muscle) & (theirs.point == row.point)
+                       & (theirs.body == "pelvis")]
+        if len(match) == 1:
+            pairs.append((Y_UP_TO_Z_UP @ match[["x_m", "y_m", "z_m"]].to_numpy(float)[0],
+                          np.array([row.x_m, row.y_m, row.z_m])))
+    source, target = (np.array(side) - np.mean(side, axis=0) for side in zip(*pairs))
+    u, _, vt = np.linalg.svd(target.T @ source)
+    return u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))]) @ vt @ Y_UP_TO_Z_UP
+
+
+def test_the_flexion_first_hip_is_rankins_hip():
+    """Rankin et al.'s OpenSim hip (the imported model, models/rankin2016) at random
+    coordinates turns his femur in his pelvis as our flexion-first hip turns ours in the trunk
+    with hip_y = -extension - 0.5 rad, hip_x = abduction, hip_z = rotation (the left mirrored);
+    and the variant's limits are his ranges so mapped."""
+    from workbench.kinematics import Y_UP_TO_Z_UP
+
+    ours = build_model("flexion-first")
+    rankin = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
+    to_trunk = _pelvis_to_trunk()
+    rng = np.random.default_rng(0)
+
+    def relative(model, qpos, parent, child):
+        data = mujoco.MjData(model)
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(model, data)
+        return data.xmat[model.body(parent).id].reshape(3, 3).T @ \
+            data.xmat[model.body(child).id].reshape(3, 3)
+
+    for side, their_side, sign in (("r", "R", 1.0), ("l", "L", -1.0)):
+        coordinates = [rankin.joint(f"{their_side}_hip_{n}")
+                       for n in ("extension", "abduction", "rotation")]
+        mine = [ours.joint(f"{side}_hip_{axis}") for axis in "yxz"]
+        for _ in range(5):
+            theirs, q = rankin.qpos0.copy(), ours.qpos0.copy()
+            values = [rng.uniform(*joint.range) for joint in coordinates]
+            for joint, value in zip(coordinates, values):
+                theirs[joint.qposadr[0]] = value
+            for joint, value in zip(mine, (-values[0] - 0.5, sign * values[1], sign * values[2])):
+                q[joint.qposadr[0]] = value
+            wanted = to_trunk @ relative(rankin, theirs, "pelvis", f"{their_side}_femur") \
+                @ Y_UP_TO_Z_UP.T
+            assert np.allclose(relative(ours, q, "ostrich", f"{side}_femur"), wanted, atol=1e-4)
+        assert np.allclose(mine[0].range, -coordinates[0].range[::-1] - 0.5, atol=2e-4)
+        assert np.allclose(mine[1].range, coordinates[1].range, atol=2e-4)
+        assert np.allclose(mine[2].range, coordinates[2].range, atol=2e-4)
+
+
+def test_a_bad_derived_variant_is_named(tmp_path):
+    from workbench.build.hinge_order import derived_variant
+    from workbench.errors import TableError
+
+    source = load_source()
+    entry = source.settings["variants"]["flexion-first"]
+    for change, message in (({"mirror": True}, "unknown key"), ({"base": "fulll"}, "base 'fulll'"),
+                            ({"hinge_order": {"r_femur": ["r_hip_y"]}}, "must name each once"),
+                            ({"joint_ranges_rad": {"r_hip_y": [1.0]}}, "variant flexion-first")):
+        bad = source.copy()
+        bad.settings["variants"]["flexion-first"] = dict(entry, **change)
+        with pytest.raises(TableError, match=message) as error:
+            derived_variant(bad, "flexion-first")
+        assert "model.yaml" in str(error.value)
+
+
+def test_ostrich_mocap_ik_fits_markers_to_the_flexion_first_variant(models, tmp_path):
+    """Markers of a published clip's frames, fitted to ``--variant flexion-first``, give a clip
+    of that variant's joints whose femurs turn as the truth's do (within 3 degrees RMS), which
+    static optimisation of the variant accepts and of ``full`` refuses."""
+    import dataclasses
+
+    from workbench.mocap.cli import main
+    from workbench.mocap.marker_files import MarkerData, marker_csv_text
+    from workbench.mocap.markers import load_markers, synthetic_markers
+
+    published, reordered = models
+    markers = load_markers()
+    truth = load_clip("0047")
+    truth = dataclasses.replace(truth, qpos=truth.qpos[:16], qvel=truth.qvel[:16],
+                                xipos=truth.xipos[:16], ximat=truth.ximat[:16])
+    positions = synthetic_markers(published, truth.qpos, markers, 0.0, 0.002, seed=0)[0]
+    (tmp_path / "0047.csv").write_text(marker_csv_text(
+        MarkerData(tuple(markers.name), positions, 40.0)))
+    out = tmp_path / "clips"
+    assert main(["ik", "--files", str(tmp_path / "0047.csv"), "--variant", "flexion-first",
+                 "--no-ground", "--out", str(out)]) == 0
+    clip = load_clip(str(out / "0047.npz"))
+    variant = build_model("flexion-first")
+    assert clip.joint_names == tuple(joint_names(variant))
+    check_clip_joints(variant, clip)
+    with pytest.raises(ValueError, match="another hinge order"):
+        check_clip_joints(published, clip)
+    for femur in ("r_femur", "l_femur"):
+        body = truth.body_names.index(femur)
+        turns = [np.degrees(np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1)))
+                 for a, b in zip(truth.ximat[:, body], clip.ximat[:, clip.body_names.index(femur)])]
+        assert np.sqrt(np.mean(np.square(turns))) < 3.0
+    assert main(["ik", "--files", str(tmp_path / "0047.csv"), "--variant", "fulll",
+                 "--out", str(tmp_path / "other")]) == 2

@@ -26,7 +26,7 @@ def _same(a: dict, b: dict) -> bool:
 def test_import_of_built_specs_gives_the_committed_tables_back(source):
     from workbench.build import build_spec
 
-    specs = {v: (build_spec(v, source), source.mesh_dir) for v in source.variants}
+    specs = {v: (build_spec(v, source), source.mesh_dir) for v in source.table_variants}
     imported = import_specs(specs, GROUPS)
     committed = check(source)
     # Table-only data that no MuJoCo model carries: the envelope parameters of --inertia
@@ -41,7 +41,9 @@ def test_import_of_built_specs_gives_the_committed_tables_back(source):
         assert len(imported.rows[table]) == len(plain), table
         different = [i for i, (a, b) in enumerate(zip(plain, imported.rows[table])) if not _same(a, b)]
         assert different == [], f"{table}: rows {different[:5]} changed in the round trip"
-    assert imported.settings == source.settings
+    # a variant model.yaml derives from another (flexion-first) is settings, not a built model's
+    tabled = {name: source.settings["variants"][name] for name in source.table_variants}
+    assert imported.settings == dict(source.settings, variants=tabled)
 
 
 @pytest.mark.parametrize("variant", ["full", "neck", "legs-torque"])

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import mujoco
 
+from workbench.build.hinge_order import derived_variant
 from workbench.build.schema import SPEC_TABLES
 from workbench.build.settings import apply_fields, apply_settings
 from workbench.build.spec_rows import apply_row
@@ -170,9 +171,12 @@ def build_spec(variant: str = "full", source: ModelSource | None = None,
     around the bone meshes, for the bodies ``inertia.csv`` lists; the others tabulated).
     What was repaired or noticed on the way (e.g. open bone meshes) is appended to ``notes``.
     """
-    checked = check(source if source is not None else load_source())
-    builder = _Builder(checked, variant, inertia)
+    source = source if source is not None else load_source()
+    source, built = derived_variant(source, variant)  # e.g. flexion-first: full, hips reordered
+    builder = _Builder(check(source), built, inertia)
     spec = builder.build()
+    if built != variant:
+        spec.modelname = source.settings["variants"][variant].get("model_name", spec.modelname)
     if notes is not None:
         notes += builder.notes
     return spec

@@ -54,3 +54,35 @@ def with_hinge_order(source: ModelSource, orders: dict[str, tuple[str, ...]],
         joints.loc[row, ["range_lo", "range_hi"]] = [low, high]
         joints.loc[row, "limited"] = "true"
     return moved
+
+
+DERIVED_KEYS = {"model_name", "base", "hinge_order", "joint_ranges_rad", "description"}
+
+
+def derived_variant(source: ModelSource, variant: str) -> tuple[ModelSource, str]:
+    """The source and variant to build for ``variant``: itself, or, for a variant that
+    ``model.yaml`` derives from another (``base``) by a ``hinge_order`` (body -> its joints in
+    order) and ``joint_ranges_rad`` (joint -> [low, high]), that other variant of the source
+    ``with_hinge_order`` gives. Raises TableError naming model.yaml on a bad entry."""
+    from workbench.build.tables import TableError
+
+    entry = source.settings.get("variants", {}).get(variant) or {}
+    if "base" not in entry:
+        return source, variant
+    where = source.origin.get("settings", "model.yaml")
+    unknown = sorted(set(entry) - DERIVED_KEYS)
+    base = entry["base"]
+    problem = (f"unknown key(s) {', '.join(unknown)} (a derived variant takes "
+               f"{', '.join(sorted(DERIVED_KEYS))})" if unknown else
+               f"base {base!r} is not a variant of its own tables"
+               if base not in source.variants or "base" in (source.settings["variants"][base] or {})
+               else None)
+    if problem:
+        raise TableError(where, f"variant {variant}: {problem}")
+    try:
+        orders = {body: tuple(joints) for body, joints in (entry.get("hinge_order") or {}).items()}
+        ranges = {joint: (float(low), float(high))
+                  for joint, (low, high) in (entry.get("joint_ranges_rad") or {}).items()}
+        return with_hinge_order(source, orders, ranges), base
+    except (TypeError, ValueError) as error:
+        raise TableError(where, f"variant {variant}: {error}") from None

@@ -39,6 +39,13 @@ class ModelSource:
         """Names of the buildable variants, in ``model.yaml`` order."""
         return list(self.settings.get("variants", {}))
 
+    @property
+    def table_variants(self) -> list[str]:
+        """The variants whose rows the tables list (``*`` means all of these): every variant
+        but those ``model.yaml`` derives from another (``base``, ``workbench.build.hinge_order``)."""
+        return [name for name, entry in self.settings.get("variants", {}).items()
+                if "base" not in (entry or {})]
+
     def copy(self) -> "ModelSource":
         return ModelSource({k: v.copy() for k, v in self.tables.items()},
                            yaml.safe_load(yaml.safe_dump(self.settings, sort_keys=False)),
@@ -62,7 +69,7 @@ def load_source(tables_dir: Path | str | None = None,
                          f"not a {type(settings).__name__}")
     if not isinstance(settings.get("variants"), dict) or not settings["variants"]:
         raise TableError(str(settings_path), "needs a 'variants' mapping with at least one variant")
-    tables, origin = {}, {}
+    tables, origin = {}, {"settings": str(settings_path)}
     for name, columns in TABLE_COLUMNS.items():
         folder = specs_dir if name in SPEC_TABLES else tables_dir
         path = folder / f"{name}.csv"
@@ -88,7 +95,7 @@ class CheckedSource:
 
 def check(source: ModelSource) -> CheckedSource:
     """Validate cells and cross-references of ``source``; raise TableError."""
-    variants = source.variants
+    variants = source.table_variants
     rows = {}
     for name, columns in TABLE_COLUMNS.items():
         where = source.origin.get(name, f"{name} table")

@@ -33,13 +33,13 @@ def _row_changed(before: pd.Series, after: pd.Series) -> bool:
 def split_variant(original: ModelSource, repaired: PathRepairs, keep_as: str) -> ModelSource:
     """``original`` plus variant ``keep_as`` (the repaired variant's rows as they were); rows
     that a repair changed become new rows of the repaired variant only."""
-    variant, every = repaired.variant, original.variants
-    if keep_as in every:
+    variant, every = repaired.variant, original.table_variants
+    if keep_as in original.variants:
         raise ValueError(f"variant {keep_as!r} exists already; name another to keep the "
                          f"original {variant!r} as")
     out = original.copy()
     out.settings["variants"][keep_as] = dict(out.settings["variants"][variant])
-    order = list(out.settings["variants"])  # variant names listed in this order, as imported
+    order = out.table_variants  # variant names listed in this order, as imported
     for name, frame in out.tables.items():
         if "variants" not in frame.columns:
             continue

@@ -48,15 +48,16 @@ def _pairs(config: RepairPathsConfig) -> list[tuple[str, str]]:
     return pairs
 
 
-def _checked_pairs(config: RepairPathsConfig, variants: list[str]) -> list[tuple[str, str]]:
-    """The ``--repair`` pairs, each naming a variant of the tables and a new name to keep it."""
-    pairs = _pairs(config)
+def _checked_pairs(config: RepairPathsConfig, source) -> list[tuple[str, str]]:
+    """The ``--repair`` pairs, each naming a variant of the tables (not one ``model.yaml``
+    derives from another) and a new name to keep it."""
+    pairs, variants = _pairs(config), source.table_variants
     keeps = [keep for _, keep in pairs]
     for variant, keep in pairs:
         if variant not in variants:
-            raise ValueError(f"--repair {variant}={keep}: no variant {variant!r} "
-                             f"(the tables have {', '.join(variants)})")
-        if keep in variants or keeps.count(keep) > 1:
+            raise ValueError(f"--repair {variant}={keep}: no variant {variant!r} with rows of "
+                             f"its own (the tables have {', '.join(variants)})")
+        if keep in source.variants or keeps.count(keep) > 1:
             raise ValueError(f"--repair {variant}={keep}: variant {keep!r} exists already; "
                              f"name another to keep the original {variant!r} as")
     return pairs
@@ -79,7 +80,7 @@ def run_repair(config: RepairPathsConfig) -> RepairPathsResult:
             raise ValueError(f"--{name.replace('_', '-')} must be at least 1")
     check_new_output(config.out, directory=True)
     source = load_source(config.tables, config.specs)
-    pairs = _checked_pairs(config, source.variants)
+    pairs = _checked_pairs(config, source)
     results, report = [], Path(config.out) / REPORT
     files: dict[Path, bytes | str] = {}
     for variant, keep in pairs:

@@ -173,6 +173,11 @@ def run(config: CalibrateConfig) -> CalibrationResult:
     """Calibrate every muscle's length range (see ``workbench.calibrate``)."""
     check_config(config)
     source = load_source(config.tables, config.specs)
+    base = (source.settings["variants"].get(config.variant) or {}).get("base")
+    if config.write_tables and base:
+        raise ValueError(f"--write-tables: variant {config.variant} is derived from {base} in "
+                         f"model.yaml and has no muscle rows of its own; writing would change "
+                         f"{base}'s")
     model = build_model(config.variant, source)
     muscles = muscle_joints(model)
     if not muscles:

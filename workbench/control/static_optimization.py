@@ -327,8 +327,7 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     from tqdm.auto import tqdm
 
     from workbench.build import build_model, load_source
-    from workbench.mocap.clips import load_clip
-
+    from workbench.mocap.clips import clip_for_model, load_clip
     from workbench.outputs import check_output
 
     check_output(config.out_file, option="--out-file")
@@ -352,8 +351,9 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
         raise ValueError(f"--variant {config.variant}: the model's tables have no such variant "
                          f"({', '.join(source.variants)})")
     model = build_model(config.variant, source)
-    clip = load_clip(config.clip,
-                     source.settings["variants"][config.variant].get("model_name", "ostrich"))
+    entry = source.settings["variants"][config.variant] or {}
+    base = build_model(entry["base"], source) if "base" in entry else None
+    clip = clip_for_model(model, load_clip(config.clip, entry.get("model_name", "ostrich")), base)
     if clip.qpos.shape[1] != model.nq:
         raise ValueError(f"clip {clip.name} has {clip.qpos.shape[1]} joint positions per frame, "
                          f"variant {config.variant} {model.nq}: a clip of another model")

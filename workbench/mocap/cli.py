@@ -117,13 +117,16 @@ class IKCommand:
                                          "per joint; default: specs/leg_pose_prior.csv)")
     pose_prior_weight: float = option("the pose prior's precision is multiplied by this (1: "
                                       "the recorded clips' spread; 0: no pose prior)", 0.3)
+    variant: str = option("model variant the clips are fitted to, a name in specs/model.yaml "
+                          "(e.g. flexion-first); the default pose prior, learnt on full's "
+                          "joints, is used only for full", "full")
     out: Path | None = path_field("new folder for the clips (NAME.npz per file), report.csv, "
                                   "offsets.csv, marker_errors.csv and .png (required)")
 
 
 def _ik(argv: list[str]) -> int:
     config = parse_config(IKCommand, argv, "ostrich-mocap ik",
-                          "Marker files to clips of the full ostrich by batched inverse "
+                          "Marker files to clips of the ostrich (--variant) by batched inverse "
                           "kinematics.")
 
     def main():
@@ -147,17 +150,17 @@ def _ik(argv: list[str]) -> int:
             raise ValueError(f"--pose-prior-weight must be 0 or a positive number, got "
                              f"{config.pose_prior_weight}")
         check_new_output(config.out, directory=True)
+        model = build_model(config.variant)
         markers = load_markers(config.markers)
+        prior = config.pose_prior_weight > 0 and (config.pose_prior or config.variant == "full")
         ik = IKConfig(iterations=config.iterations, floor_noise_m=config.floor_noise_m,
                       joint_accelerations=load_joint_accelerations(config.joint_accelerations),
-                      pose_prior=load_pose_prior(config.pose_prior)
-                      if config.pose_prior_weight > 0 else None,
+                      pose_prior=load_pose_prior(config.pose_prior) if prior else None,
                       pose_prior_weight=config.pose_prior_weight)
         setup = MarkersToClips(config.rate_hz, config.scale, config.fill, config.up or None,
                                config.ground, ik)
         with tqdm(total=config.iterations, desc="inverse kinematics") as bar:
-            result = markers_to_clips(build_model("full"), config.files, markers, setup,
-                                      bar.update)
+            result = markers_to_clips(model, config.files, markers, setup, bar.update)
         for note in result.notes:
             print(note, file=sys.stderr)
         offsets = markers[["name", "body"]].assign(pos_x_m=result.offsets[:, 0],

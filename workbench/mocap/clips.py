@@ -249,3 +249,15 @@ def reordered_clip(source: mujoco.MjModel, target: mujoco.MjModel, clip: Clip) -
     qpos, qvel = reordered_qpos(source, target, clip.qpos, clip.qvel)
     return dataclasses.replace(clip, qpos=qpos, qvel=qvel,
                                joint_names=_names(target, mujoco.mjtObj.mjOBJ_JOINT, target.njnt))
+
+
+def clip_for_model(model: mujoco.MjModel, clip: Clip, base: mujoco.MjModel | None) -> Clip:
+    """``clip`` as a clip of ``model``: as it is, or, if it is a clip of ``base`` (the variant
+    that ``model``'s derives from by another hinge order, e.g. ``full`` for ``flexion-first``),
+    converted by ``reordered_clip``."""
+    names = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    if base is None or tuple(clip.joint_names) == names:
+        return clip
+    if tuple(clip.joint_names) == _names(base, mujoco.mjtObj.mjOBJ_JOINT, base.njnt):
+        return reordered_clip(base, model, clip)
+    return clip
