@@ -45,7 +45,7 @@ import pandas as pd
 
 from hip_moment_arms import RENAMED, pelvis_transform, relative_femur
 from rankin2016_pose_check import retargeted_run, segment_rows, trunk_placements
-from rankin2016_static_opt import SECTION, SUBJECTS, clip_report
+from rankin2016_static_opt import SECTION, SUBJECTS, clip_report, with_jaccard
 
 ROOT = Path(__file__).resolve().parents[1]
 RANKIN = ROOT / "models" / "rankin2016"
@@ -201,6 +201,33 @@ def pose_figures(model, clip, rankin, their_qpos, pelvis_to_trunk) -> dict:
     return figures
 
 
+def cyclic_rows(full, flexion_first, out: Path, work: Path) -> list[dict]:
+    """The published ``cyclic`` clip, solved as ``ostrich-static-opt`` does by default on
+    ``full`` and, converted exactly (``reordered_clip``: the same body poses), on the
+    flexion-first variant; its EMG report in ``out``/cyclic and a row per model with the
+    reserves' shares (legs' median; each hip hinge's) over the interior frames."""
+    from workbench.control.joint_loads import reserve_shares
+    from workbench.control.static_optimization import (interior_frames, static_optimization,
+                                                       write_result)
+    from workbench.mocap.clips import load_clip, reordered_clip
+
+    clip = load_clip("cyclic")
+    files, rows = [], []
+    for label, model, copy in (("full", full, clip),
+                               ("flexion_first", flexion_first,
+                                reordered_clip(full, flexion_first, clip))):
+        result = static_optimization(model, copy)
+        files += ["--excitations", f"{label}={write_result(result, work / f'cyclic_{label}.npz')}"]
+        shares = reserve_shares(model, result, frames=interior_frames(copy.frames))
+        shares = shares.set_index("joint").share
+        legs = shares[shares.index.str.startswith(("r_", "l_"))]
+        rows.append({"model": f"cyclic_{label}", "variant": label,
+                     "reserve_share_legs_median": float(np.nanmedian(legs)),
+                     **{f"reserve_share_{name}": float(shares[name])
+                        for name in sorted(n for n in legs.index if "_hip_" in n)}})
+    return with_jaccard(rows, files, out / "cyclic")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     mode = parser.add_mutually_exclusive_group(required=True)
@@ -244,6 +271,7 @@ def main() -> None:
             cyclic, _ = cyclic_clip(model, clip, 0, SECTION, repeats=3)
             rows += [dict(row, model=name) for row in
                      clip_report(name, model, cyclic, SUBJECTS["ostrich"], args.out, work, LABELS)]
+        rows += cyclic_rows(full, flexion_first, args.out, work)
     write_files_atomically({
         args.out / "summary.csv": pd.DataFrame(rows).to_csv(index=False, float_format="%.4g").encode(),
         args.out / "pose.csv": pd.DataFrame(poses).to_csv(index=False, float_format="%.4g").encode()})

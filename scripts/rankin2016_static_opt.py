@@ -138,7 +138,6 @@ def clip_report(name: str, model, clip, subject: Subject, out: Path, work: Path,
     variants in ``labels``."""
     from workbench.control.static_optimization import (interior_frames, static_optimization,
                                                        write_result)
-    from workbench.emg.cli import main as emg_report
 
     if clip.frames % SECTION:
         raise SystemExit(f"{clip.name}: {clip.frames} frames, not repeats of {SECTION}")
@@ -154,10 +153,19 @@ def clip_report(name: str, model, clip, subject: Subject, out: Path, work: Path,
         files += ["--excitations", f"{label}={path}"]
         rows.append({"model": name, "variant": label,
                      **variant_figures(model, result, recorded, interior_frames(clip.frames))})
-    mapping = ["--muscle-map", str(subject.muscle_map)] if subject.muscle_map else []
-    if emg_report([*files, *mapping, "--out", str(out / name)]):
-        raise SystemExit(f"the EMG report of {name} failed")
-    summary = pd.read_csv(out / name / "summary.csv")
+    return with_jaccard(rows, files, out / name, subject.muscle_map)
+
+
+def with_jaccard(rows: list[dict], files: list[str], out: Path, muscle_map: Path | None = None
+                 ) -> list[dict]:
+    """``rows`` (one per ``variant``) with the mean and per-muscle Jaccard of the EMG report of
+    ``files`` (``--excitations`` arguments) written to ``out``."""
+    from workbench.emg.cli import main as emg_report
+
+    mapping = ["--muscle-map", str(muscle_map)] if muscle_map else []
+    if emg_report([*files, *mapping, "--out", str(out)]):
+        raise SystemExit(f"the EMG report {out} failed")
+    summary = pd.read_csv(out / "summary.csv")
     for row in rows:
         row.update(jaccard_mean=float(summary[f"jaccard ({row['variant']})"].mean()),
                    **{f"jaccard_{muscle}": value for muscle, value in
