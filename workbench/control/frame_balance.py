@@ -7,11 +7,13 @@ Units: N and N m (generalised forces), m (lengths, points, world frame), m/s, ra
 from __future__ import annotations
 
 import copy
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from workbench.control.foot_contact import Points, foot_contacts, ground_frame
+from workbench.control.qp import ROOT_DOFS
 from workbench.kinematics import dense_tendon_jacobian
 
 FEET = ("r_pes", "l_pes")
@@ -100,3 +102,68 @@ def applied_loads(model: mujoco.MjModel, data: mujoco.MjData, bodies, forces: np
         if moments is not None:
             total += rotation.T @ moments[index]
     return total
+
+
+@dataclass
+class GivenLoads:
+    """Measured foot loads (frames, feet, 3; world frame), or ``forces`` None: solved."""
+
+    forces: np.ndarray | None
+    points: np.ndarray | None
+    moments: np.ndarray | None
+
+    @classmethod
+    def checked(cls, forces, points, moments, shape) -> "GivenLoads":
+        for name, values in (("measured_forces", forces), ("measured_points", points),
+                             ("measured_moments", moments)):
+            if values is not None and np.shape(values) != shape:
+                raise ValueError(f"{name} must have shape {shape}, got {np.shape(values)}")
+        if forces is None and (points is not None or moments is not None):
+            raise ValueError("measured_points and measured_moments need measured_forces")
+        return cls(forces, points, moments)
+
+    def less(self, frame: FrameBalance, rhs: np.ndarray, index: int) -> np.ndarray:
+        """``rhs`` less the generalised force of frame ``index``'s measured loads."""
+        if self.forces is None:
+            return rhs
+        return rhs - frame.applied(*(None if values is None else values[index]
+                                     for values in (self.forces, self.points, self.moments)))
+
+
+@dataclass
+class PerFrame:
+    """The per-frame arrays ``static_optimization`` fills (its result's units: N, N m, m)."""
+
+    activations: np.ndarray
+    forces: np.ndarray
+    points: np.ndarray
+    moments: np.ndarray
+    residuals: np.ndarray
+    reserves: np.ndarray
+    stance: np.ndarray
+    infeasible: np.ndarray
+
+    @classmethod
+    def empty(cls, frames: int, muscles: int, feet: int, nv: int) -> "PerFrame":
+        loads = [np.zeros((frames, feet, 3)) for _ in range(3)]
+        return cls(np.zeros((frames, muscles)), *loads, np.zeros((frames, ROOT_DOFS)),
+                   np.zeros((frames, nv - ROOT_DOFS)), np.zeros((frames, feet), dtype=bool),
+                   np.zeros(frames, dtype=bool))
+
+    def store(self, index, x, bounds, open_columns, frame: FrameBalance, measured: GivenLoads,
+              positions) -> None:
+        """Frame ``index``'s QP solution ``x`` (``workbench.control.qp.solve_frame``)."""
+        muscles, nv = self.activations.shape[1], len(self.residuals[0]) + len(self.reserves[0])
+        self.activations[index] = np.clip(x[:muscles], *(bounds or (0, 1)))
+        beta = x[muscles:muscles + len(open_columns)]
+        beta = np.where(open_columns, np.maximum(beta, 0.0), 0.0)  # solver tolerance
+        if measured.forces is None:
+            self.forces[index], self.points[index], self.moments[index] = \
+                frame.contacts.resultants(frame.data, beta)
+        else:
+            self.forces[index] = measured.forces[index]
+            self.points[index] = positions if measured.points is None else measured.points[index]
+            if measured.moments is not None:
+                self.moments[index] = measured.moments[index]
+        self.residuals[index] = x[-nv:][:ROOT_DOFS]
+        self.reserves[index] = x[-nv:][ROOT_DOFS:]

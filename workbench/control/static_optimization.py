@@ -43,8 +43,8 @@ from workbench.control.activation import (activation_bounds, excitations_from_ac
                                           excitations_through_steps, volume_weights)
 from workbench.control.foot_contact import (PYRAMID_MU, Points, ground_frame,  # noqa: F401
                                             toe_stance as foot_stance_on_toes)
-from workbench.control.frame_balance import (FEET, FrameBalance, clip_stance_thresholds,  # noqa: F401
-                                             inverse_model)
+from workbench.control.frame_balance import (FEET, FrameBalance, GivenLoads, PerFrame,  # noqa: F401
+                                             clip_stance_thresholds, inverse_model)
 from workbench.control.qp import ROOT_DOFS, solve_frame
 from workbench.control.smoothing import (SMOOTHING_WINDOW, interior_frames,  # noqa: F401
                                          smoothed_derivatives)
@@ -130,78 +130,58 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     start = clock.perf_counter()
     inverse = inverse_model(model, model_damping)
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
+    weights = _muscle_weights(model, muscles, muscle_weights, weighting)
+    dyn = model.actuator_dynprm[muscles]
+    check_clip_joints(model, clip)
+    qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
+    frame = FrameBalance(inverse, muscles, weights, tuple(feet), contact_points)
+    out = PerFrame.empty(len(qpos), len(muscles), len(feet), model.nv)
+    measured = GivenLoads.checked(measured_forces, measured_points, measured_moments,
+                                 out.forces.shape)
+    if stance is not None and np.shape(stance) != out.stance.shape:
+        raise ValueError(f"stance must have shape {out.stance.shape}, got {np.shape(stance)}")
+    if stance_from_clip:
+        stance_height_m, stance_speed_m_s = clip_stance_thresholds(inverse, qpos, feet,
+                                                                   clip.timestep_s)
+    on_toes = foot_stance_on_toes(inverse, frame.contacts, qpos, clip.timestep_s) \
+        if toe_stance and stance is None else np.zeros_like(out.stance)
+    previous = None
+    for index in range(len(qpos)):
+        muscle, contact, rhs, positions = frame.matrices(qpos[index], qvel[index], qacc[index])
+        rhs = measured.less(frame, rhs, index)
+        speed = np.zeros(len(feet)) if previous is None else \
+            np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
+        previous = positions
+        out.stance[index] = stance[index] if stance is not None else on_toes[index] | \
+            contact_from_kinematics(positions @ frame.up, speed, stance_height_m, stance_speed_m_s)
+        bounds = activation_bounds(out.activations[index - 1], clip.timestep_s, dyn[:, 0],
+                                   dyn[:, 1]) if activation_dynamics and index else None
+        open_columns = frame.contacts.open_columns(out.stance[index] & (measured.forces is None))
+        x, out.infeasible[index] = solve_frame(muscle, contact, rhs, open_columns, weights,
+                                               residual_weight, reserve_weight, epsilon, bounds)
+        out.store(index, x, bounds, open_columns, frame, measured, positions)
+        if progress:
+            progress(1)
+    invert = excitations_through_steps if activation_dynamics else excitations_from_activations
+    excitations = invert(out.activations, clip.timestep_s, dyn[:, 0], dyn[:, 1])
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in muscles]
+    joints = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
+    return StaticOptimizationResult(
+        np.arange(len(qpos)) * clip.timestep_s, qpos, qvel, out.activations, excitations,
+        out.forces, out.residuals, out.reserves, out.stance, out.infeasible, names, joints,
+        clock.perf_counter() - start, tuple(feet), qacc, contact_points=out.points,
+        contact_moments=out.moments)
+
+
+def _muscle_weights(model, muscles: np.ndarray, muscle_weights, weighting: str) -> np.ndarray:
+    """Each muscle's weight in the activation cost (``static_optimization``'s options)."""
     if weighting not in ("uniform", "volume"):
         raise ValueError(f"unknown weighting {weighting!r}; use uniform or volume")
     weights = np.asarray(muscle_weights, float) if muscle_weights is not None else (
         volume_weights(model, muscles) if weighting == "volume" else np.ones(len(muscles)))
     if weights.shape != (len(muscles),) or not (np.isfinite(weights) & (weights >= 0)).all():
         raise ValueError(f"muscle_weights must be {len(muscles)} numbers >= 0, one per muscle")
-    dyn = model.actuator_dynprm[muscles]
-    check_clip_joints(model, clip)
-    qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
-    frame = FrameBalance(inverse, muscles, weights, tuple(feet), contact_points)
-    frames = len(qpos)
-    activations, forces = np.zeros((frames, len(muscles))), np.zeros((frames, len(feet), 3))
-    points, moments = np.zeros((frames, len(feet), 3)), np.zeros((frames, len(feet), 3))
-    residuals, infeasible = np.zeros((frames, ROOT_DOFS)), np.zeros(frames, dtype=bool)
-    reserves = np.zeros((frames, model.nv - ROOT_DOFS))
-    given, stance = stance, np.zeros((frames, len(feet)), dtype=bool)
-    if given is not None and np.shape(given) != stance.shape:
-        raise ValueError(f"stance must have shape {stance.shape}, got {np.shape(given)}")
-    for name, values in (("measured_forces", measured_forces), ("measured_points", measured_points),
-                         ("measured_moments", measured_moments)):
-        if values is not None and np.shape(values) != (frames, len(feet), 3):
-            raise ValueError(f"{name} must have shape ({frames}, {len(feet)}, 3), "
-                             f"got {np.shape(values)}")
-    if measured_forces is None and (measured_points is not None or measured_moments is not None):
-        raise ValueError("measured_points and measured_moments need measured_forces")
-    if stance_from_clip:
-        stance_height_m, stance_speed_m_s = clip_stance_thresholds(inverse, qpos, feet,
-                                                                   clip.timestep_s)
-    on_toes = foot_stance_on_toes(inverse, frame.contacts, qpos, clip.timestep_s) \
-        if toe_stance and given is None else np.zeros_like(stance)
-    previous = None
-    for index in range(frames):
-        muscle, contact, rhs, positions = frame.matrices(qpos[index], qvel[index], qacc[index])
-        if measured_forces is not None:
-            rhs = rhs - frame.applied(*(None if values is None else values[index] for values in
-                                        (measured_forces, measured_points, measured_moments)))
-        speed = np.zeros(len(feet)) if previous is None else \
-            np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
-        previous = positions
-        stance[index] = given[index] if given is not None else on_toes[index] | \
-            contact_from_kinematics(positions @ frame.up, speed, stance_height_m, stance_speed_m_s)
-        solve_contacts = stance[index] & (measured_forces is None)
-        bounds = activation_bounds(activations[index - 1], clip.timestep_s, dyn[:, 0], dyn[:, 1]) \
-            if activation_dynamics and index else None
-        open_columns = frame.contacts.open_columns(solve_contacts)
-        x, failed = solve_frame(muscle, contact, rhs, open_columns, weights, residual_weight,
-                                reserve_weight, epsilon, bounds)
-        infeasible[index] = failed
-        activations[index] = np.clip(x[:len(muscles)], *(bounds or (0, 1)))
-        beta = x[len(muscles):len(muscles) + contact.shape[1]]
-        beta = np.where(open_columns, np.maximum(beta, 0.0), 0.0)  # solver tolerance
-        if measured_forces is None:
-            forces[index], points[index], moments[index] = frame.contacts.resultants(frame.data,
-                                                                                      beta)
-        else:
-            forces[index] = measured_forces[index]
-            points[index] = positions if measured_points is None else measured_points[index]
-            if measured_moments is not None:
-                moments[index] = measured_moments[index]
-        residuals[index] = x[-model.nv:][:ROOT_DOFS]
-        reserves[index] = x[-model.nv:][ROOT_DOFS:]
-        if progress:
-            progress(1)
-    invert = excitations_through_steps if activation_dynamics else excitations_from_activations
-    excitations = invert(activations, clip.timestep_s, dyn[:, 0], dyn[:, 1])
-    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in muscles]
-    joints = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
-    time = np.arange(frames) * clip.timestep_s
-    return StaticOptimizationResult(time, qpos, qvel, activations, excitations, forces, residuals,
-                                    reserves, stance, infeasible, names, joints,
-                                    clock.perf_counter() - start, tuple(feet), qacc,
-                                    contact_points=points, contact_moments=moments)
+    return weights
 
 
 def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
