@@ -101,3 +101,50 @@ def com_shift(bias: np.ndarray, contact: list[np.ndarray], by_shift: np.ndarray,
     shift = np.zeros(3)
     shift[list(axes)] = solution.x * bound_m
     return shift
+
+
+def with_com_shift(model, clip, problem, bound_m: float,
+                   model_damping: bool, given=None):
+    """The trunk's centre-of-mass shift over the interior frames (:func:`com_shift`; or
+    ``given``) and ``problem`` (a ``residual_reduction.RootProblem`` of ``clip``) with its
+    root rows moved by it."""
+    import dataclasses
+
+    axes, by_shift, inside = _shift_slopes(model, clip, problem, model_damping)
+    com = np.asarray(given, float) if given is not None else com_shift(
+        problem.bias[inside], [problem.contact[i] for i in inside], by_shift[inside], axes,
+        bound_m)
+    moved = problem.bias + by_shift @ com[list(axes)]
+    return dataclasses.replace(problem, bias=moved), com
+
+
+def _shift_slopes(model, clip, problem, model_damping: bool):
+    """(horizontal axes, root rows' derivative by the shift, interior frame indices)."""
+    from workbench.control.frame_balance import inverse_model
+    from workbench.control.smoothing import interior_frames, smoothed_derivatives
+
+    qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
+    axes = horizontal_axes(model)
+    by_shift = root_rows_by_shift(inverse_model(model, model_damping), qpos, qvel, qacc,
+                                  problem.scale, axes)
+    return axes, by_shift, np.flatnonzero(interior_frames(len(qpos)))
+
+
+def shared_com_shift(model: mujoco.MjModel, clips: list, stances: list[np.ndarray],
+                     bound_m: float = MAX_COM_SHIFT_M, **contact) -> np.ndarray:
+    """(3,) one trunk centre-of-mass shift (m, trunk frame) for several clips of one bird: the
+    ``com_adjustment`` objective summed over all their interior frames, each clip's root
+    balance at its pose as given with its stance (e.g. a first static optimisation's);
+    ``contact`` as ``residual_reduction.root_problem`` takes it."""
+    from workbench.control.residual_reduction import root_problem
+
+    biases, contacts, slopes = [], [], []
+    for clip, stance in zip(clips, stances):
+        problem = root_problem(model, clip, stance, linearise=False, **contact)
+        axes, by_shift, inside = _shift_slopes(model, clip, problem,
+                                               contact.get("model_damping", False))
+        biases.append(problem.bias[inside])
+        contacts += [problem.contact[i] for i in inside]
+        slopes.append(by_shift[inside])
+    return com_shift(np.concatenate(biases), contacts, np.concatenate(slopes),
+                     horizontal_axes(model), bound_m)

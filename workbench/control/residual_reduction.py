@@ -56,8 +56,8 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.control.com_adjustment import (MAX_COM_SHIFT_M, com_shift, horizontal_axes,
-                                              root_rows_by_shift, shifted_model)
+from workbench.control.com_adjustment import (MAX_COM_SHIFT_M, shared_com_shift,  # noqa: F401 (its home was here)
+                                              shifted_model, with_com_shift)
 from workbench.control.foot_contact import foot_contacts
 from workbench.control.frame_balance import applied_loads
 from workbench.control.smoothing import derivative_operator, smoothed_derivatives
@@ -341,7 +341,7 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 2, progres
         problem = root_problem(adjusted, current, first.stance, **contact)
         trial_com = com
         if number == 1 and (max_com_shift_m > 0 or com_shift_m is not None):
-            problem, trial_com = _with_com_shift(adjusted, current, problem, max_com_shift_m,
+            problem, trial_com = with_com_shift(adjusted, current, problem, max_com_shift_m,
                                                  contact.get("model_damping", False),
                                                  com_shift_m)
         trial_model = shifted_model(model, trial_com)
@@ -366,44 +366,3 @@ def _moved_clip(model, clip: Clip, change: np.ndarray) -> Clip:
     qpos = clip.qpos.copy()
     qpos[:, :ROOT_DOFS] += change
     return with_qpos(model, dataclasses.replace(clip, name=f"{clip.name}_rra"), qpos)
-
-
-def _with_com_shift(model, clip: Clip, problem: RootProblem, bound_m: float,
-                    model_damping: bool, given=None) -> tuple[RootProblem, np.ndarray]:
-    """The trunk's centre-of-mass shift over the interior frames (``com_adjustment``; or
-    ``given``) and ``problem`` with its root rows moved by it."""
-    axes, by_shift, inside = _shift_slopes(model, clip, problem, model_damping)
-    com = np.asarray(given, float) if given is not None else com_shift(
-        problem.bias[inside], [problem.contact[i] for i in inside], by_shift[inside], axes,
-        bound_m)
-    moved = problem.bias + by_shift @ com[list(axes)]
-    return dataclasses.replace(problem, bias=moved), com
-
-
-def _shift_slopes(model, clip: Clip, problem: RootProblem, model_damping: bool):
-    """(horizontal axes, root rows' derivative by the shift, interior frame indices)."""
-    from workbench.control.smoothing import interior_frames
-
-    qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
-    axes = horizontal_axes(model)
-    by_shift = root_rows_by_shift(inverse_model(model, model_damping), qpos, qvel, qacc,
-                                  problem.scale, axes)
-    return axes, by_shift, np.flatnonzero(interior_frames(len(qpos)))
-
-
-def shared_com_shift(model: mujoco.MjModel, clips: list[Clip], stances: list[np.ndarray],
-                     bound_m: float = MAX_COM_SHIFT_M, **contact) -> np.ndarray:
-    """(3,) one trunk centre-of-mass shift (m, trunk frame) for several clips of one bird: the
-    ``com_adjustment`` objective summed over all their interior frames, each clip's root
-    balance at its pose as given with its stance (e.g. a first static optimisation's);
-    ``contact`` as :func:`root_problem` takes it."""
-    biases, contacts, slopes = [], [], []
-    for clip, stance in zip(clips, stances):
-        problem = root_problem(model, clip, stance, linearise=False, **contact)
-        axes, by_shift, inside = _shift_slopes(model, clip, problem,
-                                               contact.get("model_damping", False))
-        biases.append(problem.bias[inside])
-        contacts += [problem.contact[i] for i in inside]
-        slopes.append(by_shift[inside])
-    return com_shift(np.concatenate(biases), contacts, np.concatenate(slopes),
-                     horizontal_axes(model), bound_m)
