@@ -16,14 +16,18 @@ hinges comes out as one of Rankin's coordinates plus a constant (-extension - 0.
 left) to 1e-5 rad, so Rankin's box of ranges becomes ours exactly. The muscles are unchanged
 (the tables' published length ranges); only the hip's hinges differ.
 
-Three copies of the run, each made cyclic (frames 0:30, three repeats) and solved by
+Copies of the run, each made cyclic (frames 0:30, three repeats) and solved by
 ``ostrich-static-opt``'s solver with Rankin's force plates (``scripts/rankin2016_static_opt.py``:
 measured ground forces, and the same with activation dynamics):
 
-* ``committed``: the committed retarget (``clips/ostrich/rankin2016_run``);
-* ``trunk_fixed``: retargeted again with the trunk markers mapped through the pelvis attachment
-  fit (``rankin2016_pose_check.trunk_placements``), the published hip;
-* ``flexion_first``: the same markers on the flexion-first hip.
+* ``committed``: the committed retarget (``clips/ostrich/rankin2016_run``, fitted with the walk);
+* ``published_hip``: the run retargeted alone, as the next, on the published hip;
+* ``flexion_first``: the same markers on the flexion-first hip;
+* ``published_hip_pinned``, ``flexion_first_pinned``: the same with a marker beside each leg
+  segment and the markers' offsets held (``pinned_markers``).
+
+The virtual markers are ``reference_data/rankin2016/virtual_markers.csv``: the trunk's mapped
+through the pelvis attachment fit (``scripts/rankin2016_placements.py``).
 
 Writes, into --out: an EMG report per copy (``<copy>/``), ``summary.csv`` (per copy and variant:
 Jaccard per muscle and mean, root residuals, the right leg's reserves), ``pose.csv`` (per copy:
@@ -44,7 +48,7 @@ import numpy as np
 import pandas as pd
 
 from hip_moment_arms import RENAMED, pelvis_transform, relative_femur
-from rankin2016_pose_check import retargeted_run, segment_rows, trunk_placements
+from rankin2016_pose_check import retargeted_run, segment_rows
 from rankin2016_static_opt import SECTION, SUBJECTS, clip_report, with_jaccard
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -243,7 +247,7 @@ def main() -> None:
     from workbench.outputs import write_files_atomically
 
     rankin = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
-    rotation, shift, _ = pelvis_transform(pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
+    rotation, _, _ = pelvis_transform(pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
                                           pd.read_csv(RANKIN / "tables" / "path_points.csv"))
     if args.add_variant:
         entry, worst = variant_entry(rankin, rotation)
@@ -252,17 +256,17 @@ def main() -> None:
               f"mapped to {worst:.1e} rad): {entry['joint_ranges_rad']}")
         return
     their_qpos = load_clip("rankin2016_run", "Rankin2016_Ostrich").qpos
-    placements = trunk_placements(rotation, shift)
+    placements = load_markers(ROOT / "reference_data" / "rankin2016" / "virtual_markers.csv")
     full, flexion_first = build_model("full"), checked_variant(rankin, rotation)
     rows, poses = [], []
     with tempfile.TemporaryDirectory() as work:
         work = Path(work)
         pinned_placements, pinned = pinned_markers(placements, load_markers())
         copies = {"committed": (full, load_clip("rankin2016_run"), np.nan),
-                  "trunk_fixed": (full, *retargeted_run(placements, full)),
+                  "published_hip": (full, *retargeted_run(placements, full)),
                   "flexion_first": (flexion_first, *retargeted_run(placements, flexion_first)),
-                  "trunk_fixed_pinned": (full, *retargeted_run(pinned_placements, full, pinned,
-                                                               pinned_setup())),
+                  "published_hip_pinned": (full, *retargeted_run(
+                      pinned_placements, full, pinned, pinned_setup())),
                   "flexion_first_pinned": (flexion_first, *retargeted_run(
                       pinned_placements, flexion_first, pinned, pinned_setup()))}
         for name, (model, clip, rmse) in copies.items():

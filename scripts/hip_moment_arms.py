@@ -85,8 +85,8 @@ def model_arms(model, qpos, names, joints, left_axis) -> dict[str, dict[str, flo
 
 def pelvis_transform(ours_points: pd.DataFrame, rankin_points: pd.DataFrame):
     """(R, t, largest residual in m): our trunk-frame position of a point given in Rankin's
-    pelvis frame (axes renamed) is R p + t, fitted rigidly (Kabsch) to the right leg's shared
-    pelvis attachments."""
+    pelvis frame (axes renamed) is R p + t, fitted rigidly (``workbench.kinematics.rigid_fit``)
+    to the right leg's shared pelvis attachments."""
     pairs = []
     for row in ours_points[(ours_points.body == "ostrich")
                            & ours_points.muscle.str.startswith("r_")].itertuples():
@@ -96,12 +96,9 @@ def pelvis_transform(ours_points: pd.DataFrame, rankin_points: pd.DataFrame):
         if len(match) == 1:
             theirs = RENAMED @ match[["x_m", "y_m", "z_m"]].to_numpy(float)[0]
             pairs.append((theirs, np.array([row.x_m, row.y_m, row.z_m])))
-    source, target = (np.array(side) for side in zip(*pairs))
-    a, b = source.mean(axis=0), target.mean(axis=0)
-    u, _, vt = np.linalg.svd((target - b).T @ (source - a))
-    rotation = u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))]) @ vt
-    shift = b - rotation @ a
-    return rotation, shift, float(np.abs(source @ rotation.T + shift - target).max())
+    from workbench.kinematics import rigid_fit
+
+    return rigid_fit(*(np.array(side) for side in zip(*pairs)))
 
 
 RENAMED = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])

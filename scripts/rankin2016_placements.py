@@ -1,6 +1,8 @@
 """Write reference_data/rankin2016/virtual_markers.csv: where the paper's marker set sits on
-Rankin et al.'s (2016) OpenSim ostrich (joint centres, pelvis markers, the toe spheres that
-``ostrich-import contact`` placed on its pes), for ``ostrich-mocap virtual-markers``.
+Rankin et al.'s (2016) OpenSim ostrich (joint centres, the toe spheres that ``ostrich-import
+contact`` placed on its pes, and the trunk markers where ours sit on our trunk, mapped into
+Rankin's pelvis frame by the rigid fit of the two models' shared pelvis attachments), for
+``ostrich-mocap virtual-markers``.
 
 Run: python scripts/rankin2016_placements.py --out-file reference_data/rankin2016/virtual_markers.csv
 """
@@ -21,6 +23,7 @@ def main() -> None:
     args = parser.parse_args()
     import pandas as pd
 
+    from hip_moment_arms import RENAMED, pelvis_transform
     from workbench.mocap.virtual_markers import placements_from_osim
     from workbench.outputs import refuse_existing, write_files_atomically
 
@@ -29,8 +32,12 @@ def main() -> None:
     toe = {f"{side.lower()}_toe": (f"{side}_pes", tuple(float(geoms.loc[f"{side}_pes_toe", a])
                                                         for a in ("pos_x_m", "pos_y_m", "pos_z_m")))
            for side in ("R", "L")}
+    rotation, shift, residual = pelvis_transform(
+        pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
+        pd.read_csv(ROOT / "models" / "rankin2016" / "tables" / "path_points.csv"))
+    print(f"pelvis attachments fitted rigidly onto our trunk's within {residual * 1000:.2f} mm")
     table = placements_from_osim(ROOT / "reference_data" / "rankin2016" / "Rankin2016_Ostrich.osim",
-                                 JOINTS, "pelvis", toe)
+                                 JOINTS, "pelvis", toe, trunk_frame=(rotation @ RENAMED, shift))
     write_files_atomically({args.out_file: table.to_csv(index=False, float_format="%.6f")})
     print(table.to_string(index=False))
 

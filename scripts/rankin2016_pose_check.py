@@ -12,9 +12,9 @@ rigidly (``hip_moment_arms.pelvis_transform``: 28 attachments within 0.05 mm; a 
   ``_z``, in that order, fitted by least squares from the retargeted angles), against our
   joint limits.
 
-``--placements FILE`` (a virtual-marker placements table) retargets the run again with it
-first, e.g. one whose trunk markers were mapped through the pelvis transform (``--trunk-
-from-attachments`` writes and uses that one); the committed clip is never changed.
+The committed retarget's trunk markers are ours mapped into Rankin's pelvis frame through the
+attachment fit (``scripts/rankin2016_placements.py``, since 2026-12-20); before, they ignored
+the frames' 28.65-degree pitch and the retargeted trunk sat 20.8 degrees from Rankin's pelvis.
 
 Run: python scripts/rankin2016_pose_check.py --out reports/retarget_rankin2016/pose_check.csv
 """
@@ -76,24 +76,6 @@ def rankin_hip_angles(ours, rankin, our_qpos, their_qpos, rotation) -> np.ndarra
                      for q_ours, q_theirs in zip(our_qpos, their_qpos)])
 
 
-def trunk_placements(rotation: np.ndarray, shift: np.ndarray) -> pd.DataFrame:
-    """The virtual-marker placements with the trunk markers (spine, breasts) where our marker
-    table puts them on our trunk, mapped into Rankin's pelvis frame by the attachment fit
-    (``p_ours = R (RENAMED q) + t``); the committed table put them at the pelvis's centre of
-    mass plus our offsets with the axes renamed only, ignoring the frames' 28.65-degree pitch."""
-    from workbench.mocap.markers import load_markers
-
-    placements = load_markers(ROOT / "reference_data" / "rankin2016" / "virtual_markers.csv")
-    ours = load_markers().set_index("name")
-    for name in ("spine", "r_breast", "l_breast"):
-        position = ours.loc[name, ["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float)
-        row = placements.index[placements.name == name][0]
-        placements.loc[row, ["pos_x_m", "pos_y_m", "pos_z_m"]] = \
-            RENAMED.T @ rotation.T @ (position - shift)
-        placements.loc[row, "basis"] = "our trunk marker mapped by the pelvis attachment fit"
-    return placements
-
-
 def retargeted_run(placements: pd.DataFrame, model=None, markers: pd.DataFrame | None = None,
                    setup=None):
     """The run retargeted onto our ostrich (``model``; None: ``full``) with ``placements`` (as
@@ -117,9 +99,6 @@ def retargeted_run(placements: pd.DataFrame, model=None, markers: pd.DataFrame |
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True, help="CSV to write (not replaced)")
-    parser.add_argument("--trunk-from-attachments", action="store_true",
-                        help="retarget the run first with the trunk markers mapped through the "
-                             "pelvis attachment fit (trunk_placements)")
     args = parser.parse_args()
     from workbench.build import build_model, load_source
     from workbench.mocap.clips import load_clip
@@ -128,13 +107,10 @@ def main() -> None:
     refuse_existing(args.out, option="--out")
     ours = build_model("full")
     rankin = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
-    rotation, shift, residual = pelvis_transform(
+    rotation, _, residual = pelvis_transform(
         pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
         pd.read_csv(RANKIN / "tables" / "path_points.csv"))
-    clip, note = load_clip("rankin2016_run"), "the committed retarget"
-    if args.trunk_from_attachments:
-        clip, rmse = retargeted_run(trunk_placements(rotation, shift))
-        note = f"retargeted again, trunk markers from the attachments (marker RMSE {rmse * 1000:.1f} mm)"
+    clip = load_clip("rankin2016_run")
     theirs = load_clip("rankin2016_run", "Rankin2016_Ostrich").qpos
     frames = min(len(clip.qpos), len(theirs))
     pelvis_to_trunk = rotation @ RENAMED
@@ -148,7 +124,7 @@ def main() -> None:
         table[f"{name}_as_rankin_within_limits"] = (
             (hips[:, index] >= joint.range[0]) & (hips[:, index] <= joint.range[1]))
     write_files_atomically({args.out: table.to_csv(index=False, float_format="%.4g")})
-    print(f"{note}; pelvis attachments fitted within {residual * 1000:.2f} mm, the frames "
+    print(f"pelvis attachments fitted within {residual * 1000:.2f} mm, the frames "
           f"{_turn_deg(np.eye(3), rotation):.2f} degrees apart")
     print(table.median(numeric_only=True).round(3).to_string())
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from workbench.mocap.clips import load_clip
 from workbench.mocap.marker_files import read_marker_csv
@@ -93,3 +94,54 @@ def test_virtual_markers_name_a_body_the_model_lacks(tmp_path):
                  "--motion", str(RANKIN / "Ostrich_Run.mot"), "--placements",
                  str(tmp_path / "p.csv"), "--out-file", str(tmp_path / "m.csv")]) == 2
     assert not (tmp_path / "m.csv").exists()
+
+
+def test_rigid_fit_recovers_a_rigid_motion():
+    from scipy.spatial.transform import Rotation
+
+    from workbench.kinematics import rigid_fit
+
+    rng = np.random.default_rng(3)
+    points = rng.normal(size=(12, 3))
+    turn = Rotation.from_rotvec([0.3, -1.1, 0.5]).as_matrix()
+    rotation, shift, residual = rigid_fit(points, points @ turn.T + [0.1, -0.2, 0.3])
+    assert np.allclose(rotation, turn, atol=1e-12) and np.allclose(shift, [0.1, -0.2, 0.3])
+    assert residual < 1e-12
+
+
+def test_the_virtual_trunk_markers_are_ours_through_the_pelvis_fit():
+    """reference_data/rankin2016/virtual_markers.csv puts the spine and breast markers where our
+    markers table puts them on our trunk, carried into Rankin's pelvis frame by the rigid fit of
+    the two models' shared pelvis attachments (fitted here from the path-point tables): the same
+    points of the bird, though the frames are pitched 28.65 degrees apart."""
+    from workbench.kinematics import Y_UP_TO_Z_UP, rigid_fit
+    from workbench.mocap.markers import load_markers
+
+    root = RANKIN.parents[1]
+    ours = pd.read_csv(root / "muscle_tables" / "path_points.csv")
+    theirs = pd.read_csv(root / "models" / "rankin2016" / "tables" / "path_points.csv")
+    pairs = []
+    for row in ours[(ours.body == "ostrich") & ours.muscle.str.startswith("r_")].itertuples():
+        match = theirs[(theirs.muscle.str.lower() == row.muscle) & (theirs.point == row.point)
+                       & (theirs.body == "pelvis")]
+        if len(match) == 1:
+            pairs.append((Y_UP_TO_Z_UP @ match[["x_m", "y_m", "z_m"]].to_numpy(float)[0],
+                          np.array([row.x_m, row.y_m, row.z_m])))
+    rotation, shift, residual = rigid_fit(*(np.array(side) for side in zip(*pairs)))
+    assert residual < 1e-4 and len(pairs) >= 20
+    pitch = np.degrees(np.arccos((np.trace(rotation) - 1) / 2))
+    assert pitch == pytest.approx(28.65, abs=0.05)
+    placed = load_markers(RANKIN / "virtual_markers.csv").set_index("name")
+    mine = load_markers().set_index("name")
+    for name in ("spine", "r_breast", "l_breast"):
+        columns = ["pos_x_m", "pos_y_m", "pos_z_m"]
+        on_ours = rotation @ (Y_UP_TO_Z_UP @ placed.loc[name, columns].to_numpy(float)) + shift
+        assert np.allclose(on_ours, mine.loc[name, columns].to_numpy(float), atol=2e-6)
+    # and placements_from_osim, given that fit as the trunk frame, writes those rows
+    from workbench.mocap.virtual_markers import placements_from_osim
+
+    rows = placements_from_osim(RANKIN / "Rankin2016_Ostrich.osim", {}, "pelvis", {},
+                                trunk_frame=(rotation @ Y_UP_TO_Z_UP, shift)).set_index("name")
+    for name in ("spine", "r_breast", "l_breast"):
+        assert np.allclose(rows.loc[name, columns].to_numpy(float),
+                           placed.loc[name, columns].to_numpy(float), atol=1e-6)

@@ -77,6 +77,19 @@ def turned_to_z_up(positions: np.ndarray, up: str) -> np.ndarray:
     raise ValueError(f"up must be 'y' or 'z', got {up!r}")
 
 
+def rigid_fit(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(rotation (3, 3), shift (3,), largest residual): the rigid motion ``p -> rotation @ p +
+    shift`` that best maps the points ``source`` (n, 3) onto ``target`` (n, 3) in least squares
+    (Kabsch; no reflection), and the largest distance (same units) it leaves."""
+    source, target = np.asarray(source, float), np.asarray(target, float)
+    a, b = source.mean(axis=0), target.mean(axis=0)
+    u, _, vt = np.linalg.svd((target - b).T @ (source - a))
+    rotation = u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))]) @ vt
+    shift = b - rotation @ a
+    return rotation, shift, float(np.linalg.norm(source @ rotation.T + shift - target,
+                                                 axis=1).max())
+
+
 def _hinge_bodies(model: mujoco.MjModel) -> dict[int, list[int]]:
     """Per body, its hinge joints (ids, in the model's order)."""
     bodies: dict[int, list[int]] = {}

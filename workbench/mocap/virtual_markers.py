@@ -7,13 +7,12 @@ A placements table (``name``, ``body`` (an OpenSim body), ``pos_x_m``, ``pos_y_m
 OpenSim model. ``placements_from_osim`` derives the paper's 14-marker set for a bird leg
 model with a pelvis (Rankin et al. 2016): the joint centres (hip, knee, ankle, mtp: the
 origins of each joint's child frame), the toe at a given point of the pes, and the trunk
-markers at the pelvis's centre of mass plus the offsets our marker set uses (turned from
-our z-up axes into OpenSim's y-up axes). That assumes the pelvis's frame is turned as our
-trunk's: Rankin's is pitched 28.65 degrees from ours (their shared muscle attachments say so),
-and the run retargeted through these placements has its trunk 20.8 degrees from Rankin's
-pelvis; ``scripts/rankin2016_pose_check.py`` maps them through the attachments instead and
-reports what follows (reports/retarget_rankin2016/README.md). The head is left out: such a
-model has none.
+markers where our marker set puts them on our trunk, mapped into the pelvis's frame through
+a rigid fit of the two frames (``trunk_frame``: for Rankin's model the fit of the shared pelvis
+attachments, whose frame is pitched 28.65 degrees from our trunk's). Without a fit they sit at
+the pelvis's centre of mass plus our offsets, turned from our z-up axes into OpenSim's y-up
+axes, which assumes the frames turned alike (the placements before 2026-12-20, whose retarget
+had its trunk 20.8 degrees from Rankin's pelvis). The head is left out: such a model has none.
 ``osim_virtual_markers`` then places them for every frame of a motion (``.mot``, angles
 converted as its header says) with ``Body.findStationLocationInGround``; positions are
 turned to z up (OpenSim's y up) and in m. opensim is imported lazily.
@@ -43,19 +42,37 @@ def _joint_child_origin(model, state, joint) -> tuple[str, np.ndarray]:
 
 
 def placements_from_osim(osim_path: Path | str, joints: dict[str, str], trunk_body: str,
-                         toe: dict[str, tuple[str, tuple[float, float, float]]]) -> pd.DataFrame:
+                         toe: dict[str, tuple[str, tuple[float, float, float]]],
+                         trunk_frame: tuple[np.ndarray, np.ndarray] | None = None,
+                         markers: pd.DataFrame | None = None) -> pd.DataFrame:
     """Placements (module docstring): ``joints`` maps our joint-centre markers (``r_hip``...)
-    to OpenSim joint names, ``toe`` our toe markers to (body, point in its frame, m)."""
+    to OpenSim joint names, ``toe`` our toe markers to (body, point in its frame, m).
+
+    ``trunk_frame`` (rotation (3, 3), shift (3,), m): a point p of ``trunk_body``'s frame (its
+    own axes) lies at ``rotation @ p + shift`` in our trunk's frame, e.g. the rigid fit of the
+    two models' shared pelvis attachments (``workbench.kinematics.rigid_fit``). The trunk
+    markers are then our markers table's (``markers``; default ``specs/markers.csv``) mapped
+    back through it: the same points of the bird on both models. None: ``trunk_body``'s
+    centre of mass plus ``TRUNK_OFFSETS_M`` with the axes renamed, which assumes the two
+    frames turned alike."""
     from workbench.build.osim import load_osim, vec3
+    from workbench.mocap.markers import load_markers
 
     model = load_osim(osim_path)
     state = model.initSystem()
     rows = []
     trunk = model.getBodySet().get(trunk_body)
     centre = vec3(trunk.getMassCenter())
+    ours = (load_markers() if markers is None else markers).set_index("name")
     for name, offset in TRUNK_OFFSETS_M.items():
-        rows.append((name, trunk_body, centre + Y_UP_TO_Z_UP.T @ np.array(offset),
-                     f"{trunk_body} centre of mass + {offset} m (our axes)"))
+        if trunk_frame is None:
+            rows.append((name, trunk_body, centre + Y_UP_TO_Z_UP.T @ np.array(offset),
+                         f"{trunk_body} centre of mass + {offset} m (our axes)"))
+            continue
+        rotation, shift = (np.asarray(v, float) for v in trunk_frame)
+        point = ours.loc[name, ["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float)
+        rows.append((name, trunk_body, rotation.T @ (point - shift),
+                     "our trunk marker, through the trunk frame fit"))
     for name, joint in joints.items():
         body, origin = _joint_child_origin(model, state, model.getJointSet().get(joint))
         rows.append((name, body, origin, f"joint {joint} centre (child frame origin)"))
