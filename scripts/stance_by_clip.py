@@ -38,6 +38,7 @@ def force_stance(model, clip, weight: float, fraction: float = 0.02) -> np.ndarr
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--clips", nargs="*", default=None, help="these clips only (default: all)")
     args = parser.parse_args()
     from workbench.build import build_model
     from workbench.control.static_optimization import interior_frames, static_optimization
@@ -47,7 +48,7 @@ def main() -> None:
     model = build_model("full")
     weight = float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
     rows = []
-    for name in list_clips():
+    for name in args.clips or list_clips():
         clip = load_clip(name)
         fixed = static_optimization(model, clip, toe_stance=False)
         own = static_optimization(model, clip, stance_from_clip=True, toe_stance=False)
