@@ -139,3 +139,24 @@ def mujoco_root_rows(model, clip, loads=None, feet=()):
                               loads.points[frame, foot], body, applied)
         rows.append(data.qfrc_inverse[:6] - applied[:6])
     return np.array(rows)
+
+
+def rankin_pelvis_pairs():
+    """Each shared pelvis attachment of the right leg as (Rankin's point, its axes renamed to
+    ours; our point in the trunk frame), m, read from the two models' path-point tables."""
+    import numpy as np
+    import pandas as pd
+
+    from workbench.kinematics import Y_UP_TO_Z_UP
+
+    root = Path(__file__).resolve().parents[1]
+    ours = pd.read_csv(root / "muscle_tables" / "path_points.csv")
+    theirs = pd.read_csv(root / "models" / "rankin2016" / "tables" / "path_points.csv")
+    pairs = []
+    for row in ours[(ours.body == "ostrich") & ours.muscle.str.startswith("r_")].itertuples():
+        match = theirs[(theirs.muscle.str.lower() == row.muscle) & (theirs.point == row.point)
+                       & (theirs.body == "pelvis")]
+        if len(match) == 1:
+            pairs.append((Y_UP_TO_Z_UP @ match[["x_m", "y_m", "z_m"]].to_numpy(float)[0],
+                          np.array([row.x_m, row.y_m, row.z_m])))
+    return [np.array(side) for side in zip(*pairs)]

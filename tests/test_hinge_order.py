@@ -109,22 +109,12 @@ def test_the_flexion_first_variant_is_full_with_its_hips_reordered(models):
 
 
 def _pelvis_to_trunk() -> np.ndarray:
-    """Rankin's pelvis frame (axes renamed to ours) to our trunk's: the rigid fit (Kabsch) of
-    the right leg's shared pelvis attachments, computed here from the two path-point tables."""
-    import pandas as pd
-
+    """Rankin's pelvis frame (its own axes) to our trunk's: the rigid fit (Kabsch, computed here)
+    of the right leg's shared pelvis attachments, the axes renamed first."""
+    from tests.conftest import rankin_pelvis_pairs
     from workbench.kinematics import Y_UP_TO_Z_UP
 
-    ours = pd.read_csv(ROOT / "muscle_tables" / "path_points.csv")
-    theirs = pd.read_csv(RANKIN / "tables" / "path_points.csv")
-    pairs = []
-    for row in ours[(ours.body == "ostrich") & ours.muscle.str.startswith("r_")].itertuples():
-        match = theirs[(theirs.muscle.str.lower() == row.muscle) & (theirs.point == row.point)
-                       & (theirs.body == "pelvis")]
-        if len(match) == 1:
-            pairs.append((Y_UP_TO_Z_UP @ match[["x_m", "y_m", "z_m"]].to_numpy(float)[0],
-                          np.array([row.x_m, row.y_m, row.z_m])))
-    source, target = (np.array(side) - np.mean(side, axis=0) for side in zip(*pairs))
+    source, target = (side - side.mean(axis=0) for side in rankin_pelvis_pairs())
     u, _, vt = np.linalg.svd(target.T @ source)
     return u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))]) @ vt @ Y_UP_TO_Z_UP
 

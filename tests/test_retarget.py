@@ -114,21 +114,13 @@ def test_the_virtual_trunk_markers_are_ours_through_the_pelvis_fit():
     markers table puts them on our trunk, carried into Rankin's pelvis frame by the rigid fit of
     the two models' shared pelvis attachments (fitted here from the path-point tables): the same
     points of the bird, though the frames are pitched 28.65 degrees apart."""
+    from tests.conftest import rankin_pelvis_pairs
     from workbench.kinematics import Y_UP_TO_Z_UP, rigid_fit
     from workbench.mocap.markers import load_markers
 
-    root = RANKIN.parents[1]
-    ours = pd.read_csv(root / "muscle_tables" / "path_points.csv")
-    theirs = pd.read_csv(root / "models" / "rankin2016" / "tables" / "path_points.csv")
-    pairs = []
-    for row in ours[(ours.body == "ostrich") & ours.muscle.str.startswith("r_")].itertuples():
-        match = theirs[(theirs.muscle.str.lower() == row.muscle) & (theirs.point == row.point)
-                       & (theirs.body == "pelvis")]
-        if len(match) == 1:
-            pairs.append((Y_UP_TO_Z_UP @ match[["x_m", "y_m", "z_m"]].to_numpy(float)[0],
-                          np.array([row.x_m, row.y_m, row.z_m])))
-    rotation, shift, residual = rigid_fit(*(np.array(side) for side in zip(*pairs)))
-    assert residual < 1e-4 and len(pairs) >= 20
+    pairs = rankin_pelvis_pairs()
+    rotation, shift, residual = rigid_fit(*pairs)
+    assert residual < 1e-4 and len(pairs[0]) >= 20
     pitch = np.degrees(np.arccos((np.trace(rotation) - 1) / 2))
     assert pitch == pytest.approx(28.65, abs=0.05)
     placed = load_markers(RANKIN / "virtual_markers.csv").set_index("name")
