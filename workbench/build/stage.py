@@ -25,7 +25,8 @@ class BuildConfig:
                           "(legs and neck, 120 muscles), neck (rib cage fixed, 52 neck muscles), "
                           "legs-torque (motors, no muscles), or published / published-neck (full "
                           "and neck with the published OstrichRL wrapping, before "
-                          "ostrich-repair-paths)", "full")
+                          "ostrich-repair-paths), flexion-first (full with the hips' hinges "
+                          "flexion first)", "full")
     out: Path | None = path_field("folder for the self-contained ostrich.xml and its meshes")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")

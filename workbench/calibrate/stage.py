@@ -35,7 +35,8 @@ class CalibrateConfig:
     """What ``ostrich-calibrate`` computes and writes."""
 
     variant: str = option("model variant whose muscles are calibrated, a name in the tables' "
-                          "model.yaml (the project's: full, neck, published, published-neck)",
+                          "model.yaml (the project's: full, neck, published, published-neck, "
+                          "flexion-first)",
                           "full")
     out: Path | None = path_field("folder for length_ranges.csv, the report and its figures")
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")

@@ -218,8 +218,9 @@ class StaticOptimizationConfig:
     clip: str = option("motion clip (see workbench.mocap.list_clips())", "cyclic")
     variant: str = option(
         "model variant, a name in the tables' model.yaml: for the project's, full (wrapping "
-        "repaired by ostrich-repair-paths) or published (the published OstrichRL wrapping, for "
-        "comparison)", "full")
+        "repaired by ostrich-repair-paths), published (the published OstrichRL wrapping, for "
+        "comparison) or flexion-first (full with the hips' hinges flexion first; a clip of full "
+        "is converted to it)", "full")
     out_file: Path | None = path_field("per-frame result file to write (.npz)", old_flags=("--out",))
     residual_weight: float = option("weight of squared root residuals (N, N m)", 1e3)
     reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
