@@ -109,7 +109,9 @@ def variant_entry(rankin, rotation: np.ndarray) -> tuple[dict, float]:
     ranges, worst = mapped_ranges(reordered, rankin, rotation)
     return {"description": "full with each hip's hinges flexion first (y, x, z): Rankin et al. "
                            "2016's hip, his coordinate ranges as limits (scripts/"
-                           "hip_flexion_first.py)",
+                           "hip_flexion_first.py). Its wrapping is repaired only within the "
+                           "published limits: 13 hip muscles jump beyond them "
+                           "(reports/hip_flexion_first)",
             "model_name": "ostrich", "base": "full",
             "hinge_order": {body: list(order) for body, order in HIP_ORDERS.items()},
             "joint_ranges_rad": {name: [round(low, 4), round(high, 4)]

@@ -11,7 +11,8 @@ variants:
   published-neck: {model_name: ostrich_neck}
   flexion-first:
     description: 'full with each hip''s hinges flexion first (y, x, z): Rankin et al. 2016''s hip, his
-      coordinate ranges as limits (scripts/hip_flexion_first.py)'
+      coordinate ranges as limits (scripts/hip_flexion_first.py). Its wrapping is repaired only within
+      the published limits: 13 hip muscles jump beyond them (reports/hip_flexion_first)'
     model_name: ostrich
     base: full
     hinge_order:
