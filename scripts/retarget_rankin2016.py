@@ -10,6 +10,8 @@ clips ``rankin2016_walk`` and ``rankin2016_run`` into --clips-out (never over a 
 they correspond; sign and offset aligned, since the two models' zero poses differ).
 
 Run: python scripts/retarget_rankin2016.py --clips-out clips/ostrich --out reports/retarget_rankin2016
+(``--variant flexion-first --out reports/hip_flexion_first/retarget``: the clips
+``rankin2016_walk_flexion_first`` and ``rankin2016_run_flexion_first`` of that variant)
 """
 
 from __future__ import annotations
@@ -135,6 +137,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clips-out", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--variant", default="full",
+                        help="our model variant to fit (its clips are named rankin2016_GAIT_VARIANT "
+                             "unless it is full)")
     args = parser.parse_args()
     from workbench.build import build_model
     from workbench.build.osim import read_mot
@@ -143,10 +148,11 @@ def main() -> None:
     from workbench.mocap.markers import load_markers
     from workbench.outputs import refuse_existing, replace_directory, write_files_atomically
 
-    clip_files = {g: args.clips_out / f"rankin2016_{g}.npz" for g in GAITS}
+    suffix = "" if args.variant == "full" else f"_{args.variant.replace('-', '_')}"
+    clip_files = {g: args.clips_out / f"rankin2016_{g}{suffix}.npz" for g in GAITS}
     for path in clip_files.values():
         refuse_existing(path, option="--clips-out")
-    model = build_model("full")
+    model = build_model(args.variant)
     with tempfile.TemporaryDirectory() as folder:
         result = markers_to_clips(model, markers_files(Path(folder)), load_markers(),
                                   retarget_setup())

@@ -207,3 +207,23 @@ def test_ostrich_mocap_ik_fits_markers_to_the_flexion_first_variant(models, tmp_
         assert np.sqrt(np.mean(np.square(turns))) < 3.0
     assert main(["ik", "--files", str(tmp_path / "0047.csv"), "--variant", "fulll",
                  "--out", str(tmp_path / "other")]) == 2
+
+
+def test_the_shipped_flexion_first_copies_of_rankins_run(models, tmp_path, capsys):
+    """clips/ostrich/rankin2016_run_flexion_first(_cyclic): Rankin's run fitted to flexion-first
+    (scripts/retarget_rankin2016.py --variant flexion-first) and made cyclic by the command;
+    the cyclic command without --variant refuses it instead of posing it in full's chain."""
+    from workbench.mocap.cli import main as mocap_main
+    from workbench.mocap.cyclic import cyclic_clip
+
+    variant = build_model("flexion-first")
+    run = load_clip("rankin2016_run_flexion_first")
+    check_clip_joints(variant, run)
+    cyclic, _ = cyclic_clip(variant, run, 0, 30, repeats=3)
+    assert np.allclose(load_clip("rankin2016_run_flexion_first_cyclic").qpos, cyclic.qpos,
+                       atol=1e-12)
+    argv = ["cyclic", "--clip", "rankin2016_run_flexion_first", "--frames", "0:30",
+            "--out-file", str(tmp_path / "c.npz")]
+    assert mocap_main(argv) == 2 and "another hinge order" in capsys.readouterr().err
+    assert mocap_main([*argv, "--variant", "flexion-first"]) == 0
+    assert load_clip(str(tmp_path / "c.npz")).joint_names == tuple(joint_names(variant))

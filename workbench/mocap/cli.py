@@ -31,6 +31,8 @@ class CyclicConfig:
     name: str = option("name of the new clip (default: CLIP_cyclic)", "")
     model: str = option("model whose clips these are (clips/<model>/); another model than the "
                         "ostrich also needs --tables and --specs", "ostrich")
+    variant: str = option("the model's variant the clip is of (e.g. flexion-first; default: "
+                          "the ostrich's full, another model's first)", "")
     tables: Path | None = path_field("muscle tables of another model (default: the project's "
                                      "ostrich)")
     specs: Path | None = path_field("skeleton specs of that model")
@@ -48,9 +50,9 @@ def _clip_model(config: CyclicConfig):
         if config.model != "ostrich":
             raise ValueError(f"--model {config.model}: clips of another model than the ostrich "
                              "need that model's --tables and --specs")
-        return build_model("full")
+        return build_model(config.variant or "full")
     source = load_source(config.tables, config.specs)
-    return build_model(next(iter(source.variants)), source)
+    return build_model(config.variant or next(iter(source.variants)), source)
 
 
 def _cyclic(argv: list[str]) -> int:

@@ -212,6 +212,7 @@ def with_qpos(model: mujoco.MjModel, clip: Clip, qpos: np.ndarray) -> Clip:
     differences, body positions and orientations by ``model``'s kinematics."""
     if model.nq != model.njnt or qpos.shape != clip.qpos.shape:
         raise ValueError("with_qpos needs a hinge/slide model and qpos of the clip's shape")
+    check_clip_joints(model, clip)  # body poses of another hinge order would be wrong
     moved = dataclasses.replace(clip_from_qpos(model, clip.name, qpos, clip.timestep_s),
                                 joint_names=clip.joint_names)
     keep = [moved.body_names.index(name) for name in clip.body_names]  # the clip's own bodies
