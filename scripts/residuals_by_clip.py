@@ -198,7 +198,7 @@ def main() -> None:
     model = build_model("full")
     scale = residual_scale(model)  # body weight; body weight x standing COM height
     weight, height = 1 / scale[0], scale[0] / scale[3]
-    names = args.clips or list_clips()
+    names = args.clips or list_clips(model=model)
     given = _shared_shift(model, names, args.max_com_shift_m) if args.shared_com else None
     rows, joints = [], []
     for name in names:

@@ -48,7 +48,7 @@ def main() -> None:
     model = build_model("full")
     weight = float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
     rows = []
-    for name in args.clips or list_clips():
+    for name in args.clips or list_clips(model=model):
         clip = load_clip(name)
         fixed = static_optimization(model, clip, toe_stance=False)
         own = static_optimization(model, clip, stance_from_clip=True, toe_stance=False)

@@ -50,9 +50,20 @@ class Clip:
         return (self.frames - 1) * self.timestep_s
 
 
-def list_clips(model_name: str = "ostrich", folder: Path | None = None) -> list[str]:
-    """Names of the clips vendored for ``model_name``."""
-    return sorted(p.stem for p in ((folder or CLIPS_DIR) / model_name).glob("*.npz"))
+def list_clips(model_name: str = "ostrich", folder: Path | None = None,
+               model: mujoco.MjModel | None = None) -> list[str]:
+    """Names of the clips vendored for ``model_name``; with ``model``, only those whose joints
+    are its own in its order (not, e.g., a clip of another hinge order of the same bird)."""
+    paths = sorted(((folder or CLIPS_DIR) / model_name).glob("*.npz"))
+    if model is not None:
+        joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+        kept = []
+        for path in paths:
+            with np.load(path) as data:
+                if tuple(data["joint_names"]) == joints:
+                    kept.append(path)
+        paths = kept
+    return [p.stem for p in paths]
 
 
 def published_clips() -> list[str]:
