@@ -227,3 +227,8 @@ def test_the_shipped_flexion_first_copies_of_rankins_run(models, tmp_path, capsy
     assert mocap_main(argv) == 2 and "another hinge order" in capsys.readouterr().err
     assert mocap_main([*argv, "--variant", "flexion-first"]) == 0
     assert load_clip(str(tmp_path / "c.npz")).joint_names == tuple(joint_names(variant))
+    from workbench.mocap.clips import list_clips
+
+    ours, theirs = list_clips(model=variant), list_clips(model=models[0])
+    assert "rankin2016_run_flexion_first" in ours and "cyclic" not in ours
+    assert "cyclic" in theirs and "rankin2016_run_flexion_first" not in theirs
