@@ -134,8 +134,10 @@ def reordered_qpos(source: mujoco.MjModel, target: mujoco.MjModel, qpos: np.ndar
     joints of ``target``: the same model with some bodies' hinges in another order
     (``workbench.build.hinge_order``). Every body keeps its orientation relative to its parent
     (to rounding); a joint that keeps its place keeps its values. A reordered body needs three
-    hinges about its frame's coordinate axes (the ostrich's hips); angles are unwrapped over the
-    frames. Raises ValueError if the models' joints differ other than in order."""
+    hinges about its frame's coordinate axes (the ostrich's hips). The new angles are the
+    chain's Euler angles (its middle hinge within ±90°; beyond, the same orientation is given by
+    the other solution), unwrapped over the frames. Raises ValueError if the models' joints
+    differ other than in order."""
     names = [[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
              for m in (source, target)]
     if sorted(names[0]) != sorted(names[1]) or source.nq != source.njnt or target.nq != target.njnt:
