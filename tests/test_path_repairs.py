@@ -146,6 +146,10 @@ def test_the_command_writes_tables_that_build_both_variants(source, tmp_path, ca
     other = argv[:-1] + [str(tmp_path / "other")]
     refused(repair_main(other + ["--repair", "published"]), "VARIANT=KEEP_AS")
     refused(repair_main(other + ["--repair", "published=neck"]), "exists already")
+    # a variant model.yaml derives (flexion-first) has no rows to repair, nor is its name free
+    refused(repair_main(other + ["--repair", "flexion-first=ff"]), "with rows of its own")
+    refused(repair_main(other[:-4] + ["--repair", "published=flexion-first", "--out",
+                                      str(tmp_path / "other")]), "exists already")
     assert not (tmp_path / "other").exists()
 
 
