@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hip_moment_arms import RENAMED, pelvis_transform, relative_femur
+from hip_moment_arms import RENAMED, pelvis_transform, with_rankin_hip
 from rankin2016_pose_check import retargeted_run, segment_rows
 from rankin2016_static_opt import SECTION, SUBJECTS, clip_report, with_jaccard
 
@@ -66,8 +66,6 @@ HIP_ORDERS = {f"{side}_femur": tuple(f"{side}_hip_{axis}" for axis in ORDER) for
 def mapped_ranges(ours, rankin, rotation: np.ndarray) -> tuple[dict, float]:
     """Rankin's hip coordinate ranges in our reordered hinges (rad), and the largest
     deviation (rad) of our hinges from an affine function of Rankin's coordinates."""
-    from scipy.optimize import least_squares
-
     ranges, worst = {}, 0.0
     for side, their_side in (("r", "R"), ("l", "L")):
         ours_names = [f"{side}_hip_{axis}" for axis in ORDER]
@@ -78,15 +76,9 @@ def mapped_ranges(ours, rankin, rotation: np.ndarray) -> tuple[dict, float]:
             pose = rankin.qpos0.copy()
             for joint, fraction in zip(theirs, fractions):
                 pose[joint.qposadr[0]] = joint.range[0] + fraction * (joint.range[1] - joint.range[0])
-            wanted = (rotation @ RENAMED) @ relative_femur(rankin, pose, "pelvis",
-                                                           f"{their_side}_femur") @ RENAMED.T
-
-            def mismatch(angles, moved=ours.qpos0.copy()):
-                moved[columns] = angles
-                return (relative_femur(ours, moved, "ostrich", f"{side}_femur") - wanted).ravel()
-
-            samples.append([*(pose[j.qposadr[0]] for j in theirs),
-                            *least_squares(mismatch, np.zeros(3), xtol=1e-15, ftol=1e-15, gtol=1e-15).x])
+            fitted, _ = with_rankin_hip(ours, ours.qpos0.copy(), rankin, pose, rotation, side,
+                                        tolerance=1e-15)
+            samples.append([*(pose[j.qposadr[0]] for j in theirs), *fitted[columns]])
         samples = np.array(samples)
         design = np.c_[samples[:, :3], np.ones(len(samples))]
         for k, name in enumerate(ours_names):

@@ -114,23 +114,28 @@ def relative_femur(model, qpos, pelvis: str, femur: str) -> np.ndarray:
             @ data.xmat[model.body(femur).id].reshape(3, 3))
 
 
-def with_rankin_hip(ours, pose, rankin, their_pose, rotation) -> tuple[np.ndarray, float]:
-    """``pose`` with our right hip's hinges set so that the femur sits in the trunk's frame as
-    Rankin's sits in its pelvis's at ``their_pose``; and the angle (degrees) it turned."""
+def with_rankin_hip(ours, pose, rankin, their_pose, rotation, side: str = "r",
+                    tolerance: float | None = None) -> tuple[np.ndarray, float]:
+    """``pose`` with our hip's hinges on ``side`` (r, l) set, by least squares from ``pose``'s
+    (``tolerance``: its x, f and g tolerances; None: SciPy's), so that the femur sits in the
+    trunk's frame as Rankin's sits in its pelvis's at ``their_pose``; and the angle (degrees)
+    it turned."""
     from scipy.optimize import least_squares
 
-    wanted = (rotation @ RENAMED) @ relative_femur(rankin, their_pose, "pelvis", "R_femur") \
-        @ RENAMED.T
-    columns = [ours.joint(n).qposadr[0] for n in MODELS["ours"][:3]]
+    femur = f"{side}_femur"
+    wanted = (rotation @ RENAMED) @ relative_femur(rankin, their_pose, "pelvis",
+                                                   f"{side.upper()}_femur") @ RENAMED.T
+    columns = [ours.joint(f"{side}_hip_{axis}").qposadr[0] for axis in "xyz"]
 
     def mismatch(angles):
         moved = pose.copy()
         moved[columns] = angles
-        return (relative_femur(ours, moved, "ostrich", "r_femur") - wanted).ravel()
+        return (relative_femur(ours, moved, "ostrich", femur) - wanted).ravel()
 
+    limits = {} if tolerance is None else dict(xtol=tolerance, ftol=tolerance, gtol=tolerance)
     moved = pose.copy()
-    moved[columns] = least_squares(mismatch, pose[columns]).x
-    turn = relative_femur(ours, pose, "ostrich", "r_femur").T @ wanted
+    moved[columns] = least_squares(mismatch, pose[columns], **limits).x
+    turn = relative_femur(ours, pose, "ostrich", femur).T @ wanted
     return moved, float(np.degrees(np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1))))
 
 
