@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from workbench.kinematics import rigid_fit
 from workbench.mocap.ik_priors import PosePrior
 
 TRUNK_MARKERS = ("spine", "r_breast", "l_breast")
@@ -101,14 +102,6 @@ class IKResult:
     """Cost (the negative log posterior, up to a constant) after each step."""
 
 
-def _kabsch(source: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Rotation R with R @ source + t closest to target for some t (points (k, 3); Kabsch)."""
-    a, b = source.mean(axis=0), target.mean(axis=0)
-    u, _, vt = np.linalg.svd((target - b).T @ (source - a))
-    d = np.sign(np.linalg.det(u @ vt))
-    return u @ np.diag([1.0, 1.0, d]) @ vt
-
-
 def _interpolate_missing(values: np.ndarray, known: np.ndarray) -> np.ndarray:
     """Rows of ``values`` (frames, k) where ``known`` is False, linearly interpolated."""
     frames = np.arange(len(values))
@@ -136,7 +129,7 @@ def first_guess(model, observed: np.ndarray, markers: pd.DataFrame) -> np.ndarra
         seen = ~np.isnan(points[:, 0])
         if seen.sum() < 3:
             continue
-        angles = Rotation.from_matrix(_kabsch(default[seen], points[seen])).as_euler("XYZ")
+        angles = Rotation.from_matrix(rigid_fit(default[seen], points[seen])[0]).as_euler("XYZ")
         unwrapped = angles + 2 * np.pi * np.round((unwrapped - angles) / (2 * np.pi))
         turns[frame] = unwrapped
         known[frame] = True
