@@ -155,7 +155,7 @@ def pinned_markers(placements: pd.DataFrame, markers: pd.DataFrame) -> tuple[pd.
     markers alone leave to the IK's priors and fitted offsets. Our leg segments' frames are
     Rankin's with the axes renamed (same origins), so the point is the same in both. The toe
     markers are left out: the two models' toe points differ (by 8 cm), which only fitted offsets
-    absorb, and ``PINNED_SETUP`` holds every offset at the table's."""
+    absorb, and ``pinned_setup`` holds every offset at the table's."""
     placements = placements[~placements.name.str.endswith("_toe")]
     markers = markers[~markers.name.str.endswith("_toe")]
     theirs, ours = [placements], [markers]
@@ -226,6 +226,21 @@ def cyclic_rows(full, flexion_first, out: Path, work: Path) -> list[dict]:
     return with_jaccard(rows, files, out / "cyclic")
 
 
+def run_copies(full, flexion_first, placements: pd.DataFrame) -> dict:
+    """The copies of the run (module docstring): per name, (model, clip, marker RMSE in m)."""
+    from workbench.mocap.clips import load_clip
+    from workbench.mocap.markers import load_markers
+
+    pinned_placements, pinned = pinned_markers(placements, load_markers())
+    return {"committed": (full, load_clip("rankin2016_run"), np.nan),
+            "published_hip": (full, *retargeted_run(placements, full)),
+            "flexion_first": (flexion_first, *retargeted_run(placements, flexion_first)),
+            "published_hip_pinned": (full, *retargeted_run(pinned_placements, full, pinned,
+                                                           pinned_setup())),
+            "flexion_first_pinned": (flexion_first, *retargeted_run(
+                pinned_placements, flexion_first, pinned, pinned_setup()))}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     mode = parser.add_mutually_exclusive_group(required=True)
@@ -255,14 +270,7 @@ def main() -> None:
     rows, poses = [], []
     with tempfile.TemporaryDirectory() as work:
         work = Path(work)
-        pinned_placements, pinned = pinned_markers(placements, load_markers())
-        copies = {"committed": (full, load_clip("rankin2016_run"), np.nan),
-                  "published_hip": (full, *retargeted_run(placements, full)),
-                  "flexion_first": (flexion_first, *retargeted_run(placements, flexion_first)),
-                  "published_hip_pinned": (full, *retargeted_run(
-                      pinned_placements, full, pinned, pinned_setup())),
-                  "flexion_first_pinned": (flexion_first, *retargeted_run(
-                      pinned_placements, flexion_first, pinned, pinned_setup()))}
+        copies = run_copies(full, flexion_first, placements)
         for name, (model, clip, rmse) in copies.items():
             poses.append({"copy": name, "marker_rmse_mm": rmse * 1000,
                           **pose_figures(model, clip, rankin, their_qpos, rotation @ RENAMED)})

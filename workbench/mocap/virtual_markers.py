@@ -63,7 +63,8 @@ def placements_from_osim(osim_path: Path | str, joints: dict[str, str], trunk_bo
     rows = []
     trunk = model.getBodySet().get(trunk_body)
     centre = vec3(trunk.getMassCenter())
-    ours = (load_markers() if markers is None else markers).set_index("name")
+    if trunk_frame is not None:
+        ours = (load_markers() if markers is None else markers).set_index("name")
     for name, offset in TRUNK_OFFSETS_M.items():
         if trunk_frame is None:
             rows.append((name, trunk_body, centre + Y_UP_TO_Z_UP.T @ np.array(offset),
