@@ -24,8 +24,9 @@ class Policy:
     def __init__(self, folder: Path):
         import torch
 
+        from workbench.control.agents.agent import make_actor
         from workbench.control.agents.config import AgentConfig
-        from workbench.control.agents.networks import Actor, Normalizer
+        from workbench.control.agents.networks import Normalizer
 
         path = Path(folder) / "policy.pt"
         if not path.is_file():
@@ -33,10 +34,11 @@ class Policy:
         try:
             saved = torch.load(path, weights_only=False)
             self.config = saved["config"]
-            hidden = AgentConfig(hidden_sizes=self.config["hidden_sizes"]).hidden()
+            fields = {f: self.config[f] for f in AgentConfig.__dataclass_fields__
+                      if f in self.config}  # policies written before a field existed: its default
             self.observation_size, self.action_size = saved["observation_size"], saved["action_size"]
-            self.actor = Actor(Normalizer(self.observation_size), self.observation_size,
-                               self.action_size, hidden)
+            self.actor = make_actor(AgentConfig(**fields), Normalizer(self.observation_size),
+                                    self.observation_size, self.action_size)
             self.actor.load_state_dict(saved["actor"])
         except (KeyError, RuntimeError, EOFError, ValueError) as error:
             raise ValueError(f"{path} is not a policy written by ostrich-train: {error}") from error
@@ -44,6 +46,8 @@ class Policy:
         self.task = self.config["task"]
         self.task_kwargs = {k: self.config[k] for k in ("clip", "mode", "time_limit")
                             if self.config.get(k)}
+        if self.config.get("action_mapping", "affine") != "affine":
+            self.task_kwargs["action_mapping"] = self.config["action_mapping"]
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         import torch
@@ -72,6 +76,8 @@ class EvaluateConfig:
     seed: int = option("seed of the task", 0)
     clip: str | None = option("clip of a mocap tracking task (default: the policy's)", None)
     mode: str | None = option("mode of a mocap tracking task (default: test)", None)
+    action_mapping: str | None = option("action mapping of the task: affine or published "
+                                        "(default: the one the policy was trained with)", None)
     out_file: Path | None = path_field("per-episode CSV to write", old_flags=("--out",))
 
 
@@ -94,6 +100,8 @@ def evaluate(config: EvaluateConfig) -> pd.DataFrame:
         kwargs["mode"] = config.mode or "test"
     if config.clip:
         kwargs["clip"] = config.clip
+    if config.action_mapping:
+        kwargs["action_mapping"] = config.action_mapping
     table = run_episodes(load_task(task, config.seed, kwargs), policy, config.episodes)
     table.attrs["task"] = task
     if config.out_file:

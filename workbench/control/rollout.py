@@ -42,6 +42,8 @@ class RolloutConfig:
     seed: int = option("seed of the task and of the random policy", 0)
     clip: str | None = option("clip for ostrich/mocap_tracking", None)
     mode: str | None = option("mode for ostrich/mocap_tracking: train, test or play", None)
+    action_mapping: str | None = option("action mapping of the task: affine or published "
+                                        "(default: a trained policy's own, else affine)", None)
     video: Path | None = path_field("write an MP4 video here")
     strip: Path | None = path_field("write a PNG strip of frames here")
     record: Path | None = path_field("per-step record to write (.npz: time, qpos, qvel, excitations, "
@@ -72,6 +74,14 @@ def _task_kwargs(config: RolloutConfig) -> dict:
         kwargs["clip"] = config.clip
     if config.mode is not None:
         kwargs["mode"] = config.mode
+    mapping = config.action_mapping
+    if mapping is None and Path(config.policy).is_dir() and \
+            (Path(config.policy) / "config.json").is_file():
+        from workbench.control.policy import run_config
+
+        mapping = run_config(Path(config.policy)).get("action_mapping")
+    if mapping and mapping != "affine":
+        kwargs["action_mapping"] = mapping
     return kwargs
 
 

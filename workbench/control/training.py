@@ -72,6 +72,9 @@ class TrainConfig(AgentConfig):
     update_every: int = option("environment steps per block of updates", 50)
     batch_iterations: int = option("updates per block", 50)
     time_limit: float | None = option("episode length in seconds (default: the task's)", None)
+    action_mapping: str = option(
+        "muscle excitation e from action a in [-1, 1]: affine (e = (a + 1) / 2) or published "
+        "(e = max(a, 0): action 0 is no excitation); see workbench.control.actions", "affine")
     clip: str | None = option("clip of a mocap tracking task", None)
     mode: str | None = option("mode of a mocap tracking task (train, test, play)", None)
     init_from_static_opt: Path | None = path_field(
@@ -81,8 +84,11 @@ class TrainConfig(AgentConfig):
     progress: bool = option("show a progress bar", False)
 
     def task_kwargs(self) -> dict:
-        return {k: v for k, v in (("clip", self.clip), ("mode", self.mode),
-                                  ("time_limit", self.time_limit)) if v is not None}
+        kwargs = {k: v for k, v in (("clip", self.clip), ("mode", self.mode),
+                                    ("time_limit", self.time_limit)) if v is not None}
+        if self.action_mapping != "affine":  # the tasks' default
+            kwargs["action_mapping"] = self.action_mapping
+        return kwargs
 
     def test_task_kwargs(self) -> dict:
         """The test episodes' task: a task with modes (mocap tracking) runs in mode ``test``,
@@ -114,7 +120,7 @@ class TrainConfig(AgentConfig):
         if self.envs_per_worker < 1:
             raise ValueError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
         self.agent_fields().resolved()
-        self.hidden()
+        self.bodies()
 
     def to_json(self) -> dict:
         return {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(self).items()}

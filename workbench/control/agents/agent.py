@@ -2,9 +2,12 @@
 
 ``make_agent(config, observation_size, action_size, environments)`` builds
 TD4 (twin distributional critics, delayed actor updates, target-action
-noise), TD3 (twin deterministic critics) or D4PG (one distributional critic,
-n-step returns, no delay or target noise) from one :class:`AgentConfig`;
-fields left ``None`` take the agent's own defaults from ``AGENTS``.
+noise), TD3 (twin deterministic critics), D4PG (one distributional critic,
+n-step returns, no delay or target noise) or SAC (tanh-Gaussian actor, twin
+critics, learnt entropy temperature; it explores by sampling its own policy,
+so the exploration noise options do not apply) from one :class:`AgentConfig`;
+fields left ``None`` take the agent's own defaults from ``AGENTS``. Every
+network body is an MLP or a SimBa body (``--network``).
 """
 
 from __future__ import annotations
@@ -14,10 +17,20 @@ import torch
 
 from workbench.control.agents.config import AGENTS, AgentConfig  # noqa: F401 (re-exported)
 from workbench.control.agents.distributional import atoms as make_atoms
-from workbench.control.agents.networks import Actor, Critic, Normalizer
+from workbench.control.agents.networks import Actor, Body, Critic, GaussianActor, Normalizer
 from workbench.control.agents.noise import make_noise
 from workbench.control.agents.replay import Replay
+from workbench.control.agents.sac import SacActorUpdater, SacCriticUpdater, Temperature
 from workbench.control.agents.updaters import ActorUpdater, CriticUpdater, polyak
+
+
+def make_actor(config: AgentConfig, normalizer: Normalizer, observation_size: int,
+               action_size: int) -> Actor | GaussianActor:
+    """The actor network of ``config`` (Gaussian for SAC, deterministic otherwise)."""
+    kind, sizes = config.bodies()[0]
+    actor_class = GaussianActor if config.agent == "sac" else Actor
+    return actor_class(normalizer, observation_size, action_size, Body(kind, sizes))
+
 
 class Agent:
     """An off-policy actor-critic agent (see module docstring)."""
@@ -29,16 +42,18 @@ class Agent:
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator().manual_seed(seed)
         torch.manual_seed(seed)
-        hidden = config.hidden()
+        critic_body = Body(*config.bodies()[1])
         self.normalizer = Normalizer(observation_size)
-        self.actor = Actor(self.normalizer, observation_size, action_size, hidden)
-        self.target_actor = Actor(self.normalizer, observation_size, action_size, hidden)
+        self.actor = make_actor(config, self.normalizer, observation_size, action_size)
+        self.target_actor = make_actor(config, self.normalizer, observation_size, action_size)
         atoms = config.critic_atoms or None
+        if config.agent == "sac" and atoms:
+            raise ValueError("sac has deterministic critics: leave --critic-atoms at 0")
         count = 2 if config.twin_critics else 1
-        self.critics = [Critic(self.normalizer, observation_size, action_size, hidden, atoms)
+        self.critics = [Critic(self.normalizer, observation_size, action_size, critic_body, atoms)
                         for _ in range(count)]
-        self.target_critics = [Critic(self.normalizer, observation_size, action_size, hidden, atoms)
-                               for _ in range(count)]
+        self.target_critics = [Critic(self.normalizer, observation_size, action_size,
+                                      critic_body, atoms) for _ in range(count)]
         for target, source in zip([self.target_actor] + self.target_critics,
                                   [self.actor] + self.critics):
             target.load_state_dict(source.state_dict())
@@ -48,17 +63,34 @@ class Agent:
         critic_parameters = [p for critic in self.critics for p in critic.body.parameters()]
         self.critic_optimizer = torch.optim.Adam(critic_parameters, lr=config.critic_learning_rate,
                                                  fused=True)
-        self.update_critics = CriticUpdater(
-            self.critics, self.target_critics, self.target_actor, self.critic_optimizer,
-            self.support, config.target_action_noise, config.target_action_noise_clip,
-            self.generator)
-        self.update_actor = ActorUpdater(self.actor, self.critics[0], self.actor_optimizer,
-                                         self.support)
+        self.temperature = None
+        if config.agent == "sac":
+            self._sac_updaters(config, action_size)
+        else:
+            self.update_critics = CriticUpdater(
+                self.critics, self.target_critics, self.target_actor, self.critic_optimizer,
+                self.support, config.target_action_noise, config.target_action_noise_clip,
+                self.generator)
+            self.update_actor = ActorUpdater(self.actor, self.critics[0], self.actor_optimizer,
+                                             self.support)
         self.noise = make_noise(config.exploration, config.exploration_scale, action_size,
                                 environments, self.rng, config.ou_theta, config.ou_dt)
         self.replay = Replay(config.replay_size, observation_size, action_size, environments,
                              self.rng)
         self.updates = 0
+
+    def _sac_updaters(self, config: AgentConfig, action_size: int) -> None:
+        entropy = (config.sac_target_entropy if config.sac_target_entropy is not None
+                   else -float(action_size))
+        self.temperature = Temperature(config.sac_initial_temperature, entropy)
+        self.temperature_optimizer = torch.optim.Adam(self.temperature.parameters(),
+                                                      lr=config.temperature_learning_rate)
+        self.update_critics = SacCriticUpdater(self.critics, self.target_critics, self.actor,
+                                               self.critic_optimizer, self.temperature,
+                                               self.generator)
+        self.update_actor = SacActorUpdater(self.actor, self.critics, self.actor_optimizer,
+                                            self.temperature, self.temperature_optimizer,
+                                            self.generator)
 
     # Acting ------------------------------------------------------------
     def test_actions(self, observations: np.ndarray) -> np.ndarray:
@@ -67,7 +99,11 @@ class Agent:
             return self.actor(torch.as_tensor(observations, dtype=torch.float32)).numpy()
 
     def explore(self, observations: np.ndarray) -> np.ndarray:
-        """Policy actions plus exploration noise, clipped to [-1, 1]."""
+        """Policy actions plus exploration noise (SAC: a sample of its policy), in [-1, 1]."""
+        if self.temperature is not None:
+            with torch.no_grad():
+                inputs = torch.as_tensor(observations, dtype=torch.float32)
+                return self.actor.sample(inputs, self.generator)[0].numpy().astype(np.float64)
         return np.clip(self.test_actions(observations) + self.noise(), -1.0, 1.0)
 
     def random_actions(self, count: int) -> np.ndarray:
@@ -87,8 +123,11 @@ class Agent:
         self.updates += 1
         if self.updates % config.actor_delay == 0:
             losses["actor_loss"] = self.update_actor(batch)
-            for target, source in zip([self.target_actor] + self.target_critics,
-                                      [self.actor] + self.critics):
+            # SAC's targets sample the current actor: its target actor is never used.
+            sources = self.critics if self.temperature is not None else [self.actor] + self.critics
+            targets = self.target_critics if self.temperature is not None else \
+                [self.target_actor] + self.target_critics
+            for target, source in zip(targets, sources):
                 polyak(target, source, config.target_update_rate)
         return losses
 
@@ -107,7 +146,10 @@ class Agent:
                 "noise": self.noise.state_dict(), "updates": self.updates,
                 "numpy_rng": self.rng.bit_generator.state,
                 "torch_generator": self.generator.get_state(),
-                "torch_rng": torch.get_rng_state()}
+                "torch_rng": torch.get_rng_state(),
+                **({"temperature": self.temperature.state_dict(),
+                    "temperature_optimizer": self.temperature_optimizer.state_dict()}
+                   if self.temperature is not None else {})}
 
     def load_state_dict(self, state: dict) -> None:
         for name, module in self.networks().items():
@@ -117,6 +159,9 @@ class Agent:
             optimizer.load_state_dict(state[name])
             for group in optimizer.param_groups:  # checkpoints before 2026-12-14 used foreach
                 group.update(fused=True, foreach=None)
+        if self.temperature is not None:
+            self.temperature.load_state_dict(state["temperature"])
+            self.temperature_optimizer.load_state_dict(state["temperature_optimizer"])
         self.noise.load_state_dict(state["noise"])
         self.updates = int(state["updates"])
         self.rng.bit_generator.state = state["numpy_rng"]
@@ -126,5 +171,5 @@ class Agent:
 
 def make_agent(config: AgentConfig, observation_size: int, action_size: int, environments: int,
                seed: int) -> Agent:
-    """An :class:`Agent` for ``config`` (TD4, TD3 or D4PG)."""
+    """An :class:`Agent` for ``config`` (TD4, TD3, D4PG or SAC)."""
     return Agent(config, observation_size, action_size, environments, seed)

@@ -15,6 +15,8 @@ AGENTS: dict[str, dict] = {
             "target_action_noise": 0.2, "return_steps": 1},
     "d4pg": {"critic_atoms": 51, "twin_critics": False, "actor_delay": 1,
              "target_action_noise": 0.0, "return_steps": 5},
+    "sac": {"critic_atoms": 0, "twin_critics": True, "actor_delay": 1,
+            "target_action_noise": 0.0, "return_steps": 1},
 }
 """Each agent's defaults for the fields that tell the agents apart."""
 
@@ -23,9 +25,23 @@ AGENTS: dict[str, dict] = {
 class AgentConfig:
     """Hyperparameters of an agent (defaults: the OstrichRL paper's TD4)."""
 
-    agent: Literal["td4", "td3", "d4pg"] = option("the agent: td4, td3 or d4pg", "td4")
+    agent: Literal["td4", "td3", "d4pg", "sac"] = option(
+        "the agent: td4, td3, d4pg or sac (tanh-Gaussian actor, learnt entropy temperature)",
+        "td4")
+    network: Literal["mlp", "simba"] = option(
+        "network bodies: mlp (ReLU layers of --hidden-sizes) or simba (residual LayerNorm "
+        "blocks, Lee et al. 2024; sizes from --simba-*)", "mlp")
     hidden_sizes: str = option("hidden layer sizes of actor and critics, comma-separated",
                                "256,256")
+    simba_actor_width: int = option("simba: the actor's width", 128)
+    simba_actor_blocks: int = option("simba: the actor's residual blocks", 1)
+    simba_critic_width: int = option("simba: each critic's width (128: about the parameters of "
+                                     "the 256,256 MLP critic on the full bird)", 128)
+    simba_critic_blocks: int = option("simba: each critic's residual blocks", 2)
+    sac_initial_temperature: float = option("sac: initial entropy temperature alpha", 0.01)
+    sac_target_entropy: float | None = option("sac: target entropy in nats (default: minus "
+                                              "the number of actions)", None)
+    temperature_learning_rate: float = option("sac: Adam learning rate of log alpha", 3e-4)
     critic_atoms: int | None = option("atoms of a distributional critic, 0: deterministic "
                                       "(default: the agent's)", None)
     twin_critics: bool | None = option("two critics, the lower target (default: the agent's)",
@@ -58,6 +74,20 @@ class AgentConfig:
             raise ValueError(f"--hidden-sizes must be positive integers like 256,256, "
                              f"got {self.hidden_sizes!r}")
         return sizes
+
+    def bodies(self) -> tuple[tuple[str, tuple[int, ...]], tuple[str, tuple[int, ...]]]:
+        """(kind, sizes) of the actor's and of each critic's body; ValueError for bad sizes."""
+        if self.network == "mlp":
+            return ("mlp", self.hidden()), ("mlp", self.hidden())
+        if self.network != "simba":
+            raise ValueError(f"unknown --network {self.network!r}; use mlp or simba")
+        for name in ("simba_actor_width", "simba_actor_blocks", "simba_critic_width",
+                     "simba_critic_blocks"):
+            if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be a positive integer, got "
+                                 f"{getattr(self, name)!r}")
+        return (("simba", (self.simba_actor_width, self.simba_actor_blocks)),
+                ("simba", (self.simba_critic_width, self.simba_critic_blocks)))
 
     def agent_fields(self) -> "AgentConfig":
         """The agent's part of a larger config (e.g. a TrainConfig)."""

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The exact commands of the learning ablation (issue 26; reports/rl/ablation/README.md).
+# Each variant trains 200,000 control steps and tests every 20,000 (neck_reach: 10 test episodes
+# with the run's own test seed, success = beak within 0.05 m; mocap_tracking on cyclic: one
+# test-mode episode from frame 0 without noise, whose length / 1,000 is the tracked fraction).
+# usage: scripts/ablation.sh TASK VARIANT SEED      (runs into runs/ablation/TASK/VARIANT_seedSEED,
+#        resumable: the same line continues an interrupted run)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+task=${1:?usage: ablation.sh neck|tracking VARIANT SEED} variant=${2:?variant} seed=${3:-0}
+out="runs/ablation/$task/${variant}_seed$seed"
+STEPS=${STEPS:-200000}
+case "$task" in
+  neck) base=(--task ostrich/neck_reach --value-min -150 --value-max 0 --test-episodes 10) ;;
+  tracking) base=(--task ostrich/mocap_tracking --clip cyclic --value-min 0 --value-max 100
+                  --test-episodes 1) ;;
+  *) echo "unknown task $task" >&2; exit 2 ;;
+esac
+case "$variant" in
+  td4) lever=() ;;                                    # the paper's TD4: the baseline
+  published) lever=(--action-mapping published) ;;    # action 0 = no excitation
+  simba) lever=(--network simba) ;;                   # SimBa actor and critics
+  sac) lever=(--agent sac) ;;                         # SAC, tanh-Gaussian actor
+  sac_simba) lever=(--agent sac --network simba) ;;
+  crossq) lever=(--agent crossq) ;;                   # batch-renormalised critics, no targets
+  early) lever=(--learning-starts 10000) ;;           # updates from 10k instead of 50k steps
+  *) echo "unknown variant $variant" >&2; exit 2 ;;
+esac
+if [ -f "$out/checkpoints/latest" ]; then
+  exec .venv/bin/ostrich-train --out "$out" --resume --steps "$STEPS"
+fi
+exec .venv/bin/ostrich-train --out "$out" --steps "$STEPS" --seed "$seed" \
+  --checkpoint-every 50000 "${base[@]}" "${lever[@]}"
