@@ -24,6 +24,10 @@ case "$variant" in
   sac_simba) lever=(--agent sac --network simba) ;;
   crossq) lever=(--agent crossq) ;;                   # batch-renormalised critics, no targets
   early) lever=(--learning-starts 10000) ;;           # updates from 10k instead of 50k steps
+  # Residual root forces up to 0.5 body weights (about static optimisation's p95 root residual
+  # on the running clips), cost 0.1 per unit mean square (a tenth of the best tracking reward),
+  # falling to none at 150,000 steps: the last 50,000 steps and their tests are without help.
+  residual) lever=(--residual-force-bw 0.5 --residual-cost 0.1 --residual-anneal-steps 150000) ;;
   *) echo "unknown variant $variant" >&2; exit 2 ;;
 esac
 if [ -f "$out/checkpoints/latest" ]; then

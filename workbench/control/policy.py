@@ -2,7 +2,10 @@
 
 ``load_policy(DIR)`` reads ``DIR/policy.pt`` (written by ``ostrich-train``)
 and gives a :class:`Policy`: flat float32 observations (N, size) -> actions
-(N, actions) in [-1, 1], deterministic (no exploration noise).
+(N, actions) in [-1, 1], deterministic (no exploration noise). A policy
+trained with residual root forces (``--residual-force-bw``) acts on the
+actuators alone: its 6 residual outputs are dropped, so evaluation and
+rollouts show what the muscles do without help.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ class Policy:
         from workbench.control.agents.agent import make_actor
         from workbench.control.agents.config import AgentConfig
         from workbench.control.agents.networks import Normalizer
+        from workbench.control.residuals import ACTIONS as RESIDUAL_ACTIONS
 
         path = Path(folder) / "policy.pt"
         if not path.is_file():
@@ -39,6 +43,8 @@ class Policy:
             self.observation_size, self.action_size = saved["observation_size"], saved["action_size"]
             self.actor = make_actor(AgentConfig(**fields), Normalizer(self.observation_size),
                                     self.observation_size, self.action_size)
+            self.residual_size = RESIDUAL_ACTIONS if self.config.get("residual_force_bw") else 0
+            self.action_size -= self.residual_size
             self.actor.load_state_dict(saved["actor"])
         except (KeyError, RuntimeError, EOFError, ValueError) as error:
             raise ValueError(f"{path} is not a policy written by ostrich-train: {error}") from error
@@ -57,7 +63,7 @@ class Policy:
             raise ValueError(f"the policy expects {self.observation_size} observation values, "
                              f"got {observations.shape[-1]} (trained on {self.task})")
         with torch.no_grad():
-            return self.actor(torch.as_tensor(observations)).numpy()
+            return self.actor(torch.as_tensor(observations)).numpy()[..., :self.action_size]
 
 
 def load_policy(folder: Path) -> Policy:

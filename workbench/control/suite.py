@@ -46,23 +46,26 @@ def _cassie() -> mujoco.MjModel:
 
 
 def _environment(variant: str, task_class, time_limit: float, random=None,
-                 action_mapping="affine", environment_kwargs=None):
+                 action_mapping="affine", environment_kwargs=None, residual=None):
     physics = OstrichPhysics.from_built(_built(variant))
-    task = task_class(action_mapping=action_mapping, random=random)
+    task = task_class(action_mapping=action_mapping, random=random, residual=residual)
     return make_environment(physics, task, time_limit, SafeEnvironment, **(environment_kwargs or {}))
 
 
 @OSTRICH.add("benchmark", "muscles")
-def run(time_limit: float = 25.0, random=None, action_mapping="affine", environment_kwargs=None):
+def run(time_limit: float = 25.0, random=None, action_mapping="affine", environment_kwargs=None,
+        residual=None):
     """Run forward with 120 muscles (``full``)."""
-    return _environment("full", Run, time_limit, random, action_mapping, environment_kwargs)
+    return _environment("full", Run, time_limit, random, action_mapping, environment_kwargs,
+                        residual)
 
 
 @OSTRICH.add("benchmark", "torque")
 def run_torque(time_limit: float = 25.0, random=None, action_mapping="affine",
-               environment_kwargs=None):
+               environment_kwargs=None, residual=None):
     """Run forward with motors on the leg joints (``legs-torque``)."""
-    return _environment("legs-torque", Run, time_limit, random, action_mapping, environment_kwargs)
+    return _environment("legs-torque", Run, time_limit, random, action_mapping, environment_kwargs,
+                        residual)
 
 
 @OSTRICH.add("benchmark", "muscles")
@@ -73,22 +76,22 @@ def neck_reach(time_limit: float = 10.0, random=None, action_mapping="affine",
 
 
 def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random,
-              action_mapping, environment_kwargs):
+              action_mapping, environment_kwargs, residual=None):
     from workbench.control.tracking import MocapTracking
     from workbench.mocap.clips import load_clip
 
     motion = load_clip(clip, model_name)
-    task = MocapTracking(motion, mode, action_mapping, random)
+    task = MocapTracking(motion, mode, action_mapping, random, residual)
     limit = time_limit if time_limit is not None else motion.duration_s + 1.0
     return make_environment(physics, task, limit, SafeEnvironment, **(environment_kwargs or {}))
 
 
 @OSTRICH.add("benchmark", "muscles", "mocap")
 def mocap_tracking(clip: str = "cyclic", mode: str = "train", time_limit: float | None = None,
-                   random=None, action_mapping="affine", environment_kwargs=None):
+                   random=None, action_mapping="affine", environment_kwargs=None, residual=None):
     """Track a motion clip (``clip``: a name from ``workbench.mocap.list_clips()``)."""
     return _tracking(OstrichPhysics.from_built(_built("full")), "ostrich", clip, mode,
-                     time_limit, random, action_mapping, environment_kwargs)
+                     time_limit, random, action_mapping, environment_kwargs, residual)
 
 
 def _register_cassie() -> None:
@@ -174,7 +177,9 @@ def load(domain: str, task: str, task_kwargs: dict | None = None,
     """A dm_control Environment of ``domain/task`` (e.g. ``ostrich``, ``run``).
 
     ``task_kwargs``: ``random`` (seed or RandomState), ``time_limit`` (s),
-    ``action_mapping`` ('affine' or 'published').
+    ``action_mapping`` ('affine' or 'published'); for the run and ostrich tracking tasks
+    ``residual`` (a dict of :class:`workbench.control.residuals.RootResidual`'s fields:
+    residual root forces as 6 extra actions).
     """
     accepted = task_parameters(domain, task)
     factory = DOMAINS[domain][task]

@@ -15,12 +15,16 @@ from dm_env import specs
 
 from workbench.control.actions import Mapping, to_controls
 from workbench.control.physics import OstrichPhysics
+from workbench.control.residuals import ACTIONS as RESIDUAL_ACTIONS
+from workbench.control.residuals import RootResidual, residual_options
 
 CONTROL_TIMESTEP = 0.025
 
 
 class OstrichTask(base.Task):
-    """Actions in [-1, 1] mapped onto the actuators (see ``workbench.control.actions``)."""
+    """Actions in [-1, 1] mapped onto the actuators (see ``workbench.control.actions``), then,
+    with ``residual`` (a :class:`RootResidual` or its fields as a dict), 6 residual root
+    actions (see ``workbench.control.residuals``)."""
 
     reward_range: tuple[float, float] = (-np.inf, np.inf)
     """Documented bounds of the per-step reward."""
@@ -29,7 +33,8 @@ class OstrichTask(base.Task):
     locomotion = True
     """Whether the bird moves over the ground (forward speed is reported)."""
 
-    def __init__(self, action_mapping: Mapping = "affine", random=None):
+    def __init__(self, action_mapping: Mapping = "affine", random=None,
+                 residual: RootResidual | dict | None = None):
         if action_mapping not in ("affine", "published"):
             raise ValueError(f"unknown action mapping {action_mapping!r}; use 'affine' or "
                              "'published'")
@@ -38,14 +43,38 @@ class OstrichTask(base.Task):
                              f"{random!r}")
         super().__init__(random=random)
         self.action_mapping = action_mapping
+        if isinstance(residual, dict):
+            residual = residual_options(**residual)
+        self.residual = residual if residual is not None and residual.active else None
+        self.residual_actions: np.ndarray | None = None
+
+    def action_size(self, physics) -> int:
+        return physics.model.nu + (RESIDUAL_ACTIONS if self.residual else 0)
 
     def action_spec(self, physics):
-        return specs.BoundedArray((physics.model.nu,), np.float64, -1.0, 1.0, name="action")
+        return specs.BoundedArray((self.action_size(physics),), np.float64, -1.0, 1.0,
+                                  name="action")
+
+    def set_training_step(self, step: int) -> None:
+        """Where the residual bound's schedule stands (control steps of this environment)."""
+        if self.residual:
+            self.residual.steps = int(step)
+
+    def residual_penalty(self) -> float:
+        return self.residual.penalty(self.residual_actions) if self.residual else 0.0
+
+    def initialize_episode(self, physics):
+        self.residual_actions = None
+        super().initialize_episode(physics)
 
     def before_step(self, action, physics):
         action = np.asarray(action, dtype=float)
-        if action.shape != (physics.model.nu,):
-            raise ValueError(f"action has shape {action.shape}, expected ({physics.model.nu},)")
+        if action.shape != (self.action_size(physics),):
+            raise ValueError(f"action has shape {action.shape}, expected "
+                             f"({self.action_size(physics)},)")
+        if self.residual:
+            action, self.residual_actions = action[:physics.model.nu], action[physics.model.nu:]
+            self.residual.apply(physics, physics.ROOT_BODY, self.residual_actions)
         muscles = np.zeros(physics.model.nu, dtype=bool)
         muscles[physics.muscle_ids()] = True
         limited = physics.model.actuator_ctrllimited.astype(bool)
@@ -108,7 +137,7 @@ class Run(OstrichTask):
         return obs
 
     def get_reward(self, physics):
-        return physics.forward_velocity()
+        return physics.forward_velocity() - self.residual_penalty()
 
     def fallen(self, physics) -> bool:
         has_head = "head" in physics.named.data.xpos.axes.row.names
@@ -150,8 +179,8 @@ class NeckReach(OstrichTask):
     reward_range = (-5.0, 0.0)
     success_distance, reset_every = 0.05, 100
 
-    def __init__(self, action_mapping: Mapping = "affine", random=None):
-        super().__init__(action_mapping, random)
+    def __init__(self, action_mapping: Mapping = "affine", random=None, residual=None):
+        super().__init__(action_mapping, random, residual)
         self.episodes = 0
         self._last_state = None
 

@@ -4,7 +4,9 @@ Reward per step: the product over the clip's bodies (matched by name) of
 exp(-0.2 * |p_ref - p|) * exp(-0.1 * theta), p the inertial-frame position
 (m) and theta the angle (rad) between reference and simulated inertial-frame
 orientations. The episode ends when the reward falls below 0.01 (terminal)
-or the clip runs out (time limit). Modes: ``train`` starts at a uniformly
+or the clip runs out (time limit); a residual cost (``residual``, see
+``workbench.control.residuals``) is subtracted from the reward but not from
+the termination test. Modes: ``train`` starts at a uniformly
 drawn frame (not among the last 20) with Gaussian noise of 0.02 on the joint
 positions and the clip's joint velocities; ``test`` starts at frame 0 without
 noise; ``play`` replays the clip (actions are ignored).
@@ -45,8 +47,8 @@ class MocapTracking(OstrichTask):
     min_reward, noise, tail = 0.01, 0.02, 20
 
     def __init__(self, clip: Clip, mode: Mode = "train", action_mapping: Mapping = "affine",
-                 random=None):
-        super().__init__(action_mapping, random)
+                 random=None, residual=None):
+        super().__init__(action_mapping, random, residual)
         if mode not in ("train", "test", "play"):
             raise ValueError(f"unknown mode {mode!r}; use train, test or play")
         self.clip, self.mode, self.start = clip, mode, 0
@@ -99,17 +101,21 @@ class MocapTracking(OstrichTask):
         obs["time_left"] = np.array([remaining])
         return obs
 
-    def get_reward(self, physics):
+    def tracking(self, physics) -> float:
+        """The tracking reward in [0, 1] (module docstring), before any residual cost."""
         frame, ids = self.frame(physics), self._body_ids(physics)
         return tracking_reward(self.clip.xipos[frame], self.clip.ximat[frame],
                                physics.data.xipos[ids], physics.data.ximat[ids].reshape(-1, 3, 3))
+
+    def get_reward(self, physics):
+        return self.tracking(physics) - self.residual_penalty()
 
     def success(self, physics) -> bool:
         """The episode reached the clip's last frame (it did not fall off the clip)."""
         return self.frame(physics) >= self.clip.frames - 1
 
     def get_termination(self, physics):
-        if self.mode != "play" and self.get_reward(physics) < self.min_reward:
+        if self.mode != "play" and self.tracking(physics) < self.min_reward:
             return 0.0
         if self.frame(physics) >= self.clip.frames - 1:
             return 1.0

@@ -75,6 +75,12 @@ class TrainConfig(AgentConfig):
     action_mapping: str = option(
         "muscle excitation e from action a in [-1, 1]: affine (e = (a + 1) / 2) or published "
         "(e = max(a, 0): action 0 is no excitation); see workbench.control.actions", "affine")
+    residual_force_bw: float = option(
+        "run and tracking tasks: bound of residual root forces as 6 extra actions, body weights "
+        "(torque: x body weight x COM height; 0: none)", 0.0)
+    residual_cost: float = option("reward cost per mean square residual action", 0.0)
+    residual_anneal_steps: int = option("steps over which the residual bound falls linearly "
+                                        "to 0 (0: it stays)", 0)
     clip: str | None = option("clip of a mocap tracking task", None)
     mode: str | None = option("mode of a mocap tracking task (train, test, play)", None)
     init_from_static_opt: Path | None = path_field(
@@ -83,19 +89,25 @@ class TrainConfig(AgentConfig):
     torch_threads: int = option("threads of the learner's torch", 1)
     progress: bool = option("show a progress bar", False)
 
-    def task_kwargs(self) -> dict:
+    def task_kwargs(self, environments: int = 1, steps: int = 0) -> dict:
+        """The task's keyword arguments; a residual's schedule counts control steps of each of
+        ``environments`` environments, ``steps`` (all environments) already taken."""
         kwargs = {k: v for k, v in (("clip", self.clip), ("mode", self.mode),
                                     ("time_limit", self.time_limit)) if v is not None}
         if self.action_mapping != "affine":  # the tasks' default
             kwargs["action_mapping"] = self.action_mapping
+        if self.residual_force_bw > 0:
+            kwargs["residual"] = {"force_bw": self.residual_force_bw, "cost": self.residual_cost,
+                                  "anneal_steps": self.residual_anneal_steps // environments,
+                                  "start_step": steps // environments}
         return kwargs
 
-    def test_task_kwargs(self) -> dict:
+    def test_task_kwargs(self, environments: int = 1) -> dict:
         """The test episodes' task: a task with modes (mocap tracking) runs in mode ``test``,
         from the clip's first frame without noise, whatever ``--mode`` training uses."""
         from workbench.control.suite import task_parameters
 
-        kwargs = self.task_kwargs()
+        kwargs = self.task_kwargs(environments)
         if "/" in self.task and "mode" in task_parameters(*self.task.split("/", 1)):
             kwargs["mode"] = "test"
         return kwargs
@@ -113,10 +125,15 @@ class TrainConfig(AgentConfig):
                 raise ValueError(f"--{name.replace('_', '-')} must be positive, got "
                                  f"{getattr(self, name)}")
         for name in ("test_episodes", "workers", "initial_random_steps", "learning_starts",
-                     "batch_iterations"):
+                     "batch_iterations", "residual_anneal_steps"):
             if getattr(self, name) < 0:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got "
                                  f"{getattr(self, name)}")
+        for name in ("residual_force_bw", "residual_cost"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
+                raise ValueError(f"--{name.replace('_', '-')} must be a finite number >= 0, "
+                                 f"got {value}")
         if self.envs_per_worker < 1:
             raise ValueError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
         self.agent_fields().resolved()
@@ -254,7 +271,8 @@ class Trainer:
     def _write_run_files(self) -> None:
         files: dict[Path, bytes | str] = {
             self.out / "config.json": json.dumps(self.config.to_json(), indent=2) + "\n",
-            self.out / "policy.pt": policy_bytes(self.agent, self.config.to_json()),
+            self.out / "policy.pt": policy_bytes(self.agent, {**self.config.to_json(),
+                                                              "trained_steps": self.steps}),
             self.out / "log.csv": self.log.to_csv(index=False)}
         if self.pretraining is not None:
             files[self.out / "warm_start.json"] = json.dumps(self.pretraining, indent=2) + "\n"
@@ -292,6 +310,7 @@ class Trainer:
     def _epoch_end(self, episodes: _Episodes, test_env, started: float) -> None:
         self.epoch += 1
         self.wall_s += time.perf_counter() - started
+        test_env.task.set_training_step(self.steps // self.environments)  # a residual's bound
         test = run_episodes(test_env, self.agent.test_actions, self.config.test_episodes)
         row = {"epoch": self.epoch, "steps": self.steps, "wall_time_s": round(self.wall_s, 2),
                **episodes.summary(),
@@ -300,6 +319,8 @@ class Trainer:
                "test_success_rate": test["success"].mean() if len(test) else np.nan,
                "sim_s": round(self.sim_s, 2), "learner_s": round(self.learner_s, 2),
                "updates": self.agent.updates}
+        if getattr(test_env.task, "residual", None):  # the bound the test episodes had
+            row["residual_bound_bw"] = test_env.task.residual.bound_bw()
         self.log = pd.concat([self.log, pd.DataFrame([row])], ignore_index=True)
         self._write_run_files()
 
@@ -308,9 +329,10 @@ class Trainer:
         self.out.mkdir(parents=True, exist_ok=True)
         self._write_run_files()
         envs = Environments(config.task, config.seed * 1_000_003 + self.steps, config.workers,
-                            config.envs_per_worker, config.task_kwargs())
+                            config.envs_per_worker,
+                            config.task_kwargs(self.environments, self.steps))
         test_env = load_task(config.task, config.seed + 10 ** 6 + self.steps,
-                             config.test_task_kwargs())
+                             config.test_task_kwargs(self.environments))
         try:
             self._loop(envs, test_env)
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM (see the CLI): keep what was trained
