@@ -113,18 +113,9 @@ def variant_entry(rankin, rotation: np.ndarray) -> tuple[dict, float]:
 def add_variant(specs: Path, entry: dict) -> None:
     """Put ``entry`` into ``specs``/model.yaml as the ``VARIANT`` variant (replacing one of that
     name), the rest of the file as it was (it is written as ``ostrich-import`` writes it)."""
-    import yaml
+    from workbench.build.hinge_order import write_variant
 
-    from workbench.outputs import write_files_atomically
-
-    path = specs / "model.yaml"
-    text = path.read_text()
-    header = "".join(line for line in text.splitlines(True) if line.startswith("#"))
-    settings = yaml.safe_load(text[len(header):])
-    settings["variants"][VARIANT] = entry
-    note = f"# Variant {VARIANT} added by scripts/hip_flexion_first.py --add-variant.\n"
-    write_files_atomically({path: (header if note in header else header + note) + yaml.safe_dump(
-        settings, sort_keys=False, default_flow_style=None, width=100)})
+    write_variant(specs, VARIANT, entry, "scripts/hip_flexion_first.py --add-variant")
 
 
 def checked_variant(rankin, rotation: np.ndarray):

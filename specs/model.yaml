@@ -3,6 +3,7 @@
 # ostrich_legs_torque.xml (legs-torque). MIT licence; see specs/PROVENANCE.md.
 # Wrap repairs by ostrich-repair-paths --repair full=published --repair neck=published-neck (report: reports/path_repairs/).
 # Variant flexion-first added by scripts/hip_flexion_first.py --add-variant.
+# Variant legs added by scripts/legs_variant.py --add-variant.
 variants:
   full: {model_name: ostrich}
   neck: {model_name: ostrich_neck}
@@ -25,6 +26,20 @@ variants:
       l_hip_y: [-1.6345, 0.6344]
       l_hip_x: [-0.7854, 0.7854]
       l_hip_z: [-0.7854, 0.7854]
+  legs:
+    description: 'full with the neck and head welded to the trunk at their mean pose over the cyclic clip
+      and the 68 leg muscles only (for tracking and running: half the actions, none of the neck''s wrapped
+      paths); scripts/legs_variant.py'
+    model_name: ostrich
+    base: full
+    fixed_bodies: [vertebra*, head]
+    muscle_groups: [leg]
+    fixed_pose_rad: {v1_y: 0.009039, v1_x: 0.001107, v2_y: 0.141989, v2_x: 0.036557, v3_y: 0.146117, v3_x: 0.033645,
+      v4_y: -0.328552, v4_x: 0.019729, v5_y: -0.407108, v5_x: -0.009116, v6_y: -0.465122, v6_x: -0.01688,
+      v7_y: -0.172655, v7_x: -0.030336, v8_y: 0.05972, v8_x: -0.029583, v9_y: 0.054767, v9_x: -0.03345,
+      v10_y: 0.423995, v10_x: -0.029825, v11_y: 0.303992, v11_x: -0.035262, v12_y: 0.237721, v12_x: -0.050174,
+      v13_y: 0.184948, v13_x: -0.060963, v14_y: 0.113876, v14_x: -0.029929, v15_y: -0.034375, v15_x: -0.021569,
+      v16_y: 0.028754, v16_x: -0.034157, v17_y: 0.010777, v17_x: 0.123123, head_y: 0.034178, head_x: 0.016863}
 option: {timestep: 0.0025}
 compiler: {balanceinertia: true}
 statistic:

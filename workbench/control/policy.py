@@ -50,7 +50,7 @@ class Policy:
             raise ValueError(f"{path} is not a policy written by ostrich-train: {error}") from error
         self.actor.eval()
         self.task = self.config["task"]
-        self.task_kwargs = {k: self.config[k] for k in ("clip", "mode", "time_limit")
+        self.task_kwargs = {k: self.config[k] for k in ("clip", "mode", "time_limit", "variant")
                             if self.config.get(k)}
         if self.config.get("action_mapping", "affine") != "affine":
             self.task_kwargs["action_mapping"] = self.config["action_mapping"]

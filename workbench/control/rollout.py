@@ -74,14 +74,16 @@ def _task_kwargs(config: RolloutConfig) -> dict:
         kwargs["clip"] = config.clip
     if config.mode is not None:
         kwargs["mode"] = config.mode
-    mapping = config.action_mapping
-    if mapping is None and Path(config.policy).is_dir() and \
-            (Path(config.policy) / "config.json").is_file():
+    trained = {}
+    if Path(config.policy).is_dir() and (Path(config.policy) / "config.json").is_file():
         from workbench.control.policy import run_config
 
-        mapping = run_config(Path(config.policy)).get("action_mapping")
+        trained = run_config(Path(config.policy))
+    mapping = config.action_mapping or trained.get("action_mapping")
     if mapping and mapping != "affine":
         kwargs["action_mapping"] = mapping
+    if trained.get("variant"):  # the model the policy was trained on (e.g. legs)
+        kwargs["variant"] = trained["variant"]
     return kwargs
 
 

@@ -52,12 +52,24 @@ def _environment(variant: str, task_class, time_limit: float, random=None,
     return make_environment(physics, task, time_limit, SafeEnvironment, **(environment_kwargs or {}))
 
 
+MUSCLE_VARIANTS = ("full", "legs")
+"""Model variants of the muscle-driven run and tracking tasks."""
+
+
+def _muscle_variant(variant: str) -> str:
+    if variant not in MUSCLE_VARIANTS:
+        raise ValueError(f"unknown variant {variant!r} for a muscle task; use "
+                         f"{' or '.join(MUSCLE_VARIANTS)}")
+    return variant
+
+
 @OSTRICH.add("benchmark", "muscles")
 def run(time_limit: float = 25.0, random=None, action_mapping="affine", environment_kwargs=None,
-        residual=None):
-    """Run forward with 120 muscles (``full``)."""
-    return _environment("full", Run, time_limit, random, action_mapping, environment_kwargs,
-                        residual)
+        residual=None, variant: str = "full"):
+    """Run forward with 120 muscles (``variant`` ``full``) or the 68 leg muscles, neck welded
+    (``legs``)."""
+    return _environment(_muscle_variant(variant), Run, time_limit, random, action_mapping,
+                        environment_kwargs, residual)
 
 
 @OSTRICH.add("benchmark", "torque")
@@ -81,6 +93,10 @@ def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random
     from workbench.mocap.clips import load_clip
 
     motion = load_clip(clip, model_name)
+    if len(motion.joint_names) > physics.model.njnt:  # e.g. the legs variant: neck welded
+        from workbench.mocap.clips import clip_of_fewer_joints
+
+        motion = clip_of_fewer_joints(physics.model.ptr, motion)
     task = MocapTracking(motion, mode, action_mapping, random, residual)
     limit = time_limit if time_limit is not None else motion.duration_s + 1.0
     return make_environment(physics, task, limit, SafeEnvironment, **(environment_kwargs or {}))
@@ -88,10 +104,12 @@ def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random
 
 @OSTRICH.add("benchmark", "muscles", "mocap")
 def mocap_tracking(clip: str = "cyclic", mode: str = "train", time_limit: float | None = None,
-                   random=None, action_mapping="affine", environment_kwargs=None, residual=None):
-    """Track a motion clip (``clip``: a name from ``workbench.mocap.list_clips()``)."""
-    return _tracking(OstrichPhysics.from_built(_built("full")), "ostrich", clip, mode,
-                     time_limit, random, action_mapping, environment_kwargs, residual)
+                   random=None, action_mapping="affine", environment_kwargs=None, residual=None,
+                   variant: str = "full"):
+    """Track a motion clip (``clip``: a name from ``workbench.mocap.list_clips()``) with the
+    ``variant`` model: ``full`` (120 muscles) or ``legs`` (68 leg muscles, neck welded)."""
+    return _tracking(OstrichPhysics.from_built(_built(_muscle_variant(variant))), "ostrich", clip,
+                     mode, time_limit, random, action_mapping, environment_kwargs, residual)
 
 
 def _register_cassie() -> None:

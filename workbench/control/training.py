@@ -81,6 +81,8 @@ class TrainConfig(AgentConfig):
     residual_cost: float = option("reward cost per mean square residual action", 0.0)
     residual_anneal_steps: int = option("steps over which the residual bound falls linearly "
                                         "to 0 (0: it stays)", 0)
+    variant: str | None = option("model variant of the ostrich run and tracking tasks: full "
+                                 "(120 muscles) or legs (68, neck welded) (default: full)", None)
     clip: str | None = option("clip of a mocap tracking task", None)
     mode: str | None = option("mode of a mocap tracking task (train, test, play)", None)
     init_from_static_opt: Path | None = path_field(
@@ -93,7 +95,8 @@ class TrainConfig(AgentConfig):
         """The task's keyword arguments; a residual's schedule counts control steps of each of
         ``environments`` environments, ``steps`` (all environments) already taken."""
         kwargs = {k: v for k, v in (("clip", self.clip), ("mode", self.mode),
-                                    ("time_limit", self.time_limit)) if v is not None}
+                                    ("time_limit", self.time_limit), ("variant", self.variant))
+                  if v is not None}
         if self.action_mapping != "affine":  # the tasks' default
             kwargs["action_mapping"] = self.action_mapping
         if self.residual_force_bw > 0:

@@ -250,6 +250,24 @@ def check_clip_joints(model: mujoco.MjModel, clip: Clip) -> None:
                         f"{len(clip.joint_names)} joints against the model's {len(joints)}"))
 
 
+def clip_of_fewer_joints(model: mujoco.MjModel, clip: Clip) -> Clip:
+    """``clip`` for ``model``, a variant with some of the clip's joints removed (e.g. ``legs``:
+    the neck welded): the model's joints' columns, in its order; the reference body poses stay
+    the clip's, so a welded body is still scored against where the clip had it. ValueError
+    naming a joint the clip lacks, or for joints in another order."""
+    joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    missing = [name for name in joints if name not in clip.joint_names]
+    if missing or model.nq != model.njnt:
+        raise ValueError(f"clip {clip.name} is not a clip of this model: "
+                         + (f"it lacks the joint {missing[0]}" if missing else
+                            "the model has joints other than hinges and slides"))
+    columns = [clip.joint_names.index(name) for name in joints]
+    if columns != sorted(columns):
+        raise ValueError(f"clip {clip.name}'s joints are the model's in another order")
+    return dataclasses.replace(clip, qpos=clip.qpos[:, columns], qvel=clip.qvel[:, columns],
+                               joint_names=joints)
+
+
 def reordered_clip(source: mujoco.MjModel, target: mujoco.MjModel, clip: Clip) -> Clip:
     """``clip`` of ``source`` as a clip of ``target``, the same model with some bodies' hinges
     in another order (``workbench.build.hinge_order``): positions and velocities converted
