@@ -28,6 +28,8 @@ case "$variant" in
   # on the running clips), cost 0.1 per unit mean square (a tenth of the best tracking reward),
   # falling to none at 150,000 steps: the last 50,000 steps and their tests are without help.
   legs) lever=(--variant legs) ;;                     # 68 leg muscles, neck welded
+  muscle_length) lever=(--action-space muscle_length) ;;  # target lengths + feedback law
+  reference) lever=(--action-space reference) ;;      # lengths around the clip's own
   residual) lever=(--residual-force-bw 0.5 --residual-cost 0.1 --residual-anneal-steps 150000) ;;
   *) echo "unknown variant $variant" >&2; exit 2 ;;
 esac

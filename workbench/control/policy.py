@@ -50,10 +50,9 @@ class Policy:
             raise ValueError(f"{path} is not a policy written by ostrich-train: {error}") from error
         self.actor.eval()
         self.task = self.config["task"]
-        self.task_kwargs = {k: self.config[k] for k in ("clip", "mode", "time_limit", "variant")
-                            if self.config.get(k)}
-        if self.config.get("action_mapping", "affine") != "affine":
-            self.task_kwargs["action_mapping"] = self.config["action_mapping"]
+        from workbench.control.training import trained_task_kwargs
+
+        self.task_kwargs = trained_task_kwargs(self.config)
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         import torch

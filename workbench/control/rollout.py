@@ -74,16 +74,14 @@ def _task_kwargs(config: RolloutConfig) -> dict:
         kwargs["clip"] = config.clip
     if config.mode is not None:
         kwargs["mode"] = config.mode
-    trained = {}
     if Path(config.policy).is_dir() and (Path(config.policy) / "config.json").is_file():
         from workbench.control.policy import run_config
+        from workbench.control.training import ACTION_OPTIONS, trained_task_kwargs
 
-        trained = run_config(Path(config.policy))
-    mapping = config.action_mapping or trained.get("action_mapping")
-    if mapping and mapping != "affine":
-        kwargs["action_mapping"] = mapping
-    if trained.get("variant"):  # the model the policy was trained on (e.g. legs)
-        kwargs["variant"] = trained["variant"]
+        trained = trained_task_kwargs(run_config(Path(config.policy)))  # its model and actions
+        kwargs |= {k: v for k, v in trained.items() if k in ACTION_OPTIONS}
+    if config.action_mapping:
+        kwargs["action_mapping"] = config.action_mapping
     return kwargs
 
 

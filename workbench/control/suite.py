@@ -46,9 +46,9 @@ def _cassie() -> mujoco.MjModel:
 
 
 def _environment(variant: str, task_class, time_limit: float, random=None,
-                 action_mapping="affine", environment_kwargs=None, residual=None):
+                 action_mapping="affine", environment_kwargs=None, residual=None, **actions):
     physics = OstrichPhysics.from_built(_built(variant))
-    task = task_class(action_mapping=action_mapping, random=random, residual=residual)
+    task = task_class(action_mapping=action_mapping, random=random, residual=residual, **actions)
     return make_environment(physics, task, time_limit, SafeEnvironment, **(environment_kwargs or {}))
 
 
@@ -65,11 +65,13 @@ def _muscle_variant(variant: str) -> str:
 
 @OSTRICH.add("benchmark", "muscles")
 def run(time_limit: float = 25.0, random=None, action_mapping="affine", environment_kwargs=None,
-        residual=None, variant: str = "full"):
+        residual=None, variant: str = "full", action_space: str = "excitation", feedback=None):
     """Run forward with 120 muscles (``variant`` ``full``) or the 68 leg muscles, neck welded
-    (``legs``)."""
+    (``legs``); ``action_space`` excitation or muscle_length (``feedback``: the gains of
+    ``workbench.control.muscle_feedback.LengthFeedback``)."""
     return _environment(_muscle_variant(variant), Run, time_limit, random, action_mapping,
-                        environment_kwargs, residual)
+                        environment_kwargs, residual, action_space=action_space,
+                        feedback=feedback)
 
 
 @OSTRICH.add("benchmark", "torque")
@@ -82,13 +84,15 @@ def run_torque(time_limit: float = 25.0, random=None, action_mapping="affine",
 
 @OSTRICH.add("benchmark", "muscles")
 def neck_reach(time_limit: float = 10.0, random=None, action_mapping="affine",
-               environment_kwargs=None):
-    """Reach targets with the beak, rib cage fixed (``neck``)."""
-    return _environment("neck", NeckReach, time_limit, random, action_mapping, environment_kwargs)
+               environment_kwargs=None, action_space: str = "excitation", feedback=None):
+    """Reach targets with the beak, rib cage fixed (``neck``); ``action_space`` excitation or
+    muscle_length."""
+    return _environment("neck", NeckReach, time_limit, random, action_mapping, environment_kwargs,
+                        action_space=action_space, feedback=feedback)
 
 
 def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random,
-              action_mapping, environment_kwargs, residual=None):
+              action_mapping, environment_kwargs, residual=None, **actions):
     from workbench.control.tracking import MocapTracking
     from workbench.mocap.clips import load_clip
 
@@ -97,7 +101,7 @@ def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random
         from workbench.mocap.clips import clip_of_fewer_joints
 
         motion = clip_of_fewer_joints(physics.model.ptr, motion)
-    task = MocapTracking(motion, mode, action_mapping, random, residual)
+    task = MocapTracking(motion, mode, action_mapping, random, residual, **actions)
     limit = time_limit if time_limit is not None else motion.duration_s + 1.0
     return make_environment(physics, task, limit, SafeEnvironment, **(environment_kwargs or {}))
 
@@ -105,11 +109,13 @@ def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random
 @OSTRICH.add("benchmark", "muscles", "mocap")
 def mocap_tracking(clip: str = "cyclic", mode: str = "train", time_limit: float | None = None,
                    random=None, action_mapping="affine", environment_kwargs=None, residual=None,
-                   variant: str = "full"):
+                   variant: str = "full", action_space: str = "excitation", feedback=None):
     """Track a motion clip (``clip``: a name from ``workbench.mocap.list_clips()``) with the
-    ``variant`` model: ``full`` (120 muscles) or ``legs`` (68 leg muscles, neck welded)."""
+    ``variant`` model: ``full`` (120 muscles) or ``legs`` (68 leg muscles, neck welded);
+    ``action_space`` excitation, muscle_length or reference (lengths around the clip's own)."""
     return _tracking(OstrichPhysics.from_built(_built(_muscle_variant(variant))), "ostrich", clip,
-                     mode, time_limit, random, action_mapping, environment_kwargs, residual)
+                     mode, time_limit, random, action_mapping, environment_kwargs, residual,
+                     action_space=action_space, feedback=feedback)
 
 
 def _register_cassie() -> None:

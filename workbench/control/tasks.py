@@ -16,6 +16,7 @@ from dm_env import specs
 from workbench.control.actions import Mapping, to_controls
 from workbench.control.physics import OstrichPhysics
 from workbench.control.residuals import ACTIONS as RESIDUAL_ACTIONS
+from workbench.control.muscle_feedback import ACTION_SPACES, LengthFeedback, target_lengths
 from workbench.control.residuals import RootResidual, residual_options
 
 CONTROL_TIMESTEP = 0.025
@@ -34,7 +35,8 @@ class OstrichTask(base.Task):
     """Whether the bird moves over the ground (forward speed is reported)."""
 
     def __init__(self, action_mapping: Mapping = "affine", random=None,
-                 residual: RootResidual | dict | None = None):
+                 residual: RootResidual | dict | None = None, action_space: str = "excitation",
+                 feedback: LengthFeedback | dict | None = None):
         if action_mapping not in ("affine", "published"):
             raise ValueError(f"unknown action mapping {action_mapping!r}; use 'affine' or "
                              "'published'")
@@ -47,6 +49,12 @@ class OstrichTask(base.Task):
             residual = residual_options(**residual)
         self.residual = residual if residual is not None and residual.active else None
         self.residual_actions: np.ndarray | None = None
+        if action_space not in ACTION_SPACES:
+            raise ValueError(f"unknown action space {action_space!r}; use "
+                             f"{', '.join(ACTION_SPACES)}")
+        self.action_space = action_space
+        self.feedback = LengthFeedback(**feedback) if isinstance(feedback, dict) else \
+            (feedback or LengthFeedback())
 
     def action_size(self, physics) -> int:
         return physics.model.nu + (RESIDUAL_ACTIONS if self.residual else 0)
@@ -75,11 +83,29 @@ class OstrichTask(base.Task):
         if self.residual:
             action, self.residual_actions = action[:physics.model.nu], action[physics.model.nu:]
             self.residual.apply(physics, physics.ROOT_BODY, self.residual_actions)
+        if self.action_space != "excitation":
+            physics.set_control(self.feedback_controls(physics, action))
+            return
         muscles = np.zeros(physics.model.nu, dtype=bool)
         muscles[physics.muscle_ids()] = True
         limited = physics.model.actuator_ctrllimited.astype(bool)
         ranges = np.where(limited[:, None], physics.model.actuator_ctrlrange, [-1.0, 1.0])
         physics.set_control(to_controls(action, muscles, self.action_mapping, ranges))
+
+    def feedback_controls(self, physics, action: np.ndarray) -> np.ndarray:
+        """Excitations of the muscle-length feedback law (``workbench.control.muscle_feedback``)."""
+        muscles = physics.muscle_ids()
+        if len(muscles) != physics.model.nu:
+            raise ValueError(f"the {self.action_space} action space needs a model whose "
+                             "actuators are all muscles")
+        targets, velocities = self.length_targets(physics, action)
+        return self.feedback.excitations(physics.model, physics.data, muscles, targets, velocities)
+
+    def length_targets(self, physics, action: np.ndarray):
+        """Target lengths (m) of the muscles, and reference velocities (m/s) or None."""
+        if self.action_space != "muscle_length":
+            raise ValueError(f"the {self.action_space} action space is for mocap tracking only")
+        return target_lengths(physics.model, physics.muscle_ids(), action), None
 
     def muscle_observations(self, physics, obs: dict) -> None:
         if physics.muscle_ids().size:
@@ -179,8 +205,9 @@ class NeckReach(OstrichTask):
     reward_range = (-5.0, 0.0)
     success_distance, reset_every = 0.05, 100
 
-    def __init__(self, action_mapping: Mapping = "affine", random=None, residual=None):
-        super().__init__(action_mapping, random, residual)
+    def __init__(self, action_mapping: Mapping = "affine", random=None, residual=None,
+                 action_space: str = "excitation", feedback=None):
+        super().__init__(action_mapping, random, residual, action_space, feedback)
         self.episodes = 0
         self._last_state = None
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import collections
 from typing import Literal
 
+import mujoco
 import numpy as np
 
 from workbench.control.actions import Mapping
@@ -47,8 +48,9 @@ class MocapTracking(OstrichTask):
     min_reward, noise, tail = 0.01, 0.02, 20
 
     def __init__(self, clip: Clip, mode: Mode = "train", action_mapping: Mapping = "affine",
-                 random=None, residual=None):
-        super().__init__(action_mapping, random, residual)
+                 random=None, residual=None, action_space: str = "excitation", feedback=None):
+        super().__init__(action_mapping, random, residual, action_space, feedback)
+        self._reference = None
         if mode not in ("train", "test", "play"):
             raise ValueError(f"unknown mode {mode!r}; use train, test or play")
         self.clip, self.mode, self.start = clip, mode, 0
@@ -89,6 +91,30 @@ class MocapTracking(OstrichTask):
         if self.mode == "play":  # keep the clock running: no reset, just the clip's state
             self._set_frame(physics, self.frame(physics))
             physics.forward()
+
+    def reference_muscles(self, physics) -> tuple[np.ndarray, np.ndarray]:
+        """The clip's muscle lengths (m) and velocities (m/s) per frame, (frames, muscles)."""
+        if self._reference is None:
+            model, muscles = physics.model.ptr, physics.muscle_ids()
+            data = mujoco.MjData(model)
+            lengths, velocities = [], []
+            for frame in range(self.clip.frames):
+                data.qpos[:], data.qvel[:] = self.clip.qpos[frame], self.clip.qvel[frame]
+                mujoco.mj_forward(model, data)
+                lengths.append(data.actuator_length[muscles].copy())
+                velocities.append(data.actuator_velocity[muscles].copy())
+            self._reference = np.array(lengths), np.array(velocities)
+        return self._reference
+
+    def length_targets(self, physics, action):
+        """``reference``: l* = the clip's length at the next frame + a x span x range."""
+        if self.action_space != "reference":
+            return super().length_targets(physics, action)
+        lengths, velocities = self.reference_muscles(physics)
+        frame = min(self.frame(physics) + 1, self.clip.frames - 1)
+        low, high = physics.model.actuator_lengthrange[physics.muscle_ids()].T
+        span = self.feedback.reference_span * (high - low)
+        return lengths[frame] + np.clip(action, -1.0, 1.0) * span, velocities[frame]
 
     def get_observation(self, physics):
         obs = collections.OrderedDict()

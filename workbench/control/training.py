@@ -75,6 +75,18 @@ class TrainConfig(AgentConfig):
     action_mapping: str = option(
         "muscle excitation e from action a in [-1, 1]: affine (e = (a + 1) / 2) or published "
         "(e = max(a, 0): action 0 is no excitation); see workbench.control.actions", "affine")
+    action_space: str = option(
+        "muscle tasks: excitation (actions are excitations through --action-mapping), "
+        "muscle_length (target lengths in each muscle's calibrated range, turned into "
+        "excitations by a feedback law) or reference (tracking: target lengths around the "
+        "clip's own muscle lengths); see workbench.control.muscle_feedback", "excitation")
+    feedback_stiffness_per_m: float = option(
+        "muscle_length/reference: tension per metre of length error, per newton of peak force",
+        20.0)
+    feedback_damping_per_m_s: float = option(
+        "muscle_length/reference: tension per m/s of lengthening, per newton of peak force", 1.0)
+    reference_span: float = option("reference: the actions' reach around the clip's length, "
+                                   "as a fraction of each muscle's length range", 0.25)
     residual_force_bw: float = option(
         "run and tracking tasks: bound of residual root forces as 6 extra actions, body weights "
         "(torque: x body weight x COM height; 0: none)", 0.0)
@@ -99,6 +111,11 @@ class TrainConfig(AgentConfig):
                   if v is not None}
         if self.action_mapping != "affine":  # the tasks' default
             kwargs["action_mapping"] = self.action_mapping
+        if self.action_space != "excitation":
+            kwargs["action_space"] = self.action_space
+            kwargs["feedback"] = {"stiffness_per_m": self.feedback_stiffness_per_m,
+                                  "damping_per_m_s": self.feedback_damping_per_m_s,
+                                  "reference_span": self.reference_span}
         if self.residual_force_bw > 0:
             kwargs["residual"] = {"force_bw": self.residual_force_bw, "cost": self.residual_cost,
                                   "anneal_steps": self.residual_anneal_steps // environments,
@@ -132,7 +149,13 @@ class TrainConfig(AgentConfig):
             if getattr(self, name) < 0:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got "
                                  f"{getattr(self, name)}")
-        for name in ("residual_force_bw", "residual_cost"):
+        from workbench.control.muscle_feedback import ACTION_SPACES
+
+        if self.action_space not in ACTION_SPACES:
+            raise ValueError(f"--action-space must be one of {', '.join(ACTION_SPACES)}, got "
+                             f"{self.action_space!r}")
+        for name in ("residual_force_bw", "residual_cost", "feedback_stiffness_per_m",
+                     "feedback_damping_per_m_s", "reference_span"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
                 raise ValueError(f"--{name.replace('_', '-')} must be a finite number >= 0, "
@@ -144,6 +167,19 @@ class TrainConfig(AgentConfig):
 
     def to_json(self) -> dict:
         return {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(self).items()}
+
+
+ACTION_OPTIONS = ("action_mapping", "variant", "action_space", "feedback")
+"""Task options that define a policy's model and actions: a rollout uses the policy's own."""
+
+
+def trained_task_kwargs(saved: dict) -> dict:
+    """The task options a run was trained with (its saved config as a dict), less residual
+    root forces: a policy is evaluated and rolled out on its actuators alone."""
+    fields = {k: v for k, v in saved.items() if k in TrainConfig.__dataclass_fields__}
+    kwargs = TrainConfig(**fields).task_kwargs()
+    kwargs.pop("residual", None)
+    return kwargs
 
 
 @dataclass
