@@ -5,8 +5,17 @@ workers step), against Stable-Baselines3 TD3 on the same task with the same upda
 ratio, batch size and network sizes, measured in the same run; and the replay memory
 of 1,000,000 transitions of the full bird (120 muscles), filled and measured.
 
+With ``--agent``, ``--network`` and task options (``--variant``, ``--action-space``,
+``--clip``), it measures that configuration (e.g. an ablation winner) against the task's own
+simulation rate in one process (random actions, no learning; goal: training >= 0.5 of it) and
+against SB3 SAC on the same task (SB3's defaults but the same update ratio and batch; goal
+>= 1.5x).
+
 Run: python benchmarks/training_throughput.py [--steps N] [--task DOMAIN/TASK]
-Goal: TD4 >= 1.5x SB3 TD3's steps/s; replay <= 3 GB.
+     python benchmarks/training_throughput.py --agent sac --network simba \
+         --task ostrich/mocap_tracking --clip cyclic --variant legs --skip-memory
+Goal: TD4 >= 1.5x SB3 TD3's steps/s; replay <= 3 GB; a winner >= 0.5 of simulation and
+>= 1.5x SB3 SAC.
 """
 
 from __future__ import annotations
@@ -21,14 +30,14 @@ import numpy as np
 WARMUP = 500  # steps before updates start (both libraries)
 
 
-def ours(task: str, steps: int, workers: int) -> dict:
+def ours(task: str, steps: int, workers: int, **options) -> dict:
     from workbench.control.training import TrainConfig, Trainer
 
     with tempfile.TemporaryDirectory() as folder:
         config = TrainConfig(task=task, steps=WARMUP + steps, out=Path(folder) / "run",
                              workers=workers, initial_random_steps=WARMUP, learning_starts=WARMUP,
                              epoch_steps=10 ** 9, checkpoint_every=10 ** 9, test_episodes=0,
-                             replay_size=100_000, keep_replay=False)
+                             replay_size=100_000, keep_replay=False, **options)
         trainer = Trainer(config)
         trainer.run()
         end = time.perf_counter()
@@ -58,6 +67,60 @@ def sb3_td3(task: str, steps: int) -> dict:
     return {"steps_s": steps / seconds, "seconds": seconds}
 
 
+def simulation_rate(task: str, steps: int, task_kwargs: dict) -> float:
+    """The task's own control steps per second in one process under uniform random actions."""
+    from workbench.control.workers import load_task
+
+    env = load_task(task, 0, task_kwargs)
+    env.reset()
+    rng, shape = np.random.default_rng(0), env.action_spec().shape
+    start = time.perf_counter()
+    for _ in range(steps):
+        if env.step(rng.uniform(-1, 1, shape)).last():
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def sb3_sac(task: str, steps: int, task_kwargs: dict) -> dict:
+    import gymnasium
+    import torch
+    from stable_baselines3 import SAC
+
+    import workbench.control  # noqa: F401  (registers the Gymnasium environments)
+    from workbench.control.gym import ENVIRONMENTS
+
+    torch.set_num_threads(1)
+    name = next(n for n, pair in ENVIRONMENTS.items() if "/".join(pair) == task)
+    model = SAC("MlpPolicy", gymnasium.make(name, task_kwargs=task_kwargs), buffer_size=100_000,
+                learning_starts=WARMUP, batch_size=50, train_freq=50, gradient_steps=50, seed=0,
+                device="cpu")
+    model.learn(WARMUP)
+    start = time.perf_counter()
+    model.learn(steps, reset_num_timesteps=False)
+    return {"steps_s": steps / (time.perf_counter() - start)}
+
+
+def configuration(args) -> None:
+    """A chosen configuration against the simulation rate and SB3 SAC (module docstring)."""
+    from workbench.control.training import TrainConfig
+
+    options = {k: v for k, v in (("agent", args.agent), ("network", args.network),
+                                 ("variant", args.variant), ("action_space", args.action_space),
+                                 ("clip", args.clip)) if v is not None}
+    task_kwargs = TrainConfig(task=args.task, **options).task_kwargs()
+    simulated = simulation_rate(args.task, args.steps, task_kwargs)
+    baseline = sb3_sac(args.task, args.steps, task_kwargs)
+    print(f"{args.task} {task_kwargs}, {options}: {args.steps} steps after {WARMUP} warm-up "
+          f"steps, one update per step, batch 50")
+    print(f"  simulation alone (one process, random actions): {simulated:7.1f} steps/s")
+    print(f"  SB3 SAC (one process):                          {baseline['steps_s']:7.1f} steps/s")
+    for workers in (1, 2):
+        result = ours(args.task, args.steps, workers, **options)
+        print(f"  ours, {workers} worker(s): {result['steps_s']:7.1f} steps/s; ratio to the "
+              f"simulation {result['steps_s'] / simulated:.2f} (goal >= 0.5), to SB3 SAC "
+              f"{result['steps_s'] / baseline['steps_s']:.2f} (goal >= 1.5)")
+
+
 def replay_memory(transitions: int = 1_000_000) -> dict:
     from workbench.control.agents.replay import Replay
 
@@ -78,7 +141,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--task", default="ostrich/neck_reach")
     parser.add_argument("--skip-memory", action="store_true")
+    for name in ("agent", "network", "variant", "action-space", "clip"):
+        parser.add_argument(f"--{name}", help="measure this configuration (module docstring)")
     args = parser.parse_args()
+    if any(getattr(args, k) for k in ("agent", "network", "variant", "action_space", "clip")):
+        configuration(args)
+        return
     baseline = sb3_td3(args.task, args.steps)
     print(f"{args.task}, {args.steps} steps after {WARMUP} warm-up steps, one update per step, "
           f"batch 50, 256x256 networks")

@@ -104,3 +104,18 @@ def test_a_policy_trained_with_residuals_acts_on_the_actuators_alone(tmp_path):
     assert policy(observation).shape == (1, actuators)
     table = evaluate(EvaluateConfig(policy=out, episodes=1))
     assert len(table) == 1
+
+
+def test_effort_costs_the_summed_squared_excitations_by_hand():
+    plain = load("ostrich", "mocap_tracking", {"random": 0, "mode": "test", "variant": "legs"})
+    costly = load("ostrich", "mocap_tracking", {"random": 0, "mode": "test", "variant": "legs",
+                                                 "effort": 0.01})
+    action = np.linspace(-1, 1, plain.action_spec().shape[0])
+    for env in (plain, costly):
+        env.reset()
+    first, second = plain.step(action), costly.step(action)
+    excitation = (action + 1) / 2  # affine
+    assert second.reward == pytest.approx(first.reward - 0.01 * np.sum(excitation ** 2))
+    assert TrainConfig(effort_weight=0.02).task_kwargs()["effort"] == 0.02
+    with pytest.raises(ValueError, match="effort"):
+        load("ostrich", "run", {"random": 0, "effort": -1.0})

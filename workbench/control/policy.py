@@ -50,7 +50,7 @@ class Policy:
             raise ValueError(f"{path} is not a policy written by ostrich-train: {error}") from error
         self.actor.eval()
         self.task = self.config["task"]
-        from workbench.control.training import trained_task_kwargs
+        from workbench.control.training_config import trained_task_kwargs
 
         self.task_kwargs = trained_task_kwargs(self.config)
 

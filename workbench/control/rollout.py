@@ -76,7 +76,7 @@ def _task_kwargs(config: RolloutConfig) -> dict:
         kwargs["mode"] = config.mode
     if Path(config.policy).is_dir() and (Path(config.policy) / "config.json").is_file():
         from workbench.control.policy import run_config
-        from workbench.control.training import ACTION_OPTIONS, trained_task_kwargs
+        from workbench.control.training_config import ACTION_OPTIONS, trained_task_kwargs
 
         trained = trained_task_kwargs(run_config(Path(config.policy)))  # its model and actions
         kwargs |= {k: v for k, v in trained.items() if k in ACTION_OPTIONS}

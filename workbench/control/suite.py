@@ -65,13 +65,14 @@ def _muscle_variant(variant: str) -> str:
 
 @OSTRICH.add("benchmark", "muscles")
 def run(time_limit: float = 25.0, random=None, action_mapping="affine", environment_kwargs=None,
-        residual=None, variant: str = "full", action_space: str = "excitation", feedback=None):
+        residual=None, variant: str = "full", action_space: str = "excitation", feedback=None,
+        effort: float = 0.0):
     """Run forward with 120 muscles (``variant`` ``full``) or the 68 leg muscles, neck welded
     (``legs``); ``action_space`` excitation or muscle_length (``feedback``: the gains of
     ``workbench.control.muscle_feedback.LengthFeedback``)."""
     return _environment(_muscle_variant(variant), Run, time_limit, random, action_mapping,
                         environment_kwargs, residual, action_space=action_space,
-                        feedback=feedback)
+                        feedback=feedback, effort=effort)
 
 
 @OSTRICH.add("benchmark", "torque")
@@ -88,7 +89,7 @@ def neck_reach(time_limit: float = 10.0, random=None, action_mapping="affine",
     """Reach targets with the beak, rib cage fixed (``neck``); ``action_space`` excitation or
     muscle_length."""
     return _environment("neck", NeckReach, time_limit, random, action_mapping, environment_kwargs,
-                        action_space=action_space, feedback=feedback)
+                        action_space=action_space, feedback=feedback, effort=effort)
 
 
 def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random,
@@ -109,13 +110,14 @@ def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random
 @OSTRICH.add("benchmark", "muscles", "mocap")
 def mocap_tracking(clip: str = "cyclic", mode: str = "train", time_limit: float | None = None,
                    random=None, action_mapping="affine", environment_kwargs=None, residual=None,
-                   variant: str = "full", action_space: str = "excitation", feedback=None):
+                   variant: str = "full", action_space: str = "excitation", feedback=None,
+                   effort: float = 0.0):
     """Track a motion clip (``clip``: a name from ``workbench.mocap.list_clips()``) with the
     ``variant`` model: ``full`` (120 muscles) or ``legs`` (68 leg muscles, neck welded);
     ``action_space`` excitation, muscle_length or reference (lengths around the clip's own)."""
     return _tracking(OstrichPhysics.from_built(_built(_muscle_variant(variant))), "ostrich", clip,
                      mode, time_limit, random, action_mapping, environment_kwargs, residual,
-                     action_space=action_space, feedback=feedback)
+                     action_space=action_space, feedback=feedback, effort=effort)
 
 
 def _register_cassie() -> None:
@@ -203,7 +205,8 @@ def load(domain: str, task: str, task_kwargs: dict | None = None,
     ``task_kwargs``: ``random`` (seed or RandomState), ``time_limit`` (s),
     ``action_mapping`` ('affine' or 'published'); for the run and ostrich tracking tasks
     ``residual`` (a dict of :class:`workbench.control.residuals.RootResidual`'s fields:
-    residual root forces as 6 extra actions).
+    residual root forces as 6 extra actions) and ``effort`` (reward cost per summed squared
+    excitation, default 0).
     """
     accepted = task_parameters(domain, task)
     factory = DOMAINS[domain][task]

@@ -36,7 +36,7 @@ class OstrichTask(base.Task):
 
     def __init__(self, action_mapping: Mapping = "affine", random=None,
                  residual: RootResidual | dict | None = None, action_space: str = "excitation",
-                 feedback: LengthFeedback | dict | None = None):
+                 feedback: LengthFeedback | dict | None = None, effort: float = 0.0):
         if action_mapping not in ("affine", "published"):
             raise ValueError(f"unknown action mapping {action_mapping!r}; use 'affine' or "
                              "'published'")
@@ -53,6 +53,9 @@ class OstrichTask(base.Task):
             raise ValueError(f"unknown action space {action_space!r}; use "
                              f"{', '.join(ACTION_SPACES)}")
         self.action_space = action_space
+        if not (isinstance(effort, (int, float)) and np.isfinite(effort) and effort >= 0):
+            raise ValueError(f"effort must be a finite weight >= 0, got {effort!r}")
+        self.effort = float(effort)
         self.feedback = LengthFeedback(**feedback) if isinstance(feedback, dict) else \
             (feedback or LengthFeedback())
 
@@ -70,6 +73,14 @@ class OstrichTask(base.Task):
 
     def residual_penalty(self) -> float:
         return self.residual.penalty(self.residual_actions) if self.residual else 0.0
+
+    def costs(self, physics) -> float:
+        """What the reward pays for help and effort: the residual cost plus ``effort`` x the sum
+        over muscles of the squared excitations MuJoCo received."""
+        effort = 0.0
+        if self.effort:
+            effort = self.effort * float(np.sum(physics.data.ctrl[physics.muscle_ids()] ** 2))
+        return self.residual_penalty() + effort
 
     def initialize_episode(self, physics):
         self.residual_actions = None
@@ -163,7 +174,7 @@ class Run(OstrichTask):
         return obs
 
     def get_reward(self, physics):
-        return physics.forward_velocity() - self.residual_penalty()
+        return physics.forward_velocity() - self.costs(physics)
 
     def fallen(self, physics) -> bool:
         has_head = "head" in physics.named.data.xpos.axes.row.names

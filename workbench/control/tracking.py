@@ -6,7 +6,8 @@ exp(-0.2 * |p_ref - p|) * exp(-0.1 * theta), p the inertial-frame position
 orientations. The episode ends when the reward falls below 0.01 (terminal)
 or the clip runs out (time limit); a residual cost (``residual``, see
 ``workbench.control.residuals``) is subtracted from the reward but not from
-the termination test. Modes: ``train`` starts at a uniformly
+the termination test, and so is an effort cost (``effort`` x the sum of squared
+excitations; default 0, the published reward). Modes: ``train`` starts at a uniformly
 drawn frame (not among the last 20) with Gaussian noise of 0.02 on the joint
 positions and the clip's joint velocities; ``test`` starts at frame 0 without
 noise; ``play`` replays the clip (actions are ignored).
@@ -48,8 +49,9 @@ class MocapTracking(OstrichTask):
     min_reward, noise, tail = 0.01, 0.02, 20
 
     def __init__(self, clip: Clip, mode: Mode = "train", action_mapping: Mapping = "affine",
-                 random=None, residual=None, action_space: str = "excitation", feedback=None):
-        super().__init__(action_mapping, random, residual, action_space, feedback)
+                 random=None, residual=None, action_space: str = "excitation", feedback=None,
+                 effort: float = 0.0):
+        super().__init__(action_mapping, random, residual, action_space, feedback, effort)
         self._reference = None
         if mode not in ("train", "test", "play"):
             raise ValueError(f"unknown mode {mode!r}; use train, test or play")
@@ -134,7 +136,7 @@ class MocapTracking(OstrichTask):
                                physics.data.xipos[ids], physics.data.ximat[ids].reshape(-1, 3, 3))
 
     def get_reward(self, physics):
-        return self.tracking(physics) - self.residual_penalty()
+        return self.tracking(physics) - self.costs(physics)
 
     def success(self, physics) -> bool:
         """The episode reached the clip's last frame (it did not fall off the clip)."""

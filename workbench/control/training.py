@@ -37,10 +37,10 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from workbench.outputs import write_files_atomically
-from workbench.config import option, path_field
-from workbench.control.agents.config import AgentConfig
 from workbench.control.checkpoints import (CheckpointError, latest_checkpoint, load_checkpoint,
                                            policy_bytes, save_checkpoint)
+from workbench.control.training_config import (ACTION_OPTIONS, TrainConfig,  # noqa: F401
+                                               saved_config, trained_task_kwargs)
 from workbench.control.evaluation import run_episodes
 from workbench.control.workers import Environments, flat_observation, load_task
 
@@ -52,156 +52,11 @@ COUNTERS = ("steps", "epoch", "wall_s", "sim_s", "learner_s", "updates_due")
 
 
 @dataclass
-class TrainConfig(AgentConfig):
-    """What ``ostrich-train`` trains, for how long, and where it writes."""
-
-    task: str = option("task as DOMAIN/TASK, e.g. ostrich/neck_reach", "ostrich/neck_reach")
-    steps: int = option("training budget in control steps (all environments together)",
-                        1_000_000)
-    seed: int = option("seed of the networks, the exploration and the environments", 0)
-    out: Path | None = path_field("output directory of the run")
-    resume: bool = option("continue the run in --out from its last checkpoint", False)
-    checkpoint_every: int = option("steps between checkpoints", 100_000)
-    keep_replay: bool = option("store the replay buffer in checkpoints (exact resume)", True)
-    epoch_steps: int = option("steps between test episodes and log rows", 20_000)
-    test_episodes: int = option("deterministic test episodes per epoch", 5)
-    workers: int = option("environment worker processes (0: in the learner's process)", 1)
-    envs_per_worker: int = option("sequential environments per worker", 1)
-    initial_random_steps: int = option("steps with uniform random actions at the start", 10_000)
-    learning_starts: int = option("steps before the first update", 50_000)
-    update_every: int = option("environment steps per block of updates", 50)
-    batch_iterations: int = option("updates per block", 50)
-    time_limit: float | None = option("episode length in seconds (default: the task's)", None)
-    action_mapping: str = option(
-        "muscle excitation e from action a in [-1, 1]: affine (e = (a + 1) / 2) or published "
-        "(e = max(a, 0): action 0 is no excitation); see workbench.control.actions", "affine")
-    action_space: str = option(
-        "muscle tasks: excitation (actions are excitations through --action-mapping), "
-        "muscle_length (target lengths in each muscle's calibrated range, turned into "
-        "excitations by a feedback law) or reference (tracking: target lengths around the "
-        "clip's own muscle lengths); see workbench.control.muscle_feedback", "excitation")
-    feedback_stiffness_per_m: float = option(
-        "muscle_length/reference: tension per metre of length error, per newton of peak force",
-        20.0)
-    feedback_damping_per_m_s: float = option(
-        "muscle_length/reference: tension per m/s of lengthening, per newton of peak force", 1.0)
-    reference_span: float = option("reference: the actions' reach around the clip's length, "
-                                   "as a fraction of each muscle's length range", 0.25)
-    residual_force_bw: float = option(
-        "run and tracking tasks: bound of residual root forces as 6 extra actions, body weights "
-        "(torque: x body weight x COM height; 0: none)", 0.0)
-    residual_cost: float = option("reward cost per mean square residual action", 0.0)
-    residual_anneal_steps: int = option("steps over which the residual bound falls linearly "
-                                        "to 0 (0: it stays)", 0)
-    variant: str | None = option("model variant of the ostrich run and tracking tasks: full "
-                                 "(120 muscles) or legs (68, neck welded) (default: full)", None)
-    clip: str | None = option("clip of a mocap tracking task", None)
-    mode: str | None = option("mode of a mocap tracking task (train, test, play)", None)
-    init_from_static_opt: Path | None = path_field(
-        "pretrain the actor on this static-optimisation .npz of the task's clip")
-    pretrain_epochs: int = option("epochs of actor pretraining on --init-from-static-opt", 200)
-    torch_threads: int = option("threads of the learner's torch", 1)
-    progress: bool = option("show a progress bar", False)
-
-    def task_kwargs(self, environments: int = 1, steps: int = 0) -> dict:
-        """The task's keyword arguments; a residual's schedule counts control steps of each of
-        ``environments`` environments, ``steps`` (all environments) already taken."""
-        kwargs = {k: v for k, v in (("clip", self.clip), ("mode", self.mode),
-                                    ("time_limit", self.time_limit), ("variant", self.variant))
-                  if v is not None}
-        if self.action_mapping != "affine":  # the tasks' default
-            kwargs["action_mapping"] = self.action_mapping
-        if self.action_space != "excitation":
-            kwargs["action_space"] = self.action_space
-            kwargs["feedback"] = {"stiffness_per_m": self.feedback_stiffness_per_m,
-                                  "damping_per_m_s": self.feedback_damping_per_m_s,
-                                  "reference_span": self.reference_span}
-        if self.residual_force_bw > 0:
-            kwargs["residual"] = {"force_bw": self.residual_force_bw, "cost": self.residual_cost,
-                                  "anneal_steps": self.residual_anneal_steps // environments,
-                                  "start_step": steps // environments}
-        return kwargs
-
-    def test_task_kwargs(self, environments: int = 1) -> dict:
-        """The test episodes' task: a task with modes (mocap tracking) runs in mode ``test``,
-        from the clip's first frame without noise, whatever ``--mode`` training uses."""
-        from workbench.control.suite import task_parameters
-
-        kwargs = self.task_kwargs(environments)
-        if "/" in self.task and "mode" in task_parameters(*self.task.split("/", 1)):
-            kwargs["mode"] = "test"
-        return kwargs
-
-    def validate(self) -> None:
-        """ValueError naming the option for a bad value."""
-        if self.out is None:
-            raise ValueError("--out is required")
-        from workbench.outputs import check_output
-
-        check_output(self.out, directory=True)
-        for name in ("steps", "checkpoint_every", "epoch_steps", "update_every", "batch_size",
-                     "replay_size"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"--{name.replace('_', '-')} must be positive, got "
-                                 f"{getattr(self, name)}")
-        for name in ("test_episodes", "workers", "initial_random_steps", "learning_starts",
-                     "batch_iterations", "residual_anneal_steps"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got "
-                                 f"{getattr(self, name)}")
-        from workbench.control.muscle_feedback import ACTION_SPACES
-
-        if self.action_space not in ACTION_SPACES:
-            raise ValueError(f"--action-space must be one of {', '.join(ACTION_SPACES)}, got "
-                             f"{self.action_space!r}")
-        for name in ("residual_force_bw", "residual_cost", "feedback_stiffness_per_m",
-                     "feedback_damping_per_m_s", "reference_span"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"--{name.replace('_', '-')} must be a finite number >= 0, "
-                                 f"got {value}")
-        if self.envs_per_worker < 1:
-            raise ValueError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
-        self.agent_fields().resolved()
-        self.bodies()
-
-    def to_json(self) -> dict:
-        return {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(self).items()}
-
-
-ACTION_OPTIONS = ("action_mapping", "variant", "action_space", "feedback")
-"""Task options that define a policy's model and actions: a rollout uses the policy's own."""
-
-
-def trained_task_kwargs(saved: dict) -> dict:
-    """The task options a run was trained with (its saved config as a dict), less residual
-    root forces: a policy is evaluated and rolled out on its actuators alone."""
-    fields = {k: v for k, v in saved.items() if k in TrainConfig.__dataclass_fields__}
-    kwargs = TrainConfig(**fields).task_kwargs()
-    kwargs.pop("residual", None)
-    return kwargs
-
-
-@dataclass
 class TrainResult:
     steps: int
     log: pd.DataFrame
     out: Path
     resumed_from: int | None
-
-
-def saved_config(out: Path) -> TrainConfig:
-    """The config stored in ``out/config.json`` (for ``--resume``)."""
-    path = Path(out) / "config.json"
-    if not path.is_file():
-        raise CheckpointError(f"{out} holds no run to resume (no config.json)")
-    try:
-        values = json.loads(path.read_text())
-        for name in ("out", "init_from_static_opt"):
-            values[name] = Path(values[name]) if values.get(name) else None
-        return TrainConfig(**values)
-    except (ValueError, TypeError) as error:
-        raise CheckpointError(f"{path} is not a training config: {error}") from error
 
 
 def _check_output(config: TrainConfig) -> None:
@@ -274,6 +129,9 @@ class Trainer:
         self.environments = max(config.workers, 1) * config.envs_per_worker
         self.agent = make_agent(config, self.observation_size, self.action_size,
                                 self.environments, config.seed)
+        self.dep_sensors = None
+        if config.exploration == "dep":
+            self._attach_dep()
         self.steps, self.epoch, self.wall_s, self.sim_s, self.learner_s = 0, 0, 0.0, 0.0, 0.0
         self.updates_due, self.log, self.resumed_from = 0.0, pd.DataFrame(), None
         self.pretraining: dict | None = None
@@ -286,6 +144,37 @@ class Trainer:
             from workbench.control.warm_start import pretrain_actor
 
             self.pretraining = pretrain_actor(self.agent, config)
+
+    def _attach_dep(self) -> None:
+        """DEP over the muscle lengths of the observation, scaled to [-1, 1] over each muscle's
+        calibrated range; its actions go to the muscles' action columns."""
+        from workbench.control.agents.dep import DEP
+
+        env = load_task(self.config.task, self.config.seed, self.config.task_kwargs())
+        observation = env.reset().observation
+        if "muscle_lengths" not in observation:
+            raise ValueError(f"--exploration dep needs muscle lengths in the observation; "
+                             f"{self.config.task} has none")
+        start = 0
+        for key, value in observation.items():
+            if key == "muscle_lengths":
+                break
+            start += np.asarray(value).size
+        muscles = env.physics.muscle_ids()
+        low, high = env.physics.model.actuator_lengthrange[muscles].T
+        columns = slice(start, start + len(muscles))
+        self.dep_sensors = lambda obs: 2.0 * (obs[:, columns] - low) / (high - low) - 1.0
+        self.dep_columns = muscles
+        self.agent.dep = DEP(len(muscles), self.environments, self.agent.rng)
+
+    def _dep_act(self, observations: np.ndarray) -> np.ndarray | None:
+        """DEP's actions when it acts this step, else None (it learns every step)."""
+        proposal = self.agent.dep(self.dep_sensors(observations))
+        if self.steps >= self.config.learning_starts and not self.agent.dep.intervening():
+            return None
+        actions = np.zeros((len(observations), self.action_size))
+        actions[:, self.dep_columns] = proposal
+        return actions
 
     def _restore(self) -> None:
         folder = latest_checkpoint(self.out)
@@ -342,6 +231,11 @@ class Trainer:
         self.updates_due -= count
 
     def _act(self, observations: np.ndarray) -> np.ndarray:
+        if self.agent.dep is not None:
+            actions = self._dep_act(observations)
+            if actions is not None:
+                return actions
+            return self.agent.explore(observations)
         if self.steps < self.config.initial_random_steps:
             return self.agent.random_actions(len(observations))
         return self.agent.explore(observations)

@@ -73,8 +73,12 @@ class Agent:
                 self.generator)
             self.update_actor = ActorUpdater(self.actor, self.critics[0], self.actor_optimizer,
                                              self.support)
-        self.noise = make_noise(config.exploration, config.exploration_scale, action_size,
+        noise_kind = "gaussian" if config.exploration == "dep" else config.exploration
+        self.noise = make_noise(noise_kind, config.exploration_scale, action_size,
                                 environments, self.rng, config.ou_theta, config.ou_dt)
+        self.dep = None
+        """A DEP controller (``workbench.control.agents.dep``), set by the trainer, which
+        knows where the muscle lengths lie in the observations."""
         self.replay = Replay(config.replay_size, observation_size, action_size, environments,
                              self.rng)
         self.updates = 0
@@ -147,6 +151,7 @@ class Agent:
                 "numpy_rng": self.rng.bit_generator.state,
                 "torch_generator": self.generator.get_state(),
                 "torch_rng": torch.get_rng_state(),
+                **({"dep": self.dep.state_dict()} if self.dep is not None else {}),
                 **({"temperature": self.temperature.state_dict(),
                     "temperature_optimizer": self.temperature_optimizer.state_dict()}
                    if self.temperature is not None else {})}
@@ -163,6 +168,8 @@ class Agent:
             self.temperature.load_state_dict(state["temperature"])
             self.temperature_optimizer.load_state_dict(state["temperature_optimizer"])
         self.noise.load_state_dict(state["noise"])
+        if self.dep is not None and "dep" in state:
+            self.dep.load_state_dict(state["dep"])
         self.updates = int(state["updates"])
         self.rng.bit_generator.state = state["numpy_rng"]
         self.generator.set_state(state["torch_generator"])

@@ -59,7 +59,9 @@ class AgentConfig:
     critic_learning_rate: float = option("Adam learning rate of the critics", 1e-4)
     target_update_rate: float = option("Polyak rate of the target networks", 0.005)
     batch_size: int = option("transitions per update", 50)
-    exploration: Literal["ou", "gaussian"] = option("exploration noise: ou or gaussian", "ou")
+    exploration: Literal["ou", "gaussian", "dep"] = option(
+        "exploration: ou or gaussian noise, or dep (DEP on the muscle lengths until updates "
+        "start and in rare short interventions after, Gaussian noise otherwise)", "ou")
     exploration_scale: float = option("scale of the exploration noise", 0.25)
     ou_theta: float = option("mean-reversion rate of the OU noise", 0.15)
     ou_dt: float = option("time step of the OU noise", 0.01)

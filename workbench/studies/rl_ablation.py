@@ -1,0 +1,100 @@
+"""The learning ablation's summary: one table row and one curve per run, at equal budgets.
+
+Runs live in ``RUNS/TASK/VARIANT_seedN/`` (``scripts/ablation.sh``), each with the
+``log.csv`` and ``config.json`` that ``ostrich-train`` writes. Per run the table gives the
+budget reached, the metric at the budget (the mean of the last ``last_tests`` test rows, so a
+single lucky test does not decide) and its best test, wall time (h) and training steps per
+second (steps over wall time, tests included). The metric is the test success rate for
+``neck`` (beak within 0.05 m) and, for ``tracking``, the tracked fraction of the clip: the
+test-mode episode's length from frame 0 over the clip's 1,000 control steps. Rows are
+ranked within each task by that metric, then by test return.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+CLIP_STEPS = {"tracking": 1000}
+"""Control steps of a whole clip per task (cyclic: 1,001 frames at 0.025 s)."""
+RUN_NAME = re.compile(r"^(?P<variant>.+)_seed(?P<seed>\d+)$")
+
+
+@dataclass
+class AblationConfig:
+    runs: Path
+    budget: int = 200_000
+    last_tests: int = 2
+
+
+def metric(task: str, log: pd.DataFrame) -> pd.Series:
+    """The task's metric per log row (module docstring)."""
+    if task in CLIP_STEPS:
+        return log["test_episode_length"] / CLIP_STEPS[task]
+    return log["test_success_rate"]
+
+
+def run_row(task: str, folder: Path, config: AblationConfig) -> dict:
+    """One run's table row (module docstring)."""
+    name = RUN_NAME.match(folder.name)
+    if name is None:
+        raise ValueError(f"{folder} is not named VARIANT_seedN")
+    log = pd.read_csv(folder / "log.csv")
+    log = log[log["steps"] <= config.budget]
+    values = metric(task, log)
+    last = log.tail(config.last_tests)
+    saved = json.loads((folder / "config.json").read_text())
+    wall_s = float(log["wall_time_s"].iloc[-1]) if len(log) else np.nan
+    steps = int(log["steps"].iloc[-1]) if len(log) else 0
+    return {"task": task, "variant": name["variant"], "seed": int(name["seed"]),
+            "steps": steps, "metric": float(metric(task, last).mean()) if len(last) else np.nan,
+            "best_metric": float(values.max()) if len(values) else np.nan,
+            "test_return": float(last["test_return"].mean()) if len(last) else np.nan,
+            "wall_h": wall_s / 3600, "steps_per_s": steps / wall_s if wall_s else np.nan,
+            "agent": saved.get("agent"), "network": saved.get("network", "mlp"),
+            "complete": steps >= config.budget}
+
+
+def run(config: AblationConfig) -> pd.DataFrame:
+    """The ablation table over every run under ``config.runs`` (module docstring)."""
+    if not Path(config.runs).is_dir():
+        raise ValueError(f"{config.runs} holds no TASK/VARIANT_seedN/log.csv (no such folder)")
+    rows = [run_row(task.name, folder, config)
+            for task in sorted(Path(config.runs).iterdir()) if task.is_dir()
+            for folder in sorted(task.iterdir()) if (folder / "log.csv").is_file()]
+    if not rows:
+        raise ValueError(f"{config.runs} holds no TASK/VARIANT_seedN/log.csv")
+    table = pd.DataFrame(rows)
+    return table.sort_values(["task", "metric", "test_return"], ascending=[True, False, False],
+                             ignore_index=True)
+
+
+def curves_png(runs: Path, task: str, budget: int) -> bytes:
+    """The task's metric and test return against steps, one line per run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    from workbench.figures import png_bytes
+
+    figure, axes = pyplot.subplots(1, 2, figsize=(12, 4))
+    for folder in sorted((Path(runs) / task).iterdir()):
+        if not (folder / "log.csv").is_file():
+            continue
+        log = pd.read_csv(folder / "log.csv")
+        log = log[log["steps"] <= budget]
+        axes[0].plot(log["steps"], metric(task, log), marker=".", label=folder.name)
+        axes[1].plot(log["steps"], log["test_return"], marker=".", label=folder.name)
+    name = "tracked fraction of the clip (test, frame 0)" if task in CLIP_STEPS else \
+        "test success rate (beak within 0.05 m)"
+    axes[0].set(xlabel="training steps", ylabel=name, title=f"{task}: {name}")
+    axes[1].set(xlabel="training steps", ylabel="test return", title=f"{task}: test return")
+    axes[0].legend(fontsize=7)
+    figure.tight_layout()
+    return png_bytes(figure, dpi=90)
