@@ -60,24 +60,43 @@ def test_a_new_emg_report_leaves_no_file_of_the_old_one(tmp_path, capsys):
     assert not (out / "figures" / "stale.pdf").exists() and (out / "report.html").exists()
 
 
+def _wait_for_solved_frames(stream) -> str:
+    """Read ``stream`` (text) until the progress bar shows a first solved frame ("| N/" with
+    N >= 1), and return what was read: the command is then inside its per-frame solves.
+    Returns early, with what was read, if the stream ends (the command exited)."""
+    import re
+
+    seen = ""
+    while True:
+        char = stream.read(1)
+        if not char:
+            return seen
+        seen += char
+        if re.search(r"\| *[1-9]\d*/\d+", seen):
+            return seen
+
+
 def test_ctrl_c_during_static_optimisation_stops_it_and_writes_nothing(tmp_path):
     import signal
     import subprocess
     import sys
-    import time
 
     out = tmp_path / "so.npz"
     process = subprocess.Popen(
         [sys.executable, "-c", "from workbench.control.cli import static_opt_main; "
-         "raise SystemExit(static_opt_main())", "--clip", "cyclic", "--out-file", str(out)],
+         "raise SystemExit(static_opt_main())", "--clip", "cyclic", "--out-file", str(out),
+         "--progress"],
         stderr=subprocess.PIPE, text=True,  # Ctrl-C as in a terminal, also from a background job
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(6)  # into the per-frame solves (imports and model build take ~3 s)
+    # The handshake: wait (however long a loaded machine takes) until the progress bar shows
+    # a solved frame, so the signal arrives inside the per-frame solves, never before.
+    started = _wait_for_solved_frames(process.stderr)
+    assert process.poll() is None, f"static optimisation ended before it was interrupted: {started}"
     # press again, as a user would, if it goes on (a compiled solver may hold the signal)
     for _ in range(3):
         process.send_signal(signal.SIGINT)
         try:
-            _, error = process.communicate(timeout=1.0)
+            _, error = process.communicate(timeout=5.0)
             break
         except subprocess.TimeoutExpired:
             continue
