@@ -188,3 +188,20 @@ def test_tracking_tests_start_at_the_clip_start_and_imported_models_train(tmp_pa
     # from frame 0 of the 31-frame run, an untrained policy falls off the clip: never a success
     assert (log["test_success_rate"] == 0.0).all()
     assert (log["test_episode_length"] < 30).all()
+
+
+def test_training_writes_tensorboard_scalars_equal_to_its_log(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run(tiny_config(tmp_path / "run"))
+    log = pd.read_csv(tmp_path / "run" / "log.csv")
+    events = EventAccumulator(str(tmp_path / "run" / "tensorboard"))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    assert {"test/return", "train/episode_length", "loss/critic_loss", "loss/actor_loss",
+            "speed/steps_per_s"} <= tags
+    test_return = {e.step: e.value for e in events.Scalars("test/return")}
+    assert sorted(test_return) == list(log["steps"])
+    assert np.allclose([test_return[s] for s in log["steps"]], log["test_return"], rtol=1e-6)
+    losses = {e.step: e.value for e in events.Scalars("loss/critic_loss")}
+    assert np.allclose([losses[s] for s in log["steps"][1:]], log["critic_loss"][1:], rtol=1e-6)

@@ -89,7 +89,7 @@ def neck_reach(time_limit: float = 10.0, random=None, action_mapping="affine",
     """Reach targets with the beak, rib cage fixed (``neck``); ``action_space`` excitation or
     muscle_length."""
     return _environment("neck", NeckReach, time_limit, random, action_mapping, environment_kwargs,
-                        action_space=action_space, feedback=feedback, effort=effort)
+                        action_space=action_space, feedback=feedback)
 
 
 def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random,

@@ -9,7 +9,8 @@ Every ``epoch_steps`` the deterministic policy is tested, a row is added to
 ``DIR/log.csv`` and the learning curve is redrawn; every
 ``checkpoint_every`` steps (and at the end) a checkpoint is written (see
 ``workbench.control.checkpoints``). ``DIR/config.json`` holds the full
-config; ``DIR/policy.pt`` the latest policy.
+config; ``DIR/policy.pt`` the latest policy; ``DIR/tensorboard/`` the log's
+numbers as TensorBoard scalars (``tensorboard --logdir DIR``).
 
 Steps count control steps summed over all environments. On ``--resume``
 the run continues from its last checkpoint with fresh episodes (the
@@ -135,6 +136,9 @@ class Trainer:
         self.steps, self.epoch, self.wall_s, self.sim_s, self.learner_s = 0, 0, 0.0, 0.0, 0.0
         self.updates_due, self.log, self.resumed_from = 0.0, pd.DataFrame(), None
         self.pretraining: dict | None = None
+        self.losses: dict[str, list[float]] = {}
+        """This epoch's update losses, averaged into the log row."""
+        self.board = None
         self.learning_began: tuple[float, int, float, float] | None = None
         """(clock, steps, sim_s, learner_s) at the first update of this process."""
         if config.resume:
@@ -210,6 +214,25 @@ class Trainer:
             files[self.out / "learning_curve.png"] = curve_png([self.log], self.config.task)
         write_files_atomically(files)
 
+    def _write_board(self, row: dict) -> None:
+        """The row's numbers as TensorBoard scalars under ``DIR/tensorboard`` (test/*, train/*,
+        loss/*, speed/steps_per_s); a resumed run first drops events after its step."""
+        from torch.utils.tensorboard import SummaryWriter
+
+        if self.board is None:
+            self.board = SummaryWriter(str(self.out / "tensorboard"),
+                                       purge_step=self.resumed_from)
+        for name, value in row.items():
+            if name in ("epoch", "steps") or not np.isfinite(value):
+                continue
+            group = "loss" if name.endswith("_loss") else name.split("_", 1)[0]
+            tag = f"{group}/{name.split('_', 1)[1] if group in ('test', 'train') else name}"
+            self.board.add_scalar(tag, value, row["steps"])
+        if row["wall_time_s"] > 0:
+            self.board.add_scalar("speed/steps_per_s", row["steps"] / row["wall_time_s"],
+                                  row["steps"])
+        self.board.flush()
+
     def _checkpoint(self) -> None:
         replay = self.agent.replay if self.config.keep_replay else None
         save_checkpoint(self.out, self.steps, self._state(), self.log, replay)
@@ -227,7 +250,8 @@ class Trainer:
             if self.learning_began is None:  # for throughput measurements
                 self.learning_began = (time.perf_counter(), self.steps, self.sim_s, self.learner_s)
         for _ in range(count):
-            self.agent.update()
+            for name, value in self.agent.update().items():
+                self.losses.setdefault(name, []).append(value)
         self.updates_due -= count
 
     def _act(self, observations: np.ndarray) -> np.ndarray:
@@ -254,6 +278,9 @@ class Trainer:
                "updates": self.agent.updates}
         if getattr(test_env.task, "residual", None):  # the bound the test episodes had
             row["residual_bound_bw"] = test_env.task.residual.bound_bw()
+        row |= {name: float(np.mean(values)) for name, values in self.losses.items()}
+        self.losses = {}
+        self._write_board(row)
         self.log = pd.concat([self.log, pd.DataFrame([row])], ignore_index=True)
         self._write_run_files()
 
@@ -274,6 +301,8 @@ class Trainer:
             raise
         finally:
             envs.close()
+            if self.board is not None:
+                self.board.close()
         return TrainResult(self.steps, self.log, self.out, self.resumed_from)
 
     def _loop(self, envs: Environments, test_env) -> None:

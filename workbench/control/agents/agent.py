@@ -3,9 +3,11 @@
 ``make_agent(config, observation_size, action_size, environments)`` builds
 TD4 (twin distributional critics, delayed actor updates, target-action
 noise), TD3 (twin deterministic critics), D4PG (one distributional critic,
-n-step returns, no delay or target noise) or SAC (tanh-Gaussian actor, twin
+n-step returns, no delay or target noise), SAC (tanh-Gaussian actor, twin
 critics, learnt entropy temperature; it explores by sampling its own policy,
-so the exploration noise options do not apply) from one :class:`AgentConfig`;
+so the exploration noise options do not apply) or CrossQ (SAC with
+batch-renormalised critics and no target networks, ``agents.crossq``) from
+one :class:`AgentConfig`;
 fields left ``None`` take the agent's own defaults from ``AGENTS``. Every
 network body is an MLP or a SimBa body (``--network``).
 """
@@ -20,15 +22,20 @@ from workbench.control.agents.distributional import atoms as make_atoms
 from workbench.control.agents.networks import Actor, Body, Critic, GaussianActor, Normalizer
 from workbench.control.agents.noise import make_noise
 from workbench.control.agents.replay import Replay
+from workbench.control.agents.crossq import CrossQCriticUpdater, EvaluatedCritics
 from workbench.control.agents.sac import SacActorUpdater, SacCriticUpdater, Temperature
 from workbench.control.agents.updaters import ActorUpdater, CriticUpdater, polyak
+
+
+STOCHASTIC = ("sac", "crossq")
+"""Agents with SAC's Gaussian actor and temperature."""
 
 
 def make_actor(config: AgentConfig, normalizer: Normalizer, observation_size: int,
                action_size: int) -> Actor | GaussianActor:
     """The actor network of ``config`` (Gaussian for SAC, deterministic otherwise)."""
     kind, sizes = config.bodies()[0]
-    actor_class = GaussianActor if config.agent == "sac" else Actor
+    actor_class = GaussianActor if config.agent in STOCHASTIC else Actor
     return actor_class(normalizer, observation_size, action_size, Body(kind, sizes))
 
 
@@ -47,8 +54,8 @@ class Agent:
         self.actor = make_actor(config, self.normalizer, observation_size, action_size)
         self.target_actor = make_actor(config, self.normalizer, observation_size, action_size)
         atoms = config.critic_atoms or None
-        if config.agent == "sac" and atoms:
-            raise ValueError("sac has deterministic critics: leave --critic-atoms at 0")
+        if config.agent in STOCHASTIC and atoms:
+            raise ValueError(f"{config.agent} has deterministic critics: leave --critic-atoms at 0")
         count = 2 if config.twin_critics else 1
         self.critics = [Critic(self.normalizer, observation_size, action_size, critic_body, atoms)
                         for _ in range(count)]
@@ -61,10 +68,11 @@ class Agent:
         self.actor_optimizer = torch.optim.Adam(self.actor.body.parameters(),
                                                 lr=config.actor_learning_rate, fused=True)
         critic_parameters = [p for critic in self.critics for p in critic.body.parameters()]
+        betas = (0.5, 0.999) if config.agent == "crossq" else (0.9, 0.999)  # CrossQ's Adam
         self.critic_optimizer = torch.optim.Adam(critic_parameters, lr=config.critic_learning_rate,
-                                                 fused=True)
+                                                 betas=betas, fused=True)
         self.temperature = None
-        if config.agent == "sac":
+        if config.agent in STOCHASTIC:
             self._sac_updaters(config, action_size)
         else:
             self.update_critics = CriticUpdater(
@@ -95,6 +103,11 @@ class Agent:
         self.update_actor = SacActorUpdater(self.actor, self.critics, self.actor_optimizer,
                                             self.temperature, self.temperature_optimizer,
                                             self.generator)
+        if config.agent == "crossq":  # no target networks; the actor on running statistics
+            self.update_critics = CrossQCriticUpdater(self.critics, self.actor,
+                                                      self.critic_optimizer, self.temperature,
+                                                      self.generator)
+            self.update_actor = EvaluatedCritics(self.update_actor, self.critics)
 
     # Acting ------------------------------------------------------------
     def test_actions(self, observations: np.ndarray) -> np.ndarray:
@@ -127,12 +140,14 @@ class Agent:
         self.updates += 1
         if self.updates % config.actor_delay == 0:
             losses["actor_loss"] = self.update_actor(batch)
-            # SAC's targets sample the current actor: its target actor is never used.
+            # SAC's targets sample the current actor: its target actor is never used; CrossQ
+            # has no target networks at all.
             sources = self.critics if self.temperature is not None else [self.actor] + self.critics
             targets = self.target_critics if self.temperature is not None else \
                 [self.target_actor] + self.target_critics
-            for target, source in zip(targets, sources):
-                polyak(target, source, config.target_update_rate)
+            if config.agent != "crossq":
+                for target, source in zip(targets, sources):
+                    polyak(target, source, config.target_update_rate)
         return losses
 
     # State -------------------------------------------------------------

@@ -17,6 +17,8 @@ AGENTS: dict[str, dict] = {
              "target_action_noise": 0.0, "return_steps": 5},
     "sac": {"critic_atoms": 0, "twin_critics": True, "actor_delay": 1,
             "target_action_noise": 0.0, "return_steps": 1},
+    "crossq": {"critic_atoms": 0, "twin_critics": True, "actor_delay": 3,
+               "target_action_noise": 0.0, "return_steps": 1},
 }
 """Each agent's defaults for the fields that tell the agents apart."""
 
@@ -25,9 +27,9 @@ AGENTS: dict[str, dict] = {
 class AgentConfig:
     """Hyperparameters of an agent (defaults: the OstrichRL paper's TD4)."""
 
-    agent: Literal["td4", "td3", "d4pg", "sac"] = option(
-        "the agent: td4, td3, d4pg or sac (tanh-Gaussian actor, learnt entropy temperature)",
-        "td4")
+    agent: Literal["td4", "td3", "d4pg", "sac", "crossq"] = option(
+        "the agent: td4, td3, d4pg, sac (tanh-Gaussian actor, learnt entropy temperature) or "
+        "crossq (SAC with batch-renormalised critics and no target networks)", "td4")
     network: Literal["mlp", "simba"] = option(
         "network bodies: mlp (ReLU layers of --hidden-sizes) or simba (residual LayerNorm "
         "blocks, Lee et al. 2024; sizes from --simba-*)", "mlp")
@@ -80,9 +82,12 @@ class AgentConfig:
     def bodies(self) -> tuple[tuple[str, tuple[int, ...]], tuple[str, tuple[int, ...]]]:
         """(kind, sizes) of the actor's and of each critic's body; ValueError for bad sizes."""
         if self.network == "mlp":
-            return ("mlp", self.hidden()), ("mlp", self.hidden())
+            critic = "renormalised" if self.agent == "crossq" else "mlp"
+            return ("mlp", self.hidden()), (critic, self.hidden())
         if self.network != "simba":
             raise ValueError(f"unknown --network {self.network!r}; use mlp or simba")
+        if self.agent == "crossq":
+            raise ValueError("crossq's critics are batch-renormalised MLPs: use --network mlp")
         for name in ("simba_actor_width", "simba_actor_blocks", "simba_critic_width",
                      "simba_critic_blocks"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:

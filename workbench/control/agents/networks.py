@@ -97,6 +97,10 @@ class Body(NamedTuple):
         if self.kind == "simba":
             width, blocks = self.sizes
             return simba(inputs, width, blocks, outputs)
+        if self.kind == "renormalised":  # CrossQ's critics
+            from workbench.control.agents.crossq import renormalised_mlp
+
+            return renormalised_mlp(inputs, tuple(self.sizes), outputs)
         raise ValueError(f"unknown network {self.kind!r}; use mlp or simba")
 
 
