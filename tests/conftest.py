@@ -160,3 +160,27 @@ def rankin_pelvis_pairs():
             pairs.append((Y_UP_TO_Z_UP @ match[["x_m", "y_m", "z_m"]].to_numpy(float)[0],
                           np.array([row.x_m, row.y_m, row.z_m])))
     return [np.array(side) for side in zip(*pairs)]
+
+
+def filled_agent(**overrides):
+    """An agent (4 observations, 2 actions, 16x16 networks unless overridden) whose replay holds
+    100 random transitions in episodes of 20 steps."""
+    import numpy as np
+
+    from workbench.control.agents.agent import make_agent
+    from workbench.control.agents.config import AgentConfig
+
+    agent = make_agent(AgentConfig(**{"replay_size": 1000, "hidden_sizes": "16,16", **overrides}),
+                       4, 2, 1, 0)
+    rng = np.random.default_rng(0)
+    for step in range(100):
+        agent.replay.add(rng.normal(size=(1, 4)), rng.uniform(-1, 1, (1, 2)), rng.normal(size=1),
+                         rng.normal(size=(1, 4)), [False], [step % 20 == 19])
+    return agent
+
+
+def flat_parameters(module):
+    """A module's parameters as one detached, copied vector."""
+    import torch
+
+    return torch.cat([p.detach().flatten().clone() for p in module.parameters()])

@@ -12,6 +12,8 @@ from workbench.control.agents.noise import OrnsteinUhlenbeck
 from workbench.control.agents.replay import Replay
 from workbench.control.agents.updaters import CriticUpdater, polyak
 
+from conftest import filled_agent, flat_parameters
+
 
 def test_projection_splits_mass_between_neighbours():
     support = torch.tensor([0.0, 1.0, 2.0])
@@ -88,16 +90,11 @@ def test_polyak_update_by_hand():
 
 
 def _filled_agent(**overrides):
-    agent = make_agent(AgentConfig(replay_size=1000, hidden_sizes="16,16", **overrides), 4, 2, 1, 0)
-    rng = np.random.default_rng(0)
-    for step in range(100):
-        agent.replay.add(rng.normal(size=(1, 4)), rng.uniform(-1, 1, (1, 2)), rng.normal(size=1),
-                         rng.normal(size=(1, 4)), [False], [step % 20 == 19])
-    return agent
+    return filled_agent(**overrides)
 
 
 def _parameters(module):
-    return torch.cat([p.detach().flatten().clone() for p in module.parameters()])
+    return flat_parameters(module)
 
 
 def test_actor_and_targets_update_every_second_critic_update():

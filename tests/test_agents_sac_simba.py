@@ -15,6 +15,8 @@ from workbench.control.agents.sac import SacActorUpdater, SacCriticUpdater, Temp
 from workbench.control.checkpoints import policy_bytes
 from workbench.control.policy import load_policy
 
+from conftest import filled_agent, flat_parameters
+
 
 def test_residual_block_by_hand():
     torch.manual_seed(0)
@@ -101,17 +103,7 @@ def test_temperature_rises_when_entropy_is_below_its_target(log_pi, rises):
     assert (temperature.alpha().item() > 0.1) == rises
 
 
-def _filled(**overrides):
-    agent = make_agent(AgentConfig(replay_size=1000, **overrides), 4, 2, 1, 0)
-    rng = np.random.default_rng(0)
-    for step in range(100):
-        agent.replay.add(rng.normal(size=(1, 4)), rng.uniform(-1, 1, (1, 2)), rng.normal(size=1),
-                         rng.normal(size=(1, 4)), [False], [step % 20 == 19])
-    return agent
-
-
-def _parameters(module):
-    return torch.cat([p.detach().flatten().clone() for p in module.parameters()])
+_filled, _parameters = filled_agent, flat_parameters
 
 
 def test_sac_updates_actor_critics_targets_and_temperature_every_step():

@@ -4,9 +4,9 @@ without target networks."""
 import numpy as np
 import torch
 
-from workbench.control.agents.agent import make_agent
-from workbench.control.agents.config import AgentConfig
 from workbench.control.agents.crossq import BatchRenorm
+
+from conftest import filled_agent, flat_parameters
 
 
 def test_batch_renorm_is_batch_norm_during_its_warmup():
@@ -35,25 +35,16 @@ def test_batch_renorm_corrects_towards_the_running_statistics_by_hand():
     assert np.allclose(layer(x).detach().numpy(), frozen, atol=1e-6)
 
 
-def _parameters(module):
-    return torch.cat([p.detach().flatten().clone() for p in module.parameters()])
-
-
 def test_crossq_learns_without_target_networks():
-    agent = make_agent(AgentConfig(agent="crossq", hidden_sizes="16,16", replay_size=1000),
-                       4, 2, 1, 0)
-    rng = np.random.default_rng(0)
-    for step in range(100):
-        agent.replay.add(rng.normal(size=(1, 4)), rng.uniform(-1, 1, (1, 2)), rng.normal(size=1),
-                         rng.normal(size=(1, 4)), [False], [step % 20 == 19])
+    agent = filled_agent(agent="crossq")
     assert agent.config.actor_delay == 3
     assert any(type(m).__name__ == "BatchRenorm" for m in agent.critics[0].body)
-    targets, actor = _parameters(agent.target_critics[0]), _parameters(agent.actor)
-    critic = _parameters(agent.critics[0])
+    targets, actor = flat_parameters(agent.target_critics[0]), flat_parameters(agent.actor)
+    critic = flat_parameters(agent.critics[0])
     for _ in range(3):
         agent.update()
-    assert torch.equal(_parameters(agent.target_critics[0]), targets)  # never used nor moved
-    assert not torch.equal(_parameters(agent.critics[0]), critic)
-    assert not torch.equal(_parameters(agent.actor), actor)
+    assert torch.equal(flat_parameters(agent.target_critics[0]), targets)  # never used nor moved
+    assert not torch.equal(flat_parameters(agent.critics[0]), critic)
+    assert not torch.equal(flat_parameters(agent.actor), actor)
     assert all(critic.training for critic in agent.critics)  # back in training mode
     assert agent.critic_optimizer.param_groups[0]["betas"] == (0.5, 0.999)
