@@ -5,7 +5,6 @@ import pytest
 import torch
 from torch import nn
 
-from workbench.control.agents.agent import make_agent
 from workbench.control.agents.config import AgentConfig
 from workbench.control.agents.distributional import atoms, expectation, project
 from workbench.control.agents.noise import OrnsteinUhlenbeck
