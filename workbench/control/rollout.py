@@ -3,7 +3,7 @@
 ``run(RolloutConfig(...)) -> RolloutResult``. The recorded excitations file
 (``.npz``: ``time_s``, ``qpos``, ``qvel``, ``excitations`` (the controls
 applied), ``activations``, ``rewards``, ``foot_forces`` (N) and ``stance`` per
-foot, ``muscle_forces_n``, ``muscle_lengths_m``, ``muscle_velocities_m_s``,
+foot, ``muscle_forces_n``, ``muscle_lengths_m``, ``muscle_velocities_m_s``, ``pelvis_height_m``,
 ``actuator_names``, ``joint_names``) is per control step, the format ``ostrich-emg-report`` reads.
 Rendering is offscreen on the CPU (about 0.5 s per 640x480 frame of the full
 model without shadows); in mocap tracking the clip's reference pose is drawn
@@ -151,6 +151,7 @@ def _record_step(record: dict, physics, reward) -> None:
                        ("qvel", physics.data.qvel), ("excitations", physics.data.ctrl),
                        ("activations", physics.data.act), ("rewards", reward or 0.0),
                        ("foot_forces", physics.feet_contact_forces()),
+                       ("pelvis_height_m", physics.pelvis_height()),
                        ("muscle_forces_n", physics.muscle_forces()),
                        ("muscle_lengths_m", physics.muscle_lengths()),
                        ("muscle_velocities_m_s", physics.muscle_velocities())):
