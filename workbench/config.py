@@ -32,7 +32,10 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
         raise TypeError(f"config field {field.name!r} has no help text")
     default = field.default if field.default is not dataclasses.MISSING else (
         field.default_factory() if field.default_factory is not dataclasses.MISSING else None)
-    options: dict[str, Any] = {"help": f"{help_text} (default: {default})", "default": default}
+    # One "(default: ...)" per option: none added where the text says the default itself.
+    said = "(default" in help_text
+    options: dict[str, Any] = {"help": help_text if said else f"{help_text} (default: {default})",
+                               "default": default}
     kind = unwrap_optional(kind)
     if kind is bool:
         options["action"] = argparse.BooleanOptionalAction
@@ -40,7 +43,8 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
         options["choices"] = list(typing.get_args(kind))
     elif typing.get_origin(kind) is list:
         options.update(action="append", default=None)
-        options["help"] = f"{help_text} (repeatable)"
+        options["help"] = help_text if help_text.endswith("(repeatable)") else \
+            f"{help_text} (repeatable)"
     else:
         options["type"] = kind
     if field.metadata.get("positional"):
@@ -131,3 +135,13 @@ def option(help_text: str, default: Any) -> Any:
     if isinstance(default, list):
         return dataclasses.field(default_factory=lambda: list(default), metadata={"help": help_text})
     return dataclasses.field(default=default, metadata={"help": help_text})
+
+
+def subcommand_usage(argv: list[str], usage: str) -> int:
+    """For a command with subcommands given none it knows: ``usage`` on stdout and exit 0 when
+    asked for (``--help``/``-h``), else on stderr and exit 2."""
+    import sys
+
+    asked = bool(argv) and argv[0] in ("-h", "--help")
+    print(usage, file=sys.stdout if asked else sys.stderr)
+    return 0 if asked else 2

@@ -11,7 +11,7 @@ from workbench.build.inertia import MeshError
 from workbench.build.render import RenderError
 from workbench.build.stage import BuildConfig, ImportConfig, run, run_import
 from workbench.build.tables import TableError
-from workbench.config import parse_config, run_cli
+from workbench.config import parse_config, run_cli, subcommand_usage
 
 ERRORS = (TableError, MeshError, UnsupportedModelError, RenderError, FileNotFoundError, ValueError)
 
@@ -46,9 +46,8 @@ def import_main(argv: list[str] | None = None) -> int:
     if argv and argv[0] == "contact":
         return _import_contact(argv[1:])
     if not argv or argv[0] != "mjcf":
-        print("usage: ostrich-import mjcf|osim|mot|architecture|contact PATH [options]  (see ostrich-import KIND "
-              "--help)", file=sys.stderr)
-        return 2
+        return subcommand_usage(argv, "usage: ostrich-import mjcf|osim|mot|architecture|contact "
+                                      "PATH [options]  (see ostrich-import KIND --help)")
     config = parse_config(ImportConfig, argv[1:], "ostrich-import mjcf",
                           "Import a MuJoCo musculoskeletal model into tables and specs.")
 
@@ -174,9 +173,8 @@ def _import_architecture(argv: list[str]) -> int:
 def export_main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] != "osim":
-        print("usage: ostrich-export osim --out-file FILE.osim [options]  (see ostrich-export osim "
-              "--help)", file=sys.stderr)
-        return 2
+        return subcommand_usage(argv, "usage: ostrich-export osim --out-file FILE.osim [options]  "
+                                      "(see ostrich-export osim --help)")
     from workbench.build.osim import OsimError
     from workbench.build.stage import ExportConfig, run_export
 

@@ -14,7 +14,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from workbench.config import option, parse_config, path_field, run_cli
+from workbench.config import option, parse_config, path_field, run_cli, subcommand_usage
 from workbench.mocap.ik_command import UP_CHOICES, ik_command
 
 
@@ -337,6 +337,5 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in COMMANDS:
         return COMMANDS[argv[0]](argv[1:])
-    print(f"usage: ostrich-mocap {{{','.join(COMMANDS)}}} ... (see ostrich-mocap COMMAND --help)",
-          file=sys.stderr)
-    return 2
+    return subcommand_usage(argv, f"usage: ostrich-mocap {{{','.join(COMMANDS)}}} ... (see "
+                                  "ostrich-mocap COMMAND --help)")
