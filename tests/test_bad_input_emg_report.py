@@ -175,7 +175,7 @@ def test_a_folder_of_other_files_is_not_replaced(tmp_path, refused):
     (tmp_path / "thesis").mkdir()
     (tmp_path / "thesis" / "chapter1.tex").write_text("precious")
     refused(report_main(["--excitations", str(_synthetic(tmp_path)), "--out",
-                         str(tmp_path / "thesis")]), "holds other files")
+                         str(tmp_path / "thesis")]), "did not write")
     assert (tmp_path / "thesis" / "chapter1.tex").read_text() == "precious"
 
 
@@ -191,6 +191,6 @@ def test_concurrent_reports_into_one_folder_leave_one_whole_report(tmp_path):
     codes = [run.wait(timeout=300) for run in runs]
     assert 0 in codes and set(codes) <= {0, 2}
     names = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
-    assert names == ["figures/timing.pdf", "figures/timing.png", "metrics.csv",
-                     "peer_metrics.csv", "report.html", "summary.csv", "timing.csv"]
+    assert names == [".workbench-outputs", "figures/timing.pdf", "figures/timing.png",
+                     "metrics.csv", "peer_metrics.csv", "report.html", "summary.csv", "timing.csv"]
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".report")]

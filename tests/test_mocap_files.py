@@ -204,7 +204,8 @@ def test_train_filler_writes_a_filler_that_fill_uses(models, tmp_path):
     out = tmp_path / "filler"
     assert main(["train-filler", "--steps", "30", "--held-out", "2", "--out", str(out)]) == 0
     assert {p.name for p in out.iterdir()} == {"filler.pt", "filler.json", "errors.csv",
-                                               "by_marker.csv", "by_gap.csv", "fill_errors.png"}
+                                               "by_marker.csv", "by_gap.csv", "fill_errors.png",
+                                               ".workbench-outputs"}
     errors = pd.read_csv(out / "errors.csv", dtype={"clip": str})
     counts = errors.groupby("method").size()
     assert set(counts.index) == {"blstm", "linear", "cubic"} and counts.nunique() == 1

@@ -6,6 +6,7 @@ import pytest
 
 from workbench.emg.cli import main as report_main
 from workbench.outputs import OutputError, check_output
+from conftest import snapshot
 
 
 def test_check_output_by_hand(tmp_path):
@@ -39,15 +40,51 @@ def test_replace_directory_swaps_whole_outputs_and_spares_other_folders(tmp_path
                       marker="report.html")
     replace_directory(out, {out / "report.html": "new", out / "metrics.csv": "a,b"},
                       marker="report.html")
-    assert sorted(p.name for p in out.rglob("*")) == ["metrics.csv", "report.html"]
+    assert sorted(p.name for p in out.rglob("*")) == [".workbench-outputs", "metrics.csv",
+                                                      "report.html"]
     assert (out / "report.html").read_text() == "new"
     assert [p.name for p in tmp_path.iterdir()] == ["report"]  # no staging folder left
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.tex").write_text("precious")
-    with pytest.raises(OutputError, match="holds other files"):
+    with pytest.raises(OutputError, match="did not write .thesis.tex"):
         replace_directory(mine, {mine / "report.html": "x"}, marker="report.html")
     assert (mine / "thesis.tex").read_text() == "precious"
+
+
+def test_a_users_file_in_an_earlier_output_is_refused_or_kept_with_force(tmp_path):
+    from workbench.outputs import replace_directory
+
+    out = tmp_path / "report"
+    replace_directory(out, {out / "report.html": "old", out / "figures" / "a.png": b"1"},
+                      marker="report.html")
+    (out / "figures" / "my_sketch.png").write_bytes(b"mine")
+    (out / "notes.md").write_text("my notes")
+    with pytest.raises(OutputError, match="figures/my_sketch.png, notes.md"):
+        replace_directory(out, {out / "report.html": "new"}, marker="report.html")
+    assert (out / "report.html").read_text() == "old" and (out / "figures" / "a.png").exists()
+    replace_directory(out, {out / "report.html": "new"}, marker="report.html", force=True)
+    assert (out / "report.html").read_text() == "new"
+    assert not (out / "figures" / "a.png").exists()  # the command's own earlier file: replaced
+    assert (out / "notes.md").read_text() == "my notes"
+    assert (out / "figures" / "my_sketch.png").read_bytes() == b"mine"
+    # kept files stay the user's: the next run without --force is refused again
+    with pytest.raises(OutputError, match="did not write"):
+        replace_directory(out, {out / "report.html": "newer"}, marker="report.html")
+
+
+def test_a_folder_written_before_manifests_is_the_commands_only_by_its_marker(tmp_path):
+    from workbench.outputs import replace_directory
+
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "report.html").write_text("old")
+    replace_directory(out, {out / "report.html": "new"}, marker="report.html")
+    assert (out / "report.html").read_text() == "new"
+    (out / ".workbench-outputs").unlink()
+    (out / "extra.csv").write_text("?")
+    with pytest.raises(OutputError, match="extra.csv"):
+        replace_directory(out, {out / "report.html": "x"}, marker="report.html")
 
 
 def test_a_new_emg_report_leaves_no_file_of_the_old_one(tmp_path, capsys):
@@ -55,7 +92,9 @@ def test_a_new_emg_report_leaves_no_file_of_the_old_one(tmp_path, capsys):
 
     out = tmp_path / "report"
     assert report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out)]) == 0
-    (out / "figures" / "stale.pdf").write_bytes(b"old")
+    (out / "figures" / "stale.pdf").write_bytes(b"old")  # as if an earlier version wrote it:
+    with open(out / ".workbench-outputs", "a") as manifest:  # listed in its manifest
+        manifest.write("figures/stale.pdf\n")
     assert report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(out)]) == 0
     assert not (out / "figures" / "stale.pdf").exists() and (out / "report.html").exists()
 
@@ -120,3 +159,23 @@ def test_build_checks_its_outputs_before_building(tmp_path, capsys):
                        "--width", "0"]) == 2
     assert "--width and --height must be at least 1" in capsys.readouterr().err
     assert afile.read_text() == "keep" and not (tmp_path / "p.png").exists()
+
+
+@pytest.mark.parametrize("command", ["emg", "build"])
+def test_commands_keep_a_users_file_in_their_output_folder(tmp_path, capsys, command):
+    from workbench.build.cli import build_main
+    from tests.test_emg_report import _synthetic
+
+    out = tmp_path / "out"
+    if command == "emg":
+        argv, main = ["--excitations", str(_synthetic(tmp_path)), "--out", str(out)], report_main
+    else:
+        argv, main = ["--variant", "neck", "--out", str(out)], build_main
+    assert main(argv) == 0
+    (out / "my_notes.txt").write_text("keep me")
+    before = snapshot(out)
+    capsys.readouterr()
+    assert main(argv) == 2
+    assert "my_notes.txt" in capsys.readouterr().err and snapshot(out) == before
+    assert main(argv + ["--force"]) == 0
+    assert (out / "my_notes.txt").read_text() == "keep me"

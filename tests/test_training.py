@@ -205,3 +205,52 @@ def test_training_writes_tensorboard_scalars_equal_to_its_log(tmp_path):
     assert np.allclose([test_return[s] for s in log["steps"]], log["test_return"], rtol=1e-6)
     losses = {e.step: e.value for e in events.Scalars("loss/critic_loss")}
     assert np.allclose([losses[s] for s in log["steps"][1:]], log["critic_loss"][1:], rtol=1e-6)
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("discount", float("nan"), "--discount must be a finite number"),
+    ("exploration_scale", float("inf"), "--exploration-scale must be a finite number"),
+    ("discount", 1.5, "--discount must be in"),
+    ("actor_learning_rate", -1.0, "--actor-learning-rate must be positive"),
+    ("value_max", -200.0, "--value-max"),
+])
+def test_numbers_that_cannot_train_are_refused_by_name(tmp_path, option, value, message):
+    with pytest.raises(ValueError, match=message):
+        tiny_config(tmp_path / "run", **{option: value}).validate()
+    assert not (tmp_path / "run").exists()
+
+
+def test_resume_refuses_a_budget_below_the_step_reached(tmp_path):
+    out = tmp_path / "run"
+    run(tiny_config(out, steps=400))
+    saved = (out / "config.json").read_text()
+    with pytest.raises(ValueError, match="--steps 200 is below the 400 steps"):
+        run(tiny_config(out, steps=200, resume=True))
+    assert (out / "config.json").read_text() == saved
+
+
+def test_an_interrupted_run_resumes_or_leaves_nothing(tmp_path, monkeypatch):
+    from workbench.control import training
+
+    calls = {"n": 0}
+    original = training.Trainer._act
+
+    def interrupt_after(count):
+        def act(self, observations):
+            calls["n"] += 1
+            if calls["n"] > count:
+                raise KeyboardInterrupt
+            return original(self, observations)
+        return act
+
+    monkeypatch.setattr(training.Trainer, "_act", interrupt_after(0))  # before the first step
+    with pytest.raises(training.TrainingInterrupted, match="nothing written"):
+        run(tiny_config(tmp_path / "early"))
+    assert not (tmp_path / "early").exists()
+    calls["n"] = 0
+    monkeypatch.setattr(training.Trainer, "_act", interrupt_after(50))  # before the first epoch
+    with pytest.raises(training.TrainingInterrupted, match="step 50; checkpoint written"):
+        run(tiny_config(tmp_path / "mid"))
+    monkeypatch.setattr(training.Trainer, "_act", original)
+    result = run(tiny_config(tmp_path / "mid", resume=True))  # resumes from an empty log
+    assert result.resumed_from == 50 and list(result.log["steps"]) == [200, 400, 600]

@@ -117,8 +117,8 @@ def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...]) ->
     except (WorkbenchError, *errors) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted; nothing written", file=sys.stderr)
+    except KeyboardInterrupt as interrupt:  # a stage may say what it kept (e.g. a checkpoint)
+        print(str(interrupt) or "interrupted; nothing written", file=sys.stderr)
         return 130
     return 0
 

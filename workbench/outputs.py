@@ -55,35 +55,70 @@ def check_new_output(path: Path | str, directory: bool = False, option: str = "-
     refuse_existing(path, option=option)
 
 
-def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: str) -> None:
-    """Make ``out`` hold exactly ``files`` (paths under ``out``), all at once.
+FORCE_HELP = ("when --out holds files this command did not write, replace only the command's "
+              "own earlier files and keep those")
+"""The help text of every command's ``--force`` (see :func:`replace_directory`)."""
+MANIFEST = ".workbench-outputs"
+"""The list of files a command wrote into its output folder (one relative path a line)."""
 
-    ``out`` is replaced only if it is missing, empty, or an earlier output of
-    the same command (it holds ``marker``, e.g. ``report.html``); a folder of
-    other files is refused with OutputError, so no user file is removed.
 
-    The files are written into a staging folder beside ``out``, which then
-    takes ``out``'s place by two renames; the old contents are removed after.
-    An interruption leaves either the old folder or the new one whole (or,
-    between the two renames, the old one under ``.NAME.old-*`` beside it),
-    never a mixture of old and new files.
+def _files_under(folder: Path) -> set[str]:
+    return {str(path.relative_to(folder)) for path in folder.rglob("*")
+            if path.is_file() or path.is_symlink()} - {MANIFEST}
+
+
+def _own_files(out: Path, marker: str) -> set[str]:
+    """The files of ``out`` that an earlier run of the same command wrote: those its manifest
+    lists; for a folder written before manifests, none but the marker (so nothing else of it
+    is taken for the command's)."""
+    manifest = out / MANIFEST
+    if manifest.is_file():
+        return set(manifest.read_text().splitlines())
+    return {marker} if (out / marker).exists() else set()
+
+
+def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: str,
+                      force: bool = False) -> None:
+    """Make ``out`` hold ``files`` (paths under ``out``), all at once, never deleting a file
+    the command did not write.
+
+    ``out`` may be missing, empty, or an earlier output of the same command (its
+    ``.workbench-outputs`` manifest lists what that run wrote). A folder holding any other file
+    (the user's notes, another command's output) is refused with OutputError naming a few of
+    them, unless ``force``: then those files are kept as they are and only the command's own
+    earlier files are replaced.
+
+    The files are written into a staging folder beside ``out`` (with the kept files copied
+    there), which then takes ``out``'s place by two renames; the old contents are removed
+    after. An interruption leaves either the old folder or the new one whole (or, between the
+    two renames, the old one under ``.NAME.old-*`` beside it), never a mixture.
     """
     import shutil
 
     out = Path(out)
-    if out.is_dir() and any(out.iterdir()) and not (out / marker).exists():
-        raise OutputError(f"--out {out} holds other files (no {marker}); choose an empty or "
-                          "new folder")
     for path in files:
         if out not in Path(path).parents:
             raise ValueError(f"{path} is not inside {out}")
+    foreign = sorted(_files_under(out) - _own_files(out, marker)) if out.is_dir() else []
+    if foreign and not force:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3
+                                          else "")
+        raise OutputError(f"--out {out} holds files this command did not write ({shown}); "
+                          "choose an empty or new folder, or give --force to replace only the "
+                          "command's own files and keep these")
+    written = {str(Path(path).relative_to(out)) for path in files}
+    kept = [name for name in foreign if name not in written]
     out.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.new-"))
     try:
+        for name in kept:  # the user's files, as they were
+            (staging / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(out / name, staging / name, follow_symlinks=False)
         for path, content in files.items():
             target = staging / Path(path).relative_to(out)
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(content.encode() if isinstance(content, str) else content)
+        (staging / MANIFEST).write_text("".join(f"{name}\n" for name in sorted(written)))
         os.chmod(staging, 0o777 & ~_umask())
         old = None
         try:

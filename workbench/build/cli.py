@@ -79,7 +79,7 @@ def inertia_report_main(argv: list[str] | None = None) -> int:
         report = run_report(config)
         files = {config.out / "inertia.csv": report.table.to_csv(index=False, float_format="%.9g"),
                  config.out / "inertia.png": report.figure_png}
-        replace_directory(config.out, files, marker="inertia.csv")
+        replace_directory(config.out, files, marker="inertia.csv", force=config.force)
         for note in report.notes:
             print(f"note: {note}")
         segments = report.table.iloc[:-2]

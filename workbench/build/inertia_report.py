@@ -21,6 +21,7 @@ import pandas as pd
 from workbench.build.builder import build_model
 from workbench.build.source import PROJECT_ROOT, load_source
 from workbench.config import option, path_field
+from workbench.outputs import FORCE_HELP
 from workbench.figures import png_bytes
 
 RANKIN_OSIM = PROJECT_ROOT / "reference_data" / "rankin2016" / "Rankin2016_Ostrich.osim"
@@ -39,6 +40,7 @@ class InertiaReportConfig:
                        "2016's ostrich, vendored in reference_data/rankin2016/)", str(RANKIN_OSIM))
     osim_body: list[str] = option("MuJoCo body matched to an OpenSim body, as MUJOCO=OSIM "
                                   "(others match by name, ignoring case)", ["ostrich=pelvis"])
+    force: bool = option(FORCE_HELP, False)
 
 
 @dataclass

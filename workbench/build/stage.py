@@ -16,6 +16,7 @@ from workbench.build.render import render_image, write_png
 from workbench.build.source import load_source
 from workbench.build.writer import model_files, write_import
 from workbench.config import option, path_field
+from workbench.outputs import FORCE_HELP
 
 @dataclass
 class BuildConfig:
@@ -38,6 +39,7 @@ class BuildConfig:
     camera: str = option("camera for --render: a camera name of the model, or 'free' for a free view from the side", "free")
     width: int = option("picture width in pixels", 960)
     height: int = option("picture height in pixels", 720)
+    force: bool = option(FORCE_HELP, False)
 
 
 @dataclass
@@ -78,7 +80,7 @@ def run(config: BuildConfig) -> BuildResult:
     if files:
         from workbench.outputs import replace_directory
 
-        replace_directory(config.out, files, marker="ostrich.xml")
+        replace_directory(config.out, files, marker="ostrich.xml", force=config.force)
     result = BuildResult(model, spec, seconds, config.out / "ostrich.xml" if config.out else None,
                          notes=notes)
     if picture is not None:

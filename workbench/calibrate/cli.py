@@ -25,7 +25,7 @@ def main(argv: list[str] | None = None) -> int:
         for problem in result.problems:
             print(f"problem: {problem}")
         if config.out:
-            write_outputs(result, config.out, config.figures)
+            write_outputs(result, config.out, config.figures, force=config.force)
             print(f"wrote {config.out}/length_ranges.csv and {config.out}/report.html")
         if config.write_tables:
             table = (config.tables or DEFAULT_TABLES) / "muscles.csv"

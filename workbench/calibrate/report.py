@@ -146,9 +146,10 @@ def output_files(result: CalibrationResult, out: Path, figures: bool = True) -> 
     return files
 
 
-def write_outputs(result: CalibrationResult, out: Path | str, figures: bool = True) -> list[Path]:
+def write_outputs(result: CalibrationResult, out: Path | str, figures: bool = True,
+                  force: bool = False) -> list[Path]:
     from workbench.outputs import replace_directory
 
     files = output_files(result, Path(out), figures)
-    replace_directory(Path(out), files, marker="length_ranges.csv")
+    replace_directory(Path(out), files, marker="length_ranges.csv", force=force)
     return list(files)

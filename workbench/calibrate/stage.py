@@ -23,6 +23,7 @@ from workbench.calibrate.lengths import (Extreme, LengthModel, diverse_starts, r
                                          sample_extremes)
 from workbench.calibrate.moment_arms import moment_arm_curves
 from workbench.config import option, path_field
+from workbench.outputs import FORCE_HELP
 
 CANDIDATES = 40
 """Best samples kept per extreme, from which diverse refinement starts are chosen."""
@@ -55,6 +56,7 @@ class CalibrateConfig:
     figures: bool = option("draw the report's figures", True)
     write_tables: bool = option("write the calibrated lengthrange (and range) into muscles.csv", False)
     progress: bool = option("show progress bars", False)
+    force: bool = option(FORCE_HELP, False)
 
 
 @dataclass

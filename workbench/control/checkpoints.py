@@ -84,7 +84,8 @@ def load_checkpoint(folder: Path) -> tuple[dict, pd.DataFrame]:
 
     try:
         state = torch.load(folder / "state.pt", weights_only=False)
-        log = pd.read_csv(folder / "log.csv")
+        text = (folder / "log.csv").read_text()  # empty before a run's first epoch
+        log = pd.read_csv(folder / "log.csv") if text.strip() else pd.DataFrame()
     except Exception as error:  # a truncated or foreign file: say which
         raise CheckpointError(f"cannot read checkpoint {folder}: {error}") from error
     for key in ("agent", "steps", "epoch"):

@@ -52,6 +52,10 @@ COUNTERS = ("steps", "epoch", "wall_s", "sim_s", "learner_s", "updates_due")
 """The trainer's counters, saved in and restored from checkpoints."""
 
 
+class TrainingInterrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM during training; its message says whether the run can resume."""
+
+
 @dataclass
 class TrainResult:
     steps: int
@@ -188,6 +192,9 @@ class Trainer:
             raise CheckpointError(f"checkpoint {folder} is for observation/action sizes {sizes}, "
                                   f"task {self.config.task} has "
                                   f"{(self.observation_size, self.action_size)}")
+        if self.config.steps < state["steps"]:
+            raise ValueError(f"--steps {self.config.steps} is below the {state['steps']} steps "
+                             f"the run in {self.out} has reached; give a larger budget")
         self.agent.load_state_dict(state["agent"])
         for name in COUNTERS:
             setattr(self, name, state[name])
@@ -285,25 +292,39 @@ class Trainer:
         self._write_run_files()
 
     def run(self) -> TrainResult:
-        config = self.config
-        self.out.mkdir(parents=True, exist_ok=True)
-        self._write_run_files()
-        envs = Environments(config.task, config.seed * 1_000_003 + self.steps, config.workers,
-                            config.envs_per_worker,
-                            config.task_kwargs(self.environments, self.steps))
-        test_env = load_task(config.task, config.seed + 10 ** 6 + self.steps,
-                             config.test_task_kwargs(self.environments))
+        config, envs = self.config, None
+        fresh = not self.out.exists() or not any(self.out.iterdir())
         try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self._write_run_files()
+            envs = Environments(config.task, config.seed * 1_000_003 + self.steps,
+                                config.workers, config.envs_per_worker,
+                                config.task_kwargs(self.environments, self.steps))
+            test_env = load_task(config.task, config.seed + 10 ** 6 + self.steps,
+                                 config.test_task_kwargs(self.environments))
             self._loop(envs, test_env)
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM (see the CLI): keep what was trained
-            if self.steps > self.last_checkpoint:
-                self._checkpoint()
-            raise
+            raise self._interrupted(fresh) from None
         finally:
-            envs.close()
+            if envs is not None:
+                envs.close()
             if self.board is not None:
                 self.board.close()
         return TrainResult(self.steps, self.log, self.out, self.resumed_from)
+
+    def _interrupted(self, fresh: bool) -> "TrainingInterrupted":
+        """Make the run resumable, or leave nothing: a checkpoint at the step reached; no
+        checkpoint and no step: the folder is removed if the run made it (``fresh``)."""
+        import shutil
+
+        if self.steps > self.last_checkpoint:
+            self._checkpoint()
+        if latest_checkpoint(self.out) is not None:
+            return TrainingInterrupted(f"interrupted at step {self.steps}; checkpoint written: "
+                                       f"continue with ostrich-train --out {self.out} --resume")
+        if fresh:
+            shutil.rmtree(self.out, ignore_errors=True)
+        return TrainingInterrupted("interrupted before the first step; nothing written")
 
     def _loop(self, envs: Environments, test_env) -> None:
         config, episodes = self.config, _Episodes(self.environments)

@@ -128,10 +128,38 @@ class TrainConfig(AgentConfig):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
                 raise ValueError(f"--{name.replace('_', '-')} must be a finite number >= 0, "
                                  f"got {value}")
+        self._check_numbers()
         if self.envs_per_worker < 1:
             raise ValueError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
         self.agent_fields().resolved()
         self.bodies()
+
+    def _check_numbers(self) -> None:
+        """Every number finite, and those with a range inside it (ValueError naming it)."""
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if isinstance(value, float) and not np.isfinite(value):
+                raise ValueError(f"--{field.name.replace('_', '-')} must be a finite number, "
+                                 f"got {value}")
+        ranges = {"discount": (0.0, 1.0), "target_update_rate": (0.0, 1.0)}
+        for name, (low, high) in ranges.items():
+            if not low < getattr(self, name) <= high:
+                raise ValueError(f"--{name.replace('_', '-')} must be in ({low}, {high}], got "
+                                 f"{getattr(self, name)}")
+        for name in ("actor_learning_rate", "critic_learning_rate", "temperature_learning_rate",
+                     "sac_initial_temperature"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"--{name.replace('_', '-')} must be positive, got "
+                                 f"{getattr(self, name)}")
+        for name in ("exploration_scale", "target_action_noise_clip"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got "
+                                 f"{getattr(self, name)}")
+        if not self.value_max > self.value_min:
+            raise ValueError(f"--value-max ({self.value_max}) must exceed --value-min "
+                             f"({self.value_min})")
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise ValueError(f"--time-limit must be positive, got {self.time_limit}")
 
     def to_json(self) -> dict:
         return {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(self).items()}

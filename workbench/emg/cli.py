@@ -7,6 +7,7 @@ from pathlib import Path
 
 from workbench.errors import TableError
 from workbench.config import option, parse_config, path_field, run_cli
+from workbench.outputs import FORCE_HELP
 
 
 @dataclass
@@ -32,6 +33,7 @@ class EmgReportConfig:
     emg_side: str = option("which foot's events of the C3D file to use", "Right")
     emg_name: str = option("source name of that EMG in the report", "EMG_lab")
     emg_fraction: float = option("that EMG counts as on above this fraction of its peak", 0.2)
+    force: bool = option(FORCE_HELP, False)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
                                               load_muscle_map(config.muscle_map), envelopes)
         comparison = combine(comparisons)
         write_report(comparison, peers, config.out,
-                     notes=[f"Left out: {note}." for note in left_out])
+                     notes=[f"Left out: {note}." for note in left_out], force=config.force)
         emg = comparison.emg_metrics()
         for label, strides in comparison.stride_counts.items():
             mine = emg[emg.simulation == label]

@@ -169,10 +169,10 @@ def report_files(comparison: Comparison, peers: pd.DataFrame, out: Path,
 
 
 def write_report(comparison: Comparison, peers: pd.DataFrame, out: Path | str,
-                 notes: list[str] = ()) -> list[Path]:
+                 notes: list[str] = (), force: bool = False) -> list[Path]:
     """Write the report (see module docstring); ``notes``: sentences added to its text."""
     from workbench.outputs import replace_directory
 
     files = report_files(comparison, peers, Path(out), notes)
-    replace_directory(Path(out), files, marker="report.html")
+    replace_directory(Path(out), files, marker="report.html", force=force)
     return list(files)
