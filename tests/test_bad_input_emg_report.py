@@ -80,13 +80,14 @@ def _twice(tmp_path):
     return ["--excitations", f"a={path}", "--excitations", f"a={path}"]
 
 
-def _study(tmp_path, sources: str | None, timing_source="EMG_new"):
+def _study(tmp_path, sources: str | None, timing_source="EMG_new",
+           header="source,kind,label,colour,reference"):
     folder = tmp_path / "study"
     folder.mkdir()
     (folder / "new.csv").write_text("muscle,source,burst,onset_pct,offset_pct,touches_start,"
                                     f"touches_end\nGL,{timing_source},1,10,40,False,False\n")
     if sources is not None:
-        (folder / "sources.csv").write_text("source,kind,label,colour,reference\n" + sources)
+        (folder / "sources.csv").write_text(f"{header}\n" + sources)
     return ["--excitations", str(_synthetic(tmp_path)), "--reference-timing",
             str(folder / "new.csv")]
 
@@ -99,6 +100,12 @@ CASES = {
     "bad source kind": (lambda tmp_path: _study(tmp_path, "EMG_new,measured,x,,y\n"),
                         "sources.csv, line 2, column 'kind': kind 'measured' is not one of emg, "
                         "simulation"),
+    "source file missing": (lambda tmp_path: _study(
+        tmp_path, "EMG_new,emg,x,,y,gone.csv\n", header="source,kind,label,colour,reference,file"),
+        "sources.csv, line 2, column 'file': file 'gone.csv' is not in"),
+    "source speed not a speed": (lambda tmp_path: _study(
+        tmp_path, "EMG_new,emg,x,,y,fast\n", header="source,kind,label,colour,reference,speed_m_s"),
+        "sources.csv, line 2, column 'speed_m_s': speed_m_s 'fast' is not a speed"),
     "missing timing file": (lambda tmp_path: ["--excitations", str(_synthetic(tmp_path)),
                                               "--reference-timing", str(tmp_path / "none.csv")],
                             "none.csv: reference timing file not found"),

@@ -212,3 +212,26 @@ def test_a_study_declared_as_simulation_is_not_measured_emg(tmp_path):
     assert comparison.measured() == [] and comparison.emg_metrics().empty
     peers = peer_metrics(timing, sources)
     assert peers.empty  # a simulation with no measured EMG to compare with
+
+
+def test_the_report_names_sources_by_their_labels_never_their_ids(tmp_path):
+    from workbench.emg.cli import main
+    from workbench.emg.reference import DATA, load_sources
+
+    sources = load_sources(DATA / "sources.csv")
+    assert main(["--excitations", str(_synthetic(tmp_path)), "--out", str(tmp_path / "r")]) == 0
+    html = (tmp_path / "r" / "report.html").read_text()
+    for source, label in zip(sources.source, sources.label):
+        assert source not in html
+        assert label.replace("'", "&#x27;") in html or label in html
+    for species in set(sources.species):
+        assert species in html
+
+
+def test_the_projects_sources_describe_every_source_in_full():
+    from workbench.emg.reference import DATA, SOURCE_DETAILS, load_sources
+
+    sources = load_sources(DATA / "sources.csv")
+    assert list(sources.columns[-len(SOURCE_DETAILS):]) == SOURCE_DETAILS
+    assert (sources[SOURCE_DETAILS] != "").all().all()
+    assert all((DATA / name).is_file() for name in sources.file)

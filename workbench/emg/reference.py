@@ -7,8 +7,9 @@ interval (``offset_pct < onset_pct``).
 Every timing table has a ``sources.csv`` beside it: one row per source it names,
 saying whether it is measured EMG (``kind`` emg) or a published simulation
 (``simulation``), with the label, the colour (any matplotlib colour) and the
-reference the report prints. Adding another study's timing needs only its two
-files, no code.
+reference the report prints, and optionally the species, speed (m/s), method,
+citation, licence and the timing ``file`` that holds it. Adding another study's
+timing needs only its two files, no code.
 """
 
 from __future__ import annotations
@@ -23,6 +24,9 @@ DATA = Path(__file__).resolve().parents[2] / "reference_data" / "emg"
 TIMING_COLUMNS = ["muscle", "source", "burst", "onset_pct", "offset_pct", "touches_start",
                   "touches_end"]
 SOURCE_COLUMNS = ["source", "kind", "label", "colour", "reference"]
+SOURCE_DETAILS = ["species", "speed_m_s", "method", "citation", "licence", "file"]
+"""Optional columns of a sources table (the project's own has them all): what the report
+says of each source; ``file`` names the timing table (beside the sources table) holding it."""
 SOURCE_KINDS = ("emg", "simulation")
 DEFAULT_TIMING = DATA / "rankin2016_fig3_timing.csv"
 
@@ -98,7 +102,27 @@ def load_sources(path: Path | str) -> pd.DataFrame:
     if len(duplicated):
         raise TableError(str(path), f"source {duplicated.iloc[0]!r} is described twice",
                          column="source")
-    return frame[SOURCE_COLUMNS]
+    _check_details(frame, path)
+    return frame[SOURCE_COLUMNS + [c for c in SOURCE_DETAILS if c in frame.columns]]
+
+
+def _check_details(frame: pd.DataFrame, path: Path) -> None:
+    """A speed that is not a number, or a ``file`` that is not there: TableError naming the
+    row and column."""
+    for row, record in enumerate(frame.to_dict("records"), start=2):
+        speed = record.get("speed_m_s", "")
+        if speed:
+            try:
+                value = float(speed)
+            except ValueError:
+                value = float("nan")
+            if not (value >= 0 and value < 100):
+                raise TableError(str(path), f"speed_m_s {speed!r} is not a speed in m/s",
+                                 line=row, column="speed_m_s")
+        name = record.get("file", "")
+        if name and not (path.parent / name).is_file():
+            raise TableError(str(path), f"file {name!r} is not in {path.parent}", line=row,
+                             column="file")
 
 
 def load_reference(paths=None) -> tuple[pd.DataFrame, pd.DataFrame]:

@@ -63,7 +63,9 @@ def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, b
     for axis, ref in zip(np.atleast_1d(axes), muscles):
         _muscle_panel(axis, comparison, ref, colours)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colours.values()]
-    figure.legend(handles, list(colours), loc="upper center", ncol=3, fontsize=7)
+    names = source_labels(comparison)
+    figure.legend(handles, [names.get(s, s) for s in colours], loc="upper center", ncol=3,
+                  fontsize=7)
     np.atleast_1d(axes)[-1].set_xlabel("gait cycle (%): stance 0–50, swing 50–100")
     figure.subplots_adjust(left=0.2, top=1 - 0.6 / (1.15 * len(muscles) + 1), hspace=0.15)
     out = {}
@@ -84,6 +86,26 @@ def source_colours(comparison: Comparison) -> dict[str, str]:
     reference = [s for s in dict.fromkeys(comparison.timing.source) if s not in simulations]
     return {**{s: described.get(s) or "tab:purple" for s in reference},
             **dict(zip(simulations, SIMULATION_COLOURS * 3))}
+
+
+def source_labels(comparison: Comparison) -> dict[str, str]:
+    """Source id -> the label the sources table gives it (this workbench's simulations are
+    named by their own labels already)."""
+    sources = comparison.sources
+    return {} if sources is None else dict(zip(sources.source, sources.label))
+
+
+def _readable(table: pd.DataFrame, comparison: Comparison) -> pd.DataFrame:
+    """The summary with source ids in its headers replaced by the sources' labels."""
+    names = source_labels(comparison)
+    return table.rename(columns={f"jaccard_{source}": f"Jaccard of {label}"
+                                 for source, label in names.items()})
+
+
+SOURCE_TABLE = {"label": "source", "kind": "kind", "species": "species",
+                "speed_m_s": "speed (m/s)", "method": "method", "citation": "citation",
+                "licence": "licence"}
+"""The sources table's columns the report shows, with their headers."""
 
 
 def _labels(comparison: Comparison, kind: str) -> list[str]:
@@ -147,10 +169,14 @@ def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: 
     lines += [f"<p>{html.escape(note)}</p>" for note in notes]
     lines.append("<img src='figures/timing.png' width='100%'><p>PDF: figures/timing.pdf</p>")
     if comparison.sources is not None:
-        lines.append("<h2>Reference sources</h2>" + comparison.sources.to_html(index=False))
+        shown = [c for c in SOURCE_TABLE if c in comparison.sources.columns]
+        lines.append("<h2>Reference sources</h2>" + comparison.sources[shown].rename(
+            columns=SOURCE_TABLE).to_html(index=False))
     lines.append("<h2>Agreement per muscle (mean over EMG sources)</h2>" +
-                 table.to_html(float_format="%.2f"))
-    lines.append("<h2>All metrics</h2>" + comparison.metrics.to_html(index=False, float_format="%.2f"))
+                 _readable(table, comparison).to_html(float_format="%.2f"))
+    metrics = comparison.metrics.assign(source=comparison.metrics.source.map(
+        lambda source: source_labels(comparison).get(source, source)))
+    lines.append("<h2>All metrics</h2>" + metrics.to_html(index=False, float_format="%.2f"))
     return "\n".join(lines) + "</body></html>\n"
 
 
