@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shlex
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -57,8 +59,14 @@ def main(argv: list[str] | None = None) -> int:
         comparisons, left_out = _compare_each(sources, config, (reference, described),
                                               load_muscle_map(config.muscle_map), envelopes)
         comparison = combine(comparisons)
+        inputs = [str(path) for path in sources.values()] + [
+            str(path) for path in (config.reference_timing or [])] + [
+            str(path) for path in (config.muscle_map, config.emg_csv, config.emg_events,
+                                   config.emg_c3d) if path]
+        command = shlex.join(["ostrich-emg-report", *(sys.argv[1:] if argv is None else argv)])
         write_report(comparison, peers, config.out,
-                     notes=[f"Left out: {note}." for note in left_out], force=config.force)
+                     notes=[f"Left out: {note}." for note in left_out], force=config.force,
+                     provenance={"command": command, "inputs": inputs})
         emg = comparison.emg_metrics()
         for label, strides in comparison.stride_counts.items():
             mine = emg[emg.simulation == label]

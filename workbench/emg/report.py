@@ -43,6 +43,7 @@ def _muscle_panel(axis, comparison: Comparison, ref: str, colours: dict) -> None
                                                    if source in simulations else
                                                    (timing.muscle == ref))]
         _bars(axis, zip(rows.onset_pct, rows.offset_pct), len(sources) - 1 - row, colours[source])
+    axis.axvspan(0, 50, color="0.5", alpha=0.08, lw=0)  # stance
     axis.axvline(50, color="k", lw=0.6, ls="--")
     axis.set_yticks([])
     axis.set_ylabel(f"{ref}\n{' '.join(model_muscles) or 'unmapped'}", rotation=0, ha="right",
@@ -66,7 +67,11 @@ def timing_figure(comparison: Comparison, formats=("png", "pdf")) -> dict[str, b
     names = source_labels(comparison)
     figure.legend(handles, [names.get(s, s) for s in colours], loc="upper center", ncol=3,
                   fontsize=7)
-    np.atleast_1d(axes)[-1].set_xlabel("gait cycle (%): stance 0–50, swing 50–100")
+    np.atleast_1d(axes)[-1].set_xlabel("per cent of the stride from foot strike: stance "
+                                       "(shaded) 0–50, swing 50–100")
+    top = np.atleast_1d(axes)[0]
+    for x, name in ((25, "stance"), (75, "swing")):
+        top.text(x, 1.02, name, transform=top.get_xaxis_transform(), ha="center", fontsize=7)
     figure.subplots_adjust(left=0.2, top=1 - 0.6 / (1.15 * len(muscles) + 1), hspace=0.15)
     out = {}
     for fmt in formats:
@@ -150,41 +155,65 @@ def _agreement_sentence(comparison: Comparison, peers: pd.DataFrame) -> str:
             f"{html.escape(peers_text)}.")
 
 
+FILES = ["timing.csv", "metrics.csv", "peer_metrics.csv", "summary.csv", "figures/timing.png",
+         "figures/timing.pdf"]
+"""The report's files beside report.html (linked from it)."""
+FIGURE_CAPTION = (
+    "Each panel is one reference muscle (the model muscles it maps to under its name). Bars: "
+    "the stride's on-intervals of every source in the legend, measured EMG and published "
+    "simulations in the sources table's colours, this workbench's excitation sources below "
+    "them; lines above the bars: each excitation source's mean excitation over the strides "
+    "(shaded: ± 1 sd). x: per cent of the stride from foot strike; stance (shaded grey) is "
+    "normalised to 0–50 %, swing to 50–100 %.")
+
+
 def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: pd.DataFrame,
-          notes: list[str] = ()) -> str:
-    lines = ["<html><head><meta charset='utf-8'><title>EMG comparison</title></head><body>",
-             "<h1>Simulated excitations against bird EMG</h1>",
-             f"<p>{comparison.strides} strides of the right foot"
-             + (f" ({len(comparison.dropped_strides)} dropped for lasting beyond ±2 sd)"
-                if comparison.dropped_strides else "") +
-             "; stance normalised to 0–50 % and swing to 50–100 %. "
-             + _agreement_sentence(comparison, peers) + "</p>",
-             f"<p>The muscles that disagree most with the EMG"
-             f" ({html.escape(next(iter(comparison.simulated())))}): "
-             f"{html.escape(', '.join(worst))}.</p>"]
+          notes: list[str] = (), provenance: dict | None = None) -> str:
+    from workbench.emg.page import (figure_html, page, provenance_html, summary_table,
+                                    table_html)
+
+    labels = source_labels(comparison)
+    strides = (f"{comparison.strides} strides of the right foot"
+               + (f" ({len(comparison.dropped_strides)} dropped for lasting beyond ±2 sd)"
+                  if comparison.dropped_strides else "")
+               + "; stance normalised to 0–50 % and swing to 50–100 % of the stride.")
+    body = ["<h1>Simulated excitations against bird EMG</h1>",
+            f"<p class='lead'>{_agreement_sentence(comparison, peers)}</p>",
+            f"<p class='muted'>{html.escape(strides)} The muscles that disagree most with the "
+            f"EMG ({html.escape(next(iter(comparison.simulated())))}): "
+            f"{html.escape(', '.join(worst))}.</p>"]
     if comparison.unmapped:
-        lines.append("<p>Reference muscles not found in the model (check muscle_map.csv): "
-                     + html.escape(", ".join(f"{k} → {' '.join(v)}" for k, v in comparison.unmapped.items()))
-                     + "</p>")
-    lines += [f"<p>{html.escape(note)}</p>" for note in notes]
-    lines.append("<img src='figures/timing.png' width='100%'><p>PDF: figures/timing.pdf</p>")
+        body.append("<p class='muted'>Reference muscles not found in the model (check "
+                    "muscle_map.csv): " + html.escape(", ".join(
+                        f"{k} → {' '.join(v)}" for k, v in comparison.unmapped.items())) + "</p>")
+    body += [f"<p class='muted'>{html.escape(note)}</p>" for note in notes]
+    body.append("<h2>Summary</h2><p>Mean over the reference muscles of each excitation source's "
+                "agreement with each measured EMG source: Jaccard overlap of the on-intervals "
+                "(1 = the same), and onset and offset errors (per cent of the stride, the "
+                "nearest burst's).</p>"
+                + table_html(summary_table(comparison.emg_metrics(), labels), index=False))
+    body.append("<h2>Timing per muscle</h2>" + figure_html("figures/timing.png", FIGURE_CAPTION)
+                + "<p class='muted'>The same figure as vector graphics: "
+                  "<a href='figures/timing.pdf'>figures/timing.pdf</a>.</p>")
     if comparison.sources is not None:
         shown = [c for c in SOURCE_TABLE if c in comparison.sources.columns]
-        lines.append("<h2>Reference sources</h2>" + comparison.sources[shown].rename(
-            columns=SOURCE_TABLE).to_html(index=False))
-    lines.append("<h2>Agreement per muscle (mean over EMG sources)</h2>" +
-                 _readable(table, comparison).to_html(float_format="%.2f"))
+        body.append("<h2>Reference sources</h2>" + table_html(
+            comparison.sources[shown].rename(columns=SOURCE_TABLE), index=False))
+    body.append("<h2>Agreement per muscle (mean over EMG sources)</h2>"
+                + table_html(_readable(table, comparison)))
     metrics = comparison.metrics.assign(source=comparison.metrics.source.map(
-        lambda source: source_labels(comparison).get(source, source)))
-    lines.append("<h2>All metrics</h2>" + metrics.to_html(index=False, float_format="%.2f"))
-    return "\n".join(lines) + "</body></html>\n"
+        lambda source: labels.get(source, source)))
+    body.append("<h2>All metrics</h2>" + table_html(metrics, index=False))
+    provenance = provenance or {}
+    body.append(provenance_html(provenance.get("command"), provenance.get("inputs", []), FILES))
+    return page("EMG comparison", body)
 
 
 def report_files(comparison: Comparison, peers: pd.DataFrame, out: Path,
-                 notes: list[str] = ()) -> dict[Path, bytes | str]:
+                 notes: list[str] = (), provenance: dict | None = None) -> dict[Path, bytes | str]:
     table, worst = _summary(comparison, peers)
     figures = timing_figure(comparison)
-    return {out / "report.html": _html(comparison, table, worst, peers, notes),
+    return {out / "report.html": _html(comparison, table, worst, peers, notes, provenance),
             out / "timing.csv": comparison.timing[["muscle", "source", "burst", "onset_pct",
                                                    "offset_pct"]].to_csv(index=False),
             out / "metrics.csv": comparison.metrics.to_csv(index=False),
@@ -195,10 +224,12 @@ def report_files(comparison: Comparison, peers: pd.DataFrame, out: Path,
 
 
 def write_report(comparison: Comparison, peers: pd.DataFrame, out: Path | str,
-                 notes: list[str] = (), force: bool = False) -> list[Path]:
-    """Write the report (see module docstring); ``notes``: sentences added to its text."""
+                 notes: list[str] = (), force: bool = False,
+                 provenance: dict | None = None) -> list[Path]:
+    """Write the report (see module docstring); ``notes``: sentences added to its text;
+    ``provenance``: the ``command`` (a string) and ``inputs`` (file names) it names."""
     from workbench.outputs import replace_directory
 
-    files = report_files(comparison, peers, Path(out), notes)
+    files = report_files(comparison, peers, Path(out), notes, provenance)
     replace_directory(Path(out), files, marker="report.html", force=force)
     return list(files)
