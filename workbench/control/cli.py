@@ -162,3 +162,23 @@ def sweep_main(argv: list[str] | None = None) -> int:
         print(f"wrote {config.out}/sweep.csv")
 
     return run_cli(main, (ValueError, FileNotFoundError, CheckpointError))
+
+
+def view_main(argv: list[str] | None = None) -> int:
+    from workbench.control.viewer import ViewConfig
+    from workbench.control.viewer import run as view
+
+    config = parse_config(ViewConfig, argv, "ostrich-view",
+                          "Show a model, a clip or a rollout in MuJoCo's viewer (space: play/"
+                          "pause, . and ,: step, + and -: speed), or render one frame to PNG.")
+
+    def main():
+        import sys
+
+        shown = view(config, on_open=lambda: print("viewer open", flush=True, file=sys.stderr))
+        if config.out_file:
+            print(f"wrote {config.out_file}")
+        else:
+            print(f"showed {shown} frame(s)")
+
+    return run_cli(main, (ValueError, FileNotFoundError, RenderError))
