@@ -151,11 +151,19 @@ def _record_step(record: dict, physics, reward) -> None:
                        ("qvel", physics.data.qvel), ("excitations", physics.data.ctrl),
                        ("activations", physics.data.act), ("rewards", reward or 0.0),
                        ("foot_forces", physics.feet_contact_forces()),
-                       ("pelvis_height_m", physics.pelvis_height()),
+                       ("pelvis_height_m", _pelvis_height(physics)),
                        ("muscle_forces_n", physics.muscle_forces()),
                        ("muscle_lengths_m", physics.muscle_lengths()),
                        ("muscle_velocities_m_s", physics.muscle_velocities())):
         record.setdefault(key, []).append(np.array(value, dtype=float, copy=True))
+
+
+def _pelvis_height(physics) -> float:
+    """The pelvis height (m), NaN for a model without one (the neck's)."""
+    site = physics.PELVIS_SITE
+    if site is not None and site not in physics.named.data.site_xpos.axes.row.names:
+        return float("nan")
+    return physics.pelvis_height()
 
 
 def check(config: RolloutConfig) -> None:
