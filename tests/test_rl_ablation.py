@@ -22,7 +22,10 @@ def test_table_by_hand(tmp_path):
          network="simba")
     _run(tmp_path / "neck" / "sac_seed1", [(100, 10, -5, 400, 0.0), (200, 25, -4, 300, 0.5)],
          agent="sac")
+    (tmp_path / "neck" / "just_started_seed0").mkdir()
+    (tmp_path / "neck" / "just_started_seed0" / "log.csv").write_text("\n")  # no test yet
     table = run(AblationConfig(tmp_path, budget=200, last_tests=2))
+    assert "just_started" not in set(table.variant)
     legs, td4 = table[table.task == "tracking"].to_dict("records")
     # the budget cuts td4's 300-step row; metric = mean tracked fraction of the last two tests
     assert legs["variant"] == "legs" and legs["metric"] == pytest.approx((50 + 70) / 2 / 1000)

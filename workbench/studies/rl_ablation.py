@@ -39,6 +39,12 @@ def metric(task: str, log: pd.DataFrame) -> pd.Series:
     return log["test_success_rate"]
 
 
+def _logged(folder: Path) -> bool:
+    """Whether a run has logged a test row yet (a run just started has an empty log)."""
+    path = folder / "log.csv"
+    return path.is_file() and len(path.read_text().strip().splitlines()) > 1
+
+
 def run_row(task: str, folder: Path, config: AblationConfig) -> dict:
     """One run's table row (module docstring)."""
     name = RUN_NAME.match(folder.name)
@@ -66,7 +72,7 @@ def run(config: AblationConfig) -> pd.DataFrame:
         raise ValueError(f"{config.runs} holds no TASK/VARIANT_seedN/log.csv (no such folder)")
     rows = [run_row(task.name, folder, config)
             for task in sorted(Path(config.runs).iterdir()) if task.is_dir()
-            for folder in sorted(task.iterdir()) if (folder / "log.csv").is_file()]
+            for folder in sorted(task.iterdir()) if _logged(folder)]
     if not rows:
         raise ValueError(f"{config.runs} holds no TASK/VARIANT_seedN/log.csv")
     table = pd.DataFrame(rows)
@@ -85,7 +91,7 @@ def curves_png(runs: Path, task: str, budget: int) -> bytes:
 
     figure, axes = pyplot.subplots(1, 2, figsize=(12, 4))
     for folder in sorted((Path(runs) / task).iterdir()):
-        if not (folder / "log.csv").is_file():
+        if not _logged(folder):
             continue
         log = pd.read_csv(folder / "log.csv")
         log = log[log["steps"] <= budget]
