@@ -15,6 +15,9 @@ CASES = {
                              "wings=2", "--out", "{tmp}/s"], "no option --wings"),
     "grid without values": (["--tasks", "ostrich/neck_reach", "--seeds", "0", "--grid",
                              "discount", "--out", "{tmp}/s"], "use NAME=V1,V2"),
+    "grid value not a number": (["--tasks", "ostrich/neck_reach", "--seeds", "0", "--grid",
+                                 "discount=nan", "--steps", "100", "--out", "{tmp}/s"],
+                                "--discount must be a finite number"),
 }
 
 
