@@ -102,3 +102,29 @@ def test_a_real_window_shows_the_bird_under_xvfb(tmp_path):
     from PIL import Image
 
     Image.fromarray(shot[..., ::-1].astype(np.uint8)).save(tmp_path / "screen.png")
+
+
+def test_a_rollout_record_is_replayed_with_its_muscles_coloured(tmp_path, capsys):
+    from PIL import Image
+
+    from workbench.control.rollout import RolloutConfig
+    from workbench.control.rollout import run as rollout
+    from workbench.control.viewer import ViewConfig, load_motion, pose
+
+    record = tmp_path / "neck.npz"
+    rollout(RolloutConfig(task="ostrich/neck_reach", policy="random", steps=20, record=record))
+    model = build_model("neck")
+    motion = load_motion(ViewConfig(variant="neck", rollout=record), model)
+    assert motion.qpos.shape == (20, model.nq) and motion.excitations.shape == (20, model.nu)
+    data = mujoco.MjData(model)
+    pose(model, data, motion, 7)  # frame 7: its qpos, its excitations as colours
+    assert np.allclose(data.qpos, np.load(record)["qpos"][7])
+    tendon = model.actuator_trnid[3, 0]
+    assert model.tendon_rgba[tendon][0] == pytest.approx(np.load(record)["excitations"][7, 3])
+    assert view_main(["--variant", "neck", "--rollout", str(record), "--frame", "7",
+                      "--out-file", str(tmp_path / "f.png"), "--width", "120",
+                      "--height", "90"]) == 0
+    assert np.asarray(Image.open(tmp_path / "f.png")).shape == (90, 120, 3)
+    assert view_main(["--variant", "full", "--rollout", str(record),
+                      "--out-file", str(tmp_path / "g.png")]) == 2
+    assert "--variant full has" in capsys.readouterr().err
