@@ -235,3 +235,23 @@ def test_the_projects_sources_describe_every_source_in_full():
     assert list(sources.columns[-len(SOURCE_DETAILS):]) == SOURCE_DETAILS
     assert (sources[SOURCE_DETAILS] != "").all().all()
     assert all((DATA / name).is_file() for name in sources.file)
+
+
+def test_the_figure_legend_shows_labels(tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    from workbench.emg.compare import compare, load_excitations
+    from workbench.emg.reference import DATA, load_sources
+    from workbench.emg.report import timing_figure
+
+    shown = []
+    original = Figure.legend
+
+    def legend(self, handles, labels, *args, **kwargs):
+        shown.extend(labels)
+        return original(self, handles, labels, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "legend", legend)
+    timing_figure(compare(load_excitations(_synthetic(tmp_path))), formats=("png",))
+    sources = load_sources(DATA / "sources.csv")
+    assert set(sources.label) <= set(shown) and not set(sources.source) & set(shown)
