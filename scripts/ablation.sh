@@ -33,6 +33,14 @@ case "$variant" in
   residual) lever=(--residual-force-bw 0.5 --residual-cost 0.1 --residual-anneal-steps 150000) ;;
   *) echo "unknown variant $variant" >&2; exit 2 ;;
 esac
+light="reports/rl/ablation/runs/$task/${variant}_seed$seed/resume"
+if [ ! -f "$out/checkpoints/latest" ] && [ -f "$light/state.pt" ]; then
+  # A fresh clone has only the committed light checkpoint of an unfinished run (no replay
+  # buffer: it refills from new episodes, so the run is not bit-identical to an uninterrupted one).
+  step=$(cat "$light/step"); mkdir -p "$out/checkpoints/$step"
+  cp "$light/state.pt" "$light/log.csv" "$out/checkpoints/$step/"
+  cp "$light/config.json" "$out/"; echo "$step" > "$out/checkpoints/latest"
+fi
 if [ -f "$out/checkpoints/latest" ]; then
   exec .venv/bin/ostrich-train --out "$out" --resume --steps "$STEPS"
 fi
