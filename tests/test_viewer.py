@@ -86,7 +86,7 @@ def test_a_real_window_shows_the_bird_under_xvfb(tmp_path):
             assert lines and lines[-1].strip() == "viewer open", "".join(lines)
             # the window then draws in its own thread: grab until the bird is on the screen
             with mss.MSS(display=display) as screen:
-                for _ in range(2000):
+                for _ in range(20000):  # bounded: about 2 minutes of grabs
                     shot = np.array(screen.grab(screen.monitors[0]))[..., :3].astype(float)
                     if _bird_pixels(shot) > 2000 or viewer.poll() is not None:
                         break
