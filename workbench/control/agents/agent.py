@@ -97,9 +97,6 @@ class Agent:
         self.temperature = Temperature(config.sac_initial_temperature, entropy)
         self.temperature_optimizer = torch.optim.Adam(self.temperature.parameters(),
                                                       lr=config.temperature_learning_rate)
-        self.update_critics = SacCriticUpdater(self.critics, self.target_critics, self.actor,
-                                               self.critic_optimizer, self.temperature,
-                                               self.generator)
         self.update_actor = SacActorUpdater(self.actor, self.critics, self.actor_optimizer,
                                             self.temperature, self.temperature_optimizer,
                                             self.generator)
@@ -108,6 +105,10 @@ class Agent:
                                                       self.critic_optimizer, self.temperature,
                                                       self.generator)
             self.update_actor = EvaluatedCritics(self.update_actor, self.critics)
+        else:
+            self.update_critics = SacCriticUpdater(self.critics, self.target_critics, self.actor,
+                                                   self.critic_optimizer, self.temperature,
+                                                   self.generator)
 
     # Acting ------------------------------------------------------------
     def test_actions(self, observations: np.ndarray) -> np.ndarray:
@@ -140,15 +141,19 @@ class Agent:
         self.updates += 1
         if self.updates % config.actor_delay == 0:
             losses["actor_loss"] = self.update_actor(batch)
-            # SAC's targets sample the current actor: its target actor is never used; CrossQ
-            # has no target networks at all.
-            sources = self.critics if self.temperature is not None else [self.actor] + self.critics
-            targets = self.target_critics if self.temperature is not None else \
-                [self.target_actor] + self.target_critics
-            if config.agent != "crossq":
-                for target, source in zip(targets, sources):
-                    polyak(target, source, config.target_update_rate)
+            for target, source in self._averaged_pairs():
+                polyak(target, source, config.target_update_rate)
         return losses
+
+    def _averaged_pairs(self) -> list:
+        """(target, source) networks of the Polyak update: SAC's targets sample the current
+        actor, so its target actor is never used; CrossQ has no target networks at all."""
+        if self.config.agent == "crossq":
+            return []
+        sources = self.critics if self.temperature is not None else [self.actor] + self.critics
+        targets = self.target_critics if self.temperature is not None else \
+            [self.target_actor] + self.target_critics
+        return list(zip(targets, sources))
 
     # State -------------------------------------------------------------
     def networks(self) -> dict[str, torch.nn.Module]:
