@@ -122,12 +122,6 @@ class TrainConfig(AgentConfig):
         if self.action_space not in ACTION_SPACES:
             raise ValueError(f"--action-space must be one of {', '.join(ACTION_SPACES)}, got "
                              f"{self.action_space!r}")
-        for name in ("residual_force_bw", "residual_cost", "effort_weight",
-                     "feedback_stiffness_per_m", "feedback_damping_per_m_s", "reference_span"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"--{name.replace('_', '-')} must be a finite number >= 0, "
-                                 f"got {value}")
         self._check_numbers()
         if self.envs_per_worker < 1:
             raise ValueError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
@@ -151,7 +145,9 @@ class TrainConfig(AgentConfig):
             if not getattr(self, name) > 0:
                 raise ValueError(f"--{name.replace('_', '-')} must be positive, got "
                                  f"{getattr(self, name)}")
-        for name in ("exploration_scale", "target_action_noise_clip"):
+        for name in ("exploration_scale", "target_action_noise_clip", "residual_force_bw",
+                     "residual_cost", "effort_weight", "feedback_stiffness_per_m",
+                     "feedback_damping_per_m_s", "reference_span"):
             if getattr(self, name) < 0:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got "
                                  f"{getattr(self, name)}")
