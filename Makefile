@@ -3,13 +3,14 @@
 #               shipped TD4 tracking policy on the cyclic running clip and write the EMG report
 #               of both (out/emg_report/report.html)
 #   make test   set up, then run the test suite (also what CI runs)
+# and for developers: make test-fast (tests marked slow left out), make lint (ruff, as CI runs it)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 VARIANTS := full neck legs-torque
 
-.PHONY: setup setup-rl demo test benchmark fidelity clean
+.PHONY: setup setup-rl demo test test-fast lint benchmark fidelity clean
 
 setup: $(STAMP)
 
@@ -36,6 +37,12 @@ demo: setup
 
 test: setup
 	$(BIN)/python -m pytest --nbmake tests examples
+
+test-fast: setup
+	$(BIN)/python -m pytest -m "not slow" tests
+
+lint: setup
+	$(BIN)/ruff check .
 
 benchmark: setup
 	$(BIN)/pip install --quiet -e '.[compare]'

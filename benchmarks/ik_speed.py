@@ -78,7 +78,7 @@ def main() -> None:
     parser.add_argument("--clips", default="0047,0061,0026")
     args = parser.parse_args()
     from workbench.build import build_model
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
     from workbench.mocap.ik import IKConfig, first_guess, solve_ik
     from workbench.mocap.markers import load_markers, synthetic_markers
 

@@ -74,7 +74,8 @@ def main() -> None:
     joints = np.degrees(np.abs(a[:, hinges] - b[:, hinges]))
     for t in (0.25, 0.5, 1.0):
         k = min(int(round(t / CONTROL_TIMESTEP)), shared - 1)
-        print(f"  after {k * CONTROL_TIMESTEP:4.2f} s: trunk {1000 * trunk[k]:7.1f} mm apart, joint angles differ "
+        print(f"  after {k * CONTROL_TIMESTEP:4.2f} s: trunk {1000 * trunk[k]:7.1f} mm apart, "
+              f"joint angles differ "
               f"by {np.sqrt((joints[k] ** 2).mean()):5.2f} deg RMS ({joints[k].max():5.1f} max)")
     print(f"  trunk height at the end: tabulated {a[-1, 2]:.3f} m, computed {b[-1, 2]:.3f} m")
 

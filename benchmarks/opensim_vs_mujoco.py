@@ -85,16 +85,16 @@ def main() -> None:
     parser.add_argument("--specs", type=Path)
     args = parser.parse_args()
     from workbench.build import build_model, load_source
-    from workbench.build.osim_export import export_osim
+    from workbench.opensim.export import export_osim
 
     with tempfile.TemporaryDirectory() as folder:
         if args.tables is None:
-            from workbench.build.stage import OsimImportConfig, run_osim_import
             from workbench.build.inertia_report import RANKIN_OSIM
+            from workbench.opensim.stage import OsimImportConfig, run_osim_import
 
             args.tables, args.specs = Path(folder) / "tables", Path(folder) / "specs"
-            run_osim_import(OsimImportConfig(path=RANKIN_OSIM, tables=args.tables,
-                                             specs=args.specs, length_samples=500))
+            run_osim_import(OsimImportConfig(path=RANKIN_OSIM, out_tables=args.tables,
+                                             out_specs=args.specs, length_samples=500))
         model = build_model("full", load_source(args.tables, args.specs))
     excitations = np.random.default_rng(0).uniform(0.0, 0.5, model.nu)
     excitations[model.actuator_dyntype != mujoco.mjtDyn.mjDYN_MUSCLE] = 0.0

@@ -30,7 +30,7 @@ def osqp_solve(muscle, contact, rhs, open_columns, weights, residual_weight, res
     import osqp
     from scipy import sparse
 
-    from workbench.control.qp import ROOT_DOFS
+    from workbench.inverse.qp import ROOT_DOFS
 
     n_muscles, n_contact, nv = muscle.shape[1], contact.shape[1], muscle.shape[0]
     equality = np.hstack([muscle, contact, np.eye(nv)])
@@ -59,7 +59,7 @@ def osqp_solve(muscle, contact, rhs, open_columns, weights, residual_weight, res
 
 
 def objective(x, n_muscles, n_contact, weights, residual_weight, reserve_weight, epsilon):
-    from workbench.control.qp import ROOT_DOFS
+    from workbench.inverse.qp import ROOT_DOFS
 
     pyramid, rest = x[n_muscles:n_muscles + n_contact], x[n_muscles + n_contact:]
     return float((weights * x[:n_muscles] ** 2).sum() + epsilon * (pyramid ** 2).sum()
@@ -86,7 +86,7 @@ def frames_of(model, clip):
 
 
 def compare(frames) -> dict:
-    from workbench.control.qp import solve_frame
+    from workbench.inverse.qp import solve_frame
 
     seconds, failed = {"exact": 0.0, "osqp": 0.0}, {"exact": 0, "osqp": 0}
     ratios, violation = [], 0.0
@@ -112,7 +112,7 @@ def main() -> None:
     parser.add_argument("--clips", default="0047,0026")
     args = parser.parse_args()
     from workbench.build import build_model
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
 
     model = build_model("full")
     print(f"{'clip':6s} {'frames':>6s} {'exact s/frame':>14s} {'OSQP s/frame':>13s} "

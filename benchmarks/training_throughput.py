@@ -31,7 +31,8 @@ WARMUP = 500  # steps before updates start (both libraries)
 
 
 def ours(task: str, steps: int, workers: int, **options) -> dict:
-    from workbench.control.training import TrainConfig, Trainer
+    from workbench.control.training import Trainer
+    from workbench.control.training_config import TrainConfig
 
     with tempfile.TemporaryDirectory() as folder:
         config = TrainConfig(task=task, steps=WARMUP + steps, out=Path(folder) / "run",
@@ -102,7 +103,7 @@ def sb3_sac(task: str, steps: int, task_kwargs: dict) -> dict:
 
 def configuration(args) -> None:
     """A chosen configuration against the simulation rate and SB3 SAC (module docstring)."""
-    from workbench.control.training import TrainConfig
+    from workbench.control.training_config import TrainConfig
 
     options = {k: v for k, v in (("agent", args.agent), ("network", args.network),
                                  ("variant", args.variant), ("action_space", args.action_space),
@@ -130,7 +131,7 @@ def replay_memory(transitions: int = 1_000_000) -> dict:
     before = rss()
     replay = Replay(transitions, 596, 120, 1, np.random.default_rng(0))
     chunk = np.ones((1, 596), np.float32)
-    for index in range(0, transitions):  # every slot written, as a full buffer is
+    for _ in range(0, transitions):  # every slot written, as a full buffer is
         replay.add(chunk, chunk[:, :120], [1.0], chunk, [False], [False])
     return {"bytes": replay.nbytes, "rss": rss() - before,
             "naive_bytes": transitions * (2 * 596 + 120 + 3) * 8}

@@ -46,7 +46,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
 from hip_moment_arms import RENAMED, pelvis_transform, with_rankin_hip
 from rankin2016_pose_check import retargeted_run, segment_rows
 from rankin2016_static_opt import SECTION, SUBJECTS, clip_report, with_jaccard
@@ -195,10 +194,10 @@ def cyclic_rows(full, flexion_first, out: Path, work: Path) -> list[dict]:
     ``full`` and, converted exactly (``reordered_clip``: the same body poses), on the
     flexion-first variant; its EMG report in ``out``/cyclic and a row per model with the
     reserves' shares (legs' median; each hip hinge's) over the interior frames."""
-    from workbench.control.joint_loads import reserve_shares
-    from workbench.control.static_optimization import (interior_frames, static_optimization,
-                                                       write_result)
-    from workbench.mocap.clips import load_clip, reordered_clip
+    from workbench.clips import load_clip, reordered_clip
+    from workbench.inverse.joint_loads import reserve_shares
+    from workbench.inverse.smoothing import interior_frames
+    from workbench.inverse.static_optimization import static_optimization, write_result
 
     clip = load_clip("cyclic")
     files, rows = [], []
@@ -219,7 +218,7 @@ def cyclic_rows(full, flexion_first, out: Path, work: Path) -> list[dict]:
 
 def run_copies(full, flexion_first, placements: pd.DataFrame) -> dict:
     """The copies of the run (module docstring): per name, (model, clip, marker RMSE in m)."""
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
     from workbench.mocap.markers import load_markers
 
     pinned_placements, pinned = pinned_markers(placements, load_markers())
@@ -241,7 +240,7 @@ def main() -> None:
                       help=f"write the {VARIANT} variant into SPECS/model.yaml and stop")
     args = parser.parse_args()
     from workbench.build import build_model, load_source
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
     from workbench.mocap.cyclic import cyclic_clip
     from workbench.mocap.markers import load_markers
     from workbench.outputs import write_files_atomically

@@ -144,7 +144,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     from workbench.build import build_model, load_source
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
     from workbench.outputs import refuse_existing, write_files_atomically
 
     refuse_existing(args.out, option="--out")

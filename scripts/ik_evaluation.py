@@ -17,7 +17,6 @@ this evaluation does not use): ``--clips 0068 0082 --out FOLDER``.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import io
 import time
 from pathlib import Path
@@ -49,10 +48,9 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     from workbench.build import build_model
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
     from workbench.mocap.from_markers import MarkersToClips, filler_for_ik
-    from workbench.mocap.ik import solve_ik
-    from workbench.mocap.ik_priors import default_ik_config
+    from workbench.mocap.ik import default_ik_config, solve_ik
     from workbench.mocap.markers import load_markers, synthetic_markers
     from workbench.outputs import replace_directory
 

@@ -11,7 +11,7 @@ bin=${OSTRICH_BIN:-.venv/bin}
   --variant "neck=$src/ostrich_neck.xml" \
   --variant "legs-torque=$src/ostrich_legs_torque.xml" \
   --group r_femur=leg --group l_femur=leg --group vertebra1=neck \
-  --tables muscle_tables --specs specs --force \
+  --out-tables muscle_tables --out-specs specs --force \
   --header "Imported by scripts/import_published.sh (ostrich-import mjcf) from the OstrichRL
 model, commit 206a603: ostrich.xml (full), ostrich_neck.xml (neck),
 ostrich_legs_torque.xml (legs-torque). MIT licence; see specs/PROVENANCE.md."

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import mujoco
 
+from workbench.clips import root_offset
 from workbench.mocap import import_ostrichrl_clips, load_clip
-from workbench.mocap.clips import root_offset
 
 ROOT = Path(__file__).resolve().parents[1]
 source = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT.parent / "shared/reference/ostrichrl/mocap/cassie"

@@ -9,7 +9,7 @@ SRC=reference_data/rankin2016
 OUT=models/rankin2016
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
-"$BIN/ostrich-import" osim "$SRC/Rankin2016_Ostrich.osim" --tables "$OUT/tables" --specs "$WORK/specs" \
+"$BIN/ostrich-import" osim "$SRC/Rankin2016_Ostrich.osim" --out-tables "$OUT/tables" --out-specs "$WORK/specs" \
     --group R_femur=leg --group L_femur=leg --report reports/osim_rankin2016 \
     --motion "$SRC/Ostrich_Walk.mot" --motion "$SRC/Ostrich_Run.mot" --force
 rm -rf "$OUT/specs"

@@ -25,7 +25,7 @@ def variant_entry(clip_name: str = "cyclic") -> dict:
     from fnmatch import fnmatch
 
     from workbench.build import build_model
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
 
     full, clip = build_model("full"), load_clip(clip_name)
     neck = [index for index, name in enumerate(clip.joint_names)

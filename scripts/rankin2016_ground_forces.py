@@ -27,7 +27,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
 from rankin2016_static_opt import ROOT, SUBJECTS
 
 GAITS = {"walk": "Ostrich_Walk_GRF_ground.xml", "run": "Ostrich_Run_GRF_ground.xml"}
@@ -39,10 +38,12 @@ under small loads, ``ground_contact.LOADED_FRACTION``)."""
 def compare_gait(model, subject, gait: str):
     """One model's solved ground forces for ``gait`` against the record: the summary row and
     the per-frame vertical forces (BW) for the figure."""
-    from workbench.build.ground_contact import measured_ground_loads
-    from workbench.control.static_optimization import (ground_frame, interior_frames,
-                                                       loads_options, static_optimization)
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
+    from workbench.inverse.foot_contact import ground_frame
+    from workbench.inverse.smoothing import interior_frames
+    from workbench.inverse.stage import loads_options
+    from workbench.inverse.static_optimization import static_optimization
+    from workbench.opensim.ground_contact import measured_ground_loads
 
     clip = load_clip(f"rankin2016_{gait}", subject.clips)
     record = measured_ground_loads(ROOT / "reference_data" / "rankin2016" / GAITS[gait],

@@ -22,8 +22,8 @@ def main() -> None:
     parser.add_argument("--out-file", type=Path, required=True)
     args = parser.parse_args()
     import pandas as pd
-
     from hip_moment_arms import RENAMED, pelvis_transform
+
     from workbench.mocap.virtual_markers import placements_from_osim
     from workbench.outputs import refuse_existing, write_files_atomically
 

@@ -27,7 +27,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pandas as pd
-
 from hip_moment_arms import RENAMED, pelvis_transform, with_rankin_hip
 from retarget_rankin2016 import GAITS, markers_files, retarget_setup
 
@@ -101,7 +100,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="CSV to write (not replaced)")
     args = parser.parse_args()
     from workbench.build import build_model, load_source
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
     from workbench.outputs import refuse_existing, write_files_atomically
 
     refuse_existing(args.out, option="--out")

@@ -85,8 +85,8 @@ def cyclic_loads(model, cyclic, subject: Subject) -> dict:
     at frame k of the section for frame k of every repeat, the centres of pressure moved by
     the repeat's forward travel (the forward joint's advance, along the world axis it
     slides)."""
-    from workbench.build.ground_contact import MeasuredLoads, measured_ground_loads
-    from workbench.control.static_optimization import loads_options
+    from workbench.inverse.stage import loads_options
+    from workbench.opensim.ground_contact import MeasuredLoads, measured_ground_loads
 
     loads = measured_ground_loads(LOADS, subject.feet, SECTION, cyclic.timestep_s, up=subject.up)
     repeats, forward = cyclic.frames // SECTION, cyclic.joint_names.index(subject.forward)
@@ -103,8 +103,8 @@ def variant_figures(model, result, recorded: np.ndarray, inside: np.ndarray) -> 
     """One variant's root residual force (median, 95th percentile; BW), peak vertical ground
     force (BW) and its RMS from the ``recorded`` total force (frames, 3; N), and the right
     leg's reserve shares over the ``inside`` frames (Rankin's left leg has no muscles)."""
-    from workbench.control.joint_loads import reserve_shares
-    from workbench.control.static_optimization import ground_frame
+    from workbench.inverse.foot_contact import ground_frame
+    from workbench.inverse.joint_loads import reserve_shares
 
     weight, up = model.body_mass.sum() * np.linalg.norm(model.opt.gravity), ground_frame(model)[0]
     force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
@@ -125,7 +125,7 @@ def subject_report(name: str, subject: Subject, out: Path, work: Path) -> list[d
     """Static optimisation of the subject's cyclic run in each variant, its EMG report in
     ``out``; one summary row per variant."""
     from workbench.build import build_model, load_source
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
 
     model = build_model("full", load_source(subject.tables, subject.specs))
     return clip_report(name, model, load_clip("rankin2016_run_cyclic", subject.clips), subject,
@@ -136,8 +136,8 @@ def clip_report(name: str, model, clip, subject: Subject, out: Path, work: Path,
                 labels=("solved_contact", "measured_grf", "measured_grf_dynamics")) -> list[dict]:
     """``subject_report`` for a given ``model`` and cyclic ``clip`` of the run, with the
     variants in ``labels``."""
-    from workbench.control.static_optimization import (interior_frames, static_optimization,
-                                                       write_result)
+    from workbench.inverse.smoothing import interior_frames
+    from workbench.inverse.static_optimization import static_optimization, write_result
 
     if clip.frames % SECTION:
         raise SystemExit(f"{clip.name}: {clip.frames} frames, not repeats of {SECTION}")

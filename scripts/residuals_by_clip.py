@@ -3,13 +3,15 @@
 For each clip: duty factor per foot, the root residual force (median and 95th percentile,
 body weights) and moment (median, body weight x COM height), peak vertical ground force (body
 weights), reserve torques relative to the joint's net torques (muscles' and reserve's, with the
-ground's forces: ``workbench.control.joint_loads``; RMS over the interior frames; median over
-all joints, the legs' and the neck's, and the legs' largest with its joint), before and after ``--passes`` passes of residual
-reduction whose root changes stay within ``--max-root-shift-m`` and ``--max-root-turn-deg``
+ground's forces: ``workbench.inverse.joint_loads``; RMS over the interior frames; median over
+all joints, the legs' and the neck's, and the legs' largest with its joint), before and after
+``--passes`` passes of residual reduction whose root changes stay within ``--max-root-shift-m``
+and ``--max-root-turn-deg``
 (default 0.02 m and 2 degrees, what Hicks et al. 2015 accept for RRA) with the trunk's centre
 of mass moved within ``--max-com-shift-m`` (default 0.03 m), the largest root shift and turn,
-and the centre of mass's shift. The residual force's median and 95th percentile are given over all frames and (``_interior``) over the frames whose smoothing window lies inside the clip (not the 4 at
-each end, whose accelerations are extrapolated). Static optimisation as ``ostrich-static-opt``
+and the centre of mass's shift. The residual force's median and 95th percentile are given over
+all frames and (``_interior``) over the frames whose smoothing window lies inside the clip (not
+the 4 at each end, whose accelerations are extrapolated). Static optimisation as ``ostrich-static-opt``
 runs it by default (contact at the foot geoms).
 
 Run: python scripts/residuals_by_clip.py --passes 3 --out reports/residuals/residuals_by_clip.csv
@@ -27,8 +29,9 @@ import pandas as pd
 
 
 def _row(model, result, weight: float, height: float, label: str) -> dict:
-    from workbench.control.joint_loads import reserve_shares
-    from workbench.control.static_optimization import ROOT_DOFS, interior_frames
+    from workbench.inverse.joint_loads import reserve_shares
+    from workbench.inverse.qp import ROOT_DOFS
+    from workbench.inverse.smoothing import interior_frames
 
     inside = interior_frames(len(result.residuals))
     force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
@@ -134,8 +137,8 @@ def reserves_png(by_joint: pd.DataFrame) -> bytes:
 
 def _clip_rows(model, name: str, reduced, weight: float, height: float):
     """The clip's row of the table and its joints' reserve shares, before and after."""
-    from workbench.control.joint_loads import reserve_shares
-    from workbench.control.static_optimization import interior_frames
+    from workbench.inverse.joint_loads import reserve_shares
+    from workbench.inverse.smoothing import interior_frames
 
     first = reduced.first
     row = {"clip": name, "frames": first.time_s.size,
@@ -156,9 +159,9 @@ def _clip_rows(model, name: str, reduced, weight: float, height: float):
 def _shared_shift(model, names, bound_m: float) -> np.ndarray:
     """One trunk centre-of-mass shift for all the ostrich's own clips (not the retargeted
     rankin2016_*), each with the stance of a first static optimisation."""
-    from workbench.control.residual_reduction import shared_com_shift
-    from workbench.control.static_optimization import static_optimization
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
+    from workbench.inverse.com_adjustment import shared_com_shift
+    from workbench.inverse.static_optimization import static_optimization
 
     clips = [load_clip(n) for n in names if not n.startswith("rankin")]
     stances = [static_optimization(model, clip).stance for clip in clips]
@@ -192,8 +195,9 @@ def main() -> None:
         write_files_atomically({args.out: figure_png(table)})
         return
     from workbench.build import build_model
-    from workbench.control.residual_reduction import reduce_residuals, residual_scale
-    from workbench.mocap.clips import list_clips, load_clip
+    from workbench.clips import list_clips, load_clip
+    from workbench.inverse.residual_reduction import reduce_residuals
+    from workbench.inverse.root_problem import residual_scale
 
     model = build_model("full")
     scale = residual_scale(model)  # body weight; body weight x standing COM height

@@ -34,15 +34,16 @@ FEET = ("r_pes", "l_pes")
 
 
 def _duty_from_force(gait: str) -> list[float]:
-    from workbench.build.osim import read_mot
+    from workbench.osim_files import read_mot
 
     forces = read_mot(RANKIN / f"{GAITS[gait]}_GRF.mot", angles=False)
     return [float((forces[f"{prefix}ground_force_vy"] > 20.0).mean()) for prefix in ("", "1_")]
 
 
 def _duty_from_kinematics(model, clip) -> list[float]:
-    from workbench.control.static_optimization import clip_stance_thresholds, ground_frame
     from workbench.gait import contact_from_kinematics
+    from workbench.inverse.foot_contact import ground_frame
+    from workbench.inverse.frame_balance import clip_stance_thresholds
 
     heights, speeds = clip_stance_thresholds(model, clip.qpos, FEET, clip.timestep_s)
     feet = [clip.body_names.index(f) for f in FEET]
@@ -59,7 +60,7 @@ def _speed(xy: np.ndarray, seconds: float) -> float:
 
 def _angles(model, clip, gait: str) -> pd.DataFrame:
     """Our hinge and Rankin's coordinate (deg) at the clip's times."""
-    from workbench.build.osim import read_mot
+    from workbench.osim_files import read_mot
 
     motion = read_mot(RANKIN / f"{GAITS[gait]}.mot", {"pelvis_tx", "pelvis_ty", "pelvis_tz"})
     time = motion.time_s.iloc[0] + clip.timestep_s * np.arange(clip.frames)
@@ -128,7 +129,7 @@ def retarget_setup():
     """The IK setup of the retarget: the defaults without the leg pose prior (learnt from the
     OstrichRL bird's clips; Rankin's is another bird)."""
     from workbench.mocap.from_markers import MarkersToClips
-    from workbench.mocap.ik_priors import default_ik_config
+    from workbench.mocap.ik import default_ik_config
 
     return MarkersToClips(ik=dataclasses.replace(default_ik_config(), pose_prior=None))
 
@@ -142,10 +143,10 @@ def main() -> None:
                              "unless it is full)")
     args = parser.parse_args()
     from workbench.build import build_model
-    from workbench.build.osim import read_mot
-    from workbench.mocap.clips import clip_bytes
+    from workbench.clips import clip_bytes
     from workbench.mocap.from_markers import markers_to_clips
     from workbench.mocap.markers import load_markers
+    from workbench.osim_files import read_mot
     from workbench.outputs import refuse_existing, replace_directory, write_files_atomically
 
     suffix = "" if args.variant == "full" else f"_{args.variant.replace('-', '_')}"

@@ -41,8 +41,9 @@ def main() -> None:
     parser.add_argument("--clips", nargs="*", default=None, help="these clips only (default: all)")
     args = parser.parse_args()
     from workbench.build import build_model
-    from workbench.control.static_optimization import interior_frames, static_optimization
-    from workbench.mocap.clips import list_clips, load_clip
+    from workbench.clips import list_clips, load_clip
+    from workbench.inverse.smoothing import interior_frames
+    from workbench.inverse.static_optimization import static_optimization
     from workbench.outputs import write_files_atomically
 
     model = build_model("full")

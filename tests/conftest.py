@@ -122,7 +122,7 @@ def mujoco_root_rows(model, clip, loads=None, feet=()):
     import mujoco
     import numpy as np
 
-    from workbench.control.smoothing import smoothed_derivatives
+    from workbench.inverse.smoothing import smoothed_derivatives
 
     inverse = copy.deepcopy(model)
     inverse.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+from conftest import filled_agent, flat_parameters
 from torch import nn
 
 from workbench.control.agents.config import AgentConfig
@@ -10,8 +11,6 @@ from workbench.control.agents.distributional import atoms, expectation, project
 from workbench.control.agents.noise import OrnsteinUhlenbeck
 from workbench.control.agents.replay import Replay
 from workbench.control.agents.updaters import CriticUpdater, polyak
-
-from conftest import filled_agent, flat_parameters
 
 
 def test_projection_splits_mass_between_neighbours():

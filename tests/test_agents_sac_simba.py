@@ -5,6 +5,7 @@ import io
 import numpy as np
 import pytest
 import torch
+from conftest import filled_agent, flat_parameters
 from scipy import stats
 from torch import nn
 
@@ -14,8 +15,6 @@ from workbench.control.agents.networks import Body, GaussianActor, Normalizer, R
 from workbench.control.agents.sac import SacActorUpdater, SacCriticUpdater, Temperature
 from workbench.control.checkpoints import policy_bytes
 from workbench.control.policy import load_policy
-
-from conftest import filled_agent, flat_parameters
 
 
 def test_residual_block_by_hand():
@@ -156,7 +155,8 @@ def test_sac_simba_published_mapping_trains_resumes_and_evaluates_with_its_mappi
     from workbench.control.policy import EvaluateConfig, evaluate
     from workbench.control.rollout import RolloutConfig
     from workbench.control.rollout import run as rollout
-    from workbench.control.training import TrainConfig, run
+    from workbench.control.training import run
+    from workbench.control.training_config import TrainConfig
 
     out = tmp_path / "run"
     values = dict(task="ostrich/neck_reach", out=out, initial_random_steps=50, learning_starts=100,

@@ -7,9 +7,9 @@ import xml.etree.ElementTree as ElementTree
 import pandas as pd
 import pytest
 
-from workbench.build.architecture import DEFAULT_MAP
-from workbench.build.cli import import_main
 from workbench.build.inertia_report import RANKIN_OSIM
+from workbench.opensim.architecture import DEFAULT_MAP
+from workbench.opensim.cli import import_main
 
 
 def _written():

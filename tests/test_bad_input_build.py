@@ -175,7 +175,7 @@ def test_a_variant_is_any_name_the_tables_define(table_copy, capsys, refused, mo
     import numpy as np
 
     from workbench.build import build_model, load_source
-    from workbench.control.cli import static_opt_main
+    from workbench.inverse.cli import static_opt_main
 
     token = re.compile(r"(?<![\w-])published(?![\w-])")
     for path in list((table_copy / "muscle_tables").glob("*.csv")) + [

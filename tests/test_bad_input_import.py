@@ -7,16 +7,16 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import assert_writes_nothing
-from workbench.build.cli import import_main
+from workbench.opensim.cli import import_main
 
 ARM = Path(__file__).parent / "data" / "arm.xml"
 
 CASES = {
-    "no target folders": (["mjcf", str(ARM)], "give --tables and --specs"),
-    "missing model": (["mjcf", "{tmp}/none.xml", "--tables", "{tmp}/t", "--specs", "{tmp}/s"],
+    "no target folders": (["mjcf", str(ARM)], "give --out-tables and --out-specs"),
+    "missing model": (["mjcf", "{tmp}/none.xml", "--out-tables", "{tmp}/t", "--out-specs", "{tmp}/s"],
                       "no such model file"),
-    "bad variant pair": (["mjcf", str(ARM), "--variant", "neck", "--tables", "{tmp}/t",
-                          "--specs", "{tmp}/s"], "--variant must look like NAME=VALUE"),
+    "bad variant pair": (["mjcf", str(ARM), "--variant", "neck", "--out-tables", "{tmp}/t",
+                          "--out-specs", "{tmp}/s"], "--variant must look like NAME=VALUE"),
 }
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import assert_writes_nothing
-from workbench.control.cli import static_opt_main
+from workbench.inverse.cli import static_opt_main
 
 RANKIN = Path(__file__).resolve().parents[1] / "models" / "rankin2016"
 CASES = {

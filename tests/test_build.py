@@ -43,7 +43,8 @@ def test_neck_variant_fixes_the_rib_cage(models):
     torso = mujoco.mj_name2id(neck, mujoco.mjtObj.mjOBJ_BODY, "ostrich")
     assert neck.body_jntnum[torso] == 0 and neck.body_parentid[torso] == 0
     assert neck.nu == 52 and neck.nq == 36
-    assert {"target", "allowed_sphere", "forbidden_sphere"} <= _names(neck, mujoco.mjtObj.mjOBJ_SITE, neck.nsite)
+    sites = _names(neck, mujoco.mjtObj.mjOBJ_SITE, neck.nsite)
+    assert {"target", "allowed_sphere", "forbidden_sphere"} <= sites
     assert "r_femur" not in _names(neck, mujoco.mjtObj.mjOBJ_BODY, neck.nbody)
 
 

@@ -10,14 +10,22 @@ import pandas as pd
 import pytest
 
 from workbench.build import build_model, load_source
-from workbench.calibrate import (CalibrateConfig, LengthModel, muscle_joints, range_from_architecture,
-                                 refine, run, sample_extremes, write_back)
+from workbench.calibrate import (
+    CalibrateConfig,
+    LengthModel,
+    muscle_joints,
+    range_from_architecture,
+    refine,
+    run,
+    sample_extremes,
+    write_back,
+)
 from workbench.calibrate.anatomy import joint_names
 from workbench.calibrate.builtin import builtin_length_range
 from workbench.calibrate.cli import main as calibrate_main
 from workbench.calibrate.jumps import COLUMNS, MIN_JUMP_M
 
-TINY = dict(samples=300, starts=1, max_iterations=30, workers=2, figures=False, moment_arm_points=5,
+TINY = dict(samples=300, starts=1, max_iterations=30, threads=2, figures=False, moment_arm_points=5,
             jump_poses=0)
 
 
@@ -55,8 +63,8 @@ def test_tendon_gradient_matches_finite_differences(models, crossing):
 
 def test_sampling_does_not_depend_on_threads(models):
     lengths = LengthModel(models["full"])
-    one = sample_extremes(lengths, 600, seed=4, workers=1, batch=100)
-    two = sample_extremes(lengths, 600, seed=4, workers=2, batch=100)
+    one = sample_extremes(lengths, 600, seed=4, threads=1, batch=100)
+    two = sample_extremes(lengths, 600, seed=4, threads=2, batch=100)
     assert np.array_equal(one.shortest, two.shortest) and np.array_equal(one.longest_pose, two.longest_pose)
     assert np.all(one.shortest[0] <= one.longest[0])
 

@@ -8,10 +8,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from workbench.control.com_adjustment import (com_shift, horizontal_axes, root_rows_by_shift,
-                                              shifted_model, trunk_body)
-from workbench.control.static_optimization import inverse_model
 from tests.conftest import file_imbalance
+from workbench.inverse.com_adjustment import (
+    com_shift,
+    horizontal_axes,
+    root_rows_by_shift,
+    shifted_model,
+    trunk_body,
+)
+from workbench.inverse.frame_balance import inverse_model
 
 
 def test_a_shifted_trunk_com_tilts_the_held_bird_by_its_weight_times_the_shift(models):
@@ -67,7 +72,7 @@ def test_a_reduced_file_recomputes_on_the_model_with_the_moved_com(models, tmp_p
     shift (within --max-com-shift-m); MuJoCo's inverse dynamics of the moved model balances
     its actuator forces, ground forces, residuals and reserves, and the unmoved model does
     not; --max-com-shift-m 0 leaves it as tabulated."""
-    from workbench.control.cli import static_opt_main
+    from workbench.inverse.cli import static_opt_main
 
     out, held = tmp_path / "reduced.npz", tmp_path / "held.npz"
     assert static_opt_main(["--clip", "0047", "--residual-passes", "1", "--max-com-shift-m",
@@ -102,8 +107,9 @@ def test_one_shift_for_several_clips_and_a_given_shift(models):
     moved by it."""
     import dataclasses
 
-    from workbench.control.residual_reduction import reduce_residuals, shared_com_shift
-    from workbench.control.static_optimization import static_optimization
+    from workbench.inverse.com_adjustment import shared_com_shift
+    from workbench.inverse.residual_reduction import reduce_residuals
+    from workbench.inverse.static_optimization import static_optimization
     from workbench.mocap import load_clip
 
     model = models["full"]
@@ -119,7 +125,7 @@ def test_one_shift_for_several_clips_and_a_given_shift(models):
     assert np.array_equal(reduced.com_shift_m, given)
     assert np.allclose(reduced.model.body_ipos[trunk_body(model)] - model.body_ipos[
         trunk_body(model)], given)
-    from workbench.control.static_optimization import result_arrays
+    from workbench.inverse.static_optimization import result_arrays
 
     arrays = result_arrays(reduced.result)
     assert file_imbalance(shifted_model(model, given), arrays, (8, 15, 22)) < 1e-3

@@ -105,8 +105,7 @@ def test_neck_reach_targets_respect_the_spheres():
 
 def test_neck_keeps_its_state_between_episodes_except_every_hundredth():
     env = load("ostrich", "neck_reach", {"random": 1, "time_limit": 0.1})
-    for timestep in _rollout(env, 4, seed=0):
-        pass
+    *_, timestep = _rollout(env, 4, seed=0)
     assert timestep.last()
     final = env.physics.data.qpos.copy()
     assert not np.allclose(final, env.physics.model.qpos0)

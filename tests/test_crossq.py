@@ -3,10 +3,9 @@ without target networks."""
 
 import numpy as np
 import torch
+from conftest import filled_agent, flat_parameters
 
 from workbench.control.agents.crossq import BatchRenorm
-
-from conftest import filled_agent, flat_parameters
 
 
 def test_batch_renorm_is_batch_norm_during_its_warmup():

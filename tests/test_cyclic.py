@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.mocap.clips import Clip, load_clip
+from workbench.clips import Clip, load_clip
 from workbench.mocap.cli import main as mocap_main
 from workbench.mocap.cyclic import cyclic_qpos
 

@@ -59,7 +59,8 @@ def test_interventions_last_their_steps():
 
 
 def test_training_explores_with_dep_and_resumes(tmp_path):
-    from workbench.control.training import TrainConfig, Trainer, run
+    from workbench.control.training import Trainer, run
+    from workbench.control.training_config import TrainConfig
 
     values = dict(task="ostrich/neck_reach", out=tmp_path / "run", initial_random_steps=50,
                   learning_starts=100, epoch_steps=100, checkpoint_every=100, test_episodes=1,

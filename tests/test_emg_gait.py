@@ -5,8 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.gait import (contact_events, contact_from_force, contact_from_kinematics,
-                                normalise, segment_strides)
+from workbench.gait import (
+    contact_events,
+    contact_from_force,
+    contact_from_kinematics,
+    normalise,
+    segment_strides,
+)
 
 SAMPLES = np.arange(4000)
 TIME = SAMPLES / 1000.0  # 1 kHz, integer sample arithmetic keeps the edges exact

@@ -2,7 +2,6 @@
 console errors, its figure is there and visible, every link resolves, and it names sources
 by the sources table's labels."""
 
-from pathlib import Path
 
 from tests.test_emg_report import _synthetic
 from workbench.emg.cli import main

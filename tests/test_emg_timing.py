@@ -6,9 +6,19 @@ import numpy as np
 import pytest
 
 from workbench.build import load_source
-from workbench.emg import (best_shift_correlation, circular_difference, emg_envelope,
-                           envelope_intervals, intervals_of, jaccard, load_muscle_map,
-                           load_reference_timing, on_intervals, timing_errors, unmapped)
+from workbench.emg import (
+    best_shift_correlation,
+    circular_difference,
+    emg_envelope,
+    envelope_intervals,
+    intervals_of,
+    jaccard,
+    load_muscle_map,
+    load_reference_timing,
+    on_intervals,
+    timing_errors,
+    unmapped,
+)
 
 CYCLE = np.arange(0, 100, 0.5)  # 200 samples, 0.5 % apart
 

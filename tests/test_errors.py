@@ -46,3 +46,39 @@ def test_stages_take_shared_pieces_from_below_not_from_each_other():
             text = path.read_text()
             assert "workbench.build.tables" not in text, path
             assert "workbench.emg.gait" not in text, path
+
+
+def test_a_bug_shows_its_traceback_and_asks_for_a_report(capsys):
+    def main():
+        import numpy as np
+
+        np.zeros(3).reshape(2, 2)  # numpy's own ValueError: not the user's input
+
+    assert run_cli(main) == 1
+    err = capsys.readouterr().err
+    assert "Traceback (most recent call last)" in err and "reshape" in err
+    assert err.strip().splitlines()[-1].startswith("error: this is a bug in the workbench")
+
+
+def test_a_user_error_shows_its_traceback_only_when_debugging(capsys, monkeypatch):
+    def main():
+        raise WorkbenchError("--steps must be positive")
+
+    monkeypatch.delenv("WORKBENCH_DEBUG", raising=False)
+    assert run_cli(main) == 2
+    assert capsys.readouterr().err == "error: --steps must be positive\n"
+    monkeypatch.setenv("WORKBENCH_DEBUG", "1")
+    assert run_cli(main) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" in err and err.endswith("error: --steps must be positive\n")
+
+
+def test_every_command_takes_debug(capsys, monkeypatch):
+    from workbench.control.cli import curves_main
+
+    monkeypatch.delenv("WORKBENCH_DEBUG", raising=False)
+    assert curves_main(["--runs", "/nonexistent/run", "--out-file", "/tmp/x.png", "--debug"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" in err and err.strip().splitlines()[-1].startswith("error: ")
+    assert curves_main(["--runs", "/nonexistent/run", "--out-file", "/tmp/x.png"]) == 2
+    assert "Traceback" not in capsys.readouterr().err

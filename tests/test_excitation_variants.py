@@ -9,9 +9,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from workbench.control.activation import (activation_after, activation_bounds,
-                                          excitations_through_steps, volume_weights)
-from workbench.control.static_optimization import static_optimization
+from workbench.inverse.activation import (
+    activation_after,
+    activation_bounds,
+    excitations_through_steps,
+    volume_weights,
+)
+from workbench.inverse.static_optimization import static_optimization
 from workbench.mocap import load_clip
 
 TWO = """<mujoco><worldbody><body><joint name="q" axis="0 1 0" range="-1 1"/>

@@ -11,12 +11,12 @@ import pandas as pd
 import pytest
 
 from workbench.build import build_model, load_source
-from workbench.build.cli import import_main
-from workbench.build.ground_contact import floor_quaternion, foot_contacts, FootLoad, stance_events
-from workbench.build.osim import read_mot
+from workbench.clips import load_clip
 from workbench.control import load
 from workbench.kinematics import quat_matrix
-from workbench.mocap.clips import load_clip
+from workbench.opensim.cli import import_main
+from workbench.opensim.ground_contact import FootLoad, floor_quaternion, foot_contacts, stance_events
+from workbench.osim_files import read_mot
 
 ROOT = Path(__file__).resolve().parents[1]
 

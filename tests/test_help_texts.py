@@ -3,10 +3,10 @@
 import re
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 SCRIPTS = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"][
     "scripts"]
@@ -21,3 +21,8 @@ def test_help_says_each_default_once(name):
     assert done.returncode == 0 and done.stdout, done.stderr
     assert not re.search(r"\(default: [^)]*\) \(default: ", text), name
     assert "(repeatable) (repeatable)" not in text, name
+    if name not in SUBCOMMANDS:  # theirs list the subcommands, each of which has the option
+        assert "--debug" in text, name
+
+
+SUBCOMMANDS = {"ostrich-import", "ostrich-export", "ostrich-mocap"}

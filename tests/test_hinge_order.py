@@ -8,8 +8,8 @@ import pytest
 
 from workbench.build import build_model, load_source
 from workbench.build.hinge_order import with_hinge_order
+from workbench.clips import check_clip_joints, load_clip, reordered_clip
 from workbench.kinematics import reordered_qpos
-from workbench.mocap.clips import check_clip_joints, load_clip, reordered_clip
 
 ROOT = Path(__file__).resolve().parents[1]
 RANKIN = ROOT / "models" / "rankin2016"
@@ -83,7 +83,7 @@ def test_a_converted_clip_puts_every_body_where_the_original_does(models):
 
 
 def test_a_clip_of_the_other_order_is_refused(models):
-    from workbench.control.static_optimization import static_optimization
+    from workbench.inverse.static_optimization import static_optimization
 
     published, reordered = models
     clip = load_clip("0012")
@@ -227,7 +227,7 @@ def test_the_shipped_flexion_first_copies_of_rankins_run(models, tmp_path, capsy
     assert mocap_main(argv) == 2 and "another hinge order" in capsys.readouterr().err
     assert mocap_main([*argv, "--variant", "flexion-first"]) == 0
     assert load_clip(str(tmp_path / "c.npz")).joint_names == tuple(joint_names(variant))
-    from workbench.mocap.clips import list_clips
+    from workbench.clips import list_clips
 
     ours, theirs = list_clips(model=variant), list_clips(model=models[0])
     assert "rankin2016_run_flexion_first" in ours and "cyclic" not in ours

@@ -8,9 +8,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from workbench.build import (UnsupportedModelError, build_model, compare_models, import_mjcf,
-                             load_source, write_import)
-from workbench.build.cli import import_main
+from workbench.build import (
+    UnsupportedModelError,
+    build_model,
+    compare_models,
+    import_mjcf,
+    load_source,
+    write_import,
+)
+from workbench.opensim.cli import import_main
 
 ARM = Path(__file__).parent / "data" / "two_link_arm.xml"
 
@@ -57,22 +63,22 @@ def test_unsupported_element_is_named(tmp_path):
 
 def test_import_cli_writes_tables(tmp_path, capsys):
     code = import_main(["mjcf", str(ARM), "--name", "arm", "--group", "upper=arm",
-                        "--tables", str(tmp_path / "t"), "--specs", str(tmp_path / "s")])
+                        "--out-tables", str(tmp_path / "t"), "--out-specs", str(tmp_path / "s")])
     assert code == 0
     assert "2 muscles" in capsys.readouterr().out
     assert (tmp_path / "t" / "path_points.csv").read_text().count("\n") == 5
 
 
 def test_import_cli_missing_file(tmp_path, capsys):
-    assert import_main(["mjcf", str(tmp_path / "nothing.xml"), "--tables", str(tmp_path / "t"),
-                        "--specs", str(tmp_path / "s")]) == 2
+    assert import_main(["mjcf", str(tmp_path / "nothing.xml"), "--out-tables", str(tmp_path / "t"),
+                        "--out-specs", str(tmp_path / "s")]) == 2
     assert "no such model file" in capsys.readouterr().err
 
 
 def test_import_must_be_told_where_to_write_and_keeps_existing_tables(tmp_path, capsys):
     assert import_main(["mjcf", str(ARM)]) == 2
-    assert "give --tables and --specs" in capsys.readouterr().err
-    target = ["--tables", str(tmp_path / "t"), "--specs", str(tmp_path / "s")]
+    assert "give --out-tables and --out-specs" in capsys.readouterr().err
+    target = ["--out-tables", str(tmp_path / "t"), "--out-specs", str(tmp_path / "s")]
     assert import_main(["mjcf", str(ARM), "--name", "arm", *target]) == 0
     before = (tmp_path / "t" / "muscles.csv").read_bytes()
     assert import_main(["mjcf", str(ARM), "--name", "arm", *target]) == 2

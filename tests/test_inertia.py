@@ -14,8 +14,7 @@ import trimesh
 
 from workbench.build import build_model
 from workbench.build.cli import build_main
-from workbench.build.inertia import (MeshError, envelope, load_bone_mesh, segment_inertia,
-                                     solid_inertia)
+from workbench.build.inertia import MeshError, envelope, load_bone_mesh, segment_inertia, solid_inertia
 from workbench.build.source import DEFAULT_SPECS
 
 MESHES = DEFAULT_SPECS / "meshes"
@@ -168,7 +167,7 @@ def test_osim_bodies_as_opensim_reads_them_match_the_file():
     import xml.etree.ElementTree as ElementTree
 
     from workbench.build.inertia_report import RANKIN_OSIM
-    from workbench.build.osim import read_osim_bodies
+    from workbench.osim_files import read_osim_bodies
 
     frame = read_osim_bodies(RANKIN_OSIM).set_index("body")
     written = {body.get("name"): float(body.find("mass").text)

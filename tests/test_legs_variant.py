@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 from workbench.build import build_model, load_source
-from workbench.build.tables import TableError
+from workbench.clips import clip_of_fewer_joints, load_clip
 from workbench.control.suite import load
-from workbench.mocap.clips import clip_of_fewer_joints, load_clip
+from workbench.errors import TableError
 
 
 @pytest.fixture(scope="module")

@@ -8,14 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workbench.build import build_model, load_source
-from workbench.build.ground_contact import measured_ground_loads
-from workbench.build.osim import OsimError
-from workbench.control.cli import static_opt_main
-from workbench.mocap.cli import main as mocap_main
-from workbench.mocap.clips import load_clip
-from workbench.mocap.cyclic import cyclic_clip
 from tests.conftest import file_imbalance, mujoco_root_rows
+from workbench.build import build_model, load_source
+from workbench.clips import load_clip
+from workbench.inverse.cli import static_opt_main
+from workbench.mocap.cli import main as mocap_main
+from workbench.mocap.cyclic import cyclic_clip
+from workbench.opensim.ground_contact import measured_ground_loads
+from workbench.osim_files import OsimError
 
 ROOT = Path(__file__).resolve().parents[1]
 RANKIN = ROOT / "reference_data" / "rankin2016"
@@ -139,8 +139,8 @@ def test_static_opt_on_our_ostrich_takes_the_y_up_record(models, tmp_path):
 def test_the_root_balance_with_measured_loads_is_mujocos_after_a_translation(rankin):
     """With the plates' loads fixed at their world points, the linearised root rows after a
     root translation equal MuJoCo's own (inverse dynamics less the loads) on the moved clip."""
-    from workbench.control.residual_reduction import frame_residuals, root_problem
-    from workbench.mocap.clips import with_qpos
+    from workbench.clips import with_qpos
+    from workbench.inverse.root_problem import frame_residuals, root_problem
 
     clip = load_clip("rankin2016_run", "Rankin2016_Ostrich")
     loads = measured_ground_loads(LOADS, FEET, clip.frames, clip.timestep_s)
@@ -161,7 +161,7 @@ def test_the_root_balance_with_measured_loads_is_mujocos_after_a_translation(ran
 def test_residual_reduction_moves_the_root_against_the_plates(rankin, tmp_path):
     """``--ground-forces`` with ``--residual-passes``: the record stays as measured, the root
     residuals fall, and the file balances on the moved model with MuJoCo alone."""
-    from workbench.control.com_adjustment import shifted_model
+    from workbench.inverse.com_adjustment import shifted_model
 
     out = tmp_path / "rra.npz"
     assert static_opt_main(["--clip", "rankin2016_run", *MODEL_ARGS, "--feet", "R_pes",

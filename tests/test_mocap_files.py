@@ -9,11 +9,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from workbench.clips import load_clip
 from workbench.errors import TableError
-from workbench.mocap.clips import load_clip
-from workbench.mocap.marker_files import (MarkerData, leg_length_m, marker_csv_text, read_c3d,
-                                          read_marker_csv, read_marker_file, read_trc, resample,
-                                          scale_to_model)
+from workbench.mocap.marker_files import (
+    MarkerData,
+    leg_length_m,
+    marker_csv_text,
+    read_c3d,
+    read_marker_csv,
+    read_marker_file,
+    read_trc,
+    resample,
+    scale_to_model,
+)
 from workbench.mocap.markers import load_markers, marker_positions, synthetic_markers
 
 
@@ -263,8 +271,8 @@ def test_accelerations_command_over_the_published_clips(tmp_path, capsys):
     """``ostrich-mocap accelerations``: the published (numbered) clips only, less those
     excluded; a joint's scale is the 99th percentile of its |second difference| / dt² over
     them, computed here with numpy; an existing file is not overwritten."""
+    from workbench.clips import list_clips, published_clips
     from workbench.mocap.cli import main
-    from workbench.mocap.clips import list_clips, published_clips
 
     names = published_clips()
     assert "cyclic" in list_clips() and "cyclic" not in names
@@ -315,9 +323,9 @@ def test_pose_prior_command_and_table(tmp_path, capsys):
     """``ostrich-mocap pose-prior``: the leg joints' mean and covariance over the published
     clips less those excluded, against numpy; the table loads back; an unknown clip, a cell
     that is not a number and a covariance that is not symmetric are refused by name."""
+    from workbench.clips import published_clips
     from workbench.errors import TableError
     from workbench.mocap.cli import main
-    from workbench.mocap.clips import published_clips
     from workbench.mocap.ik_priors import load_pose_prior
 
     out = tmp_path / "prior.csv"

@@ -10,12 +10,18 @@ import numpy as np
 import pytest
 import torch
 
+from workbench.clips import load_clip
 from workbench.kinematics import subtree
-from workbench.mocap.clips import load_clip
 from workbench.mocap.ik import IKConfig, solve_ik
 from workbench.mocap.kinematics_torch import TorchKinematics
-from workbench.mocap.markers import (fill_gaps, load_markers, marker_positions, marker_rows,
-                                     occlusion_mask, synthetic_markers)
+from workbench.mocap.markers import (
+    fill_gaps,
+    load_markers,
+    marker_positions,
+    marker_rows,
+    occlusion_mask,
+    synthetic_markers,
+)
 
 
 def _random_poses(model, count, seed=0):
@@ -214,8 +220,8 @@ def test_ik_with_a_gap_filler_keeps_its_filled_samples_at_their_noise(models):
 def test_joint_acceleration_scales_by_hand(models, tmp_path):
     """A clip whose one joint moves as a t^2 / 2 has acceleration a there and 0 elsewhere; the
     table loads back and a bad cell is named."""
+    from workbench.clips import clip_from_qpos
     from workbench.errors import TableError
-    from workbench.mocap.clips import clip_from_qpos
     from workbench.mocap.ik_priors import joint_acceleration_scales, load_joint_accelerations
 
     model = models["full"]

@@ -8,7 +8,7 @@ import pytest
 from workbench.build import build_model
 from workbench.control.muscle_feedback import LengthFeedback, target_lengths
 from workbench.control.suite import load
-from workbench.control.training import TrainConfig
+from workbench.control.training_config import TrainConfig
 
 
 def test_targets_span_each_muscles_calibrated_range():
@@ -94,7 +94,7 @@ def test_train_config_names_bad_action_options(tmp_path):
 
 def test_policies_are_run_with_the_action_space_they_were_trained_with(tmp_path):
     from workbench.control.rollout import RolloutConfig, _task_kwargs
-    from workbench.control.training import trained_task_kwargs
+    from workbench.control.training_config import trained_task_kwargs
 
     saved = {**TrainConfig(task="ostrich/mocap_tracking", variant="legs",
                            action_space="reference", residual_force_bw=0.3).to_json(),

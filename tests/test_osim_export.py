@@ -9,9 +9,9 @@ import opensim
 import pytest
 
 from workbench.build import build_model, load_source
-from workbench.build.cli import export_main, import_main
-from workbench.build.osim import load_osim
-from workbench.build.osim_validation import compare, random_poses, summarise
+from workbench.opensim.cli import export_main, import_main
+from workbench.opensim.validation import compare, random_poses, summarise
+from workbench.osim_files import load_osim
 
 opensim.Logger.removeFileSink()
 
@@ -50,7 +50,7 @@ def test_opensim_reproduces_the_exported_model(exported, models):
 
 def test_reimport_gives_back_the_paths(exported, models, tmp_path):
     tables, specs = tmp_path / "tables", tmp_path / "specs"
-    assert import_main(["osim", str(exported), "--tables", str(tables), "--specs", str(specs),
+    assert import_main(["osim", str(exported), "--out-tables", str(tables), "--out-specs", str(specs),
                         "--length-samples", "20"]) == 0
     again = build_model("full", load_source(tables, specs))
     model = models["full"]
@@ -84,8 +84,8 @@ def test_export_refuses_an_existing_file_and_missing_out(exported, refused):
 
 def test_report_clip_poses_are_the_clips_own_frames(models):
     """The report's clip poses: at most 50 evenly spaced frames, each the clip's own qpos."""
-    from workbench.build.stage import _clip_poses
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
+    from workbench.opensim.stage import _clip_poses
 
     poses = _clip_poses(models["full"], ["cyclic"])["clip cyclic"]
     clip = load_clip("cyclic", "ostrich")

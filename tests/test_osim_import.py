@@ -13,12 +13,12 @@ import pandas as pd
 import pytest
 
 from workbench.build import build_model, load_source
-from workbench.build.cli import import_main
 from workbench.build.inertia_report import RANKIN_OSIM
-from workbench.build.osim import OsimError, load_osim, read_mot
-from workbench.build.osim_import import osim_to_spec, set_length_ranges
-from workbench.build.osim_validation import compare, random_poses, summarise
 from workbench.build.spec_rows import UnsupportedModelError
+from workbench.opensim.cli import import_main
+from workbench.opensim.importer import osim_to_spec, set_length_ranges
+from workbench.opensim.validation import compare, random_poses, summarise
+from workbench.osim_files import OsimError, load_osim, read_mot
 
 WALK = RANKIN_OSIM.parent / "Ostrich_Walk.mot"
 opensim.Logger.removeFileSink()  # no opensim.log in the working directory
@@ -192,7 +192,7 @@ def test_a_coupled_knee_is_coupled_by_joint_equalities(tmp_path, capsys):
     assert summary.length_max_mm.max() < 0.1
     # through the tables: the couplings survive the import and the build
     tables, specs = tmp_path / "tables", tmp_path / "specs"
-    assert import_main(["osim", str(path), "--tables", str(tables), "--specs", str(specs),
+    assert import_main(["osim", str(path), "--out-tables", str(tables), "--out-specs", str(specs),
                         "--length-samples", "50"]) == 0
     built = build_model("full", load_source(tables, specs))
     assert built.neq == 2 and np.allclose(built.eq_data, model.eq_data)
@@ -210,7 +210,7 @@ def test_a_function_of_two_coordinates_is_refused_by_name(tmp_path):
 
 def test_rankin_imports_into_tables_that_build_and_match_opensim(tmp_path, capsys):
     tables, specs, report = tmp_path / "tables", tmp_path / "specs", tmp_path / "report"
-    assert import_main(["osim", str(RANKIN_OSIM), "--tables", str(tables), "--specs", str(specs),
+    assert import_main(["osim", str(RANKIN_OSIM), "--out-tables", str(tables), "--out-specs", str(specs),
                         "--group", "R_femur=leg", "--length-samples", "200", "--report",
                         str(report), "--motion", str(WALK), "--random-poses", "5"]) == 0
     out = capsys.readouterr().out
@@ -262,18 +262,18 @@ def test_read_mot_converts_degrees_and_names_bad_files(tmp_path):
 
 def test_import_osim_refuses_bad_input_and_writes_nothing(tmp_path, refused):
     tables, specs = tmp_path / "tables", tmp_path / "specs"
-    refused(import_main(["osim", str(tmp_path / "none.osim"), "--tables", str(tables),
-                         "--specs", str(specs)]), "none.osim: file not found")
+    refused(import_main(["osim", str(tmp_path / "none.osim"), "--out-tables", str(tables),
+                         "--out-specs", str(specs)]), "none.osim: file not found")
     (tmp_path / "junk.osim").write_text("<OpenSimDocument><Model>")
-    refused(import_main(["osim", str(tmp_path / "junk.osim"), "--tables", str(tables),
-                         "--specs", str(specs)]), "junk.osim: OpenSim cannot load it")
-    refused(import_main(["osim", str(RANKIN_OSIM)]), "give --tables and --specs")
+    refused(import_main(["osim", str(tmp_path / "junk.osim"), "--out-tables", str(tables),
+                         "--out-specs", str(specs)]), "junk.osim: OpenSim cannot load it")
+    refused(import_main(["osim", str(RANKIN_OSIM)]), "give --out-tables and --out-specs")
     assert not tables.exists() and not specs.exists()
 
 
 def test_an_opensim_motion_becomes_a_clip_whose_bodies_match_opensim(tmp_path, capsys):
     tables, specs = tmp_path / "tables", tmp_path / "specs"
-    assert import_main(["osim", str(RANKIN_OSIM), "--tables", str(tables), "--specs", str(specs),
+    assert import_main(["osim", str(RANKIN_OSIM), "--out-tables", str(tables), "--out-specs", str(specs),
                         "--length-samples", "50"]) == 0
     clip_path = tmp_path / "walk.npz"
     assert import_main(["mot", str(WALK), "--tables", str(tables), "--specs", str(specs),
@@ -302,7 +302,7 @@ def test_an_opensim_motion_becomes_a_clip_whose_bodies_match_opensim(tmp_path, c
 
 
 def test_committed_rankin_model_and_clips_agree():
-    from workbench.mocap.clips import load_clip
+    from workbench.clips import load_clip
 
     root = RANKIN_OSIM.parents[2] / "models" / "rankin2016"
     model = build_model("full", load_source(root / "tables", root / "specs"))
@@ -317,7 +317,7 @@ def test_committed_rankin_model_and_clips_agree():
 
 
 def test_static_optimisation_runs_on_the_imported_bird_with_y_up(tmp_path):
-    from workbench.control.static_optimization import StaticOptimizationConfig, run
+    from workbench.inverse.stage import StaticOptimizationConfig, run
 
     root = RANKIN_OSIM.parents[2] / "models" / "rankin2016"
     result = run(StaticOptimizationConfig(clip="rankin2016_walk", tables=root / "tables",
@@ -332,7 +332,7 @@ def test_static_optimisation_runs_on_the_imported_bird_with_y_up(tmp_path):
 
 
 def test_stance_from_the_clip_finds_rankins_walking_duty_factor():
-    from workbench.control.static_optimization import StaticOptimizationConfig, run
+    from workbench.inverse.stage import StaticOptimizationConfig, run
 
     root = RANKIN_OSIM.parents[2] / "models" / "rankin2016"
     result = run(StaticOptimizationConfig(clip="rankin2016_walk", tables=root / "tables",

@@ -3,10 +3,10 @@
 import os
 
 import pytest
+from conftest import snapshot
 
 from workbench.emg.cli import main as report_main
 from workbench.outputs import OutputError, check_output
-from conftest import snapshot
 
 
 def test_check_output_by_hand(tmp_path):
@@ -122,7 +122,7 @@ def test_ctrl_c_during_static_optimisation_stops_it_and_writes_nothing(tmp_path)
 
     out = tmp_path / "so.npz"
     process = subprocess.Popen(
-        [sys.executable, "-c", "from workbench.control.cli import static_opt_main; "
+        [sys.executable, "-c", "from workbench.inverse.cli import static_opt_main; "
          "raise SystemExit(static_opt_main())", "--clip", "cyclic", "--out-file", str(out),
          "--progress"],
         stderr=subprocess.PIPE, text=True,  # Ctrl-C as in a terminal, also from a background job
@@ -163,8 +163,8 @@ def test_build_checks_its_outputs_before_building(tmp_path, capsys):
 
 @pytest.mark.parametrize("command", ["emg", "build"])
 def test_commands_keep_a_users_file_in_their_output_folder(tmp_path, capsys, command):
-    from workbench.build.cli import build_main
     from tests.test_emg_report import _synthetic
+    from workbench.build.cli import build_main
 
     out = tmp_path / "out"
     if command == "emg":

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from workbench.calibrate.anatomy import muscle_joints, parse_pose
-from workbench.calibrate.jumps import MIN_JUMP_M, jumps_at, scan_jumps
+from workbench.calibrate.jumps import jumps_at, scan_jumps
 
 # A tendon from a fixed site A round a fixed cylinder (radius 0.05 at the origin; with the side
 # site below it, -y, the path goes under the pulley) to a site B on an arm hinged at (0.1, 0, 0);

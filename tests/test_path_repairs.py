@@ -116,8 +116,8 @@ def test_the_command_writes_tables_that_build_both_variants(source, tmp_path, ca
     where ``original`` is the published wrapping and ``published`` the repaired one, and the
     report; a used --out or a bad --repair is refused."""
     from workbench.build.source import load_source
-    from workbench.calibrate.cli import repair_main
     from workbench.build.writer import source_files
+    from workbench.calibrate.cli import repair_main
 
     small = _only(source, KEPT)
     written = tmp_path / "small"

@@ -1,9 +1,9 @@
-"""One frame's QP (workbench.control.qp) checked by its optimality conditions, computed here."""
+"""One frame's QP (workbench.inverse.qp) checked by its optimality conditions, computed here."""
 
 import numpy as np
 import pytest
 
-from workbench.control.qp import ROOT_DOFS, solve_frame
+from workbench.inverse.qp import ROOT_DOFS, solve_frame
 
 RESIDUAL, RESERVE, EPSILON = 1e3, 1e2, 1e-4
 

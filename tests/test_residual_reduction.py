@@ -10,10 +10,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from workbench.control.residual_reduction import (RootProblem, frame_residuals, reduce_residuals,
-                                                   root_change, root_problem)
-from workbench.mocap import load_clip
 from tests.conftest import mujoco_root_rows
+from workbench.inverse.residual_reduction import reduce_residuals, root_change
+from workbench.inverse.root_problem import RootProblem, frame_residuals, root_problem
+from workbench.mocap import load_clip
 
 
 def _segment(frames: int = 120):
@@ -23,7 +23,7 @@ def _segment(frames: int = 120):
 
 
 def _moved(model, clip, change):
-    from workbench.mocap.clips import with_qpos
+    from workbench.clips import with_qpos
 
     qpos = clip.qpos.copy()
     qpos[:, :6] += change
@@ -122,7 +122,7 @@ def test_a_given_stance_replaces_the_thresholds(models):
     """``stance=`` says which feet are down: the cyclic segment lifted 0.5 m (no foot below the
     thresholds) with the stance of the segment as measured gets ground forces exactly in those
     frames; a wrong shape is refused."""
-    from workbench.control.static_optimization import static_optimization
+    from workbench.inverse.static_optimization import static_optimization
 
     clip = load_clip("cyclic")
     part = dict(qpos=clip.qpos[:60], qvel=clip.qvel[:60], xipos=clip.xipos[:60],
@@ -161,8 +161,8 @@ def test_the_command_writes_the_reduced_solution_and_its_root_shift(tmp_path):
     root shift stays within the translation bound, its rotations are zero, its qpos is the
     clip's plus the shift (smoothed as every solution's), and its residual force is lower than
     the plain run's."""
-    from workbench.control.cli import static_opt_main
-    from workbench.control.static_optimization import smoothed_derivatives
+    from workbench.inverse.cli import static_opt_main
+    from workbench.inverse.smoothing import smoothed_derivatives
 
     plain, reduced = tmp_path / "plain.npz", tmp_path / "reduced.npz"
     assert static_opt_main(["--clip", "0047", "--out-file", str(plain)]) == 0
@@ -185,7 +185,7 @@ def test_the_moment_scale_uses_the_standing_com_height(models):
     from pathlib import Path
 
     from workbench.build import build_model, load_source
-    from workbench.control.residual_reduction import residual_scale
+    from workbench.inverse.root_problem import residual_scale
 
     model = models["full"]
     data = mujoco.MjData(model)

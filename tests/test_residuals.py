@@ -9,7 +9,7 @@ import pytest
 
 from workbench.control.residuals import RootResidual
 from workbench.control.suite import load
-from workbench.control.training import TrainConfig
+from workbench.control.training_config import TrainConfig
 
 
 def _tracking(**residual):

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.mocap.clips import load_clip
+from workbench.clips import load_clip
 from workbench.mocap.marker_files import read_marker_csv
 
 RANKIN = Path(__file__).resolve().parents[1] / "reference_data" / "rankin2016"
@@ -20,8 +20,8 @@ def test_virtual_markers_move_rigidly_with_rankins_bones(tmp_path):
     """``ostrich-mocap virtual-markers`` on the walk: each leg segment's two joint-centre
     markers stay as far apart as the OpenSim model's joint offsets say (read from its joints,
     not from the positions), z is up (hips above toes, toes near the floor in stance)."""
-    from workbench.build.osim import load_osim, vec3
     from workbench.mocap.cli import main
+    from workbench.osim_files import load_osim, vec3
 
     out = tmp_path / "walk.csv"
     assert main(["virtual-markers", "--model", str(RANKIN / "Rankin2016_Ostrich.osim"),
@@ -63,8 +63,8 @@ def _lowest_foot_vertex(model, clip) -> float:
 
 
 def test_the_retargeted_clips_load_in_the_task_and_in_static_optimisation(models):
-    from workbench.control.static_optimization import static_optimization
     from workbench.control.suite import load
+    from workbench.inverse.static_optimization import static_optimization
 
     report = pd.read_csv(RANKIN.parents[1] / "reports" / "retarget_rankin2016" / "report.csv")
     assert set(report["clip"]) == {"rankin2016_walk", "rankin2016_run"}

@@ -8,12 +8,11 @@ import shutil
 import mujoco
 import numpy as np
 import pytest
+from conftest import GROUPS
 
 from workbench.build import compare_models, write_model
 from workbench.build.importer import import_specs
 from workbench.build.source import check
-
-from conftest import GROUPS
 
 
 def _same(a: dict, b: dict) -> bool:

@@ -8,13 +8,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from workbench.control.cli import static_opt_main
-from workbench.control.static_optimization import (PYRAMID_MU, FrameBalance,
-                                                   excitations_from_activations,
-                                                   interior_frames, smoothed_derivatives,
-                                                   static_optimization)
-from workbench.mocap import load_clip
 from tests.conftest import file_imbalance
+from workbench.inverse.activation import excitations_from_activations
+from workbench.inverse.cli import static_opt_main
+from workbench.inverse.foot_contact import PYRAMID_MU
+from workbench.inverse.frame_balance import FrameBalance
+from workbench.inverse.smoothing import interior_frames, smoothed_derivatives
+from workbench.inverse.static_optimization import static_optimization
+from workbench.mocap import load_clip
 
 
 @pytest.fixture(scope="module")
@@ -151,8 +152,7 @@ def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tm
     """Independent of the solver's matrices: MuJoCo's inverse dynamics, its actuator forces at the
     solved activations (mj_fwdActuation) and the ground forces applied at the stored points."""
     out = tmp_path / "so.npz"
-    assert static_opt_main(["--clip", "0026", "--out", str(out)]) == 0  # the former spelling
-    assert "note: --out is now --out-file here" in capsys.readouterr().err
+    assert static_opt_main(["--clip", "0026", "--out-file", str(out)]) == 0
     assert file_imbalance(models["full"], np.load(out), (10, 30, 50)) < 1e-3
 
 
@@ -178,7 +178,7 @@ def test_toe_stance_by_hand(models):
     5 cm of the lowest of both feet; from the last held frame on (central differences reach
     1 m/s there) no foot is. Slid at 2 m/s along the floor, the feet are never planted. Held
     10 cm up it stands as on the floor; 20 cm up (beyond a foot's height, 15 cm) it never does."""
-    from workbench.control.foot_contact import toe_stance
+    from workbench.inverse.foot_contact import toe_stance
 
     model = models["full"]
     contacts = FrameBalance(model, np.array([], dtype=int), np.ones(0)).contacts
@@ -209,7 +209,7 @@ def test_toe_stance_by_hand(models):
 def test_toe_stance_adds_the_planted_frames_to_the_thresholds(models, segment, solved):
     """With ``toe_stance`` (the default) a foot stands where the thresholds or its planted
     toes say so; without it, where the thresholds do."""
-    from workbench.control.foot_contact import toe_stance
+    from workbench.inverse.foot_contact import toe_stance
 
     model = models["full"]
     on_toes = toe_stance(model, FrameBalance(model, np.array([], dtype=int), np.ones(0)).contacts,
@@ -224,7 +224,7 @@ def test_the_models_joint_damping_is_left_out_unless_asked_for(models):
     """In flight the root residual is the root rows of inverse dynamics alone, so keeping the
     model's damping adds exactly damping x velocity there (MuJoCo's passive force, by hand
     from ``dof_damping``); the inverse model keeps no damping by default."""
-    from workbench.control.static_optimization import inverse_model
+    from workbench.inverse.frame_balance import inverse_model
 
     model, clip = models["full"], load_clip("cyclic")
     part = dataclasses.replace(clip, qpos=clip.qpos[:40], qvel=clip.qvel[:40],
@@ -240,7 +240,7 @@ def test_the_models_joint_damping_is_left_out_unless_asked_for(models):
 def test_joint_torques_are_what_muscles_and_reserves_supply(models, solved):
     """The net joint torques (inverse dynamics less the ground's forces) against MuJoCo's own
     actuator forces at the solved activations plus the reserves; the reserves' share by hand."""
-    from workbench.control.joint_loads import joint_torques, reserve_shares
+    from workbench.inverse.joint_loads import joint_torques, reserve_shares
 
     model = models["full"]
     torques = joint_torques(model, solved)

@@ -8,7 +8,8 @@ from workbench.control.sweep import SweepConfig, plan, settings
 
 TINY = ["--grid", "initial_random_steps=50", "--grid", "learning_starts=100",
         "--grid", "epoch_steps=100", "--grid", "checkpoint_every=100", "--grid", "test_episodes=1",
-        "--grid", "replay_size=5000", "--grid", "hidden_sizes=16", "--grid", "workers=0", "--grid", "time_limit=1"]
+        "--grid", "replay_size=5000", "--grid", "hidden_sizes=16", "--grid", "workers=0",
+        "--grid", "time_limit=1"]
 
 
 def test_grid_is_every_combination_with_typed_values():

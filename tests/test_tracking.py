@@ -93,8 +93,8 @@ def test_tracking_ends_when_the_reward_collapses():
 def test_cassie_clips_are_aligned_to_the_vendored_model():
     import mujoco as mj
 
+    from workbench.clips import root_offset
     from workbench.control.suite import CASSIE_XML
-    from workbench.mocap.clips import root_offset
 
     assert len(list_clips("cassie")) == 35
     model = mj.MjModel.from_xml_path(str(CASSIE_XML))

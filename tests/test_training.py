@@ -13,7 +13,8 @@ import pandas as pd
 import pytest
 
 from workbench.control.cli import evaluate_main, train_main
-from workbench.control.training import TrainConfig, run
+from workbench.control.training import run
+from workbench.control.training_config import TrainConfig
 
 TINY = ["--task", "ostrich/neck_reach", "--initial-random-steps", "100", "--learning-starts",
         "200", "--epoch-steps", "200", "--test-episodes", "1", "--replay-size", "20000",

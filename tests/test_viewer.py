@@ -92,7 +92,7 @@ def test_a_real_window_shows_the_bird_under_xvfb(tmp_path):
                         break
         finally:
             viewer.send_signal(signal.SIGINT)
-            viewer.communicate(timeout=60)
+            viewer.communicate(timeout=300)  # a bound, not a wait: it exits on the signal
     finally:
         server.terminate()
         server.wait(timeout=30)

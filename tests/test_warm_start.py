@@ -6,10 +6,10 @@ import numpy as np
 import torch
 
 from workbench.control.agents.agent import make_agent
-from workbench.control.static_optimization import static_optimization, write_result
-from workbench.control.training import TrainConfig
+from workbench.control.training_config import TrainConfig
 from workbench.control.warm_start import pretrain_actor
 from workbench.control.workers import flat_observation, load_task
+from workbench.inverse.static_optimization import static_optimization, write_result
 from workbench.mocap import load_clip
 
 

@@ -8,9 +8,13 @@ import numpy as np
 import opensim
 import pytest
 
-from workbench.build.osim_export import export_osim
-from workbench.build.wrap_rules import (consistent_length, fit_active_direction,
-                                        mujoco_orientation, opensim_arc)
+from workbench.opensim.export import export_osim
+from workbench.opensim.wrap_rules import (
+    consistent_length,
+    fit_active_direction,
+    mujoco_orientation,
+    opensim_arc,
+)
 
 RADIUS = 0.05
 opensim.Logger.removeFileSink()

@@ -9,12 +9,19 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
+import traceback
 import typing
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable, Literal, TypeVar
+from typing import Any, Literal, TypeVar
+
+from workbench.errors import WorkbenchError
 
 C = TypeVar("C")
+_DEBUG = False
+"""Set by a command's ``--debug`` (see :func:`debugging`)."""
 
 
 def unwrap_optional(kind: Any) -> Any:
@@ -49,19 +56,18 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
         options["type"] = kind
     if field.metadata.get("positional"):
         return [field.name], {k: v for k, v in options.items() if k != "default"}
-    old = field.metadata.get("old_flags", ())
-    if old:
-        options["dest"] = field.name
-    return [flag, *old], options
+    return [flag], options
 
 
 def arg_parser(config: type, prog: str, description: str) -> argparse.ArgumentParser:
     """An ``argparse`` parser with one option per field of ``config``."""
-    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser = argparse.ArgumentParser(prog=prog, description=description, allow_abbrev=False)
     hints = typing.get_type_hints(config)
     for field in dataclasses.fields(config):
         names, options = _argument(field, hints[field.name])
         parser.add_argument(*names, **options)
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of a user error too (or set WORKBENCH_DEBUG=1)")
     return parser
 
 
@@ -71,8 +77,9 @@ def parse_config(config: type[C], argv: list[str] | None, prog: str, description
     A config with a ``progress`` field gets progress bars when run from a
     terminal (``argv`` None and stderr a TTY) unless the flag says otherwise.
     """
+    global _DEBUG
     namespace = arg_parser(config, prog, description).parse_args(argv)
-    _note_old_flags(config, sys.argv[1:] if argv is None else argv)
+    _DEBUG = namespace.debug
     values = {}
     for field in dataclasses.fields(config):
         value = getattr(namespace, field.name)
@@ -86,17 +93,6 @@ def parse_config(config: type[C], argv: list[str] | None, prog: str, description
     return parsed
 
 
-def _note_old_flags(config: type, argv: list[str]) -> None:
-    """Say on stderr when a former spelling of an option was used (it works for one release)."""
-    given = {a.split("=", 1)[0] for a in argv if a.startswith("--")}
-    for field in dataclasses.fields(config):
-        for old in field.metadata.get("old_flags", ()):
-            if old in given:
-                new = "--" + field.name.replace("_", "-")
-                print(f"note: {old} is now {new} here; the old spelling goes in the next release",
-                      file=sys.stderr)
-
-
 def explicit_options(config: type, argv: list[str] | None) -> set[str]:
     """Names of the fields of ``config`` given on the command line ``argv``."""
     parser = arg_parser(config, "explicit", "")
@@ -106,29 +102,43 @@ def explicit_options(config: type, argv: list[str] | None) -> set[str]:
     return set(vars(parser.parse_known_args(argv)[0]))
 
 
-def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...]) -> int:
-    """Run ``main``; print an expected error (``errors`` and the whole ``WorkbenchError``
-    family) as one line on stderr and return 2; on Ctrl-C say so and return 130 (outputs are
-    written whole or not at all, so nothing is left)."""
-    from workbench.errors import WorkbenchError
+REPORT_BUG = ("this is a bug in the workbench, not in your input: please report it with the "
+              "command line and the traceback above")
 
+
+def debugging() -> bool:
+    """Whether user errors show their traceback too (``--debug`` or ``WORKBENCH_DEBUG=1``)."""
+    return _DEBUG or os.environ.get("WORKBENCH_DEBUG", "") not in ("", "0")
+
+
+def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...] = ()) -> int:
+    """Run ``main``. A user error (the ``WorkbenchError`` family, a missing file, and
+    ``errors``) is one line on stderr and exit status 2; Ctrl-C says so and returns 130
+    (outputs are written whole or not at all, so nothing is left); anything else is a bug:
+    its traceback, a line asking to report it, exit status 1. With :func:`debugging`, user
+    errors show their traceback as well."""
+    expected = (WorkbenchError, FileNotFoundError, NotADirectoryError,
+                *(e for e in errors if e is not ValueError))
     try:
         main()
-    except (WorkbenchError, *errors) as error:
+    except expected as error:
+        if debugging():
+            traceback.print_exc()
         print(f"error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as interrupt:  # a stage may say what it kept (e.g. a checkpoint)
         print(str(interrupt) or "interrupted; nothing written", file=sys.stderr)
         return 130
+    except Exception:
+        traceback.print_exc()
+        print(f"error: {REPORT_BUG}", file=sys.stderr)
+        return 1
     return 0
 
 
-def path_field(help_text: str, default: Path | None = None, positional: bool = False,
-               old_flags: tuple[str, ...] = ()) -> Any:
-    """A path option; ``old_flags``: former spellings that still work for one release (the
-    command says so when one is used)."""
-    return dataclasses.field(default=default, metadata={"help": help_text, "positional": positional,
-                                                        "old_flags": tuple(old_flags)})
+def path_field(help_text: str, default: Path | None = None, positional: bool = False) -> Any:
+    """A path option (``positional``: an argument without a flag)."""
+    return dataclasses.field(default=default, metadata={"help": help_text, "positional": positional})
 
 
 def option(help_text: str, default: Any) -> Any:
@@ -140,8 +150,6 @@ def option(help_text: str, default: Any) -> Any:
 def subcommand_usage(argv: list[str], usage: str) -> int:
     """For a command with subcommands given none it knows: ``usage`` on stdout and exit 0 when
     asked for (``--help``/``-h``), else on stderr and exit 2."""
-    import sys
-
     asked = bool(argv) and argv[0] in ("-h", "--help")
     print(usage, file=sys.stdout if asked else sys.stderr)
     return 0 if asked else 2

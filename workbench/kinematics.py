@@ -5,6 +5,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from workbench.errors import WorkbenchError
+
 
 def dense_tendon_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """Tendon Jacobian d(length)/d(qvel), shape (ntendon, nv), in metres per
@@ -74,7 +76,7 @@ def turned_to_z_up(positions: np.ndarray, up: str) -> np.ndarray:
         return positions
     if up == "y":
         return positions @ Y_UP_TO_Z_UP.T
-    raise ValueError(f"up must be 'y' or 'z', got {up!r}")
+    raise WorkbenchError(f"up must be 'y' or 'z', got {up!r}")
 
 
 def rigid_fit(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -122,9 +124,9 @@ def _chain_angles(axes: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         letters += "XYZ"[index]
         signs.append(np.sign(axis[index]))
         if abs(abs(axis[index]) - 1.0) > 1e-9:
-            raise ValueError(f"reordered_qpos: hinge axis {axis} is not a coordinate axis")
+            raise WorkbenchError(f"reordered_qpos: hinge axis {axis} is not a coordinate axis")
     if len(set(letters)) != 3:
-        raise ValueError(f"reordered_qpos: hinge axes {letters} are not three different axes")
+        raise WorkbenchError(f"reordered_qpos: hinge axes {letters} are not three different axes")
     return np.array(signs) * Rotation.from_matrix(rotation).as_euler(letters)
 
 
@@ -141,7 +143,7 @@ def reordered_qpos(source: mujoco.MjModel, target: mujoco.MjModel, qpos: np.ndar
     names = [[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
              for m in (source, target)]
     if sorted(names[0]) != sorted(names[1]) or source.nq != source.njnt or target.nq != target.njnt:
-        raise ValueError("reordered_qpos needs two hinge/slide models with the same joints")
+        raise WorkbenchError("reordered_qpos needs two hinge/slide models with the same joints")
     qpos = np.atleast_2d(qpos)
     take = [names[0].index(name) for name in names[1]]
     moved = qpos[:, take].copy()
@@ -152,7 +154,7 @@ def reordered_qpos(source: mujoco.MjModel, target: mujoco.MjModel, qpos: np.ndar
             continue  # the source applies them in the same order
         old = sorted(old)  # the source's order, in which its hinges turn the body
         if len(joints) != 3:
-            raise ValueError(f"reordered_qpos: body {target.body(body).name!r} needs three "
+            raise WorkbenchError(f"reordered_qpos: body {target.body(body).name!r} needs three "
                              "hinges to be reordered")
         axes_old, axes_new = source.jnt_axis[old], target.jnt_axis[joints]
         for frame, values in enumerate(qpos):

@@ -10,6 +10,7 @@ files) and ``replace_directory`` (whole folders).
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -93,12 +94,10 @@ def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: s
     after. An interruption leaves either the old folder or the new one whole (or, between the
     two renames, the old one under ``.NAME.old-*`` beside it), never a mixture.
     """
-    import shutil
-
     out = Path(out)
     for path in files:
         if out not in Path(path).parents:
-            raise ValueError(f"{path} is not inside {out}")
+            raise WorkbenchError(f"{path} is not inside {out}")
     foreign = sorted(_files_under(out) - _own_files(out, marker)) if out.is_dir() else []
     if foreign and not force:
         shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3

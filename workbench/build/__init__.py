@@ -11,8 +11,8 @@ from workbench.build.importer import ImportedModel, UnsupportedModelError, impor
 from workbench.build.render import RenderError, render_image, write_png
 from workbench.build.source import ModelSource, check, load_source
 from workbench.build.stage import BuildConfig, BuildResult, ImportConfig, run, run_import
-from workbench.build.tables import TableError
 from workbench.build.writer import write_import, write_model
+from workbench.errors import TableError
 
 __all__ = [
     "MUSCLE_CTRLRANGE", "build_model", "build_spec", "FidelityReport", "compare_models",

@@ -9,14 +9,16 @@ it); tasks map policy actions onto it.
 from __future__ import annotations
 
 import math
+
 import mujoco
 
 from workbench.build.hinge_order import derived_variant
+from workbench.build.inertia import segment_inertia
 from workbench.build.schema import SPEC_TABLES
 from workbench.build.settings import apply_fields, apply_settings
-from workbench.build.spec_rows import apply_row
 from workbench.build.source import CheckedSource, ModelSource, check, load_source
-from workbench.build.tables import TableError
+from workbench.build.spec_rows import apply_row
+from workbench.errors import TableError, WorkbenchError
 
 MUSCLE_CTRLRANGE = (0.0, 1.0)
 
@@ -27,11 +29,11 @@ INERTIA_SOURCES = ("tabulated", "computed")
 class _Builder:
     def __init__(self, checked: CheckedSource, variant: str, inertia: str = "tabulated"):
         if inertia not in INERTIA_SOURCES:
-            raise ValueError(f"unknown inertia source {inertia!r}; known: "
+            raise WorkbenchError(f"unknown inertia source {inertia!r}; known: "
                              f"{', '.join(INERTIA_SOURCES)}")
         self.inertia, self.notes = inertia, []
         if variant not in checked.settings["variants"]:
-            raise ValueError(f"unknown variant {variant!r}; known: "
+            raise WorkbenchError(f"unknown variant {variant!r}; known: "
                            f"{', '.join(checked.settings['variants'])}")
         self.checked, self.variant = checked, variant
         self.spec = mujoco.MjSpec()
@@ -149,8 +151,6 @@ class _Builder:
 def computed_inertia(checked: CheckedSource, variant: str) -> dict:
     """Body name -> :class:`~workbench.build.inertia.SegmentInertia` for the bodies of
     ``variant`` that ``inertia.csv`` marks as computed."""
-    from workbench.build.inertia import segment_inertia
-
     files = {m["name"]: m["file"] for m in checked.settings.get("meshes", [])}
     bodies = {r["name"] for r in checked.in_variant("bodies", variant)}
     out = {}

@@ -1,19 +1,13 @@
-"""``ostrich-build`` and ``ostrich-import``: parse, call the stage, report."""
+"""``ostrich-build`` and ``ostrich-inertia-report``: parse, call the stage, report."""
 
 from __future__ import annotations
 
-import sys
-
-import numpy as np
-
-from workbench.build.importer import UnsupportedModelError
-from workbench.build.inertia import MeshError
-from workbench.build.render import RenderError
-from workbench.build.stage import BuildConfig, ImportConfig, run, run_import
-from workbench.build.tables import TableError
-from workbench.config import parse_config, run_cli, subcommand_usage
-
-ERRORS = (TableError, MeshError, UnsupportedModelError, RenderError, FileNotFoundError, ValueError)
+from workbench.build.inertia_report import InertiaReportConfig
+from workbench.build.inertia_report import run as run_report
+from workbench.build.stage import BuildConfig, run
+from workbench.config import parse_config, run_cli
+from workbench.errors import WorkbenchError
+from workbench.outputs import check_output, replace_directory
 
 
 def build_main(argv: list[str] | None = None) -> int:
@@ -32,49 +26,17 @@ def build_main(argv: list[str] | None = None) -> int:
         if result.render_path:
             print(f"wrote {result.render_path}")
 
-    return run_cli(main, ERRORS)
-
-
-def import_main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] == "osim":
-        return _import_osim(argv[1:])
-    if argv and argv[0] == "mot":
-        return _import_motion(argv[1:])
-    if argv and argv[0] == "architecture":
-        return _import_architecture(argv[1:])
-    if argv and argv[0] == "contact":
-        return _import_contact(argv[1:])
-    if not argv or argv[0] != "mjcf":
-        return subcommand_usage(argv, "usage: ostrich-import mjcf|osim|mot|architecture|contact "
-                                      "PATH [options]  (see ostrich-import KIND --help)")
-    config = parse_config(ImportConfig, argv[1:], "ostrich-import mjcf",
-                          "Import a MuJoCo musculoskeletal model into tables and specs.")
-
-    def main():
-        imported, written = run_import(config)
-        counts = ", ".join(f"{len(rows)} {name}" for name, rows in imported.rows.items())
-        print(f"imported {counts}")
-        for note in imported.notes:
-            print(f"note: {note}")
-        print(f"wrote {len(written)} files under {config.tables} and {config.specs}")
-
-    return run_cli(main, ERRORS)
+    return run_cli(main)
 
 
 def inertia_report_main(argv: list[str] | None = None) -> int:
-    from workbench.build.inertia_report import InertiaReportConfig, run as run_report
-    from workbench.build.osim import OsimError
-
     config = parse_config(InertiaReportConfig, argv, "ostrich-inertia-report",
                           "Compare segment inertia from the bone meshes with the published "
                           "MuJoCo model and an OpenSim model.")
 
     def main():
-        from workbench.outputs import check_output, replace_directory
-
         if config.out is None:
-            raise ValueError("give --out: the folder for inertia.csv and inertia.png")
+            raise WorkbenchError("give --out: the folder for inertia.csv and inertia.png")
         check_output(config.out, directory=True)
         report = run_report(config)
         files = {config.out / "inertia.csv": report.table.to_csv(index=False, float_format="%.9g"),
@@ -88,103 +50,4 @@ def inertia_report_main(argv: list[str] | None = None) -> int:
         print(f"{len(segments)} segments: mass error at most {worst.mass_error_pct:+.1f} % "
               f"({worst.body}); whole model {whole.mass_error_pct:+.2f} %; wrote {config.out}")
 
-    return run_cli(main, ERRORS + (OsimError,))
-
-
-def _import_osim(argv: list[str]) -> int:
-    from workbench.build.osim import OsimError
-    from workbench.build.stage import OsimImportConfig, run_osim_import
-
-    config = parse_config(OsimImportConfig, argv, "ostrich-import osim",
-                          "Import an OpenSim 4 model into tables and specs (through OpenSim).")
-
-    def main():
-        imported, written = run_osim_import(config)
-        counts = ", ".join(f"{len(rows)} {name}" for name, rows in imported.rows.items() if rows)
-        print(f"imported {counts}")
-        for note in imported.notes:
-            print(f"note: {note}")
-        print(f"wrote {len(written)} files under {config.tables} and {config.specs}")
-
-    return run_cli(main, ERRORS + (OsimError,))
-
-
-def _import_motion(argv: list[str]) -> int:
-    from workbench.build.osim import OsimError
-    from workbench.build.stage import MotionImportConfig, run_motion_import
-
-    config = parse_config(MotionImportConfig, argv, "ostrich-import mot",
-                          "Turn an OpenSim motion into a clip of an imported model.")
-
-    def main():
-        clip = run_motion_import(config)
-        print(f"clip {clip.name}: {clip.frames} frames at {1 / clip.timestep_s:g} Hz "
-              f"({clip.duration_s:.2f} s) of {len(clip.joint_names)} joints; wrote {config.out_file}")
-
-    return run_cli(main, ERRORS + (OsimError,))
-
-
-def _import_contact(argv: list[str]) -> int:
-    from workbench.build.ground_contact import ContactImportConfig, run_contact_import
-    from workbench.build.osim import OsimError
-
-    config = parse_config(ContactImportConfig, argv, "ostrich-import contact",
-                          "Add a floor and heel/toe contact spheres, placed from measured "
-                          "ground forces, to a copy of a model's specs.")
-
-    def main():
-        for foot in run_contact_import(config):
-            travel = "" if foot.cop_travel_m != foot.cop_travel_m else \
-                f"; centre of pressure travels {foot.cop_travel_m * 1000:.0f} mm over stance"
-            print(f"{foot.body}: heel at {np.round(foot.heel_m, 3).tolist()} m, toe at "
-                  f"{np.round(foot.toe_m, 3).tolist()} m (foot frame; {foot.events} events)"
-                  f"{travel}")
-        print(f"wrote {config.out} (a copy of {config.specs} with floor and foot spheres)")
-
-    return run_cli(main, ERRORS + (OsimError,))
-
-
-def _import_architecture(argv: list[str]) -> int:
-    from workbench.build.architecture import import_architecture
-    from workbench.build.osim import OsimError
-    from workbench.build.stage import ArchitectureImportConfig
-
-    config = parse_config(ArchitectureImportConfig, argv, "ostrich-import architecture",
-                          "Fill muscles.csv's architecture columns from an OpenSim model.")
-
-    def main():
-        if config.tables is None:
-            raise ValueError("give --tables: the folder whose muscles.csv is edited (the "
-                             "project's own is muscle_tables/)")
-        result = import_architecture(config.path, config.tables, config.map)
-        print(f"architecture of {len(result.merged)} muscles written into "
-              f"{config.tables}/muscles.csv")
-        if result.unmapped_table:
-            shown = ", ".join(result.unmapped_table[:6])
-            more = f" and {len(result.unmapped_table) - 6} more" if len(result.unmapped_table) > 6 else ""
-            print(f"{len(result.unmapped_table)} muscles not in the map (left as they were): "
-                  f"{shown}{more}")
-        if result.unused_opensim:
-            print(f"OpenSim muscles no row maps: {', '.join(result.unused_opensim)}")
-
-    return run_cli(main, ERRORS + (OsimError,))
-
-
-def export_main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] != "osim":
-        return subcommand_usage(argv, "usage: ostrich-export osim --out-file FILE.osim [options]  "
-                                      "(see ostrich-export osim --help)")
-    from workbench.build.osim import OsimError
-    from workbench.build.stage import ExportConfig, run_export
-
-    config = parse_config(ExportConfig, argv[1:], "ostrich-export osim",
-                          "Write the built model as an OpenSim 4 model.")
-
-    def main():
-        path, notes = run_export(config)
-        for note in notes:
-            print(f"note: {note}")
-        print(f"wrote {path}" + (f" and {config.report}/validation.csv" if config.report else ""))
-
-    return run_cli(main, ERRORS + (OsimError,))
+    return run_cli(main)

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 
+from workbench.errors import WorkbenchError
 from workbench.kinematics import dense_tendon_jacobian
 
 
@@ -53,7 +54,7 @@ def _index(model, kind, count) -> dict[str, int]:
 def _common(a: dict, b: dict, what: str) -> list[str]:
     if set(a) != set(b):
         only = sorted(set(a) ^ set(b))[:5]
-        raise ValueError(f"the models differ in their {what}: {only}")
+        raise WorkbenchError(f"the models differ in their {what}: {only}")
     return list(a)
 
 
@@ -95,7 +96,7 @@ class _Pair:
         self.act_b = np.array([ub[n] for n in self.actuators], dtype=int)
         self.act_r = np.array([ur[n] for n in self.actuators], dtype=int)
         if self.qpos_b.size != built.nq or len(self.joints) != built.njnt:
-            raise ValueError("only models of hinge and slide joints are compared")
+            raise WorkbenchError("only models of hinge and slide joints are compared")
 
     def joint_differences(self) -> tuple[float, float]:
         b = np.array([self.jb[n] for n in self.joints])
@@ -121,7 +122,8 @@ class _Pair:
             dr.qpos[self.qpos_r] = pose[self.qpos_b]
             mujoco.mj_fwdPosition(self.built, db)
             mujoco.mj_fwdPosition(self.ref, dr)
-            length = max(length, np.abs(db.ten_length[self.ten_b] - dr.ten_length[self.ten_r]).max(initial=0.0))
+            gap = np.abs(db.ten_length[self.ten_b] - dr.ten_length[self.ten_r])
+            length = max(length, gap.max(initial=0.0))
             jb = dense_tendon_jacobian(self.built, db)[np.ix_(self.ten_b, self.dof_b)]
             jr = dense_tendon_jacobian(self.ref, dr)[np.ix_(self.ten_r, self.dof_r)]
             arm = max(arm, np.abs(jb - jr).max(initial=0.0))

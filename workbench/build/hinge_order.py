@@ -16,11 +16,17 @@ two parametrisations, orientation for orientation.
 
 from __future__ import annotations
 
+from fnmatch import fnmatch
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pandas as pd
+import yaml
 
 from workbench.build.source import ModelSource
+from workbench.errors import TableError, WorkbenchError
+from workbench.outputs import write_files_atomically
 
 
 def with_hinge_order(source: ModelSource, orders: dict[str, tuple[str, ...]],
@@ -34,15 +40,15 @@ def with_hinge_order(source: ModelSource, orders: dict[str, tuple[str, ...]],
     for body, order in orders.items():
         rows = joints.index[joints.body == body].tolist()
         if not rows:
-            raise ValueError(f"with_hinge_order: no joints on body {body!r}")
+            raise WorkbenchError(f"with_hinge_order: no joints on body {body!r}")
         names = joints.loc[rows, "name"].tolist()
         if sorted(names) != sorted(order) or len(set(order)) != len(order):
-            raise ValueError(f"with_hinge_order: body {body!r} has the joints "
+            raise WorkbenchError(f"with_hinge_order: body {body!r} has the joints "
                              f"{', '.join(names)}; the order {', '.join(order)} must name each once")
         if any(joints.loc[rows, "type"] != "hinge"):
-            raise ValueError(f"with_hinge_order: body {body!r} has joints other than hinges")
+            raise WorkbenchError(f"with_hinge_order: body {body!r} has joints other than hinges")
         if joints.loc[rows, "variants"].nunique() != 1:
-            raise ValueError(f"with_hinge_order: body {body!r}'s joints belong to different "
+            raise WorkbenchError(f"with_hinge_order: body {body!r}'s joints belong to different "
                              "variants; reorder them in the tables instead")
         index = joints.index.tolist()
         label = dict(zip(names, rows))
@@ -52,9 +58,9 @@ def with_hinge_order(source: ModelSource, orders: dict[str, tuple[str, ...]],
     for name, (low, high) in (ranges or {}).items():
         row = joints.index[joints.name == name]
         if len(row) == 0:
-            raise ValueError(f"with_hinge_order: no joint {name!r} to give a range")
+            raise WorkbenchError(f"with_hinge_order: no joint {name!r} to give a range")
         if not low < high:
-            raise ValueError(f"with_hinge_order: joint {name!r}'s range {low}…{high} is empty")
+            raise WorkbenchError(f"with_hinge_order: joint {name!r}'s range {low}…{high} is empty")
         joints.loc[row, ["range_lo", "range_hi"]] = [low, high]
         joints.loc[row, "limited"] = "true"
     return moved
@@ -90,19 +96,17 @@ def with_fixed_bodies(source: ModelSource, bodies: list[str],
     (joint -> qpos, rad; absent joints at their ``ref``, the reference pose) put it; and whose
     muscles are only those of ``muscle_groups`` (None: all), with their path points and wraps.
     ValueError naming the pattern, joint or group that matches nothing."""
-    from fnmatch import fnmatch
-
     fixed, pose = source.copy(), dict(pose or {})
     joints, muscles = fixed.tables["joints"], fixed.tables["muscles"]
     for pattern in bodies:
-        if not joints.body.map(lambda body: fnmatch(body, pattern)).any():
-            raise ValueError(f"fixed_bodies: {pattern!r} matches no body with joints")
+        if not joints.body.map(lambda body, pattern=pattern: fnmatch(body, pattern)).any():
+            raise WorkbenchError(f"fixed_bodies: {pattern!r} matches no body with joints")
     welded = joints.body.map(lambda body: any(fnmatch(body, p) for p in bodies))
     unknown = sorted(set(pose) - set(joints.name[welded]))
     if unknown:
-        raise ValueError(f"fixed_pose_rad: {', '.join(unknown)} is not a joint of a fixed body")
+        raise WorkbenchError(f"fixed_pose_rad: {', '.join(unknown)} is not a joint of a fixed body")
     if (joints.type[welded] != "hinge").any():
-        raise ValueError("fixed_bodies: only bodies turned by hinges can be fixed")
+        raise WorkbenchError("fixed_bodies: only bodies turned by hinges can be fixed")
     table = fixed.tables["bodies"]
     for body in joints.body[welded].unique():
         row = table.index[table.name == body]
@@ -114,7 +118,7 @@ def with_fixed_bodies(source: ModelSource, bodies: list[str],
     if muscle_groups is not None:
         unknown = sorted(set(muscle_groups) - set(muscles.group))
         if unknown:
-            raise ValueError(f"muscle_groups: no muscle group {', '.join(unknown)} (the tables "
+            raise WorkbenchError(f"muscle_groups: no muscle group {', '.join(unknown)} (the tables "
                              f"have {', '.join(sorted(set(muscles.group)))})")
         kept = set(muscles.name[muscles.group.isin(muscle_groups)])
         fixed.tables["muscles"] = muscles[muscles.name.isin(kept)].reset_index(drop=True)
@@ -133,10 +137,8 @@ def derived_variant(source: ModelSource, variant: str) -> tuple[ModelSource, str
     ``model.yaml`` derives from another (``base``) by a ``hinge_order`` (body -> its joints in
     order) and ``joint_ranges_rad`` (joint -> [low, high]), that other variant of the source
     ``with_hinge_order`` gives, or with ``fixed_bodies`` (body names or patterns) welded at
-    ``fixed_pose_rad`` and only the ``muscle_groups`` kept (:func:`with_fixed_bodies`). Raises TableError naming
-    model.yaml on a bad entry."""
-    from workbench.build.tables import TableError
-
+    ``fixed_pose_rad`` and only the ``muscle_groups`` kept (:func:`with_fixed_bodies`). Raises
+    TableError naming model.yaml on a bad entry."""
     entry = source.settings.get("variants", {}).get(variant) or {}
     if "base" not in entry:
         return source, variant
@@ -169,12 +171,6 @@ def derived_variant(source: ModelSource, variant: str) -> tuple[ModelSource, str
 def write_variant(specs, name: str, entry: dict, author: str) -> None:
     """Put ``entry`` into ``specs``/model.yaml as variant ``name`` (replacing one of that name),
     the rest of the file as it was, with a header line saying that ``author`` added it."""
-    from pathlib import Path
-
-    import yaml
-
-    from workbench.outputs import write_files_atomically
-
     path = Path(specs) / "model.yaml"
     text = path.read_text()
     header = "".join(line for line in text.splitlines(True) if line.startswith("#"))

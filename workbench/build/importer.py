@@ -21,8 +21,13 @@ import numpy as np
 from workbench.build.schema import ALL_VARIANTS, MUSCLE_TABLES, SPEC_TABLES, Column
 from workbench.build.settings import read_settings
 from workbench.build.source import TABLE_COLUMNS
-from workbench.build.spec_rows import (QUAT, UnsupportedModelError, check_supported, element_row,
-                                       resolve_fromto)
+from workbench.build.spec_rows import (
+    QUAT,
+    UnsupportedModelError,
+    check_supported,
+    element_row,
+    resolve_fromto,
+)
 
 _ANGULAR_JOINTS = {"hinge", "ball"}
 
@@ -134,7 +139,8 @@ class _Extractor:
                 if actuator.trntype != mujoco.mjtTrn.mjTRN_TENDON or tendon is None:
                     raise UnsupportedModelError(f"muscle {actuator.name!r} must act on a tendon")
                 self.muscle_rows(actuator, tendon, out)
-            elif actuator.trntype == mujoco.mjtTrn.mjTRN_JOINT and actuator.gaintype == mujoco.mjtGain.mjGAIN_FIXED \
+            elif actuator.trntype == mujoco.mjtTrn.mjTRN_JOINT \
+                    and actuator.gaintype == mujoco.mjtGain.mjGAIN_FIXED \
                     and actuator.biastype == mujoco.mjtBias.mjBIAS_NONE and actuator.gainprm[0] == 1:
                 stored = {"target", "gear", "ctrllimited", "ctrlrange", "trntype", "type"}
                 check_supported(actuator, self.defaults["actuator"], "actuator", stored)

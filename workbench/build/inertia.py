@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from workbench.errors import WorkbenchError
@@ -53,8 +54,6 @@ class SegmentInertia:
 
     def principal(self) -> tuple[np.ndarray, np.ndarray]:
         """Principal moments (kg m², ascending) and the quaternion (w, x, y, z) of their axes."""
-        import mujoco
-
         moments, axes = np.linalg.eigh(self.tensor)
         if np.linalg.det(axes) < 0:
             axes[:, 2] *= -1.0
@@ -114,7 +113,7 @@ def envelope(points: np.ndarray, method: str = "hull", expansion: float = 1.0,
     import trimesh
 
     if method not in METHODS:
-        raise ValueError(f"unknown envelope method {method!r}; known: {', '.join(METHODS)}")
+        raise WorkbenchError(f"unknown envelope method {method!r}; known: {', '.join(METHODS)}")
     hull = trimesh.convex.convex_hull(points)
     centre = hull.center_mass
     if method == "hull":

@@ -18,11 +18,13 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.build.builder import build_model
+from workbench.build.builder import build_model, build_spec
 from workbench.build.source import PROJECT_ROOT, load_source
 from workbench.config import option, path_field
-from workbench.outputs import FORCE_HELP
+from workbench.errors import WorkbenchError
 from workbench.figures import png_bytes
+from workbench.osim_files import read_osim_bodies, tensor
+from workbench.outputs import FORCE_HELP
 
 RANKIN_OSIM = PROJECT_ROOT / "reference_data" / "rankin2016" / "Rankin2016_Ostrich.osim"
 
@@ -57,8 +59,6 @@ def _properties(model: mujoco.MjModel, body: str) -> tuple[float, np.ndarray, np
 
 
 def _osim_rows(config: InertiaReportConfig, bodies: list[str]) -> dict[str, pd.Series]:
-    from workbench.build.osim import read_osim_bodies
-
     frame = read_osim_bodies(config.osim)
     by_lower = {name.lower(): row for name, row in frame.set_index("body").iterrows()}
     pairs = dict(item.split("=", 1) for item in config.osim_body if "=" in item)
@@ -82,8 +82,6 @@ def _segment_row(body: str, computed, tabulated, osim_row) -> dict:
         row[f"computed_i{k + 1}_kg_m2"], row[f"published_i{k + 1}_kg_m2"] = moments[k], moments_pub[k]
         row[f"i{k + 1}_error_pct"] = 100 * (moments[k] / moments_pub[k] - 1)
     if osim_row is not None:
-        from workbench.build.osim import tensor
-
         osim_com = np.array([osim_row[f"com_{a}_m"] for a in "xyz"])
         row.update({"osim_body": osim_row.name, "osim_mass_kg": osim_row["mass_kg"],
                     "osim_mass_error_pct": 100 * (mass / osim_row["mass_kg"] - 1),
@@ -98,14 +96,13 @@ def run(config: InertiaReportConfig) -> InertiaReport:
     """Compare the computed inertia of every ``inertia.csv`` body (see module docstring)."""
     source = load_source(config.tables, config.specs)
     notes: list[str] = []
-    from workbench.build.builder import build_spec
 
     computed = build_spec(config.variant, source, "computed", notes).compile()
     tabulated = build_model(config.variant, source)
     present = {mujoco.mj_id2name(computed, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(computed.nbody)}
     bodies = [b for b in source.tables["inertia"]["body"] if b in present]
     if not bodies:
-        raise ValueError(f"no body of variant {config.variant!r} is listed in inertia.csv")
+        raise WorkbenchError(f"no body of variant {config.variant!r} is listed in inertia.csv")
     osim = {} if config.osim.lower() == "none" else _osim_rows(config, bodies)
     rows = [_segment_row(b, computed, tabulated, osim.get(b)) for b in bodies]
     table = pd.DataFrame(rows)

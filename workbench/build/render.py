@@ -6,6 +6,7 @@ before MuJoCo is imported; set ``MUJOCO_GL=osmesa`` yourself to use OSMesa.
 
 from __future__ import annotations
 
+import io
 import os
 import sys
 from pathlib import Path
@@ -88,7 +89,7 @@ def scene_camera(model: mujoco.MjModel, data: mujoco.MjData, camera: str | int):
     """A camera for ``update_scene``: a model camera name/id, or -1 for a free side view."""
     if camera != -1:
         if isinstance(camera, str) and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
-            raise ValueError(f"no camera {camera!r} in the model; use -1 for a free side view")
+            raise WorkbenchError(f"no camera {camera!r} in the model; use -1 for a free side view")
         return camera
     free = mujoco.MjvCamera()
     free.lookat[:] = data.subtree_com[0] + np.array([0.1, 0.0, 0.25])
@@ -98,8 +99,6 @@ def scene_camera(model: mujoco.MjModel, data: mujoco.MjData, camera: str | int):
 
 def write_png(image: np.ndarray, path: Path | str) -> Path:
     """Write an RGB array as a PNG file (atomically)."""
-    import io
-
     from PIL import Image
 
     buffer = io.BytesIO()

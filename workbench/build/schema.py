@@ -105,7 +105,8 @@ GEOMS = [
     Column("condim", "int", "condim"), Column("group", "int", "group"),
     Column("priority", "int", "priority"),
     _vec("friction", "friction", 3), _vec("solref", "solref", 2), _vec("solimp", "solimp", 5),
-    Column("solmix", "nonneg", "solmix", retired=1.0, owner=mujoco.MjsGeom), Column("margin", "float", "margin"),
+    Column("solmix", "nonneg", "solmix", retired=1.0, owner=mujoco.MjsGeom),
+    Column("margin", "float", "margin"),
     Column("gap", "float", "gap"), _vec("rgba", "rgba", 4), Column("material", "ref", "material"),
     Column("mass_kg", "float?", "mass"), Column("density_kg_m3", "nonneg", "density"),
 ]

@@ -15,8 +15,11 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
+from workbench.build.inertia import METHODS
 from workbench.build.schema import ALL_VARIANTS, MUSCLE_TABLES, OPTIONAL_TABLES, SPEC_TABLES, Column
-from workbench.build.tables import TableError, read_csv, to_frame, validate_frame
+from workbench.build.tables import to_frame, validate_frame
+from workbench.errors import TableError
+from workbench.tables import read_csv
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_SPECS = PROJECT_ROOT / "specs"
@@ -46,7 +49,7 @@ class ModelSource:
         return [name for name, entry in self.settings.get("variants", {}).items()
                 if "base" not in (entry or {})]
 
-    def copy(self) -> "ModelSource":
+    def copy(self) -> ModelSource:
         return ModelSource({k: v.copy() for k, v in self.tables.items()},
                            yaml.safe_load(yaml.safe_dump(self.settings, sort_keys=False)),
                            self.mesh_dir, dict(self.origin))
@@ -242,8 +245,6 @@ class _References:
                 self._require("wrapping", row, "side_site", "sites", row["side_site"])
 
     def _inertia(self) -> None:
-        from workbench.build.inertia import METHODS
-
         meshes = defaultdict(dict)
         for geom in self.rows["geoms"]:
             if geom["type"] == "mesh":

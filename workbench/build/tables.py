@@ -10,14 +10,14 @@ from __future__ import annotations
 import csv
 import io
 import math
-from pathlib import Path
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import mujoco
 import pandas as pd
 
 from workbench.build.schema import Column
-from workbench.errors import TableError
+from workbench.errors import TableError, WorkbenchError
 from workbench.tables import format_cell, read_csv
 
 __all__ = ["TableError", "csv_text", "format_cell", "parse_cell", "read_csv", "to_frame",
@@ -37,7 +37,7 @@ def _is_blank(value: Any) -> bool:
 def _finite(text: Any) -> float:
     number = float(text)
     if not math.isfinite(number):
-        raise ValueError(f"must be a finite number, got {text!r}")
+        raise WorkbenchError(f"must be a finite number, got {text!r}")
     return number
 
 
@@ -45,15 +45,15 @@ def _parse_float(value: Any, kind: str) -> float:
     if _is_blank(value):
         if kind == "float?":
             return math.nan
-        raise ValueError("is empty; a number is required")
+        raise WorkbenchError("is empty; a number is required")
     try:
         number = _finite(value)
     except (TypeError, ValueError):
-        raise ValueError(f"must be a finite number, got {value!r}") from None
+        raise WorkbenchError(f"must be a finite number, got {value!r}") from None
     if kind == "nonneg" and number < 0:
-        raise ValueError(f"must be >= 0, got {number!r}")
+        raise WorkbenchError(f"must be >= 0, got {number!r}")
     if kind == "positive" and number <= 0:
-        raise ValueError(f"must be > 0, got {number!r}")
+        raise WorkbenchError(f"must be > 0, got {number!r}")
     return number
 
 
@@ -63,20 +63,20 @@ def _parse_vec(value: Any, length: int) -> tuple[float, ...]:
     else:
         parts = str(value).split() if not _is_blank(value) else []
     if len(parts) != length:
-        raise ValueError(f"must be {length} space-separated numbers, got {value!r}")
+        raise WorkbenchError(f"must be {length} space-separated numbers, got {value!r}")
     try:
         return tuple(_finite(p) for p in parts)
     except ValueError:
-        raise ValueError(f"must be {length} finite numbers, got {value!r}") from None
+        raise WorkbenchError(f"must be {length} finite numbers, got {value!r}") from None
 
 
 def _parse_int(value: Any) -> int:
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"must be an integer, got {value!r}") from None
+        raise WorkbenchError(f"must be an integer, got {value!r}") from None
     if not number.is_integer():
-        raise ValueError(f"must be an integer, got {value!r}")
+        raise WorkbenchError(f"must be an integer, got {value!r}")
     return int(number)
 
 
@@ -85,7 +85,7 @@ def _parse_enum(value: Any, column: Column) -> str:
     if not hasattr(column.enum, column.prefix + text.upper()):
         allowed = sorted(n[len(column.prefix):].lower() for n in dir(column.enum)
                          if n.startswith(column.prefix))
-        raise ValueError(f"unknown value {value!r}; one of {', '.join(allowed)}")
+        raise WorkbenchError(f"unknown value {value!r}; one of {', '.join(allowed)}")
     return text
 
 
@@ -101,13 +101,13 @@ def parse_cell(value: Any, column: Column) -> Any:
     if kind == "bool":
         text = str(value).strip().lower()
         if text not in ("true", "false"):
-            raise ValueError(f"must be true or false, got {value!r}")
+            raise WorkbenchError(f"must be true or false, got {value!r}")
         return text == "true"
     if kind == "enum":
         return _parse_enum(value, column)
     text = "" if _is_blank(value) else str(value).strip()
     if kind == "str" and not text:
-        raise ValueError("is empty; a name is required")
+        raise WorkbenchError("is empty; a name is required")
     return text
 
 

@@ -14,6 +14,7 @@ import warnings
 from pathlib import Path
 
 import mujoco
+import mujoco as _mujoco
 import yaml
 
 from workbench.build.importer import ImportedModel
@@ -80,7 +81,6 @@ def _full_xml_precision():
     """
     library = None
     try:
-        import mujoco as _mujoco
         found = glob.glob(os.path.join(os.path.dirname(_mujoco.__file__), "libmujoco*.so*")) + \
             glob.glob(os.path.join(os.path.dirname(_mujoco.__file__), "libmujoco*.dylib"))
         library = ctypes.CDLL(found[0])

@@ -8,7 +8,6 @@ recorded, not raised.
 from __future__ import annotations
 
 import copy
-
 import math
 import time
 from dataclasses import dataclass

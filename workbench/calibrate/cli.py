@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-
 from workbench.build.source import DEFAULT_TABLES
-from workbench.errors import TableError
+from workbench.calibrate.repair_stage import REPORT, RepairPathsConfig, run_repair
 from workbench.calibrate.report import write_outputs
 from workbench.calibrate.stage import CalibrateConfig, run
 from workbench.calibrate.writeback import write_back
 from workbench.config import parse_config, run_cli
+from workbench.outputs import replace_directory
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,13 +34,11 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"  {line}")
             print(f"updated {len(diff)} value(s) in {table}" if diff else f"{table} unchanged")
 
-    return run_cli(calibrate, (TableError, ValueError, FileNotFoundError))
+    return run_cli(calibrate)
 
 
 def repair_main(argv: list[str] | None = None) -> int:
     """``ostrich-repair-paths``: see ``workbench.calibrate.repair_stage``."""
-    from workbench.calibrate.repair_stage import RepairPathsConfig, run_repair
-
     config = parse_config(RepairPathsConfig, argv, "ostrich-repair-paths",
                           "Find the wrap geoms that make muscle-tendon lengths jump within the "
                           "joint limits, repair each with the least change that removes its "
@@ -48,9 +46,6 @@ def repair_main(argv: list[str] | None = None) -> int:
                           "under another name.")
 
     def repair():
-        from workbench.calibrate.repair_stage import REPORT
-        from workbench.outputs import replace_directory
-
         result = run_repair(config)
         for found in result.results:
             print(f"{found.variant}: {len(found.before)} jumps before, {len(found.repairs)} "
@@ -62,4 +57,4 @@ def repair_main(argv: list[str] | None = None) -> int:
         replace_directory(config.out, result.files, f"{REPORT}/repairs.csv")
         print(f"wrote {config.out}")
 
-    return run_cli(repair, (TableError, ValueError, FileNotFoundError))
+    return run_cli(repair)

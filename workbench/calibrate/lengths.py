@@ -117,11 +117,11 @@ def _merge(best: np.ndarray, best_pose: np.ndarray, lengths: np.ndarray, poses: 
 
 
 def sample_extremes(lengths: LengthModel, samples: int, seed: int = 0, keep: int = 3,
-                    batch: int = 256, workers: int = 1, progress=None) -> SampledExtremes:
+                    batch: int = 256, threads: int = 1, progress=None) -> SampledExtremes:
     """Sample ``samples`` poses uniformly in the joint-limit box (see module doc).
 
     Batches are seeded independently, so the result does not depend on
-    ``workers``. ``progress`` is called with the number of poses of each
+    ``threads``. ``progress`` is called with the number of poses of each
     finished batch.
     """
     model = lengths.model
@@ -138,7 +138,7 @@ def sample_extremes(lengths: LengthModel, samples: int, seed: int = 0, keep: int
     shape = (0, model.ntendon)
     short, long_ = np.empty(shape), np.empty(shape)
     short_pose = long_pose = np.empty(shape + (model.nq,))
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
         for poses, values in pool.map(run, zip(counts, seeds)):
             short, short_pose = _merge(short, short_pose, values, poses, keep)
             negative, long_pose = _merge(-long_, long_pose, -values, poses, keep)
@@ -207,7 +207,7 @@ def refine(lengths: LengthModel, tendon: int, joints: list[int], starts: np.ndar
     for start in starts if len(joints) else []:
         pose = start.copy()
 
-        def objective(x):
+        def objective(x, pose=pose):
             pose[qidx] = x
             value, gradient = lengths.length_and_gradient(pose, tendon, dofs)
             return sign * value, sign * gradient

@@ -12,8 +12,8 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.kinematics import dense_tendon_jacobian
 from workbench.calibrate.anatomy import MuscleJoints
+from workbench.kinematics import dense_tendon_jacobian
 
 
 def reference_pose(model: mujoco.MjModel) -> np.ndarray:

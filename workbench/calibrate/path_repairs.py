@@ -325,7 +325,7 @@ def _mirrored_groups(table: pd.DataFrame, known: set[str]) -> list[tuple[list[st
         key = geom[2:] if geom[:2] in ("r_", "l_") else geom
         names, found = groups.get(key, ([], set()))
         groups[key] = (names + [geom], found | causes)
-    for key, (names, causes) in list(groups.items()):
+    for key, (names, _causes) in list(groups.items()):
         mirror = {"r_": "l_", "l_": "r_"}.get(names[0][:2])
         if len(names) == 1 and mirror and mirror + key in known:
             names.append(mirror + key)  # repair the other side alike, jumps found or not

@@ -17,6 +17,7 @@ from workbench.build import build_model
 from workbench.build.importer import merge_variants
 from workbench.build.source import TABLE_COLUMNS, ModelSource
 from workbench.calibrate.path_repairs import PathRepairs, Repair, involving
+from workbench.errors import WorkbenchError
 from workbench.kinematics import dense_tendon_jacobian
 
 
@@ -35,7 +36,7 @@ def split_variant(original: ModelSource, repaired: PathRepairs, keep_as: str) ->
     that a repair changed become new rows of the repaired variant only."""
     variant, every = repaired.variant, original.table_variants
     if keep_as in original.variants:
-        raise ValueError(f"variant {keep_as!r} exists already; name another to keep the "
+        raise WorkbenchError(f"variant {keep_as!r} exists already; name another to keep the "
                          f"original {variant!r} as")
     out = original.copy()
     out.settings["variants"][keep_as] = dict(out.settings["variants"][variant])

@@ -6,7 +6,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from tqdm.auto import tqdm
+
+from workbench.build.source import load_source
+from workbench.build.writer import source_files
+from workbench.calibrate.path_repairs import repair_paths
+from workbench.calibrate.repair_output import curves_png, repairs_table, split_variant
 from workbench.config import option, path_field
+from workbench.errors import WorkbenchError
+from workbench.outputs import check_new_output
 
 REPORT = "path_repairs"
 """The report's folder inside ``--out``."""
@@ -43,7 +51,7 @@ def _pairs(config: RepairPathsConfig) -> list[tuple[str, str]]:
     for item in config.repair:
         variant, _, keep = item.partition("=")
         if not variant or not keep:
-            raise ValueError(f"--repair {item!r}: give VARIANT=KEEP_AS, e.g. full=published")
+            raise WorkbenchError(f"--repair {item!r}: give VARIANT=KEEP_AS, e.g. full=published")
         pairs.append((variant, keep))
     return pairs
 
@@ -55,29 +63,21 @@ def _checked_pairs(config: RepairPathsConfig, source) -> list[tuple[str, str]]:
     keeps = [keep for _, keep in pairs]
     for variant, keep in pairs:
         if variant not in variants:
-            raise ValueError(f"--repair {variant}={keep}: no variant {variant!r} with rows of "
+            raise WorkbenchError(f"--repair {variant}={keep}: no variant {variant!r} with rows of "
                              f"its own (the tables have {', '.join(variants)})")
         if keep in source.variants or keeps.count(keep) > 1:
-            raise ValueError(f"--repair {variant}={keep}: variant {keep!r} exists already; "
+            raise WorkbenchError(f"--repair {variant}={keep}: variant {keep!r} exists already; "
                              f"name another to keep the original {variant!r} as")
     return pairs
 
 
 def run_repair(config: RepairPathsConfig) -> RepairPathsResult:
     """Repair each ``--repair`` variant in turn (``workbench.calibrate.path_repairs``)."""
-    from tqdm.auto import tqdm
-
-    from workbench.build.source import load_source
-    from workbench.build.writer import source_files
-    from workbench.calibrate.path_repairs import repair_paths
-    from workbench.calibrate.repair_output import curves_png, repairs_table, split_variant
-    from workbench.outputs import check_new_output
-
     if config.out is None:
-        raise ValueError("give --out FOLDER (a new folder)")
+        raise WorkbenchError("give --out FOLDER (a new folder)")
     for name in ("jump_poses", "jump_steps", "verify_poses", "rounds"):
         if getattr(config, name) < 1:
-            raise ValueError(f"--{name.replace('_', '-')} must be at least 1")
+            raise WorkbenchError(f"--{name.replace('_', '-')} must be at least 1")
     check_new_output(config.out, directory=True)
     source = load_source(config.tables, config.specs)
     pairs = _checked_pairs(config, source)

@@ -8,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.calibrate.jumps import summary
 from workbench.calibrate.stage import CalibrationResult
 from workbench.figures import png_bytes
+from workbench.outputs import replace_directory
 
 
 def _png(figure) -> bytes:
@@ -99,8 +101,6 @@ def _html(result: CalibrationResult, figures: bool) -> str:
         parts.append("<h2>Problems</h2><ul>" + "".join(f"<li>{html.escape(p)}</li>"
                                                        for p in result.problems) + "</ul>")
     if result.jumps is not None:
-        from workbench.calibrate.jumps import summary
-
         parts.append(f"<h2>Muscle-length jumps within the joint limits</h2><p>{len(result.jumps)} "
                      f"jumps in {result.jumps.muscle.nunique()} muscles (every one in "
                      "<code>path_jumps.csv</code>, with the poses on both sides). At a jump the "
@@ -148,8 +148,6 @@ def output_files(result: CalibrationResult, out: Path, figures: bool = True) -> 
 
 def write_outputs(result: CalibrationResult, out: Path | str, figures: bool = True,
                   force: bool = False) -> list[Path]:
-    from workbench.outputs import replace_directory
-
     files = output_files(result, Path(out), figures)
     replace_directory(Path(out), files, marker="length_ranges.csv", force=force)
     return list(files)

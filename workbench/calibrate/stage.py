@@ -10,20 +10,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
-import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
 from workbench.build import build_model, load_source
-from workbench.calibrate.anatomy import (MuscleJoints, joint_names, muscle_joints, parse_pose,
-                                         pose_text)
+from workbench.calibrate.anatomy import MuscleJoints, joint_names, muscle_joints, parse_pose, pose_text
 from workbench.calibrate.architecture import range_from_architecture
 from workbench.calibrate.builtin import builtin_length_range
-from workbench.calibrate.lengths import (Extreme, LengthModel, diverse_starts, refine,
-                                         sample_extremes)
+from workbench.calibrate.jumps import dedupe, jumps_at, scan_jumps, swept_joints
+from workbench.calibrate.lengths import Extreme, LengthModel, diverse_starts, refine, sample_extremes
 from workbench.calibrate.moment_arms import moment_arm_curves
 from workbench.config import option, path_field
-from workbench.outputs import FORCE_HELP
+from workbench.errors import WorkbenchError
+from workbench.outputs import FORCE_HELP, check_output
 
 CANDIDATES = 40
 """Best samples kept per extreme, from which diverse refinement starts are chosen."""
@@ -45,7 +44,8 @@ class CalibrateConfig:
     samples: int = option("random joint poses sampled within the joint limits", 4000)
     starts: int = option("best samples each extreme is refined from (0: no refinement)", 3)
     max_iterations: int = option("L-BFGS-B iterations per refinement", 60)
-    workers: int = option("threads (default: one per core)", os.cpu_count() or 1)
+    threads: int = option("threads that sample poses in parallel (default: one per core)",
+                          os.cpu_count() or 1)
     seed: int = option("random seed of the pose sampling", 0)
     builtin: bool = option("also run MuJoCo's mj_setLengthRange on each muscle (slow)", False)
     builtin_muscles: list[str] = option("limit --builtin to these muscles", [])
@@ -97,7 +97,7 @@ def _refine_all(lengths: LengthModel, muscles: list[MuscleJoints], sampled, conf
         bar.update(1)
         return low, high
 
-    with ThreadPoolExecutor(max_workers=max(1, config.workers)) as pool:
+    with ThreadPoolExecutor(max_workers=max(1, config.threads)) as pool:
         return list(pool.map(job, muscles))
 
 
@@ -159,15 +159,14 @@ def _builtin(model, muscles: list[MuscleJoints], names: list[str], bar) -> pd.Da
 
 def check_config(config: CalibrateConfig) -> None:
     """ValueError naming the option for a value that cannot work."""
-    for name, least in (("samples", 1), ("starts", 0), ("max_iterations", 1), ("workers", 1),
+    for name, least in (("samples", 1), ("starts", 0), ("max_iterations", 1), ("threads", 1),
                         ("moment_arm_points", 2), ("jump_poses", 0), ("jump_steps", 2)):
         if getattr(config, name) < least:
-            raise ValueError(f"--{name.replace('_', '-')} must be at least {least}, got "
+            raise WorkbenchError(f"--{name.replace('_', '-')} must be at least {least}, got "
                              f"{getattr(config, name)}")
     if config.write_tables and config.tables is None:
-        raise ValueError("--write-tables edits muscles.csv: name its folder with --tables "
+        raise WorkbenchError("--write-tables edits muscles.csv: name its folder with --tables "
                          "(the project's own is muscle_tables/)")
-    from workbench.outputs import check_output
 
     check_output(config.out, directory=True)
 
@@ -178,18 +177,18 @@ def run(config: CalibrateConfig) -> CalibrationResult:
     source = load_source(config.tables, config.specs)
     base = (source.settings["variants"].get(config.variant) or {}).get("base")
     if config.write_tables and base:
-        raise ValueError(f"--write-tables: variant {config.variant} is derived from {base} in "
+        raise WorkbenchError(f"--write-tables: variant {config.variant} is derived from {base} in "
                          f"model.yaml and has no muscle rows of its own; writing would change "
                          f"{base}'s")
     model = build_model(config.variant, source)
     muscles = muscle_joints(model)
     if not muscles:
-        raise ValueError(f"variant {config.variant!r} has no muscles to calibrate")
+        raise WorkbenchError(f"variant {config.variant!r} has no muscles to calibrate")
     lengths, seconds = LengthModel(model), {}
     start = time.perf_counter()
     with tqdm(total=config.samples, desc="sampling poses", disable=not config.progress) as bar:
         sampled = sample_extremes(lengths, config.samples, config.seed, CANDIDATES,
-                                  workers=config.workers, progress=bar.update)
+                                  threads=config.threads, progress=bar.update)
     seconds["sampling"] = time.perf_counter() - start
     start = time.perf_counter()
     with tqdm(total=len(muscles), desc="refining extremes", disable=not config.progress) as bar:
@@ -220,8 +219,6 @@ def run(config: CalibrateConfig) -> CalibrationResult:
 def _scan(model, muscles: list[MuscleJoints], ranges: pd.DataFrame, config, seconds: dict,
           problems: list[str]) -> pd.DataFrame | None:
     """Path-jump scan, and the extremes that sit on a jump (columns min/max_on_jump)."""
-    from workbench.calibrate.jumps import dedupe, jumps_at, scan_jumps, swept_joints
-
     start = time.perf_counter()
     for side in ("min", "max"):
         flags = []

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.tables import format_cell, read_csv
 from workbench.outputs import write_files_atomically
+from workbench.tables import format_cell, read_csv
 
 COLUMNS = {"min_length_m": "lengthrange_lo_m", "max_length_m": "lengthrange_hi_m",
            "range_lo": "range_lo", "range_hi": "range_hi"}

@@ -20,6 +20,8 @@ from typing import Literal
 
 import numpy as np
 
+from workbench.errors import WorkbenchError
+
 Mapping = Literal["affine", "published"]
 
 
@@ -41,5 +43,5 @@ def to_controls(action: np.ndarray, muscles: np.ndarray, mapping: Mapping = "aff
     elif mapping == "published":
         controls[muscles] = np.maximum(action[muscles], 0.0)
     else:
-        raise ValueError(f"unknown action mapping {mapping!r}; use 'affine' or 'published'")
+        raise WorkbenchError(f"unknown action mapping {mapping!r}; use 'affine' or 'published'")
     return controls

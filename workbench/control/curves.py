@@ -6,7 +6,6 @@ several runs are interpolated onto common steps and drawn as mean ± sd.
 
 from __future__ import annotations
 
-
 import numpy as np
 import pandas as pd
 

@@ -13,6 +13,7 @@ import numpy as np
 from gymnasium import spaces
 
 from workbench.control.environment import is_unstable
+from workbench.control.suite import load
 
 ENVIRONMENTS = {
     "workbench/OstrichRun-v0": ("ostrich", "run"),
@@ -37,8 +38,6 @@ class DmControlEnv(gymnasium.Env):
 
     def __init__(self, domain: str, task: str, task_kwargs: dict | None = None,
                  render_mode: str | None = None, camera: str | int = -1):
-        from workbench.control.suite import load
-
         self._domain, self._task, self._task_kwargs = domain, task, dict(task_kwargs or {})
         self._load = load
         self._env = load(domain, task, self._task_kwargs)

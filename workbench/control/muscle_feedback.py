@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from workbench.errors import WorkbenchError
+
 ACTION_SPACES = ("excitation", "muscle_length", "reference")
 """What a muscle task's actions mean (``reference``: tracking only)."""
 
@@ -45,7 +47,7 @@ class LengthFeedback:
         for name in ("stiffness_per_m", "damping_per_m_s", "reference_span"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+                raise WorkbenchError(f"{name} must be a finite number >= 0, got {value!r}")
 
     def tensions(self, model, data, muscles: np.ndarray, targets: np.ndarray,
                  reference_velocities: np.ndarray | None = None) -> np.ndarray:

@@ -16,6 +16,9 @@ import numpy as np
 from dm_control import mujoco as dm_mujoco
 from dm_control.mujoco.wrapper import core
 
+from workbench.kinematics import up_direction
+
+
 class OstrichPhysics(dm_mujoco.Physics):
     """Physics with the ostrich's named quantities (see module docstring)."""
 
@@ -26,7 +29,7 @@ class OstrichPhysics(dm_mujoco.Physics):
     FEET = ("r_pes", "l_pes")
 
     @classmethod
-    def from_built(cls, model: mujoco.MjModel) -> "OstrichPhysics":
+    def from_built(cls, model: mujoco.MjModel) -> OstrichPhysics:
         """Wrap a model from ``workbench.build.build_model`` (it is copied)."""
         return cls.from_model(core.MjModel(copy.deepcopy(model)))
 
@@ -58,8 +61,6 @@ class OstrichPhysics(dm_mujoco.Physics):
     # Bodies and sites --------------------------------------------------
     def up(self) -> np.ndarray:
         """Unit vector against gravity (world frame)."""
-        from workbench.kinematics import up_direction
-
         return up_direction(self.model)
 
     def body_height(self, body: str) -> float:

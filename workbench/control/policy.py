@@ -17,8 +17,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.outputs import write_files_atomically
 from workbench.config import option, path_field
+from workbench.control.agents.config import AgentConfig
+from workbench.control.curves import curve_png
+from workbench.control.evaluation import run_episodes
+from workbench.control.residuals import ACTIONS as RESIDUAL_ACTIONS
+from workbench.control.training_config import trained_task_kwargs
+from workbench.control.workers import load_task
+from workbench.errors import WorkbenchError
+from workbench.outputs import check_output, write_files_atomically
 
 
 class Policy:
@@ -28,9 +35,7 @@ class Policy:
         import torch
 
         from workbench.control.agents.agent import make_actor
-        from workbench.control.agents.config import AgentConfig
         from workbench.control.agents.networks import Normalizer
-        from workbench.control.residuals import ACTIONS as RESIDUAL_ACTIONS
 
         path = Path(folder) / "policy.pt"
         if not path.is_file():
@@ -47,10 +52,9 @@ class Policy:
             self.action_size -= self.residual_size
             self.actor.load_state_dict(saved["actor"])
         except (KeyError, RuntimeError, EOFError, ValueError) as error:
-            raise ValueError(f"{path} is not a policy written by ostrich-train: {error}") from error
+            raise WorkbenchError(f"{path} is not a policy written by ostrich-train: {error}") from error
         self.actor.eval()
         self.task = self.config["task"]
-        from workbench.control.training_config import trained_task_kwargs
 
         self.task_kwargs = trained_task_kwargs(self.config)
 
@@ -59,7 +63,7 @@ class Policy:
 
         observations = np.asarray(observations, dtype=np.float32)
         if observations.shape[-1] != self.observation_size:
-            raise ValueError(f"the policy expects {self.observation_size} observation values, "
+            raise WorkbenchError(f"the policy expects {self.observation_size} observation values, "
                              f"got {observations.shape[-1]} (trained on {self.task})")
         with torch.no_grad():
             return self.actor(torch.as_tensor(observations)).numpy()[..., :self.action_size]
@@ -83,19 +87,15 @@ class EvaluateConfig:
     mode: str | None = option("mode of a mocap tracking task (default: test)", None)
     action_mapping: str | None = option("action mapping of the task: affine or published "
                                         "(default: the one the policy was trained with)", None)
-    out_file: Path | None = path_field("per-episode CSV to write", old_flags=("--out",))
+    out_file: Path | None = path_field("per-episode CSV to write")
 
 
 def evaluate(config: EvaluateConfig) -> pd.DataFrame:
     """One row per episode (see ``workbench.control.evaluation``); written to ``out``."""
-    from workbench.control.evaluation import run_episodes
-    from workbench.control.workers import load_task
-
     if config.policy is None:
-        raise ValueError("--policy is required")
+        raise WorkbenchError("--policy is required")
     if config.episodes < 1:
-        raise ValueError(f"--episodes must be positive, got {config.episodes}")
-    from workbench.outputs import check_output
+        raise WorkbenchError(f"--episodes must be positive, got {config.episodes}")
 
     check_output(config.out_file, option="--out-file")
     policy = load_policy(config.policy)
@@ -124,7 +124,7 @@ class CurvesConfig:
     title: str = option("figure title", "learning curve")
     max_steps: int = option("draw every run only up to this many environment steps (an equal "
                             "budget; 0: all)", 0)
-    out_file: Path | None = path_field("PNG file to write", old_flags=("--out",))
+    out_file: Path | None = path_field("PNG file to write")
 
 
 def load_logs(runs: list[str], max_steps: int = 0) -> list[pd.DataFrame]:
@@ -141,12 +141,10 @@ def load_logs(runs: list[str], max_steps: int = 0) -> list[pd.DataFrame]:
 
 def plot_curves(config: CurvesConfig) -> None:
     """Learning curves of ``runs`` (mean ± sd per label) as a PNG."""
-    from workbench.control.curves import curve_png
-
     if not config.runs or config.out_file is None:
-        raise ValueError("give at least one --runs DIR and --out-file PNG")
+        raise WorkbenchError("give at least one --runs DIR and --out-file PNG")
     if config.label and len(config.label) != len(config.runs):
-        raise ValueError(f"{len(config.label)} --label for {len(config.runs)} --runs")
+        raise WorkbenchError(f"{len(config.label)} --label for {len(config.runs)} --runs")
     logs = load_logs(config.runs, config.max_steps)
     write_files_atomically({Path(config.out_file): curve_png(logs, config.title, config.label or None)})
 

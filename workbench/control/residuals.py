@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from workbench.errors import WorkbenchError
+
 ACTIONS = 6
 """Residual actions: force x, y, z then torque x, y, z (world frame)."""
 
@@ -37,10 +39,10 @@ class RootResidual:
         for name in ("force_bw", "cost"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"residual {name} must be a finite number >= 0, got {value!r}")
+                raise WorkbenchError(f"residual {name} must be a finite number >= 0, got {value!r}")
         for name in ("anneal_steps", "start_step"):
             if not isinstance(getattr(self, name), (int, np.integer)) or getattr(self, name) < 0:
-                raise ValueError(f"residual {name} must be an integer >= 0, got "
+                raise WorkbenchError(f"residual {name} must be an integer >= 0, got "
                                  f"{getattr(self, name)!r}")
         self.steps, self._scales = int(self.start_step), None
 

@@ -13,6 +13,7 @@ beside the model (``reference_offset_m`` ahead of it).
 from __future__ import annotations
 
 import io
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,10 +22,13 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from workbench.build.render import offscreen_renderer, scene_camera
-from workbench.outputs import write_files_atomically
 from workbench.config import option, path_field
+from workbench.control.policy import load_policy, run_config
 from workbench.control.suite import load
-
+from workbench.control.training_config import ACTION_OPTIONS, trained_task_kwargs
+from workbench.control.workers import flat_observation
+from workbench.errors import WorkbenchError
+from workbench.outputs import check_output, write_files_atomically
 
 REFERENCE_RGBA = (0.35, 0.55, 0.95, 0.6)
 STANCE_FORCE_N = 20.0
@@ -47,7 +51,7 @@ class RolloutConfig:
     video: Path | None = path_field("write an MP4 video here")
     strip: Path | None = path_field("write a PNG strip of frames here")
     record: Path | None = path_field("per-step record to write (.npz: time, qpos, qvel, excitations, "
-                                     "activations, muscle forces ...)", old_flags=("--excitations",))
+                                     "activations, muscle forces ...)")
     camera: str = option("camera name of the model, or 'free' for a free side view", "side")
     width: int = option("frame width in pixels", 640)
     height: int = option("frame height in pixels", 480)
@@ -75,9 +79,6 @@ def _task_kwargs(config: RolloutConfig) -> dict:
     if config.mode is not None:
         kwargs["mode"] = config.mode
     if Path(config.policy).is_dir() and (Path(config.policy) / "config.json").is_file():
-        from workbench.control.policy import run_config
-        from workbench.control.training_config import ACTION_OPTIONS, trained_task_kwargs
-
         trained = trained_task_kwargs(run_config(Path(config.policy)))  # its model and actions
         kwargs |= {k: v for k, v in trained.items() if k in ACTION_OPTIONS}
     if config.action_mapping:
@@ -134,14 +135,12 @@ def choose_policy(config: RolloutConfig, spec):
     if config.policy == "zero":
         return lambda timestep: np.zeros(spec.shape)
     if not Path(config.policy).is_dir():
-        raise ValueError(f"unknown policy {config.policy!r}; use random, zero or the directory "
+        raise WorkbenchError(f"unknown policy {config.policy!r}; use random, zero or the directory "
                          "of a trained policy")
-    from workbench.control.policy import load_policy
-    from workbench.control.workers import flat_observation
 
     policy = load_policy(Path(config.policy))
     if policy.action_size != spec.shape[0]:
-        raise ValueError(f"policy {config.policy} has {policy.action_size} actions; "
+        raise WorkbenchError(f"policy {config.policy} has {policy.action_size} actions; "
                          f"{config.task} has {spec.shape[0]}")
     return lambda timestep: policy(flat_observation(timestep.observation)[None])[0]
 
@@ -168,13 +167,11 @@ def _pelvis_height(physics) -> float:
 
 def check(config: RolloutConfig) -> None:
     """ValueError naming the option for a count or size that cannot work."""
-    from workbench.outputs import check_output
-
     for option_name in ("video", "strip", "record"):
         check_output(getattr(config, option_name), option=f"--{option_name}")
     for name in ("steps", "width", "height", "strip_frames"):
         if getattr(config, name) < 1:
-            raise ValueError(f"--{name.replace('_', '-')} must be at least 1, got "
+            raise WorkbenchError(f"--{name.replace('_', '-')} must be at least 1, got "
                              f"{getattr(config, name)}")
 
 
@@ -218,8 +215,6 @@ def strip_image(frames: list[np.ndarray], count: int) -> np.ndarray:
 
 def _mp4(frames: list[np.ndarray], fps: int = 40) -> bytes:
     """H.264 video of ``frames`` (ffmpeg from the imageio-ffmpeg package)."""
-    import tempfile
-
     import imageio.v2 as imageio
 
     with tempfile.TemporaryDirectory() as folder:

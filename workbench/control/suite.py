@@ -14,9 +14,13 @@ from pathlib import Path
 import mujoco
 from dm_control.utils import containers
 
+from workbench.build import build_model, load_source
+from workbench.clips import clip_of_fewer_joints, load_clip
 from workbench.control.environment import SafeEnvironment
-from workbench.control.physics import CassiePhysics, OstrichPhysics
+from workbench.control.physics import CassiePhysics, OstrichPhysics, physics_class
 from workbench.control.tasks import CassieRun, NeckReach, Run, make_environment
+from workbench.control.tracking import MocapTracking
+from workbench.errors import WorkbenchError
 
 DOMAINS: dict[str, containers.TaggedTasks] = {"ostrich": containers.TaggedTasks(),
                                                "cassie": containers.TaggedTasks()}
@@ -33,14 +37,12 @@ make Rankin's model diverge within a few steps (its distal segments' long-axis m
 inertia are 1e-8 kg m²)."""
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _built(variant: str) -> mujoco.MjModel:
-    from workbench.build import build_model
-
     return build_model(variant)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _cassie() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_path(str(CASSIE_XML))
 
@@ -58,7 +60,7 @@ MUSCLE_VARIANTS = ("full", "legs")
 
 def _muscle_variant(variant: str) -> str:
     if variant not in MUSCLE_VARIANTS:
-        raise ValueError(f"unknown variant {variant!r} for a muscle task; use "
+        raise WorkbenchError(f"unknown variant {variant!r} for a muscle task; use "
                          f"{' or '.join(MUSCLE_VARIANTS)}")
     return variant
 
@@ -94,13 +96,8 @@ def neck_reach(time_limit: float = 10.0, random=None, action_mapping="affine",
 
 def _tracking(physics, model_name: str, clip: str, mode: str, time_limit, random,
               action_mapping, environment_kwargs, residual=None, **actions):
-    from workbench.control.tracking import MocapTracking
-    from workbench.mocap.clips import load_clip
-
     motion = load_clip(clip, model_name)
     if len(motion.joint_names) > physics.model.njnt:  # e.g. the legs variant: neck welded
-        from workbench.mocap.clips import clip_of_fewer_joints
-
         motion = clip_of_fewer_joints(physics.model.ptr, motion)
     task = MocapTracking(motion, mode, action_mapping, random, residual, **actions)
     limit = time_limit if time_limit is not None else motion.duration_s + 1.0
@@ -143,10 +140,8 @@ def _register_cassie() -> None:
 _register_cassie()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _imported(tables: Path, specs: Path) -> mujoco.MjModel:
-    from workbench.build import build_model, load_source
-
     model = build_model("full", load_source(tables, specs))
     steps = 0.025 / model.opt.timestep
     if abs(steps - round(steps)) > 1e-9:
@@ -162,8 +157,6 @@ def register_imported_model(domain: str, folder: Path, clips: str, default_clip:
     """Register ``domain/mocap_tracking`` for a model kept as ``folder/tables`` and
     ``folder/specs`` (e.g. imported from OpenSim with a floor from ``ostrich-import contact``),
     tracking clips of ``clips/<clips>/``. Its physics reads heights against gravity."""
-    from workbench.control.physics import physics_class
-
     tasks = DOMAINS.setdefault(domain, containers.TaggedTasks())
     physics = physics_class(root_body, feet, name=f"{domain.title()}Physics")
 
@@ -193,7 +186,7 @@ def task_parameters(domain: str, task: str) -> list[str]:
     """The keyword arguments ``domain/task`` takes (ValueError for an unknown task)."""
     if domain not in DOMAINS or task not in DOMAINS[domain]:
         known = ", ".join(f"{d}/{t}" for d, t in registered())
-        raise ValueError(f"unknown task {domain}/{task}; known: {known}")
+        raise WorkbenchError(f"unknown task {domain}/{task}; known: {known}")
     return [name for name in inspect.signature(DOMAINS[domain][task]).parameters
             if name != "environment_kwargs"]
 
@@ -212,6 +205,6 @@ def load(domain: str, task: str, task_kwargs: dict | None = None,
     factory = DOMAINS[domain][task]
     unknown = sorted(set(task_kwargs or {}) - set(accepted))
     if unknown:
-        raise ValueError(f"task {domain}/{task} takes no {', '.join(map(repr, unknown))}; it "
+        raise WorkbenchError(f"task {domain}/{task} takes no {', '.join(map(repr, unknown))}; it "
                          f"takes {', '.join(accepted)}")
     return factory(environment_kwargs=environment_kwargs, **(task_kwargs or {}))

@@ -21,8 +21,12 @@ from pathlib import Path
 
 import pandas as pd
 
+from workbench.config import option, path_field, unwrap_optional
+from workbench.control.checkpoints import latest_checkpoint
+from workbench.control.training import run as train
+from workbench.control.training_config import TrainConfig
+from workbench.errors import WorkbenchError
 from workbench.outputs import write_files_atomically
-from workbench.config import option, path_field
 
 
 @dataclass
@@ -42,12 +46,9 @@ class SweepConfig:
 
 
 def _convert(name: str, text: str):
-    from workbench.control.training import TrainConfig
-
     hints = typing.get_type_hints(TrainConfig)
     if name not in hints:
-        raise ValueError(f"--grid: ostrich-train has no option --{name.replace('_', '-')}")
-    from workbench.config import unwrap_optional
+        raise WorkbenchError(f"--grid: ostrich-train has no option --{name.replace('_', '-')}")
 
     kind = unwrap_optional(hints[name])
     if typing.get_origin(kind) is typing.Literal:
@@ -57,7 +58,7 @@ def _convert(name: str, text: str):
             return {"true": True, "false": False}[text.lower()]
         return kind(text)
     except (KeyError, ValueError) as error:
-        raise ValueError(f"--grid {name}: {text!r} is not a {kind.__name__}") from error
+        raise WorkbenchError(f"--grid {name}: {text!r} is not a {kind.__name__}") from error
 
 
 def settings(grid: list[str]) -> list[dict]:
@@ -67,7 +68,7 @@ def settings(grid: list[str]) -> list[dict]:
         name, _, values = entry.partition("=")
         name = name.strip().lstrip("-").replace("-", "_")
         if not values:
-            raise ValueError(f"--grid {entry!r}: use NAME=V1,V2,...")
+            raise WorkbenchError(f"--grid {entry!r}: use NAME=V1,V2,...")
         axes.append([(name, _convert(name, v.strip())) for v in values.split(",")])
     return [dict(combination) for combination in itertools.product(*axes)]
 
@@ -80,15 +81,12 @@ def run_directory(out: Path, task: str, setting: dict, seed: int, varied: set[st
 
 def plan(config: SweepConfig):
     """The TrainConfig of every run (resuming those that have a checkpoint)."""
-    from workbench.control.checkpoints import latest_checkpoint
-    from workbench.control.training import TrainConfig
-
     if not config.tasks or not config.seeds or config.out is None:
-        raise ValueError("give at least one --tasks, one --seeds and --out")
+        raise WorkbenchError("give at least one --tasks, one --seeds and --out")
     try:
         seeds = [int(seed) for seed in config.seeds]
     except ValueError as error:
-        raise ValueError(f"--seeds must be integers: {error}") from error
+        raise WorkbenchError(f"--seeds must be integers: {error}") from error
     runs, combinations = [], settings(config.grid)
     varied = {k for k in (combinations[0] if combinations else {})
               if len({repr(c[k]) for c in combinations}) > 1}
@@ -104,8 +102,6 @@ def plan(config: SweepConfig):
 
 def train_one(config) -> dict:
     """Train (or resume) one run; its summary row."""
-    from workbench.control.training import run as train
-
     result = train(config)
     last = result.log.iloc[-1].to_dict() if len(result.log) else {}
     return {"task": config.task, "seed": config.seed, "out": str(config.out),

@@ -14,10 +14,11 @@ from dm_control.suite import base
 from dm_env import specs
 
 from workbench.control.actions import Mapping, to_controls
+from workbench.control.muscle_feedback import ACTION_SPACES, LengthFeedback, target_lengths
 from workbench.control.physics import OstrichPhysics
 from workbench.control.residuals import ACTIONS as RESIDUAL_ACTIONS
-from workbench.control.muscle_feedback import ACTION_SPACES, LengthFeedback, target_lengths
 from workbench.control.residuals import RootResidual, residual_options
+from workbench.errors import WorkbenchError
 
 CONTROL_TIMESTEP = 0.025
 
@@ -38,10 +39,10 @@ class OstrichTask(base.Task):
                  residual: RootResidual | dict | None = None, action_space: str = "excitation",
                  feedback: LengthFeedback | dict | None = None, effort: float = 0.0):
         if action_mapping not in ("affine", "published"):
-            raise ValueError(f"unknown action mapping {action_mapping!r}; use 'affine' or "
+            raise WorkbenchError(f"unknown action mapping {action_mapping!r}; use 'affine' or "
                              "'published'")
         if random is not None and not isinstance(random, (int, np.integer, np.random.RandomState)):
-            raise ValueError(f"random must be an integer seed or a numpy RandomState, got "
+            raise WorkbenchError(f"random must be an integer seed or a numpy RandomState, got "
                              f"{random!r}")
         super().__init__(random=random)
         self.action_mapping = action_mapping
@@ -50,11 +51,11 @@ class OstrichTask(base.Task):
         self.residual = residual if residual is not None and residual.active else None
         self.residual_actions: np.ndarray | None = None
         if action_space not in ACTION_SPACES:
-            raise ValueError(f"unknown action space {action_space!r}; use "
+            raise WorkbenchError(f"unknown action space {action_space!r}; use "
                              f"{', '.join(ACTION_SPACES)}")
         self.action_space = action_space
         if not (isinstance(effort, (int, float)) and np.isfinite(effort) and effort >= 0):
-            raise ValueError(f"effort must be a finite weight >= 0, got {effort!r}")
+            raise WorkbenchError(f"effort must be a finite weight >= 0, got {effort!r}")
         self.effort = float(effort)
         self.feedback = LengthFeedback(**feedback) if isinstance(feedback, dict) else \
             (feedback or LengthFeedback())
@@ -89,7 +90,7 @@ class OstrichTask(base.Task):
     def before_step(self, action, physics):
         action = np.asarray(action, dtype=float)
         if action.shape != (self.action_size(physics),):
-            raise ValueError(f"action has shape {action.shape}, expected "
+            raise WorkbenchError(f"action has shape {action.shape}, expected "
                              f"({self.action_size(physics)},)")
         if self.residual:
             action, self.residual_actions = action[:physics.model.nu], action[physics.model.nu:]
@@ -107,7 +108,7 @@ class OstrichTask(base.Task):
         """Excitations of the muscle-length feedback law (``workbench.control.muscle_feedback``)."""
         muscles = physics.muscle_ids()
         if len(muscles) != physics.model.nu:
-            raise ValueError(f"the {self.action_space} action space needs a model whose "
+            raise WorkbenchError(f"the {self.action_space} action space needs a model whose "
                              "actuators are all muscles")
         targets, velocities = self.length_targets(physics, action)
         return self.feedback.excitations(physics.model, physics.data, muscles, targets, velocities)
@@ -115,7 +116,7 @@ class OstrichTask(base.Task):
     def length_targets(self, physics, action: np.ndarray):
         """Target lengths (m) of the muscles, and reference velocities (m/s) or None."""
         if self.action_space != "muscle_length":
-            raise ValueError(f"the {self.action_space} action space is for mocap tracking only")
+            raise WorkbenchError(f"the {self.action_space} action space is for mocap tracking only")
         return target_lengths(physics.model, physics.muscle_ids(), action), None
 
     def muscle_observations(self, physics, obs: dict) -> None:
@@ -270,6 +271,6 @@ class NeckReach(OstrichTask):
 def make_environment(physics: OstrichPhysics, task: OstrichTask, time_limit: float,
                      environment_class=control.Environment, **environment_kwargs):
     if not (isinstance(time_limit, (int, float)) and np.isfinite(time_limit) and time_limit > 0):
-        raise ValueError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+        raise WorkbenchError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
     return environment_class(physics, task, time_limit=time_limit,
                              control_timestep=CONTROL_TIMESTEP, **environment_kwargs)

@@ -21,9 +21,10 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from workbench.clips import Clip
 from workbench.control.actions import Mapping
 from workbench.control.tasks import OstrichTask
-from workbench.mocap.clips import Clip
+from workbench.errors import WorkbenchError
 
 Mode = Literal["train", "test", "play"]
 
@@ -54,7 +55,7 @@ class MocapTracking(OstrichTask):
         super().__init__(action_mapping, random, residual, action_space, feedback, effort)
         self._reference = None
         if mode not in ("train", "test", "play"):
-            raise ValueError(f"unknown mode {mode!r}; use train, test or play")
+            raise WorkbenchError(f"unknown mode {mode!r}; use train, test or play")
         self.clip, self.mode, self.start = clip, mode, 0
         self._bodies = None
 
@@ -63,7 +64,7 @@ class MocapTracking(OstrichTask):
             names = physics.named.data.xipos.axes.row.names
             missing = [b for b in self.clip.body_names if b not in names]
             if missing:
-                raise ValueError(f"clip {self.clip.name!r} has bodies the model lacks: {missing[:5]}")
+                raise WorkbenchError(f"clip {self.clip.name!r} has bodies the model lacks: {missing[:5]}")
             self._bodies = np.array([names.index(b) for b in self.clip.body_names])
         return self._bodies
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -37,13 +38,21 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from workbench.outputs import write_files_atomically
-from workbench.control.checkpoints import (CheckpointError, latest_checkpoint, load_checkpoint,
-                                           policy_bytes, save_checkpoint)
-from workbench.control.training_config import (ACTION_OPTIONS, TrainConfig,  # noqa: F401
-                                               saved_config, trained_task_kwargs)
+from workbench.control.agents.dep import DEP
+from workbench.control.checkpoints import (
+    CheckpointError,
+    latest_checkpoint,
+    load_checkpoint,
+    policy_bytes,
+    save_checkpoint,
+)
+from workbench.control.curves import curve_png
 from workbench.control.evaluation import run_episodes
+from workbench.control.training_config import TrainConfig, saved_config
+from workbench.control.warm_start import pretrain_actor
 from workbench.control.workers import Environments, flat_observation, load_task
+from workbench.errors import WorkbenchError
+from workbench.outputs import write_files_atomically
 
 RESUMABLE_CHANGES = ("steps", "resume", "progress", "checkpoint_every", "test_episodes",
                      "workers", "torch_threads", "keep_replay")
@@ -72,18 +81,18 @@ def _check_output(config: TrainConfig) -> None:
                    if f.name not in RESUMABLE_CHANGES + ("out",)
                    and getattr(saved, f.name) != getattr(config, f.name)]
         if changed:
-            raise ValueError(f"--resume: {', '.join('--' + c.replace('_', '-') for c in changed)} "
+            raise WorkbenchError(f"--resume: {', '.join('--' + c.replace('_', '-') for c in changed)} "
                              f"differ from the run's saved config in {out}")
         if latest_checkpoint(out) is None:
             raise CheckpointError(f"{out} holds no checkpoint to resume from")
     elif out.exists() and (out.is_file() or any(out.iterdir())):
-        raise ValueError(f"{out} is not empty; use --resume to continue its run or another --out")
+        raise WorkbenchError(f"{out} is not empty; use --resume to continue its run or another --out")
 
 
 def _probe(config: TrainConfig) -> tuple[int, int]:
     """Observation and action sizes of the task (ValueError for an unknown task)."""
     if "/" not in config.task:
-        raise ValueError(f"--task must be DOMAIN/TASK, e.g. ostrich/neck_reach, got {config.task!r}")
+        raise WorkbenchError(f"--task must be DOMAIN/TASK, e.g. ostrich/neck_reach, got {config.task!r}")
     env = load_task(config.task, config.seed, config.task_kwargs())
     observation = flat_observation(env.reset().observation)
     return observation.size, int(env.action_spec().shape[0])
@@ -149,19 +158,15 @@ class Trainer:
             self._restore()
         self.last_checkpoint = self.steps
         if not config.resume and config.init_from_static_opt:
-            from workbench.control.warm_start import pretrain_actor
-
             self.pretraining = pretrain_actor(self.agent, config)
 
     def _attach_dep(self) -> None:
         """DEP over the muscle lengths of the observation, scaled to [-1, 1] over each muscle's
         calibrated range; its actions go to the muscles' action columns."""
-        from workbench.control.agents.dep import DEP
-
         env = load_task(self.config.task, self.config.seed, self.config.task_kwargs())
         observation = env.reset().observation
         if "muscle_lengths" not in observation:
-            raise ValueError(f"--exploration dep needs muscle lengths in the observation; "
+            raise WorkbenchError(f"--exploration dep needs muscle lengths in the observation; "
                              f"{self.config.task} has none")
         start = 0
         for key, value in observation.items():
@@ -193,7 +198,7 @@ class Trainer:
                                   f"task {self.config.task} has "
                                   f"{(self.observation_size, self.action_size)}")
         if self.config.steps < state["steps"]:
-            raise ValueError(f"--steps {self.config.steps} is below the {state['steps']} steps "
+            raise WorkbenchError(f"--steps {self.config.steps} is below the {state['steps']} steps "
                              f"the run in {self.out} has reached; give a larger budget")
         self.agent.load_state_dict(state["agent"])
         for name in COUNTERS:
@@ -216,8 +221,6 @@ class Trainer:
         if self.pretraining is not None:
             files[self.out / "warm_start.json"] = json.dumps(self.pretraining, indent=2) + "\n"
         if len(self.log):
-            from workbench.control.curves import curve_png
-
             files[self.out / "learning_curve.png"] = curve_png([self.log], self.config.task)
         write_files_atomically(files)
 
@@ -312,11 +315,9 @@ class Trainer:
                 self.board.close()
         return TrainResult(self.steps, self.log, self.out, self.resumed_from)
 
-    def _interrupted(self, fresh: bool) -> "TrainingInterrupted":
+    def _interrupted(self, fresh: bool) -> TrainingInterrupted:
         """Make the run resumable, or leave nothing: a checkpoint at the step reached; no
         checkpoint and no step: the folder is removed if the run made it (``fresh``)."""
-        import shutil
-
         if self.steps > self.last_checkpoint:
             self._checkpoint()
         if latest_checkpoint(self.out) is not None:

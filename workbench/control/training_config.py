@@ -13,6 +13,10 @@ import numpy as np
 from workbench.config import option, path_field
 from workbench.control.agents.config import AgentConfig
 from workbench.control.checkpoints import CheckpointError
+from workbench.control.muscle_feedback import ACTION_SPACES
+from workbench.control.suite import task_parameters
+from workbench.errors import WorkbenchError
+from workbench.outputs import check_output
 
 
 @dataclass
@@ -93,8 +97,6 @@ class TrainConfig(AgentConfig):
     def test_task_kwargs(self, environments: int = 1) -> dict:
         """The test episodes' task: a task with modes (mocap tracking) runs in mode ``test``,
         from the clip's first frame without noise, whatever ``--mode`` training uses."""
-        from workbench.control.suite import task_parameters
-
         kwargs = self.task_kwargs(environments)
         if "/" in self.task and "mode" in task_parameters(*self.task.split("/", 1)):
             kwargs["mode"] = "test"
@@ -103,28 +105,26 @@ class TrainConfig(AgentConfig):
     def validate(self) -> None:
         """ValueError naming the option for a bad value."""
         if self.out is None:
-            raise ValueError("--out is required")
-        from workbench.outputs import check_output
+            raise WorkbenchError("--out is required")
 
         check_output(self.out, directory=True)
         for name in ("steps", "checkpoint_every", "epoch_steps", "update_every", "batch_size",
                      "replay_size"):
             if getattr(self, name) <= 0:
-                raise ValueError(f"--{name.replace('_', '-')} must be positive, got "
+                raise WorkbenchError(f"--{name.replace('_', '-')} must be positive, got "
                                  f"{getattr(self, name)}")
         for name in ("test_episodes", "workers", "initial_random_steps", "learning_starts",
                      "batch_iterations", "residual_anneal_steps"):
             if getattr(self, name) < 0:
-                raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got "
+                raise WorkbenchError(f"--{name.replace('_', '-')} must be >= 0, got "
                                  f"{getattr(self, name)}")
-        from workbench.control.muscle_feedback import ACTION_SPACES
 
         if self.action_space not in ACTION_SPACES:
-            raise ValueError(f"--action-space must be one of {', '.join(ACTION_SPACES)}, got "
+            raise WorkbenchError(f"--action-space must be one of {', '.join(ACTION_SPACES)}, got "
                              f"{self.action_space!r}")
         self._check_numbers()
         if self.envs_per_worker < 1:
-            raise ValueError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
+            raise WorkbenchError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
         self.agent_fields().resolved()
         self.bodies()
 
@@ -133,29 +133,29 @@ class TrainConfig(AgentConfig):
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
             if isinstance(value, float) and not np.isfinite(value):
-                raise ValueError(f"--{field.name.replace('_', '-')} must be a finite number, "
+                raise WorkbenchError(f"--{field.name.replace('_', '-')} must be a finite number, "
                                  f"got {value}")
         ranges = {"discount": (0.0, 1.0), "target_update_rate": (0.0, 1.0)}
         for name, (low, high) in ranges.items():
             if not low < getattr(self, name) <= high:
-                raise ValueError(f"--{name.replace('_', '-')} must be in ({low}, {high}], got "
+                raise WorkbenchError(f"--{name.replace('_', '-')} must be in ({low}, {high}], got "
                                  f"{getattr(self, name)}")
         for name in ("actor_learning_rate", "critic_learning_rate", "temperature_learning_rate",
                      "sac_initial_temperature"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"--{name.replace('_', '-')} must be positive, got "
+                raise WorkbenchError(f"--{name.replace('_', '-')} must be positive, got "
                                  f"{getattr(self, name)}")
         for name in ("exploration_scale", "target_action_noise_clip", "residual_force_bw",
                      "residual_cost", "effort_weight", "feedback_stiffness_per_m",
                      "feedback_damping_per_m_s", "reference_span"):
             if getattr(self, name) < 0:
-                raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got "
+                raise WorkbenchError(f"--{name.replace('_', '-')} must be >= 0, got "
                                  f"{getattr(self, name)}")
         if not self.value_max > self.value_min:
-            raise ValueError(f"--value-max ({self.value_max}) must exceed --value-min "
+            raise WorkbenchError(f"--value-max ({self.value_max}) must exceed --value-min "
                              f"({self.value_min})")
         if self.time_limit is not None and not self.time_limit > 0:
-            raise ValueError(f"--time-limit must be positive, got {self.time_limit}")
+            raise WorkbenchError(f"--time-limit must be positive, got {self.time_limit}")
 
     def to_json(self) -> dict:
         return {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(self).items()}

@@ -19,7 +19,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from workbench.build import build_model
+from workbench.build.render import offscreen_renderer, scene_camera, write_png
+from workbench.clips import clip_of_fewer_joints, load_clip
 from workbench.config import option, path_field
+from workbench.errors import WorkbenchError
+from workbench.outputs import check_output
 
 KEYS = {"pause": 32, "forward": 46, "back": 44, "faster": 61, "faster_shift": 334,
         "slower": 45}
@@ -55,10 +60,8 @@ class Motion:
 def load_motion(config: ViewConfig, model: mujoco.MjModel) -> Motion:
     """The frames to show (ValueError naming the option for a file that does not fit)."""
     if config.clip and config.rollout:
-        raise ValueError("give --clip or --rollout, not both")
+        raise WorkbenchError("give --clip or --rollout, not both")
     if config.clip:
-        from workbench.mocap.clips import clip_of_fewer_joints, load_clip
-
         clip = load_clip(config.clip)
         if len(clip.joint_names) > model.njnt:  # e.g. legs: the neck's joints welded
             clip = clip_of_fewer_joints(model, clip)
@@ -68,10 +71,10 @@ def load_motion(config: ViewConfig, model: mujoco.MjModel) -> Motion:
     else:
         motion = Motion(model.qpos0[None].copy(), ROLLOUT_STEP_S)
     if motion.qpos.shape[1] != model.nq:
-        raise ValueError(f"--{'clip' if config.clip else 'rollout'} has {motion.qpos.shape[1]} "
+        raise WorkbenchError(f"--{'clip' if config.clip else 'rollout'} has {motion.qpos.shape[1]} "
                          f"joint positions per frame; --variant {config.variant} has {model.nq}")
     if not 0 <= config.frame < len(motion.qpos):
-        raise ValueError(f"--frame {config.frame} is outside 0..{len(motion.qpos) - 1}")
+        raise WorkbenchError(f"--frame {config.frame} is outside 0..{len(motion.qpos) - 1}")
     return motion
 
 
@@ -82,7 +85,7 @@ def _rollout_motion(path: Path, model: mujoco.MjModel) -> Motion:
         with np.load(path) as data:
             qpos, excitations = np.asarray(data["qpos"]), np.asarray(data["excitations"])
     except (OSError, ValueError, KeyError) as error:
-        raise ValueError(f"--rollout {path} is not a rollout record (qpos, excitations): "
+        raise WorkbenchError(f"--rollout {path} is not a rollout record (qpos, excitations): "
                          f"{error}") from None
     if excitations.shape[1:] != (model.nu,):
         excitations = None  # another model's actuators: show the motion uncoloured
@@ -132,30 +135,24 @@ class Player:
 
 
 def check(config: ViewConfig) -> None:
-    from workbench.outputs import check_output
-
     check_output(config.out_file, option="--out-file")
     if not (np.isfinite(config.speed) and config.speed > 0):
-        raise ValueError(f"--speed must be a positive number, got {config.speed}")
+        raise WorkbenchError(f"--speed must be a positive number, got {config.speed}")
     for name in ("width", "height"):
         if getattr(config, name) < 1:
-            raise ValueError(f"--{name} must be at least 1, got {getattr(config, name)}")
+            raise WorkbenchError(f"--{name} must be at least 1, got {getattr(config, name)}")
     if config.frames < 0:
-        raise ValueError(f"--frames must be 0 or more, got {config.frames}")
+        raise WorkbenchError(f"--frames must be 0 or more, got {config.frames}")
 
 
 def run(config: ViewConfig, on_open=None) -> int:
     """Show the motion (module docstring); returns the frames shown. ``on_open`` is called
     once the window shows its first frame (the CLI says so, for scripts and tests)."""
-    from workbench.build import build_model
-
     check(config)
     model = build_model(config.variant)
     motion = load_motion(config, model)
     data = mujoco.MjData(model)
     if config.out_file:
-        from workbench.build.render import offscreen_renderer, scene_camera, write_png
-
         pose(model, data, motion, config.frame)
         renderer = offscreen_renderer(model, config.width, config.height)
         camera = -1 if config.camera == "free" else config.camera

@@ -16,19 +16,20 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.control.workers import flat_observation, load_task
+from workbench.errors import WorkbenchError
+
 
 def clip_observations(env, arrays: dict) -> tuple[np.ndarray, np.ndarray]:
     """Observations (frames, size) of the tracking ``env`` at every frame, and the actions
     (frames, nu) that give the file's excitations."""
-    from workbench.control.workers import flat_observation
-
     task, physics = env.task, env.physics
     if getattr(task, "action_mapping", "affine") != "affine":
-        raise ValueError("warm start needs the affine action mapping")
+        raise WorkbenchError("warm start needs the affine action mapping")
     act = arrays["activations"]
     frames = len(act)
     if frames > task.clip.frames or act.shape[1] != physics.model.na:
-        raise ValueError(f"static-optimisation file has {frames} frames x {act.shape[1]} "
+        raise WorkbenchError(f"static-optimisation file has {frames} frames x {act.shape[1]} "
                          f"activations; clip {task.clip.name!r} has {task.clip.frames} frames and "
                          f"the model {physics.model.na} activations")
     qpos, qvel = task.clip.qpos, task.clip.qvel
@@ -50,8 +51,6 @@ def pretrain_actor(agent, config, epochs: int | None = None, batch_size: int = 1
     the mean squared action error before and after."""
     import torch
 
-    from workbench.control.workers import load_task
-
     path = Path(config.init_from_static_opt)
     if not path.is_file():
         raise FileNotFoundError(f"no static-optimisation file {path}")
@@ -60,7 +59,7 @@ def pretrain_actor(agent, config, epochs: int | None = None, batch_size: int = 1
     env = load_task(config.task, config.seed, {**config.task_kwargs(), "mode": "test"})
     observations, actions = clip_observations(env, arrays)
     if actions.shape[1] != agent.action_size:
-        raise ValueError(f"static-optimisation file has {actions.shape[1]} excitations; the "
+        raise WorkbenchError(f"static-optimisation file has {actions.shape[1]} excitations; the "
                          f"task has {agent.action_size} actions")
     agent.normalizer.record(observations)
     agent.normalizer.apply_statistics()

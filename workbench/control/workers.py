@@ -17,6 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.control.gym import flatten
+from workbench.control.suite import load
+from workbench.errors import WorkbenchError
+
 
 @dataclass
 class Step:
@@ -33,16 +37,12 @@ class Step:
 
 def load_task(task: str, seed: int, task_kwargs: dict | None = None):
     """The dm_control environment of ``task`` ("DOMAIN/TASK") seeded with ``seed``."""
-    from workbench.control.suite import load
-
     domain, _, name = task.partition("/")
     return load(domain, name, {**(task_kwargs or {}), "random": seed})
 
 
 def flat_observation(observation: dict) -> np.ndarray:
     """The observation as the agents see it: the Gymnasium adapter's flattening, in float32."""
-    from workbench.control.gym import flatten
-
     return flatten(observation, np.float32)
 
 
@@ -91,7 +91,7 @@ class Environments:
     def __init__(self, task: str, seed: int, workers: int = 1, per_worker: int = 1,
                  task_kwargs: dict | None = None):
         if workers < 0 or per_worker < 1:
-            raise ValueError(f"need workers >= 0 and per_worker >= 1, got {workers}, {per_worker}")
+            raise WorkbenchError(f"need workers >= 0 and per_worker >= 1, got {workers}, {per_worker}")
         self.count = max(workers, 1) * per_worker
         seeds = [seed * 1000 + index for index in range(self.count)]
         self.local = _Group(task, seeds, task_kwargs) if workers == 0 else None

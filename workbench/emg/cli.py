@@ -7,9 +7,23 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from workbench.errors import TableError
+import pandas as pd
+
 from workbench.config import option, parse_config, path_field, run_cli
-from workbench.outputs import FORCE_HELP
+from workbench.emg.compare import (
+    SIMULATED_SOURCE,
+    ExcitationFileError,
+    combine,
+    compare,
+    load_excitations,
+    peer_metrics,
+)
+from workbench.emg.raw import emg_timing, load_emg_c3d, load_emg_csv, load_events_csv
+from workbench.emg.reference import load_muscle_map, load_reference
+from workbench.emg.report import write_report
+from workbench.errors import WorkbenchError
+from workbench.gait import NoStrideError
+from workbench.outputs import FORCE_HELP, check_output
 
 
 @dataclass
@@ -43,13 +57,8 @@ def main(argv: list[str] | None = None) -> int:
                           "Compare simulated excitations with bird EMG timing; write a report.")
 
     def report():
-        from workbench.emg.compare import combine, peer_metrics
-        from workbench.emg.reference import load_muscle_map, load_reference
-        from workbench.emg.report import write_report
-        from workbench.outputs import check_output
-
         if not 0 < config.emg_fraction < 1:
-            raise ValueError(f"--emg-fraction must lie between 0 and 1, got {config.emg_fraction}")
+            raise WorkbenchError(f"--emg-fraction must lie between 0 and 1, got {config.emg_fraction}")
         check_output(config.out, directory=True)
         sources = excitation_sources(config.excitations)
         (reference, described), envelopes = load_reference(config.reference_timing or None), {}
@@ -76,15 +85,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"unmapped: {ref} -> {' '.join(missing)} (not in the model)")
         print(f"wrote {config.out}/report.html")
 
-    return run_cli(report, (ValueError, FileNotFoundError, TableError))
+    return run_cli(report)
 
 
 def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, envelopes):
     """Each file's comparison; files without a stride are left out (named) when there are
     several, and are an error alone."""
-    from workbench.emg.compare import compare, load_excitations
-    from workbench.gait import NoStrideError
-
     comparisons, left_out = [], []
     for label, path in sources.items():
         arrays = load_excitations(path)
@@ -106,8 +112,6 @@ def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, en
 def excitation_sources(values) -> dict[str, Path]:
     """``FILE`` or ``LABEL=FILE`` entries -> {label: path}; one unlabelled file is "this
     model", several are labelled by their file names."""
-    from workbench.emg.compare import SIMULATED_SOURCE, ExcitationFileError
-
     values = [values] if isinstance(values, (str, Path)) else list(values or [])
     if not values:
         raise ExcitationFileError("--excitations FILE is required")
@@ -123,25 +127,19 @@ def excitation_sources(values) -> dict[str, Path]:
 
 def _with_lab_emg(reference, described, config: EmgReportConfig):
     """The reference timing and sources with the lab's own EMG added (a measured source)."""
-    import pandas as pd
-
-    from workbench.emg.raw import emg_timing, load_emg_c3d, load_emg_csv, load_events_csv
-
     if config.emg_c3d:
         time, channels, strikes, toe_offs = load_emg_c3d(config.emg_c3d, config.emg_side)
     elif not (config.emg_csv and config.emg_events):
-        raise ValueError("--emg-csv and --emg-events go together")
+        raise WorkbenchError("--emg-csv and --emg-events go together")
     else:
         time, channels = load_emg_csv(config.emg_csv)
         strikes, toe_offs = load_events_csv(config.emg_events)
-    from workbench.gait import NoStrideError
-    from workbench.emg.reference import load_muscle_map
 
     source = config.emg_c3d or config.emg_csv
     known = set(load_muscle_map(config.muscle_map))
     unknown = [str(c) for c in channels.columns if str(c) not in known]
     if unknown:
-        raise ValueError(f"{source}: EMG channel(s) {', '.join(unknown)} name no muscle of the "
+        raise WorkbenchError(f"{source}: EMG channel(s) {', '.join(unknown)} name no muscle of the "
                          f"muscle map; use one of {', '.join(sorted(known))}")
     try:
         timing, mean = emg_timing(time, channels, strikes, toe_offs, config.emg_name,
@@ -149,7 +147,7 @@ def _with_lab_emg(reference, described, config: EmgReportConfig):
     except NoStrideError as error:
         raise NoStrideError(f"{config.emg_c3d or config.emg_events}: {error}") from error
     if config.emg_name in set(described.source):
-        raise ValueError(f"--emg-name {config.emg_name!r} names a reference source already")
+        raise WorkbenchError(f"--emg-name {config.emg_name!r} names a reference source already")
     lab = pd.DataFrame([{"source": config.emg_name, "kind": "emg", "label": config.emg_name,
                          "colour": "", "reference": str(source)}])
     return (pd.concat([reference, timing], ignore_index=True),

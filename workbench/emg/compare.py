@@ -181,7 +181,7 @@ def combine(comparisons: list[Comparison]) -> Comparison:
     first = comparisons[0]
     labels = [label for c in comparisons for label in c.simulated()]
     if len(set(labels)) != len(labels):
-        raise ValueError(f"excitation labels must differ, got {', '.join(labels)}")
+        raise WorkbenchError(f"excitation labels must differ, got {', '.join(labels)}")
     simulated = set(labels)
     reference = first.timing[~first.timing.source.isin(simulated)]
     timing = pd.concat([reference] + [c.timing[c.timing.source.isin(set(c.simulated()))]

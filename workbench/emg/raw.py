@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.emg.timing import emg_envelope, envelope_intervals
 from workbench.errors import TableError
 from workbench.gait import normalise, segment_strides
-from workbench.emg.timing import emg_envelope, envelope_intervals
 
 
 def load_emg_csv(path: Path | str) -> tuple[np.ndarray, pd.DataFrame]:

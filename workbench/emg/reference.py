@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.errors import TableError
+from workbench.errors import TableError, WorkbenchError
 
 DATA = Path(__file__).resolve().parents[2] / "reference_data" / "emg"
 TIMING_COLUMNS = ["muscle", "source", "burst", "onset_pct", "offset_pct", "touches_start",
@@ -143,7 +143,7 @@ def load_reference(paths=None) -> tuple[pd.DataFrame, pd.DataFrame]:
     timing, sources = pd.concat(timings, ignore_index=True), pd.concat(described, ignore_index=True)
     twice = sources.source[sources.source.duplicated()]
     if len(twice):
-        raise ValueError(f"source {twice.iloc[0]!r} appears in two --reference-timing tables")
+        raise WorkbenchError(f"source {twice.iloc[0]!r} appears in two --reference-timing tables")
     return timing, sources
 
 

@@ -15,6 +15,8 @@ import numpy as np
 import pandas as pd
 
 from workbench.emg.compare import Comparison
+from workbench.emg.page import figure_html, page, provenance_html, summary_table, table_html
+from workbench.outputs import replace_directory
 
 SIMULATION_COLOURS = ("tab:red", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 """Colours of this workbench's simulated sources, in the order they are given."""
@@ -169,9 +171,6 @@ FIGURE_CAPTION = (
 
 def _html(comparison: Comparison, table: pd.DataFrame, worst: list[str], peers: pd.DataFrame,
           notes: list[str] = (), provenance: dict | None = None) -> str:
-    from workbench.emg.page import (figure_html, page, provenance_html, summary_table,
-                                    table_html)
-
     labels = source_labels(comparison)
     strides = (f"{comparison.strides} strides of the right foot"
                + (f" ({len(comparison.dropped_strides)} dropped for lasting beyond ±2 sd)"
@@ -228,8 +227,6 @@ def write_report(comparison: Comparison, peers: pd.DataFrame, out: Path | str,
                  provenance: dict | None = None) -> list[Path]:
     """Write the report (see module docstring); ``notes``: sentences added to its text;
     ``provenance``: the ``command`` (a string) and ``inputs`` (file names) it names."""
-    from workbench.outputs import replace_directory
-
     files = report_files(comparison, peers, Path(out), notes, provenance)
     replace_directory(Path(out), files, marker="report.html", force=force)
     return list(files)

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.errors import WorkbenchError
+
 PERIOD = 100.0
 
 
@@ -29,7 +31,7 @@ def on_intervals(cycle_pct: np.ndarray, signal: np.ndarray, on: float = 0.1,
     """
     signal, cycle_pct = np.asarray(signal, dtype=float), np.asarray(cycle_pct, dtype=float)
     if not 0 < off <= on:
-        raise ValueError(f"thresholds must satisfy 0 < off <= on, got on={on}, off={off}")
+        raise WorkbenchError(f"thresholds must satisfy 0 < off <= on, got on={on}, off={off}")
     state = _state_at_start(signal, on, off)
     intervals, start = [], cycle_pct[0] if state else None
     for x, value in zip(cycle_pct, signal):

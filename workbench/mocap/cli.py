@@ -10,13 +10,35 @@ IK's pose prior).
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from workbench.config import option, parse_config, path_field, run_cli, subcommand_usage
-from workbench.mocap.ik_command import UP_CHOICES, ik_command
+import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
 
+from workbench.build import build_model, load_source
+from workbench.clips import clip_bytes, load_clip, published_clips
+from workbench.config import option, parse_config, path_field, run_cli, subcommand_usage
+from workbench.errors import WorkbenchError
+from workbench.mocap.cyclic import cyclic_clip
+from workbench.mocap.fill import FillConfig, load_filler
+from workbench.mocap.fill_evaluation import (
+    FillEvaluation,
+    evaluate_filler,
+    figure_png,
+    held_out_clips,
+    summaries,
+)
+from workbench.mocap.from_markers import filled_markers
+from workbench.mocap.ik_command import UP_CHOICES, ik_command
+from workbench.mocap.ik_priors import joint_acceleration_scales, leg_pose_prior
+from workbench.mocap.marker_files import marker_csv_text, read_marker_file
+from workbench.mocap.markers import load_markers
+from workbench.mocap.virtual_markers import osim_virtual_markers
+from workbench.outputs import check_new_output, replace_directory, write_files_atomically
 
 
 @dataclass
@@ -42,13 +64,11 @@ class CyclicConfig:
 def _clip_model(config: CyclicConfig):
     """The model whose clips ``config.model`` names: the project's ostrich, or the one that
     ``config.tables`` and ``config.specs`` describe (its first variant)."""
-    from workbench.build import build_model, load_source
-
     if (config.tables is None) != (config.specs is None):
-        raise ValueError("give --tables and --specs together (another model), or neither")
+        raise WorkbenchError("give --tables and --specs together (another model), or neither")
     if config.tables is None:
         if config.model != "ostrich":
-            raise ValueError(f"--model {config.model}: clips of another model than the ostrich "
+            raise WorkbenchError(f"--model {config.model}: clips of another model than the ostrich "
                              "need that model's --tables and --specs")
         return build_model(config.variant or "full")
     source = load_source(config.tables, config.specs)
@@ -61,22 +81,18 @@ def _cyclic(argv: list[str]) -> int:
                           "smoothly.")
 
     def main():
-        from workbench.mocap.clips import clip_bytes, load_clip
-        from workbench.mocap.cyclic import cyclic_clip
-        from workbench.outputs import check_new_output, write_files_atomically
-
         if not config.clip or config.out_file is None:
-            raise ValueError("give --clip NAME, --frames START:STOP and --out-file FILE.npz")
+            raise WorkbenchError("give --clip NAME, --frames START:STOP and --out-file FILE.npz")
         check_new_output(config.out_file, option="--out-file")
         try:
             start, stop = (int(part) for part in config.frames.split(":"))
         except ValueError:
-            raise ValueError(f"--frames must be START:STOP (two frame numbers), got "
+            raise WorkbenchError(f"--frames must be START:STOP (two frame numbers), got "
                              f"{config.frames!r}") from None
         model = _clip_model(config)
         source = load_clip(config.clip, config.model)
         if source.qpos.shape[1] != model.nq:
-            raise ValueError(f"clip {config.clip} has {source.qpos.shape[1]} joint positions per "
+            raise WorkbenchError(f"clip {config.clip} has {source.qpos.shape[1]} joint positions per "
                              f"frame, the model {model.nq}: give the clip's model with --tables "
                              "and --specs")
         clip, joins = cyclic_clip(model, source, start, stop, config.repeats, config.blend,
@@ -88,7 +104,7 @@ def _cyclic(argv: list[str]) -> int:
               f"acceleration at the joins {joins.joined_acceleration_ratio:.2f} x the largest "
               f"elsewhere; wrote {config.out_file}")
 
-    return run_cli(main, (ValueError, FileNotFoundError))
+    return run_cli(main)
 
 
 @dataclass
@@ -108,16 +124,8 @@ def _fill(argv: list[str]) -> int:
                           "Fill the gaps of a marker file; writes the markers CSV format.")
 
     def main():
-        import dataclasses
-
-        import numpy as np
-
-        from workbench.mocap.from_markers import filled_markers
-        from workbench.mocap.marker_files import marker_csv_text, read_marker_file
-        from workbench.outputs import check_new_output, write_files_atomically
-
         if config.file is None or config.out_file is None:
-            raise ValueError("give --file MARKERS and --out-file FILLED.csv")
+            raise WorkbenchError("give --file MARKERS and --out-file FILLED.csv")
         check_new_output(config.out_file, option="--out-file")
         data = read_marker_file(config.file, config.up or None)
         filled = filled_markers(data.positions, config.fill, data.names)
@@ -127,7 +135,7 @@ def _fill(argv: list[str]) -> int:
         print(f"{data.frames} frames of {len(data.names)} markers: {before:.1%} missing before, "
               f"{after:.1%} after; wrote {config.out_file}")
 
-    return run_cli(main, (ValueError, FileNotFoundError))
+    return run_cli(main)
 
 
 @dataclass
@@ -158,20 +166,16 @@ class TrainFillerCommand:
 def _ensemble_members(folder: Path | None, held_out: list[str], markers,
                       option_name: str = "--members-from") -> list:
     """The networks of ``folder``, checked against this run's held-out clips and markers."""
-    import pandas as pd
-
-    from workbench.mocap.fill import load_filler
-
     if folder is None:
         return []
     filler = load_filler(folder)
     if tuple(filler.names) != tuple(markers.name):
-        raise ValueError(f"{option_name} {folder}: trained on other markers than the table's")
+        raise WorkbenchError(f"{option_name} {folder}: trained on other markers than the table's")
     errors = Path(folder) / "errors.csv"
     if not errors.is_file():
-        raise ValueError(f"{option_name} {folder}: no errors.csv to name its held-out clips")
+        raise WorkbenchError(f"{option_name} {folder}: no errors.csv to name its held-out clips")
     if sorted(pd.read_csv(errors, dtype={"clip": str})["clip"].unique()) != held_out:
-        raise ValueError(f"{option_name} {folder}: its networks were not trained with these "
+        raise WorkbenchError(f"{option_name} {folder}: its networks were not trained with these "
                          f"held-out clips ({', '.join(held_out)}); give its --seed and --held-out")
     return list(getattr(filler, "members", [filler]))
 
@@ -182,22 +186,12 @@ def _train_filler(argv: list[str]) -> int:
                           "evaluate it on held-out clips against linear and cubic splines.")
 
     def main():
-        from tqdm.auto import tqdm
-
-        from workbench.build import build_model
-        from workbench.mocap.clips import load_clip, published_clips
-        from workbench.mocap.fill import FillConfig
-        from workbench.mocap.fill_evaluation import (FillEvaluation, evaluate_filler,
-                                                     figure_png, held_out_clips, summaries)
-        from workbench.mocap.markers import load_markers
-        from workbench.outputs import check_new_output, replace_directory
-
         if config.out is None:
-            raise ValueError("give --out FOLDER")
+            raise WorkbenchError("give --out FOLDER")
         if config.networks < (0 if config.members_from else 1):
-            raise ValueError("--networks must be at least 1 (0 only with --members-from)")
+            raise WorkbenchError("--networks must be at least 1 (0 only with --members-from)")
         if not 0.0 <= config.mirror_probability <= 1.0:
-            raise ValueError(f"--mirror-probability must be within 0 and 1, got "
+            raise WorkbenchError(f"--mirror-probability must be within 0 and 1, got "
                              f"{config.mirror_probability}")
         check_new_output(config.out, directory=True)
         clips = {n: load_clip(n) for n in published_clips()}
@@ -224,7 +218,7 @@ def _train_filler(argv: list[str]) -> int:
         print((by_gap * 1000).round(1).to_string())
         print(f"wrote {config.out}")
 
-    return run_cli(main, (ValueError, FileNotFoundError))
+    return run_cli(main)
 
 
 @dataclass
@@ -244,13 +238,8 @@ def _virtual_markers(argv: list[str]) -> int:
                           "located by OpenSim, as a marker CSV for ostrich-mocap ik.")
 
     def main():
-        from workbench.mocap.marker_files import marker_csv_text
-        from workbench.mocap.markers import load_markers
-        from workbench.mocap.virtual_markers import osim_virtual_markers
-        from workbench.outputs import check_new_output, write_files_atomically
-
         if None in (config.model, config.motion, config.placements, config.out_file):
-            raise ValueError("give --model, --motion, --placements and --out-file")
+            raise WorkbenchError("give --model, --motion, --placements and --out-file")
         check_new_output(config.out_file, option="--out-file")
         data, notes = osim_virtual_markers(config.model, config.motion,
                                            load_markers(config.placements))
@@ -260,7 +249,7 @@ def _virtual_markers(argv: list[str]) -> int:
         print(f"{len(data.names)} markers over {data.frames} frames at {data.rate_hz:.0f} Hz; "
               f"wrote {config.out_file}")
 
-    return run_cli(main, (ValueError, FileNotFoundError))
+    return run_cli(main)
 
 
 @dataclass
@@ -282,17 +271,13 @@ class PosePriorCommand:
 
 def _table_from_clips(config, make_table, what: str) -> None:
     """Write ``make_table(model, clips)`` over the published clips less ``config.exclude``."""
-    from workbench.build import build_model
-    from workbench.mocap.clips import load_clip, published_clips
-    from workbench.outputs import check_new_output, write_files_atomically
-
     if config.out_file is None:
-        raise ValueError("give --out-file FILE.csv")
+        raise WorkbenchError("give --out-file FILE.csv")
     check_new_output(config.out_file, option="--out-file")
     left_out = {n for n in config.exclude.split(",") if n}
     unknown = left_out - set(published_clips())
     if unknown:
-        raise ValueError(f"--exclude names clips that are not published clips: "
+        raise WorkbenchError(f"--exclude names clips that are not published clips: "
                          f"{', '.join(sorted(unknown))}")
     names = [n for n in published_clips() if n not in left_out]
     table = make_table(build_model("full"), [load_clip(n) for n in names])
@@ -307,12 +292,10 @@ def _accelerations(argv: list[str]) -> int:
                           "the published motion-capture clips.")
 
     def main():
-        from workbench.mocap.ik_priors import joint_acceleration_scales
-
         _table_from_clips(config, lambda model, clips: joint_acceleration_scales(
             model, clips, config.percentile), "acceleration scales")
 
-    return run_cli(main, (ValueError, FileNotFoundError))
+    return run_cli(main)
 
 
 def _pose_prior(argv: list[str]) -> int:
@@ -321,11 +304,9 @@ def _pose_prior(argv: list[str]) -> int:
                           "joints), from the published motion-capture clips.")
 
     def main():
-        from workbench.mocap.ik_priors import leg_pose_prior
-
         _table_from_clips(config, leg_pose_prior, "pose prior")
 
-    return run_cli(main, (ValueError, FileNotFoundError))
+    return run_cli(main)
 
 
 COMMANDS = {"ik": ik_command, "fill": _fill, "train-filler": _train_filler, "cyclic": _cyclic,

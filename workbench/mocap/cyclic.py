@@ -15,12 +15,14 @@ differences). Units as the clip's (m, rad, s).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from workbench.mocap.clips import Clip, with_qpos
+from workbench.clips import Clip, with_qpos
+from workbench.errors import WorkbenchError
 
 FORWARD = "root_x"
 """The ostrich's forward root translation."""
@@ -63,11 +65,11 @@ def cyclic_qpos(clip: Clip, start: int, stop: int, repeats: int = 4,
                 blend: int = 4) -> tuple[np.ndarray, Joins]:
     """The cyclic joint positions (repeats x (stop - start) frames) and the join figures."""
     if not 0 <= start < stop < clip.frames:
-        raise ValueError(f"--frames {start}:{stop} must lie within 0:{clip.frames - 1} "
+        raise WorkbenchError(f"--frames {start}:{stop} must lie within 0:{clip.frames - 1} "
                          "(stop is the frame after the section)")
     length = stop - start
     if length < 4 * blend or repeats < 1:
-        raise ValueError(f"the section needs at least {4 * blend} frames and one repeat, got "
+        raise WorkbenchError(f"the section needs at least {4 * blend} frames and one repeat, got "
                          f"{length} frames and {repeats} repeats")
     dt, section = clip.timestep_s, clip.qpos[start:stop + 1]
     mismatch = section[-1] - section[0]
@@ -97,8 +99,6 @@ def cyclic_qpos(clip: Clip, start: int, stop: int, repeats: int = 4,
 def cyclic_clip(model: mujoco.MjModel, clip: Clip, start: int, stop: int, repeats: int = 4,
                 blend: int = 4, name: str | None = None) -> tuple[Clip, Joins]:
     """A cyclic clip of ``model`` from ``clip``'s frames ``start:stop`` (module docstring)."""
-    import dataclasses
-
     qpos, joins = cyclic_qpos(clip, start, stop, repeats, blend)
     template = dataclasses.replace(clip, name=name or f"{clip.name}_cyclic", qpos=qpos,
                                    qvel=np.zeros_like(qpos), xipos=np.zeros((len(qpos),) +

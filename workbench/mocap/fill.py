@@ -14,9 +14,16 @@ torch is imported lazily.
 
 from __future__ import annotations
 
+import dataclasses
+import io
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+
+from workbench.errors import WorkbenchError
+from workbench.mocap.markers import fill_gaps, occlusion_mask
 
 
 @dataclass
@@ -49,8 +56,6 @@ def _centred(markers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions relative to each frame's centroid, and the centroid. The centroid is taken
     over every marker with its gaps linearly interpolated, so it does not jump when a marker
     drops out; markers never seen are left out."""
-    from workbench.mocap.markers import fill_gaps
-
     guess = fill_gaps(markers, "linear")
     centre = np.nanmean(guess, axis=1)
     return markers - centre[:, None], centre
@@ -92,8 +97,6 @@ def mirrored(segment: np.ndarray, order: np.ndarray) -> np.ndarray:
 def _inputs(relative: np.ndarray, missing: np.ndarray) -> np.ndarray:
     """Per frame: positions (missing ones as linearly interpolated over time, a first guess
     the network corrects) and the missing flags."""
-    from workbench.mocap.markers import fill_gaps
-
     guess = np.nan_to_num(fill_gaps(np.where(missing[..., None], np.nan, relative), "linear"))
     return np.concatenate([guess.reshape(len(guess), -1), missing.astype(float)], axis=1)
 
@@ -112,10 +115,11 @@ def member_files(index: int) -> tuple[str, str]:
 class GapFiller:
     """A trained BLSTM over a fixed marker set (``markers`` markers, named ``names``)."""
 
-    def __init__(self, markers: int, config: FillConfig = FillConfig(),
+    def __init__(self, markers: int, config: FillConfig | None = None,
                  names: tuple[str, ...] = ()):
         import torch
 
+        config = FillConfig() if config is None else config
         self.markers, self.config, self.names = markers, config, tuple(names)
         torch.manual_seed(config.seed)
         self.lstm = torch.nn.LSTM(4 * markers, config.hidden, config.layers, batch_first=True,
@@ -123,14 +127,12 @@ class GapFiller:
         self.head = torch.nn.Linear(2 * config.hidden, 3 * markers)
         self.losses: list[float] = []
 
-    def continue_from(self, trained: "GapFiller") -> "GapFiller":
+    def continue_from(self, trained: GapFiller) -> GapFiller:
         """Start from ``trained``'s weights (same markers and layer sizes); ``train`` then
         goes on from them, recording the steps they had (``FillConfig.steps_before``)."""
-        import dataclasses
-
         if (trained.markers, trained.config.hidden, trained.config.layers) != (
                 self.markers, self.config.hidden, self.config.layers):
-            raise ValueError("the network to continue has other markers or layer sizes")
+            raise WorkbenchError("the network to continue has other markers or layer sizes")
         self.lstm.load_state_dict(trained.lstm.state_dict())
         self.head.load_state_dict(trained.head.state_dict())
         before = trained.config.steps_before + trained.config.steps
@@ -142,17 +144,15 @@ class GapFiller:
         out, _ = self.lstm(inputs)
         return inputs[..., :3 * self.markers] + self.head(out)
 
-    def train(self, trajectories: list[np.ndarray], progress=None) -> "GapFiller":
+    def train(self, trajectories: list[np.ndarray], progress=None) -> GapFiller:
         """Fit on true marker trajectories (each (frames, markers, 3), no missing samples)."""
         import torch
-
-        from workbench.mocap.markers import occlusion_mask
 
         config = self.config
         rng = np.random.default_rng(config.seed + config.steps_before)
         tracks = [t for t in trajectories if len(t) >= 8]
         if config.mirror_probability > 0 and len(self.names) != self.markers:
-            raise ValueError("mirroring needs the markers' names")
+            raise WorkbenchError("mirroring needs the markers' names")
         order = mirror_order(self.names) if config.mirror_probability > 0 else None
         parameters = list(self.lstm.parameters()) + list(self.head.parameters())
         optimiser = torch.optim.Adam(parameters, lr=config.learning_rate)
@@ -207,10 +207,6 @@ class GapFiller:
     def files(self, index: int = 0) -> dict[str, bytes]:
         """The filler as files (``member_files(index)``: the network's weights, and its config
         and marker names), for ``write_files_atomically``."""
-        import dataclasses
-        import io
-        import json
-
         import torch
 
         buffer = io.BytesIO()
@@ -228,7 +224,7 @@ class FillerEnsemble:
 
     def __init__(self, members: list[GapFiller]):
         if len({m.names for m in members}) != 1:
-            raise ValueError("the ensemble's networks were trained on different marker sets")
+            raise WorkbenchError("the ensemble's networks were trained on different marker sets")
         self.members = list(members)
         self.markers, self.names = members[0].markers, members[0].names
 
@@ -245,8 +241,6 @@ class FillerEnsemble:
 def load_filler(folder) -> GapFiller | FillerEnsemble:
     """The filler written by ``files()`` into ``folder``: one network, or an ensemble where
     the folder holds ``filler_1.pt`` and so on as well."""
-    from pathlib import Path
-
     folder = Path(folder)
     if not all((folder / name).is_file() for name in member_files(0)):
         raise FileNotFoundError(f"{folder}: no trained filler ({WEIGHTS_FILE} and "
@@ -259,8 +253,6 @@ def load_filler(folder) -> GapFiller | FillerEnsemble:
 
 
 def _load_member(folder, index: int) -> GapFiller:
-    import json
-
     import torch
 
     weights, settings_file = member_files(index)

@@ -9,12 +9,15 @@ method on every hidden sample is tabulated with its marker and the length of its
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from workbench.mocap.fill import FillConfig
+from workbench.figures import png_bytes
+from workbench.mocap.fill import FillConfig, FillerEnsemble, GapFiller
+from workbench.mocap.markers import fill_gaps, marker_positions, occlusion_mask
 
 METHODS = ("blstm", "linear", "cubic")
 GAP_BINS = (0, 1, 2, 4, 8, 16, 10_000)
@@ -45,8 +48,6 @@ def gap_lengths(mask: np.ndarray) -> np.ndarray:
 
 
 def _errors_on(name, truth, mask, filler, markers) -> list[dict]:
-    from workbench.mocap.markers import fill_gaps
-
     observed = truth.copy()
     observed[mask] = np.nan
     gaps = gap_lengths(mask)
@@ -68,17 +69,13 @@ def held_out_clips(names, config: FillEvaluation) -> list[str]:
 
 
 def evaluate_filler(model, markers: pd.DataFrame, clips: dict[str, object],
-                    config: FillEvaluation = FillEvaluation(), progress=None, members=(),
+                    config: FillEvaluation | None = None, progress=None, members=(),
                     starts=()):
     """Train ``config.networks`` networks on ``clips`` (name → Clip) less the held-out ones,
     joining ``members`` (networks trained before on the same split); new network k starts
     from ``starts[k]``'s weights where given (trained on the same split). Returns (filler or
     ensemble, errors table with clip, method, marker, gap_frames, error_m)."""
-    import dataclasses
-
-    from workbench.mocap.fill import FillerEnsemble, GapFiller
-    from workbench.mocap.markers import marker_positions, occlusion_mask
-
+    config = FillEvaluation() if config is None else config
     names = sorted(clips)
     test = held_out_clips(names, config)
     tracks = {n: marker_positions(model, clips[n].qpos, markers) for n in names}
@@ -117,8 +114,6 @@ def summaries(errors: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
 def figure_png(errors: pd.DataFrame) -> bytes:
     """Bars of RMS error per marker and per gap length, one colour per method (PNG)."""
     import matplotlib
-
-    from workbench.figures import png_bytes
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

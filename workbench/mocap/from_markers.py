@@ -9,14 +9,21 @@ marker placement), which is why they are fitted together.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.mocap.ik import IKConfig
-from workbench.mocap.ik_priors import default_ik_config
+from workbench.clips import clip_from_qpos
+from workbench.errors import WorkbenchError
+from workbench.figures import png_bytes
+from workbench.mocap.fill import load_filler
+from workbench.mocap.ik import IKConfig, default_ik_config, solve_ik
+from workbench.mocap.marker_files import on_marker_set, read_marker_file, resample, scale_to_model
+from workbench.mocap.markers import fill_gaps, marker_positions
 
 
 @dataclass
@@ -53,8 +60,6 @@ class MarkerClips:
 def filled_markers(positions: np.ndarray, method: str, names) -> np.ndarray:
     """``positions`` (frames, markers, 3) with gaps filled by ``method``: ``none``, ``linear``,
     ``cubic`` or a trained filler's folder (its marker names must be ``names``)."""
-    from workbench.mocap.markers import fill_gaps
-
     if method == "none":
         return positions
     if method in ("linear", "cubic"):
@@ -64,11 +69,9 @@ def filled_markers(positions: np.ndarray, method: str, names) -> np.ndarray:
 
 def checked_filler(folder: Path, names):
     """The trained filler in ``folder``, refused unless it was trained on markers ``names``."""
-    from workbench.mocap.fill import load_filler
-
     filler = load_filler(folder)
     if tuple(filler.names) != tuple(names):
-        raise ValueError(f"the filler in {folder} was trained on markers "
+        raise WorkbenchError(f"the filler in {folder} was trained on markers "
                          f"{', '.join(filler.names)}; these are {', '.join(names)}")
     return filler
 
@@ -78,11 +81,9 @@ def ground_feet(model, qpos: np.ndarray, feet=("r_pes", "l_pes"),
     """``qpos`` with the ``root`` slide moved so that the smallest signed distance (MuJoCo's
     ``mj_geomDistance``) between the floor and the feet's collision geoms over all frames is
     zero, and the shift (m, along the slide's axis, which must be vertical)."""
-    import mujoco
-
     floors = [g for g in range(model.ngeom) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
     if not floors:
-        raise ValueError("the model has no floor (plane geom) to ground the feet on")
+        raise WorkbenchError("the model has no floor (plane geom) to ground the feet on")
     bodies = {model.body(f).id for f in feet}
     geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies
              and (model.geom_contype[g] or model.geom_conaffinity[g])]
@@ -100,9 +101,6 @@ def ground_feet(model, qpos: np.ndarray, feet=("r_pes", "l_pes"),
 
 def prepare_markers(model, path: Path | str, markers: pd.DataFrame, config: MarkersToClips):
     """One file's markers on the table's set, scaled and resampled: (positions, scale, notes)."""
-    from workbench.mocap.marker_files import on_marker_set, read_marker_file, resample, \
-        scale_to_model
-
     data = read_marker_file(path, config.up)
     positions, notes = on_marker_set(data, markers)
     factor = 1.0
@@ -110,7 +108,7 @@ def prepare_markers(model, path: Path | str, markers: pd.DataFrame, config: Mark
         positions, factor = scale_to_model(positions, markers, model)
     positions = resample(positions, data.rate_hz, config.rate_hz)
     if len(positions) < 3:
-        raise ValueError(f"{path}: {len(positions)} frames at {config.rate_hz} Hz; need >= 3")
+        raise WorkbenchError(f"{path}: {len(positions)} frames at {config.rate_hz} Hz; need >= 3")
     if config.fill in ("linear", "cubic"):
         positions = filled_markers(positions, config.fill, list(markers.name))
     return positions, factor, notes
@@ -118,8 +116,6 @@ def prepare_markers(model, path: Path | str, markers: pd.DataFrame, config: Mark
 
 def filler_for_ik(config: MarkersToClips, markers: pd.DataFrame):
     """(gap_filler, IK config) for a filler folder; (None, config.ik) otherwise."""
-    import dataclasses
-
     if config.fill in ("none", "linear", "cubic"):
         return None, config.ik
     folder = Path(config.fill)
@@ -135,8 +131,6 @@ def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
                      config: MarkersToClips | None = None, progress=None) -> MarkerClips:
     """Clips named after the files' stems (module docstring)."""
     config = config or MarkersToClips()
-    from workbench.mocap.clips import clip_from_qpos
-    from workbench.mocap.ik import solve_ik
 
     prepared = [prepare_markers(model, p, markers, config) for p in paths]
     observed = [positions for positions, _, _ in prepared]
@@ -162,8 +156,6 @@ def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,
 def marker_errors(model, names, qpos, observed, markers: pd.DataFrame, offsets) -> pd.DataFrame:
     """RMS distance (m) of each marker's observed samples from the fitted marker (MuJoCo's
     kinematics at each clip's fitted ``qpos`` and the fitted offsets), per clip and marker."""
-    from workbench.mocap.markers import marker_positions
-
     rows = []
     for name_of_clip, poses, seen in zip(names, qpos, observed):
         fitted = marker_positions(model, poses, markers, offsets)
@@ -180,8 +172,6 @@ def marker_errors(model, names, qpos, observed, markers: pd.DataFrame, offsets) 
 def marker_errors_png(errors: pd.DataFrame) -> bytes:
     """Bars of each marker's RMS error (mm), one colour per clip."""
     import matplotlib
-
-    from workbench.figures import png_bytes
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

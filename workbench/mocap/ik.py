@@ -38,8 +38,11 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.kinematics import rigid_fit
-from workbench.mocap.ik_priors import PosePrior
+from workbench.errors import WorkbenchError
+from workbench.gait import clip_floor
+from workbench.kinematics import collision_geoms, rigid_fit
+from workbench.mocap.ik_priors import PosePrior, load_joint_accelerations, load_pose_prior
+from workbench.mocap.markers import fill_gaps, marker_positions
 
 TRUNK_MARKERS = ("spine", "r_breast", "l_breast")
 FEET = ("r_pes", "l_pes")
@@ -90,6 +93,12 @@ class IKConfig:
     filling's own RMS error, e.g. 0.04 for the trained BLSTM); 0: observed samples only."""
 
 
+def default_ik_config():
+    """``IKConfig`` with the committed per-joint accelerations and leg pose prior."""
+    return IKConfig(joint_accelerations=load_joint_accelerations(),
+                    pose_prior=load_pose_prior())
+
+
 @dataclass
 class IKResult:
     qpos: list[np.ndarray]
@@ -116,8 +125,6 @@ def first_guess(model, observed: np.ndarray, markers: pd.DataFrame) -> np.ndarra
     to the trunk (``TRUNK_MARKERS`` and the hips) onto the observed ones; frames with fewer
     than three of them seen take the root interpolated from their neighbours."""
     from scipy.spatial.transform import Rotation
-
-    from workbench.mocap.markers import marker_positions
 
     names = list(markers.name)
     fixed = [names.index(n) for n in TRUNK_MARKERS + ("r_hip", "l_hip") if n in names]
@@ -155,7 +162,6 @@ class _Problem:
         as observations with noise ``config.filled_noise_m``."""
         import torch
 
-        from workbench.kinematics import collision_geoms
         from workbench.mocap.kinematics_torch import TorchKinematics
 
         self.fk, self.config = TorchKinematics(model), config
@@ -199,8 +205,6 @@ class _Problem:
         """Each clip's floor from ``qpos`` (``workbench.gait.clip_floor`` of its frames' lowest
         geom)."""
         import torch
-
-        from workbench.gait import clip_floor
 
         lowest = self.geom_heights(qpos).min(dim=1).values.numpy()
         floor = np.concatenate([np.full(b - a, clip_floor(lowest[a:b]))
@@ -280,7 +284,7 @@ def _pose_terms(model, config: IKConfig):
     missing = [name for name in prior.joints
                if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) < 0]
     if missing:
-        raise ValueError(f"the pose prior names joints the model lacks: {', '.join(missing)}")
+        raise WorkbenchError(f"the pose prior names joints the model lacks: {', '.join(missing)}")
     columns = [model.joint(name).qposadr[0] for name in prior.joints]
     precision = config.pose_prior_weight * np.linalg.inv(prior.covariance)
     return (torch.as_tensor(columns), torch.tensor(prior.mean, dtype=torch.float64),
@@ -354,7 +358,7 @@ def _fit(problem: _Problem, qpos, offsets, iterations: int, fit_offsets_after: i
 
 
 def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.DataFrame,
-             config: IKConfig = IKConfig(), timestep_s: float = 0.025,
+             config: IKConfig | None = None, timestep_s: float = 0.025,
              progress=None, gap_filler=None) -> IKResult:
     """Fit joint positions and marker offsets to ``observed`` markers (per clip, (frames,
     markers, 3) in m, NaN where missing; frames ``timestep_s`` apart); see the module
@@ -363,8 +367,7 @@ def solve_ik(model: mujoco.MjModel, observed: list[np.ndarray], markers: pd.Data
     ``progress(1)`` is called after each step (``IKConfig.iterations`` in all)."""
     import torch
 
-    from workbench.mocap.markers import fill_gaps
-
+    config = IKConfig() if config is None else config
     observed = [np.asarray(o, float) for o in observed]
     with torch.no_grad():
         offsets = torch.as_tensor(markers[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))

@@ -9,7 +9,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+from tqdm.auto import tqdm
+
+from workbench.build import build_model
+from workbench.clips import clip_bytes
 from workbench.config import option, parse_config, path_field, run_cli
+from workbench.errors import WorkbenchError
+from workbench.mocap.from_markers import MarkersToClips, marker_errors_png, markers_to_clips
+from workbench.mocap.ik import IKConfig
+from workbench.mocap.ik_priors import load_joint_accelerations, load_pose_prior
+from workbench.mocap.markers import load_markers
+from workbench.outputs import check_new_output, replace_directory
 
 UP_CHOICES = Literal["", "y", "z"]
 
@@ -53,24 +63,13 @@ def ik_command(argv: list[str]) -> int:
                           "kinematics.")
 
     def main():
-        from tqdm.auto import tqdm
-
-        from workbench.build import build_model
-        from workbench.mocap.clips import clip_bytes
-        from workbench.mocap.from_markers import (MarkersToClips, marker_errors_png,
-                                                  markers_to_clips)
-        from workbench.mocap.ik import IKConfig
-        from workbench.mocap.ik_priors import load_joint_accelerations, load_pose_prior
-        from workbench.mocap.markers import load_markers
-        from workbench.outputs import check_new_output, replace_directory
-
         if not config.files or config.out is None:
-            raise ValueError("give --files FILE (repeatable) and --out FOLDER")
+            raise WorkbenchError("give --files FILE (repeatable) and --out FOLDER")
         if not (math.isfinite(config.floor_noise_m) and config.floor_noise_m >= 0):
-            raise ValueError(f"--floor-noise-m must be 0 or a positive number, got "
+            raise WorkbenchError(f"--floor-noise-m must be 0 or a positive number, got "
                              f"{config.floor_noise_m}")
         if not (math.isfinite(config.pose_prior_weight) and config.pose_prior_weight >= 0):
-            raise ValueError(f"--pose-prior-weight must be 0 or a positive number, got "
+            raise WorkbenchError(f"--pose-prior-weight must be 0 or a positive number, got "
                              f"{config.pose_prior_weight}")
         check_new_output(config.out, directory=True)
         model = build_model(config.variant)
@@ -100,4 +99,4 @@ def ik_command(argv: list[str]) -> int:
         print(result.report.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         print(f"wrote {len(result.clips)} clip(s) to {config.out}")
 
-    return run_cli(main, (ValueError, FileNotFoundError))
+    return run_cli(main)

@@ -17,6 +17,9 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from workbench.errors import TableError, WorkbenchError
+from workbench.tables import read_csv
+
 SPECS = Path(__file__).resolve().parents[2] / "specs"
 DEFAULT_ACCELERATIONS = SPECS / "joint_accelerations.csv"
 DEFAULT_POSE_PRIOR = SPECS / "leg_pose_prior.csv"
@@ -49,8 +52,6 @@ def joint_acceleration_scales(model: mujoco.MjModel, clips, percentile: float = 
 
 def load_joint_accelerations(path: Path | str | None = None) -> dict[str, float]:
     """A joint-accelerations table (``joint``, ``acceleration_per_s2`` > 0) as a dict."""
-    from workbench.errors import TableError
-
     path = Path(path) if path else DEFAULT_ACCELERATIONS
     table = _read(path, ("joint", "acceleration_per_s2"))
     values = pd.to_numeric(table.acceleration_per_s2, errors="coerce")
@@ -64,16 +65,12 @@ def load_joint_accelerations(path: Path | str | None = None) -> dict[str, float]
 
 def _read(path: Path, columns) -> pd.DataFrame:
     """The table at ``path``, refused unless it has ``columns``."""
-    from workbench.tables import read_csv
-
     table = read_csv(path)
     _require(table, path, columns)
     return table
 
 
 def _require(table: pd.DataFrame, path: Path, columns) -> None:
-    from workbench.errors import TableError
-
     for column in columns:
         if column not in table.columns:
             raise TableError(str(path), f"missing column {column}", column=column)
@@ -88,7 +85,7 @@ def leg_pose_prior(model: mujoco.MjModel, clips, prefixes=LEG_PREFIXES) -> pd.Da
     columns = [model.joint(name).qposadr[0] for name in joints]
     values = np.concatenate([c.qpos[:, columns] for c in clips])
     if len(values) <= len(joints):
-        raise ValueError(f"{len(values)} frames cannot give the covariance of {len(joints)} "
+        raise WorkbenchError(f"{len(values)} frames cannot give the covariance of {len(joints)} "
                          f"joints")
     table = pd.DataFrame({"joint": joints, "mean_rad": values.mean(axis=0)})
     covariance = np.cov(values.T)
@@ -100,8 +97,6 @@ def leg_pose_prior(model: mujoco.MjModel, clips, prefixes=LEG_PREFIXES) -> pd.Da
 def load_pose_prior(path: Path | str | None = None) -> PosePrior:
     """A pose-prior table (``leg_pose_prior``'s columns); a covariance that is not symmetric
     positive definite, or a cell that is not a number, is refused naming the file."""
-    from workbench.errors import TableError
-
     path = Path(path) if path else DEFAULT_POSE_PRIOR
     table = _read(path, ("joint", "mean_rad"))
     joints = [str(name) for name in table.joint]
@@ -118,11 +113,3 @@ def load_pose_prior(path: Path | str | None = None) -> PosePrior:
     if np.linalg.eigvalsh(covariance).min() <= 0:
         raise TableError(str(path), "the covariance is not positive definite")
     return PosePrior(joints, values.mean_rad.to_numpy(), covariance)
-
-
-def default_ik_config():
-    """``IKConfig`` with the committed per-joint accelerations and leg pose prior."""
-    from workbench.mocap.ik import IKConfig
-
-    return IKConfig(joint_accelerations=load_joint_accelerations(),
-                    pose_prior=load_pose_prior())

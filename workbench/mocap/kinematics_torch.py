@@ -18,10 +18,11 @@ import mujoco
 import numpy as np
 import torch
 
+from workbench.errors import WorkbenchError
+from workbench.kinematics import quat_matrix
+
 
 def _quat_matrix(quat: np.ndarray) -> np.ndarray:
-    from workbench.kinematics import quat_matrix
-
     return quat_matrix(np.asarray(quat, float))
 
 
@@ -41,7 +42,7 @@ class TorchKinematics:
 
     def __init__(self, model: mujoco.MjModel, dtype=torch.float64):
         if model.nq != model.njnt or any(int(t) not in (2, 3) for t in model.jnt_type):
-            raise ValueError("TorchKinematics needs a model of hinge and slide joints only")
+            raise WorkbenchError("TorchKinematics needs a model of hinge and slide joints only")
         self.model, self.dtype = model, dtype
         as_tensor = lambda values: torch.as_tensor(np.asarray(values, float), dtype=dtype)
         self.body_pos = as_tensor(model.body_pos)

@@ -21,7 +21,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.kinematics import Y_UP_TO_Z_UP, turned_to_z_up  # noqa: F401  (also from here)
+from workbench.errors import TableError, WorkbenchError
+from workbench.kinematics import turned_to_z_up
+from workbench.mocap.markers import marker_positions
+from workbench.tables import read_csv
 
 UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
@@ -42,7 +45,7 @@ class MarkerData:
 def _scale(units: str, path: Path) -> float:
     unit = units.strip().lower()
     if unit not in UNIT_SCALE:
-        raise ValueError(f"{path}: unknown length unit {units!r}; known: m, cm, mm")
+        raise WorkbenchError(f"{path}: unknown length unit {units!r}; known: m, cm, mm")
     return UNIT_SCALE[unit]
 
 
@@ -51,13 +54,13 @@ def read_trc(path: Path | str, up: str = "y") -> MarkerData:
     path = Path(path)
     lines = path.read_text().splitlines()
     if len(lines) < 6 or not lines[0].startswith("PathFileType"):
-        raise ValueError(f"{path}: not a TRC file (no PathFileType header)")
+        raise WorkbenchError(f"{path}: not a TRC file (no PathFileType header)")
     keys, values = lines[1].split("\t"), lines[2].split("\t")
     header = dict(zip((k.strip() for k in keys), (v.strip() for v in values)))
     try:
         rate, units = float(header["DataRate"]), header["Units"]
     except (KeyError, ValueError):
-        raise ValueError(f"{path}: line 3 needs DataRate and Units values") from None
+        raise WorkbenchError(f"{path}: line 3 needs DataRate and Units values") from None
     names = tuple(n.strip() for n in lines[3].split("\t")[2:] if n.strip())
     body = "\n".join(line for line in lines[5:] if line.strip())
     table = pd.read_csv(io.StringIO(body), sep="\t", header=None)
@@ -80,7 +83,7 @@ def read_c3d(path: Path | str, up: str = "z") -> MarkerData:
     try:
         c3d = ezc3d.c3d(str(path))
     except Exception as error:  # ezc3d raises plain RuntimeErrors on bad files
-        raise ValueError(f"{path}: not a readable C3D file ({error})") from None
+        raise WorkbenchError(f"{path}: not a readable C3D file ({error})") from None
     point = c3d["parameters"]["POINT"]
     names = tuple(str(n).strip() for n in point["LABELS"]["value"])
     units = point["UNITS"]["value"][0] if "UNITS" in point else "mm"
@@ -93,9 +96,6 @@ def read_c3d(path: Path | str, up: str = "z") -> MarkerData:
 
 def read_marker_csv(path: Path | str, up: str = "z") -> MarkerData:
     """A CSV with ``time_s`` and ``<name>_<axis>_<unit>`` columns (module docstring)."""
-    from workbench.errors import TableError
-    from workbench.tables import read_csv
-
     path = Path(path)
     table = read_csv(path)
     if "time_s" not in table.columns:
@@ -134,7 +134,7 @@ def read_marker_file(path: Path | str, up: str | None = None) -> MarkerData:
     path = Path(path)
     readers = {".trc": (read_trc, "y"), ".c3d": (read_c3d, "z"), ".csv": (read_marker_csv, "z")}
     if path.suffix.lower() not in readers:
-        raise ValueError(f"{path}: unknown marker file type; use .c3d, .trc or .csv")
+        raise WorkbenchError(f"{path}: unknown marker file type; use .c3d, .trc or .csv")
     if not path.is_file():
         raise FileNotFoundError(f"no marker file {path}")
     reader, default_up = readers[path.suffix.lower()]
@@ -201,12 +201,10 @@ def leg_length_m(positions: np.ndarray, names: list[str]) -> float:
 def scale_to_model(positions: np.ndarray, markers: pd.DataFrame, model) -> tuple[np.ndarray, float]:
     """Positions (frames, markers, 3; in the table's order) scaled about the origin (a floor
     at z = 0 stays there) so that the bird's legs are as long as the model's, and the factor."""
-    from workbench.mocap.markers import marker_positions
-
     names = list(markers.name)
     own = leg_length_m(marker_positions(model, model.qpos0[None], markers), names)
     theirs = leg_length_m(positions, names)
     if not np.isfinite(theirs) or theirs <= 0:
-        raise ValueError("cannot scale: no leg has its hip, knee, ankle and mtp markers seen")
+        raise WorkbenchError("cannot scale: no leg has its hip, knee, ankle and mtp markers seen")
     factor = own / theirs
     return positions * factor, factor

@@ -23,6 +23,9 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from workbench.errors import TableError, WorkbenchError
+from workbench.tables import read_csv
+
 MARKER_COLUMNS = ["name", "body", "pos_x_m", "pos_y_m", "pos_z_m", "basis"]
 DEFAULT_MARKERS = Path(__file__).resolve().parents[2] / "specs" / "markers.csv"
 
@@ -54,9 +57,6 @@ def marker_rows(model: mujoco.MjModel) -> pd.DataFrame:
 
 def load_markers(path: Path | str | None = None) -> pd.DataFrame:
     """A markers table (``MARKER_COLUMNS``), checked."""
-    from workbench.errors import TableError
-    from workbench.tables import read_csv
-
     path = Path(path) if path else DEFAULT_MARKERS
     frame = read_csv(path)
     missing = [c for c in MARKER_COLUMNS if c not in frame.columns]
@@ -127,7 +127,7 @@ def fill_gaps(observed: np.ndarray, method: str = "cubic") -> np.ndarray:
     from scipy.interpolate import CubicSpline
 
     if method not in ("cubic", "linear"):
-        raise ValueError(f"unknown gap filling {method!r}; use cubic or linear")
+        raise WorkbenchError(f"unknown gap filling {method!r}; use cubic or linear")
     filled = observed.copy()
     frames = np.arange(len(observed))
     for marker in range(observed.shape[1]):

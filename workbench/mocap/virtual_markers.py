@@ -25,8 +25,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from workbench.mocap.marker_files import Y_UP_TO_Z_UP, MarkerData, turned_to_z_up
-from workbench.mocap.markers import MARKER_COLUMNS
+from workbench.errors import WorkbenchError
+from workbench.kinematics import Y_UP_TO_Z_UP, turned_to_z_up
+from workbench.mocap.marker_files import MarkerData
+from workbench.mocap.markers import MARKER_COLUMNS, load_markers
+from workbench.osim_files import load_osim, quiet_opensim, read_mot, vec3
 
 TRUNK_OFFSETS_M = {"spine": (0.0, 0.0, 0.25), "r_breast": (0.25, -0.15, 0.0),
                    "l_breast": (0.25, 0.15, 0.0)}
@@ -34,8 +37,6 @@ TRUNK_OFFSETS_M = {"spine": (0.0, 0.0, 0.25), "r_breast": (0.25, -0.15, 0.0),
 
 
 def _joint_child_origin(model, state, joint) -> tuple[str, np.ndarray]:
-    from workbench.build.osim import vec3
-
     frame = joint.getChildFrame()
     body = frame.findBaseFrame()
     return body.getName(), vec3(frame.findTransformBetween(state, body).p())
@@ -55,9 +56,6 @@ def placements_from_osim(osim_path: Path | str, joints: dict[str, str], trunk_bo
     back through it: the same points of the bird on both models. None: ``trunk_body``'s
     centre of mass plus ``TRUNK_OFFSETS_M`` with the axes renamed, which assumes the two
     frames turned alike."""
-    from workbench.build.osim import load_osim, vec3
-    from workbench.mocap.markers import load_markers
-
     model = load_osim(osim_path)
     state = model.initSystem()
     rows = []
@@ -88,8 +86,6 @@ def osim_virtual_markers(osim_path: Path | str, motion_path: Path | str,
                          placements: pd.DataFrame) -> tuple[MarkerData, list[str]]:
     """The placed markers over every frame of the motion, located by OpenSim (m, z up), and
     one line per motion column the model has no coordinate for (left out)."""
-    from workbench.build.osim import load_osim, quiet_opensim, read_mot, vec3
-
     opensim = quiet_opensim()
     opensim_model = load_osim(osim_path)
     state = opensim_model.initSystem()
@@ -97,7 +93,7 @@ def osim_virtual_markers(osim_path: Path | str, motion_path: Path | str,
              for i in range(opensim_model.getBodySet().getSize())}
     unknown = sorted(set(placements.body) - known)
     if unknown:
-        raise ValueError(f"placements name bodies {unknown} that {Path(osim_path).name} lacks; "
+        raise WorkbenchError(f"placements name bodies {unknown} that {Path(osim_path).name} lacks; "
                          f"its bodies: {', '.join(sorted(known))}")
     coordinates = opensim_model.getCoordinateSet()
     names = [coordinates.get(i).getName() for i in range(coordinates.getSize())]
@@ -117,4 +113,6 @@ def osim_virtual_markers(osim_path: Path | str, motion_path: Path | str,
         for k, (body, station) in enumerate(zip(bodies, stations)):
             positions[frame, k] = vec3(body.findStationLocationInGround(state, station))
     step = float(np.median(np.diff(motion["time_s"].to_numpy(float))))
-    return MarkerData(tuple(placements.name), turned_to_z_up(positions, "y"), 1.0 / step, str(motion_path)), notes
+    marker_data = MarkerData(tuple(placements.name), turned_to_z_up(positions, "y"), 1.0 / step,
+                             str(motion_path))
+    return marker_data, notes

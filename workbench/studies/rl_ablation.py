@@ -20,6 +20,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.errors import WorkbenchError
+from workbench.figures import png_bytes
+
 CLIP_STEPS = {"tracking": 1000}
 """Control steps of a whole clip per task (cyclic: 1,001 frames at 0.025 s)."""
 RUN_NAME = re.compile(r"^(?P<variant>.+)_seed(?P<seed>\d+)$")
@@ -49,7 +52,7 @@ def run_row(task: str, folder: Path, config: AblationConfig) -> dict:
     """One run's table row (module docstring)."""
     name = RUN_NAME.match(folder.name)
     if name is None:
-        raise ValueError(f"{folder} is not named VARIANT_seedN")
+        raise WorkbenchError(f"{folder} is not named VARIANT_seedN")
     log = pd.read_csv(folder / "log.csv")
     log = log[log["steps"] <= config.budget]
     values = metric(task, log)
@@ -69,12 +72,12 @@ def run_row(task: str, folder: Path, config: AblationConfig) -> dict:
 def run(config: AblationConfig) -> pd.DataFrame:
     """The ablation table over every run under ``config.runs`` (module docstring)."""
     if not Path(config.runs).is_dir():
-        raise ValueError(f"{config.runs} holds no TASK/VARIANT_seedN/log.csv (no such folder)")
+        raise WorkbenchError(f"{config.runs} holds no TASK/VARIANT_seedN/log.csv (no such folder)")
     rows = [run_row(task.name, folder, config)
             for task in sorted(Path(config.runs).iterdir()) if task.is_dir()
             for folder in sorted(task.iterdir()) if _logged(folder)]
     if not rows:
-        raise ValueError(f"{config.runs} holds no TASK/VARIANT_seedN/log.csv")
+        raise WorkbenchError(f"{config.runs} holds no TASK/VARIANT_seedN/log.csv")
     table = pd.DataFrame(rows)
     return table.sort_values(["task", "metric", "test_return"], ascending=[True, False, False],
                              ignore_index=True)
@@ -86,8 +89,6 @@ def curves_png(runs: Path, task: str, budget: int) -> bytes:
 
     matplotlib.use("Agg")
     from matplotlib import pyplot
-
-    from workbench.figures import png_bytes
 
     figure, axes = pyplot.subplots(1, 2, figsize=(12, 4))
     for folder in sorted((Path(runs) / task).iterdir()):

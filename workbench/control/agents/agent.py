@@ -17,15 +17,15 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from workbench.control.agents.config import AGENTS, AgentConfig  # noqa: F401 (re-exported)
+from workbench.control.agents.config import AgentConfig
+from workbench.control.agents.crossq import CrossQCriticUpdater, EvaluatedCritics
 from workbench.control.agents.distributional import atoms as make_atoms
 from workbench.control.agents.networks import Actor, Body, Critic, GaussianActor, Normalizer
 from workbench.control.agents.noise import make_noise
 from workbench.control.agents.replay import Replay
-from workbench.control.agents.crossq import CrossQCriticUpdater, EvaluatedCritics
 from workbench.control.agents.sac import SacActorUpdater, SacCriticUpdater, Temperature
 from workbench.control.agents.updaters import ActorUpdater, CriticUpdater, polyak
-
+from workbench.errors import WorkbenchError
 
 STOCHASTIC = ("sac", "crossq")
 """Agents with SAC's Gaussian actor and temperature."""
@@ -55,7 +55,7 @@ class Agent:
         self.target_actor = make_actor(config, self.normalizer, observation_size, action_size)
         atoms = config.critic_atoms or None
         if config.agent in STOCHASTIC and atoms:
-            raise ValueError(f"{config.agent} has deterministic critics: leave --critic-atoms at 0")
+            raise WorkbenchError(f"{config.agent} has deterministic critics: leave --critic-atoms at 0")
         count = 2 if config.twin_critics else 1
         self.critics = [Critic(self.normalizer, observation_size, action_size, critic_body, atoms)
                         for _ in range(count)]

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from workbench.config import option
+from workbench.errors import WorkbenchError
 
 AGENTS: dict[str, dict] = {
     "td4": {"critic_atoms": 51, "twin_critics": True, "actor_delay": 2,
@@ -75,7 +76,7 @@ class AgentConfig:
         except ValueError:
             sizes = ()
         if not sizes or min(sizes) < 1:
-            raise ValueError(f"--hidden-sizes must be positive integers like 256,256, "
+            raise WorkbenchError(f"--hidden-sizes must be positive integers like 256,256, "
                              f"got {self.hidden_sizes!r}")
         return sizes
 
@@ -85,24 +86,24 @@ class AgentConfig:
             critic = "renormalised" if self.agent == "crossq" else "mlp"
             return ("mlp", self.hidden()), (critic, self.hidden())
         if self.network != "simba":
-            raise ValueError(f"unknown --network {self.network!r}; use mlp or simba")
+            raise WorkbenchError(f"unknown --network {self.network!r}; use mlp or simba")
         if self.agent == "crossq":
-            raise ValueError("crossq's critics are batch-renormalised MLPs: use --network mlp")
+            raise WorkbenchError("crossq's critics are batch-renormalised MLPs: use --network mlp")
         for name in ("simba_actor_width", "simba_actor_blocks", "simba_critic_width",
                      "simba_critic_blocks"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
-                raise ValueError(f"--{name.replace('_', '-')} must be a positive integer, got "
+                raise WorkbenchError(f"--{name.replace('_', '-')} must be a positive integer, got "
                                  f"{getattr(self, name)!r}")
         return (("simba", (self.simba_actor_width, self.simba_actor_blocks)),
                 ("simba", (self.simba_critic_width, self.simba_critic_blocks)))
 
-    def agent_fields(self) -> "AgentConfig":
+    def agent_fields(self) -> AgentConfig:
         """The agent's part of a larger config (e.g. a TrainConfig)."""
         return AgentConfig(**{f.name: getattr(self, f.name) for f in dataclasses.fields(AgentConfig)})
 
-    def resolved(self) -> "AgentConfig":
+    def resolved(self) -> AgentConfig:
         """A copy with the agent's defaults filled in; ValueError for an unknown agent."""
         if self.agent not in AGENTS:
-            raise ValueError(f"unknown agent {self.agent!r}; use one of {', '.join(AGENTS)}")
+            raise WorkbenchError(f"unknown agent {self.agent!r}; use one of {', '.join(AGENTS)}")
         filled = {k: v for k, v in AGENTS[self.agent].items() if getattr(self, k) is None}
         return dataclasses.replace(self, **filled)

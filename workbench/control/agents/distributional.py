@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import torch
 
+from workbench.errors import WorkbenchError
+
 
 def atoms(v_min: float, v_max: float, count: int) -> torch.Tensor:
     """``count`` evenly spaced return values from ``v_min`` to ``v_max``."""
     if count < 2 or not v_max > v_min:
-        raise ValueError(f"need at least 2 atoms and v_max > v_min, got {count}, [{v_min}, {v_max}]")
+        raise WorkbenchError(f"need at least 2 atoms and v_max > v_min, got {count}, [{v_min}, {v_max}]")
     return torch.linspace(v_min, v_max, count)
 
 

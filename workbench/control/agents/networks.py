@@ -23,6 +23,8 @@ import torch
 from torch import nn
 from torch.nn import functional
 
+from workbench.errors import WorkbenchError
+
 
 class Normalizer(nn.Module):
     """Running mean/std of observations (float64 moments), applied as (x - mean) / std."""
@@ -101,7 +103,7 @@ class Body(NamedTuple):
             from workbench.control.agents.crossq import renormalised_mlp
 
             return renormalised_mlp(inputs, tuple(self.sizes), outputs)
-        raise ValueError(f"unknown network {self.kind!r}; use mlp or simba")
+        raise WorkbenchError(f"unknown network {self.kind!r}; use mlp or simba")
 
 
 def _body(hidden: tuple[int, ...] | Body) -> Body:

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.errors import WorkbenchError
+
 
 class Gaussian:
     """Independent Gaussian noise of standard deviation ``scale``."""
@@ -37,7 +39,7 @@ class OrnsteinUhlenbeck:
     def __init__(self, scale: float, action_size: int, environments: int, rng: np.random.Generator,
                  theta: float = 0.15, dt: float = 0.01):
         if not 0 < theta * dt < 1:
-            raise ValueError(f"OU noise needs 0 < theta * dt < 1, got {theta * dt}")
+            raise WorkbenchError(f"OU noise needs 0 < theta * dt < 1, got {theta * dt}")
         self.scale, self.theta, self.dt, self.rng = scale, theta, dt, rng
         self.state = np.zeros((environments, action_size))
 
@@ -69,4 +71,4 @@ def make_noise(kind: str, scale: float, action_size: int, environments: int,
         return OrnsteinUhlenbeck(scale, action_size, environments, rng, theta, dt)
     if kind == "gaussian":
         return Gaussian(scale, action_size, environments, rng)
-    raise ValueError(f"unknown exploration noise {kind!r}; use ou or gaussian")
+    raise WorkbenchError(f"unknown exploration noise {kind!r}; use ou or gaussian")

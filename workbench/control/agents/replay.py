@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.errors import WorkbenchError
+
 FIELDS = ("observations", "actions", "rewards", "terminal", "ended", "has_action")
 
 
@@ -30,7 +32,7 @@ class Replay:
     def __init__(self, capacity: int, observation_size: int, action_size: int, streams: int,
                  rng: np.random.Generator):
         if capacity < 4 * streams:
-            raise ValueError(f"replay capacity {capacity} is too small for {streams} environments")
+            raise WorkbenchError(f"replay capacity {capacity} is too small for {streams} environments")
         self.per_stream, self.streams, self.rng = capacity // streams, streams, rng
         shape = (streams, self.per_stream)
         self.observations = np.zeros(shape + (observation_size,), np.float32)
@@ -81,7 +83,7 @@ class Replay:
     def sample(self, batch_size: int, steps: int = 1, gamma: float = 0.99) -> dict[str, np.ndarray]:
         """A batch of ``steps``-step transitions from uniformly drawn start slots."""
         if len(self) == 0:
-            raise ValueError("the replay buffer is empty")
+            raise WorkbenchError("the replay buffer is empty")
         stream, start = self._starts(batch_size)
         return self.transitions(stream, start, steps, gamma)
 
@@ -122,7 +124,7 @@ class Replay:
             target = getattr(self, name)
             if values.shape[0] != target.shape[0] or values.shape[2:] != target.shape[2:] \
                     or values.shape[1] > target.shape[1]:
-                raise ValueError(f"replay {name} in {folder} has shape {values.shape}, "
+                raise WorkbenchError(f"replay {name} in {folder} has shape {values.shape}, "
                                  f"expected {target.shape}")
             target[:, :values.shape[1]] = values
         self.head = np.load(folder / "replay_head.npy")

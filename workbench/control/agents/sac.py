@@ -20,6 +20,8 @@ import torch
 from torch import nn
 from torch.nn import functional
 
+from workbench.errors import WorkbenchError
+
 
 class Temperature(nn.Module):
     """The entropy temperature alpha, learnt in log space."""
@@ -27,7 +29,7 @@ class Temperature(nn.Module):
     def __init__(self, initial: float, target_entropy: float):
         super().__init__()
         if not initial > 0:
-            raise ValueError(f"--sac-initial-temperature must be positive, got {initial}")
+            raise WorkbenchError(f"--sac-initial-temperature must be positive, got {initial}")
         self.log_alpha = nn.Parameter(torch.tensor(math.log(initial)))
         self.target_entropy = float(target_entropy)
 

@@ -23,9 +23,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from workbench.errors import WorkbenchError
+from workbench.kinematics import apply_joint_couplings, reordered_qpos
 from workbench.outputs import write_files_atomically
 
-CLIPS_DIR = Path(__file__).resolve().parents[2] / "clips"
+CLIPS_DIR = Path(__file__).resolve().parents[1] / "clips"
 
 
 @dataclass(frozen=True)
@@ -77,16 +79,16 @@ def load_clip(name: str, model_name: str = "ostrich", folder: Path | None = None
     if name.endswith(".npz"):  # a clip file, e.g. written by ostrich-mocap ik
         path = Path(name)
         if not path.is_file():
-            raise ValueError(f"no clip file {path}")
+            raise WorkbenchError(f"no clip file {path}")
         name = path.stem
     elif not name or Path(name).name != name or name.startswith("."):
-        raise ValueError(f"clip name {name!r} must be a plain name (no folders) or a .npz file; "
+        raise WorkbenchError(f"clip name {name!r} must be a plain name (no folders) or a .npz file; "
                          "see list_clips()")
     else:
         path = (folder or CLIPS_DIR) / model_name / f"{name}.npz"
     if not path.is_file():
         known = ", ".join(list_clips(model_name, folder)) or "none"
-        raise ValueError(f"no clip {name!r} for {model_name}; known: {known}")
+        raise WorkbenchError(f"no clip {name!r} for {model_name}; known: {known}")
     with np.load(path) as data:
         return Clip(name, data["qpos"], data["qvel"], tuple(data["joint_names"]),
                     tuple(data["body_names"]), data["xipos"], data["ximat"],
@@ -143,17 +145,17 @@ def import_ostrichrl_clips(folder: Path | str, model: mujoco.MjModel, out: Path 
     folder, out = Path(folder), Path(out)
     joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
     if model.nq != model.njnt:
-        raise ValueError("clip import needs a model of hinge and slide joints only")
+        raise WorkbenchError("clip import needs a model of hinge and slide joints only")
     files, names = {}, []
     for qpos_file in sorted((folder / "qpos").glob("*.npy")):
         name = qpos_file.stem
         qpos, qvel = np.load(qpos_file), np.load(folder / "qvel" / qpos_file.name)
         xipos, ximat = np.load(folder / "xipos" / qpos_file.name), np.load(folder / "ximat" / qpos_file.name)
         if qpos.shape[1] != model.nq or qvel.shape[1] != model.nv:
-            raise ValueError(f"clip {name}: {qpos.shape[1]} qpos columns, the model has {model.nq}")
+            raise WorkbenchError(f"clip {name}: {qpos.shape[1]} qpos columns, the model has {model.nq}")
         bodies = _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)[first_body:first_body + xipos.shape[1]]
         if len(bodies) != xipos.shape[1]:
-            raise ValueError(f"clip {name}: {xipos.shape[1]} bodies, the model has {len(bodies)}")
+            raise WorkbenchError(f"clip {name}: {xipos.shape[1]} bodies, the model has {len(bodies)}")
         clip = Clip(name, qpos, qvel, joints, bodies, xipos, ximat.reshape(len(ximat), -1, 3, 3),
                     timestep_s)
         files[out / f"{name}.npz"] = clip_bytes(_align_root(model, clip) if align_root else clip)
@@ -164,15 +166,14 @@ def import_ostrichrl_clips(folder: Path | str, model: mujoco.MjModel, out: Path 
 
 def motion_clip(model: mujoco.MjModel, motion, name: str, timestep_s: float = 0.025) -> Clip:
     """A clip of ``model`` from a coordinate motion (a DataFrame with ``time_s`` and one column
-    per joint, m or rad, e.g. from ``workbench.build.osim.read_mot``), resampled by cubic
+    per joint, m or rad, e.g. from ``workbench.osim_files.read_mot``), resampled by cubic
     splines at ``timestep_s`` (40 Hz by default); velocities are the splines' derivatives.
     Every joint of the model needs a column (hinge and slide joints only), except joints that
     a joint equality couples to another: they follow their driver."""
     from scipy.interpolate import CubicSpline
 
     if model.nq != model.njnt:
-        raise ValueError("a motion clip needs a model of hinge and slide joints only")
-    from workbench.kinematics import apply_joint_couplings
+        raise WorkbenchError("a motion clip needs a model of hinge and slide joints only")
 
     joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
     coupled = {joints[model.eq_obj1id[i]] for i in range(model.neq)
@@ -182,11 +183,11 @@ def motion_clip(model: mujoco.MjModel, motion, name: str, timestep_s: float = 0.
         motion[joint] = 0.0  # set from its driver below
     missing = [j for j in joints if j not in motion.columns]
     if missing:
-        raise ValueError(f"the motion has no column for joint {missing[0]!r} "
+        raise WorkbenchError(f"the motion has no column for joint {missing[0]!r} "
                          f"({len(missing)} of {len(joints)} missing)")
     time = motion["time_s"].to_numpy(float)
     if len(time) < 4 or np.any(np.diff(time) <= 0):
-        raise ValueError("the motion needs at least 4 frames at increasing times")
+        raise WorkbenchError("the motion needs at least 4 frames at increasing times")
     values = motion[list(joints)].to_numpy(float)
     for row in values:
         apply_joint_couplings(model, row)
@@ -213,7 +214,7 @@ def clip_from_qpos(model: mujoco.MjModel, name: str, qpos: np.ndarray,
     """A clip of ``model`` (hinge/slide joints) at joint positions ``qpos`` (frames, nq):
     velocities by central differences, body poses by ``model``'s kinematics."""
     if model.nq != model.njnt or qpos.ndim != 2 or qpos.shape[1] != model.nq or len(qpos) < 2:
-        raise ValueError("clip_from_qpos needs a hinge/slide model and qpos (frames >= 2, nq)")
+        raise WorkbenchError("clip_from_qpos needs a hinge/slide model and qpos (frames >= 2, nq)")
     joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
     return _clip_of(model, name, qpos, np.gradient(qpos, timestep_s, axis=0), joints, timestep_s)
 
@@ -222,7 +223,7 @@ def with_qpos(model: mujoco.MjModel, clip: Clip, qpos: np.ndarray) -> Clip:
     """``clip`` moved to new joint positions (hinge/slide models): velocities by central
     differences, body positions and orientations by ``model``'s kinematics."""
     if model.nq != model.njnt or qpos.shape != clip.qpos.shape:
-        raise ValueError("with_qpos needs a hinge/slide model and qpos of the clip's shape")
+        raise WorkbenchError("with_qpos needs a hinge/slide model and qpos of the clip's shape")
     check_clip_joints(model, clip)  # body poses of another hinge order would be wrong
     moved = dataclasses.replace(clip_from_qpos(model, clip.name, qpos, clip.timestep_s),
                                 joint_names=clip.joint_names)
@@ -240,12 +241,12 @@ def check_clip_joints(model: mujoco.MjModel, clip: Clip) -> None:
         return
     if sorted(clip.joint_names) == sorted(joints):
         first = next(k for k, (a, b) in enumerate(zip(clip.joint_names, joints)) if a != b)
-        raise ValueError(f"clip {clip.name}'s joints are the model's in another order (column "
+        raise WorkbenchError(f"clip {clip.name}'s joints are the model's in another order (column "
                          f"{first}: {clip.joint_names[first]}, the model's {joints[first]}): its "
                          "angles belong to another hinge order; convert it with "
-                         "workbench.mocap.clips.reordered_clip")
+                         "workbench.clips.reordered_clip")
     missing = [name for name in joints if name not in clip.joint_names]
-    raise ValueError(f"clip {clip.name} is not a clip of this model: "
+    raise WorkbenchError(f"clip {clip.name} is not a clip of this model: "
                      + (f"it lacks the joint {missing[0]}" if missing else
                         f"{len(clip.joint_names)} joints against the model's {len(joints)}"))
 
@@ -258,12 +259,12 @@ def clip_of_fewer_joints(model: mujoco.MjModel, clip: Clip) -> Clip:
     joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
     missing = [name for name in joints if name not in clip.joint_names]
     if missing or model.nq != model.njnt:
-        raise ValueError(f"clip {clip.name} is not a clip of this model: "
+        raise WorkbenchError(f"clip {clip.name} is not a clip of this model: "
                          + (f"it lacks the joint {missing[0]}" if missing else
                             "the model has joints other than hinges and slides"))
     columns = [clip.joint_names.index(name) for name in joints]
     if columns != sorted(columns):
-        raise ValueError(f"clip {clip.name}'s joints are the model's in another order")
+        raise WorkbenchError(f"clip {clip.name}'s joints are the model's in another order")
     return dataclasses.replace(clip, qpos=clip.qpos[:, columns], qvel=clip.qvel[:, columns],
                                joint_names=joints)
 
@@ -273,8 +274,6 @@ def reordered_clip(source: mujoco.MjModel, target: mujoco.MjModel, clip: Clip) -
     in another order (``workbench.build.hinge_order``): positions and velocities converted
     (``workbench.kinematics.reordered_qpos``), body poses unchanged. Angles outside
     ``target``'s limits are kept as they are."""
-    from workbench.kinematics import reordered_qpos
-
     check_clip_joints(source, clip)
     qpos, qvel = reordered_qpos(source, target, clip.qpos, clip.qvel)
     return dataclasses.replace(clip, qpos=qpos, qvel=qvel,

@@ -26,7 +26,8 @@ elongated, else a sphere of the mean semi-axis), tori (left out: the path runs s
 the ring, or a via point at the centre),
 moving path points (fixed where they are at the default pose), conditional
 path points (always on). CoordinateActuators become motors. Not represented, one note per
-element: other forces, inactive wrap objects, constraints (e.g. coordinate couplers), display geometry, and any
+element: other forces, inactive wrap objects, constraints (e.g. coordinate couplers), display
+geometry, and any
 coordinate function that is not the identity (these raise instead when they
 drive a rotation, because the kinematics would be wrong).
 """
@@ -39,10 +40,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from workbench.build.osim import load_osim, vec3
-from workbench.build.osim_joints import Axis, axis_rotation, constant_rotations, transform_axes
+from workbench.build.inertia import SegmentInertia
 from workbench.build.spec_rows import UnsupportedModelError
 from workbench.kinematics import quat_matrix
+from workbench.opensim.joints import Axis, axis_rotation, constant_rotations, transform_axes
+from workbench.opensim.paths import add_muscle
+from workbench.osim_files import load_osim, tensor, vec3
 
 SIDE_SITE_DISTANCE = 1.5  # side sites sit this many radii from the wrap axis
 ELONGATED = 2.0  # an ellipsoid this elongated is wrapped as a cylinder
@@ -198,9 +201,6 @@ class _Converter:
                               f"{item.coordinate!r} by joint {name!r} and a joint equality; {how}")
 
     def set_inertia(self, body, source) -> None:
-        from workbench.build.inertia import SegmentInertia
-        from workbench.build.osim import tensor
-
         inertia = source.getInertia()
         moments, products = vec3(inertia.getMoments()), vec3(inertia.getProducts())
         row = dict(zip([f"inertia_{a}_kg_m2" for a in ("xx", "yy", "zz", "xy", "xz", "yz")],
@@ -330,8 +330,6 @@ class _Converter:
             motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
     def add_muscles(self) -> None:
-        from workbench.build.osim_paths import add_muscle
-
         for muscle in self.model.getMuscles():
             add_muscle(self, muscle)
 
@@ -364,7 +362,7 @@ def set_length_ranges(spec: mujoco.MjSpec, samples: int = 2000, seed: int = 0) -
             data.qpos[model.jnt_qposadr] = np.where(angular, rng.uniform(low, high), 0.0)
         mujoco.mj_fwdPosition(model, data)
         lengths[k] = data.ten_length
-    for index, actuator in enumerate(spec.actuators):
+    for actuator in spec.actuators:
         if actuator.trntype == mujoco.mjtTrn.mjTRN_TENDON:
             tendon = model.tendon(actuator.target).id
             actuator.lengthrange = [float(lengths[:, tendon].min()), float(lengths[:, tendon].max())]

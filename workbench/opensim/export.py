@@ -13,7 +13,7 @@ LT = lengthrange_lo − range_lo · L0, so that the fibre spans the same range o
 L0 in both. Wrap cylinders (1 m long: MuJoCo's are infinite) and spheres keep
 their size; a side site becomes quadrant +x of a copy of the object turned about its
 centre so that x points at the site. MuJoCo and OpenSim apply a preferred side by different
-rules (``workbench.build.wrap_rules``), so for a cylinder between two path points the copy is
+rules (``workbench.opensim.wrap_rules``), so for a cylinder between two path points the copy is
 turned further where OpenSim then follows MuJoCo's lengths better over 2,000 random poses
 within the joint limits; each such turn is named in a note. Activation and deactivation times
 carry over.
@@ -28,6 +28,8 @@ import numpy as np
 
 from workbench.build.spec_rows import UnsupportedModelError
 from workbench.kinematics import quat_matrix
+from workbench.opensim.export_paths import add_motor, add_muscle
+from workbench.osim_files import quiet_opensim
 
 CYLINDER_LENGTH_M = 1.0
 
@@ -45,8 +47,6 @@ def _euler_xyz(matrix: np.ndarray) -> list[float]:
 
 class _Exporter:
     def __init__(self, model: mujoco.MjModel, architecture: dict[str, tuple] | None):
-        from workbench.build.osim import quiet_opensim
-
         opensim = quiet_opensim()
         self.osim, self.mj = opensim, model
         self.architecture = architecture or {}
@@ -159,8 +159,6 @@ class _Exporter:
         wrap.set_xyz_body_rotation(self.vec(_euler_xyz(rotation)))
 
     def add_actuator(self, index: int) -> None:
-        from workbench.build.osim_export_paths import add_muscle, add_motor
-
         if self.mj.actuator_dyntype[index] == mujoco.mjtDyn.mjDYN_MUSCLE:
             add_muscle(self, index)
         else:

@@ -4,13 +4,14 @@ A trunk whose centre of mass sits a little fore or aft, left or right, of the ta
 leaves a moment that gravity cannot balance in flight and the feet cannot in stance: a bias
 of the root residual moments over the whole clip. Moving the trunk's centre of mass by
 ``shift`` (m, along the two axes of its own frame that lie nearest the horizontal at the
-reference pose: x forward and y left for the ostrich, x and z for a model from OpenSim) changes the root rows of inverse dynamics by G_t shift (central differences
+reference pose: x forward and y left for the ostrich, x and z for a model from OpenSim) changes
+the root rows of inverse dynamics by G_t shift (central differences
 of MuJoCo's inverse dynamics on the moved model, linear to within the second order of the
 shift), so the shift minimises
 
     sum over interior frames t of  min over beta_t >= 0 of |W (b_t + G_t shift - C_t beta_t)|^2
 
-(the residual reduction's root balance, ``residual_reduction.RootProblem``), within
+(the residual reduction's root balance, ``root_problem.RootProblem``), within
 ``MAX_COM_SHIFT_M`` of the table. The vertical coordinate is left alone (gravity gives it no
 moment arm), and so is the mass: in flight the root residual is the mass times the
 motion's departure from a ballistic path, so a lighter bird always fits better, and without
@@ -20,11 +21,16 @@ force plates nothing else says what the bird weighed.
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import mujoco
 import numpy as np
 
-from workbench.control.qp import ROOT_DOFS
+from workbench.inverse.frame_balance import inverse_model
+from workbench.inverse.qp import ROOT_DOFS
+from workbench.inverse.root_problem import cone_residuals, root_problem
+from workbench.inverse.smoothing import interior_frames, smoothed_derivatives
+from workbench.kinematics import up_direction
 
 MAX_COM_SHIFT_M = 0.03
 """Default bound on each horizontal coordinate of the trunk's centre-of-mass change: the
@@ -40,8 +46,6 @@ def trunk_body(model: mujoco.MjModel) -> int:
 def horizontal_axes(model: mujoco.MjModel) -> tuple[int, int]:
     """The two axes of the trunk's frame most nearly horizontal at the reference pose (against
     gravity's direction), in increasing order: (0, 1) for the ostrich."""
-    from workbench.kinematics import up_direction
-
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     frame = data.xmat[trunk_body(model)].reshape(3, 3)
@@ -83,12 +87,10 @@ def com_shift(bias: np.ndarray, contact: list[np.ndarray], by_shift: np.ndarray,
               bound_m: float = MAX_COM_SHIFT_M) -> np.ndarray:
     """(3,) the trunk's centre-of-mass shift (m, trunk frame) that minimises the module
     docstring's objective over the frames given: ``bias`` (frames, 6) and ``contact`` the
-    scaled root rows and pyramid columns (``residual_reduction.root_problem``), ``by_shift``
+    scaled root rows and pyramid columns (``root_problem.root_problem``), ``by_shift``
     their derivative along ``axes`` (:func:`root_rows_by_shift`); each shifted coordinate within
     ``bound_m``."""
     from scipy.optimize import minimize
-
-    from workbench.control.residual_reduction import cone_residuals
 
     slopes = by_shift * bound_m
 
@@ -106,10 +108,8 @@ def com_shift(bias: np.ndarray, contact: list[np.ndarray], by_shift: np.ndarray,
 def with_com_shift(model, clip, problem, bound_m: float,
                    model_damping: bool, given=None):
     """The trunk's centre-of-mass shift over the interior frames (:func:`com_shift`; or
-    ``given``) and ``problem`` (a ``residual_reduction.RootProblem`` of ``clip``) with its
+    ``given``) and ``problem`` (a ``root_problem.RootProblem`` of ``clip``) with its
     root rows moved by it."""
-    import dataclasses
-
     axes, by_shift, inside = _shift_slopes(model, clip, problem, model_damping)
     com = np.asarray(given, float) if given is not None else com_shift(
         problem.bias[inside], [problem.contact[i] for i in inside], by_shift[inside], axes,
@@ -120,9 +120,6 @@ def with_com_shift(model, clip, problem, bound_m: float,
 
 def _shift_slopes(model, clip, problem, model_damping: bool):
     """(horizontal axes, root rows' derivative by the shift, interior frame indices)."""
-    from workbench.control.frame_balance import inverse_model
-    from workbench.control.smoothing import interior_frames, smoothed_derivatives
-
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
     axes = horizontal_axes(model)
     by_shift = root_rows_by_shift(inverse_model(model, model_damping), qpos, qvel, qacc,
@@ -135,9 +132,7 @@ def shared_com_shift(model: mujoco.MjModel, clips: list, stances: list[np.ndarra
     """(3,) one trunk centre-of-mass shift (m, trunk frame) for several clips of one bird: the
     ``com_adjustment`` objective summed over all their interior frames, each clip's root
     balance at its pose as given with its stance (e.g. a first static optimisation's);
-    ``contact`` as ``residual_reduction.root_problem`` takes it."""
-    from workbench.control.residual_reduction import root_problem
-
+    ``contact`` as ``root_problem.root_problem`` takes it."""
     biases, contacts, slopes = [], [], []
     for clip, stance in zip(clips, stances):
         problem = root_problem(model, clip, stance, linearise=False, **contact)

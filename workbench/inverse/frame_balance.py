@@ -12,8 +12,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from workbench.control.foot_contact import Points, foot_contacts, ground_frame
-from workbench.control.qp import ROOT_DOFS
+from workbench.errors import WorkbenchError
+from workbench.gait import stance_thresholds
+from workbench.inverse.foot_contact import Points, foot_contacts, ground_frame
+from workbench.inverse.qp import ROOT_DOFS
 from workbench.kinematics import dense_tendon_jacobian
 
 FEET = ("r_pes", "l_pes")
@@ -36,8 +38,6 @@ def inverse_model(model: mujoco.MjModel, model_damping: bool = False) -> mujoco.
 
 def clip_stance_thresholds(model: mujoco.MjModel, qpos: np.ndarray, feet, timestep: float):
     """Per-foot stance thresholds (m, m/s) from the feet's centres of mass over ``qpos``."""
-    from workbench.gait import stance_thresholds
-
     data = mujoco.MjData(model)
     ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
     positions = np.empty((len(qpos), len(ids), 3))
@@ -113,13 +113,13 @@ class GivenLoads:
     moments: np.ndarray | None
 
     @classmethod
-    def checked(cls, forces, points, moments, shape) -> "GivenLoads":
+    def checked(cls, forces, points, moments, shape) -> GivenLoads:
         for name, values in (("measured_forces", forces), ("measured_points", points),
                              ("measured_moments", moments)):
             if values is not None and np.shape(values) != shape:
-                raise ValueError(f"{name} must have shape {shape}, got {np.shape(values)}")
+                raise WorkbenchError(f"{name} must have shape {shape}, got {np.shape(values)}")
         if forces is None and (points is not None or moments is not None):
-            raise ValueError("measured_points and measured_moments need measured_forces")
+            raise WorkbenchError("measured_points and measured_moments need measured_forces")
         return cls(forces, points, moments)
 
     def less(self, frame: FrameBalance, rhs: np.ndarray, index: int) -> np.ndarray:
@@ -144,7 +144,7 @@ class PerFrame:
     infeasible: np.ndarray
 
     @classmethod
-    def empty(cls, frames: int, muscles: int, feet: int, nv: int) -> "PerFrame":
+    def empty(cls, frames: int, muscles: int, feet: int, nv: int) -> PerFrame:
         loads = [np.zeros((frames, feet, 3)) for _ in range(3)]
         return cls(np.zeros((frames, muscles)), *loads, np.zeros((frames, ROOT_DOFS)),
                    np.zeros((frames, nv - ROOT_DOFS)), np.zeros((frames, feet), dtype=bool),
@@ -152,7 +152,7 @@ class PerFrame:
 
     def store(self, index, x, bounds, open_columns, frame: FrameBalance, measured: GivenLoads,
               positions) -> None:
-        """Frame ``index``'s QP solution ``x`` (``workbench.control.qp.solve_frame``)."""
+        """Frame ``index``'s QP solution ``x`` (``workbench.inverse.qp.solve_frame``)."""
         muscles, nv = self.activations.shape[1], len(self.residuals[0]) + len(self.reserves[0])
         self.activations[index] = np.clip(x[:muscles], *(bounds or (0, 1)))
         beta = x[muscles:muscles + len(open_columns)]

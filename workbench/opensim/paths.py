@@ -14,7 +14,7 @@ import math
 import mujoco
 import numpy as np
 
-from workbench.build.osim import vec3
+from workbench.osim_files import vec3
 
 DEFAULT_TIME_CONSTANTS_S = (0.01, 0.04)  # MuJoCo's, where a muscle type has none
 # MuJoCo's default muscle curve (operating range in L0, force-length and -velocity shape);

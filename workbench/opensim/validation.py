@@ -16,6 +16,7 @@ import pandas as pd
 
 from workbench.figures import png_bytes
 from workbench.kinematics import apply_joint_couplings, dense_tendon_jacobian
+from workbench.osim_files import load_osim
 
 MOMENT_ARM_FLOOR_M = 1e-4  # a coordinate is crossed where a moment arm exceeds this anywhere
 
@@ -115,8 +116,6 @@ def validation_report(osim_path, model: mujoco.MjModel, coordinates: list[str],
     """Per muscle and pose set (each motion, and ``random_count`` random poses): length and
     moment-arm errors against OpenSim (:func:`summarise`), the worst body-origin error, and a
     figure (PNG bytes)."""
-    from workbench.build.osim import load_osim
-
     osim_model = load_osim(osim_path)
     sets = {name: frame[coordinates] for name, frame in motions.items()}
     if random_count:

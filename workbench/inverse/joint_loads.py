@@ -12,7 +12,9 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.control.qp import ROOT_DOFS
+from workbench.errors import WorkbenchError
+from workbench.inverse.frame_balance import inverse_model
+from workbench.inverse.qp import ROOT_DOFS
 
 
 def joint_torques(model: mujoco.MjModel, result, model_damping: bool = False) -> np.ndarray:
@@ -20,10 +22,8 @@ def joint_torques(model: mujoco.MjModel, result, model_damping: bool = False) ->
     ``StaticOptimizationResult`` with its ground forces at their points (``contact_points``,
     world frame) and free moments (``contact_moments``; none: zero). ``model_damping`` as
     the result was solved with (static optimisation's default: no damping)."""
-    from workbench.control.static_optimization import inverse_model
-
     if result.qacc is None or result.contact_points is None:
-        raise ValueError("the result has no accelerations or contact points (an older file): "
+        raise WorkbenchError("the result has no accelerations or contact points (an older file): "
                          "solve it again with ostrich-static-opt")
     inverse = inverse_model(model, model_damping)
     data = mujoco.MjData(inverse)

@@ -15,7 +15,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.build.tables import TableError, read_csv
+from workbench.errors import TableError
+from workbench.osim_files import load_osim
+from workbench.outputs import write_files_atomically
+from workbench.tables import format_cell, read_csv
 
 ARCHITECTURE_COLUMNS = ("optimal_fiber_length_m", "tendon_slack_length_m", "pennation_angle_rad")
 DEFAULT_MAP = Path(__file__).resolve().parents[2] / "reference_data" / "rankin2016" / "muscle_map.csv"
@@ -33,8 +36,6 @@ class ArchitectureMerge:
 
 def read_architecture(osim_path: Path | str) -> pd.DataFrame:
     """One row per OpenSim muscle: ``opensim_muscle`` and the architecture columns."""
-    from workbench.build.osim import load_osim
-
     rows, model = [], load_osim(osim_path)  # the model must outlive its muscles
     for muscle in model.getMuscles():
         rows.append({"opensim_muscle": muscle.getName(),
@@ -69,8 +70,6 @@ def read_map(path: Path | str, opensim_names: set[str], table_names: set[str]) -
 def merge_architecture(muscles: pd.DataFrame, architecture: pd.DataFrame,
                        name_map: pd.DataFrame) -> ArchitectureMerge:
     """``muscles`` (``muscles.csv`` read as text) with the mapped architecture filled in."""
-    from workbench.build.tables import format_cell
-
     merged = muscles.copy()
     by_name = architecture.set_index("opensim_muscle")
     for row in name_map.itertuples():
@@ -88,8 +87,6 @@ def import_architecture(osim_path: Path | str, tables: Path | str,
                         map_path: Path | str = DEFAULT_MAP) -> ArchitectureMerge:
     """Fill ``tables/muscles.csv``'s architecture columns from the OpenSim model (in place,
     atomically; the file's other cells, BOM and line ends unchanged)."""
-    from workbench.outputs import write_files_atomically
-
     path = Path(tables) / "muscles.csv"
     muscles = read_csv(path)
     architecture = read_architecture(osim_path)

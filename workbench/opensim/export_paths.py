@@ -7,6 +7,8 @@ import re
 import mujoco
 import numpy as np
 
+from workbench.kinematics import apply_joint_couplings
+from workbench.opensim.wrap_rules import fit_active_direction
 
 MINIMUM_ACTIVATION = 0.01
 FIT_POSES = 2000
@@ -37,8 +39,6 @@ def sampled_frames(exporter) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     the joint limits (unlimited hinges: ±π; slide, ball and free joints stay at their
     reference), joint couplings applied; computed once per export."""
     if exporter.samples is None:
-        from workbench.kinematics import apply_joint_couplings
-
         model, rng = exporter.mj, np.random.default_rng(0)
         data = mujoco.MjData(model)
         hinges = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
@@ -67,9 +67,7 @@ def _cross_sections(exporter, geom: int, sites: tuple[int, ...]) -> np.ndarray:
 def _fitted_side_direction(exporter, geom: int, side: int, before: int, after: int) -> np.ndarray:
     """The quadrant direction (geom frame) under which OpenSim's cylinder wrap best follows
     MuJoCo's side-site rule for the path between sites ``before`` and ``after`` over the
-    sampled poses (``workbench.build.wrap_rules``); a note names every turned quadrant."""
-    from workbench.build.wrap_rules import fit_active_direction
-
+    sampled poses (``workbench.opensim.wrap_rules``); a note names every turned quadrant."""
     model = exporter.mj
     first, second, side_site = _cross_sections(exporter, geom, (before, after, side))
     start, radius = _side_direction(exporter, geom, side), float(model.geom_size[geom, 0])

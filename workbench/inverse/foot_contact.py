@@ -20,6 +20,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from workbench.errors import WorkbenchError
 from workbench.gait import clip_floor
 from workbench.kinematics import collision_geoms, up_direction
 
@@ -34,7 +35,7 @@ class FootContacts:
     def __init__(self, model: mujoco.MjModel, bodies: list[int], pyramid: np.ndarray,
                  up: np.ndarray, points: Points = "geoms"):
         if points not in ("geoms", "com"):
-            raise ValueError(f"unknown contact points {points!r}; use geoms or com")
+            raise WorkbenchError(f"unknown contact points {points!r}; use geoms or com")
         self.model, self.bodies, self.pyramid, self.up = model, bodies, pyramid, up
         self.geoms = []  # per foot: collision geom ids, or [] for the centre of mass
         for body in bodies:
@@ -94,7 +95,7 @@ def foot_contacts(model: mujoco.MjModel, feet, points: Points = "geoms",
     for name in feet:
         body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         if body < 0:
-            raise ValueError(f"no foot body {name!r} in the model")
+            raise WorkbenchError(f"no foot body {name!r} in the model")
         bodies.append(body)
     up, first, second = ground_frame(model)
     edges = [mu * first, -mu * first, mu * second, -mu * second]

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from workbench.build.osim import vec3
 from workbench.build.spec_rows import UnsupportedModelError
+from workbench.osim_files import vec3
 
 FIT_POINTS = 201
 FIT_DEGREE = 4  # MuJoCo's joint coupling is a quartic

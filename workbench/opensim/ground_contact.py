@@ -29,9 +29,17 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.build.osim import OsimError, read_mot
+from workbench.build.builder import build_model
+from workbench.build.schema import SPEC_TABLES
+from workbench.build.source import load_source
+from workbench.build.tables import csv_text, validate_frame
+from workbench.clips import motion_clip
 from workbench.config import option, path_field
+from workbench.errors import WorkbenchError
 from workbench.kinematics import turned_to_z_up, up_direction
+from workbench.osim_files import OsimError, read_mot
+from workbench.outputs import check_output, refuse_existing, replace_directory
+from workbench.tables import read_csv
 
 LOADED_FRACTION = 0.2
 """Load (fraction of body weight) above which a foot's centre of pressure is used."""
@@ -121,7 +129,7 @@ def foot_contacts(model: mujoco.MjModel, qpos: np.ndarray, forces: pd.DataFrame,
             raise OsimError(f"{source}: {load.body} needs a touch-down and a toe-off in the "
                             f"record ({len(touchdowns)} and {len(toe_offs)} found)")
 
-        def local(frames):
+        def local(frames, point=point, body=body):
             centres = []
             for frame in frames:
                 data.qpos[:] = qpos[frame]
@@ -199,7 +207,7 @@ def measured_ground_loads(path: Path | str, feet, frames: int, timestep_s: float
     ``workbench.kinematics.Y_UP_TO_Z_UP``; "" or "z": as recorded. The record must cover the
     clip's time span."""
     if up not in ("", "y", "z"):
-        raise ValueError(f"up must be 'y' or 'z', got {up!r}")
+        raise WorkbenchError(f"up must be 'y' or 'z', got {up!r}")
     loads, datafile = read_external_loads(path)
     data = read_mot(datafile, angles=False)
     start = float(data["time_s"].iloc[0]) if start_s is None else float(start_s)
@@ -251,17 +259,10 @@ class ContactImportConfig:
 
 def run_contact_import(config: ContactImportConfig) -> list[FootContact]:
     """Write a copy of ``config.specs`` with a floor and heel/toe spheres (module docstring)."""
-    from workbench.build.builder import build_model
-    from workbench.build.schema import SPEC_TABLES
-    from workbench.build.source import load_source
-    from workbench.build.tables import csv_text, read_csv, validate_frame
-    from workbench.mocap.clips import motion_clip
-    from workbench.outputs import check_output, refuse_existing, replace_directory
-
     if None in (config.motion, config.tables, config.specs, config.out):
-        raise ValueError("give --motion, --tables, --specs (the model) and --out (new specs)")
+        raise WorkbenchError("give --motion, --tables, --specs (the model) and --out (new specs)")
     if not config.radius_m > 0:
-        raise ValueError(f"--radius-m must be positive, got {config.radius_m}")
+        raise WorkbenchError(f"--radius-m must be positive, got {config.radius_m}")
     check_output(config.out, directory=True)
     refuse_existing(config.out)
     model = build_model("full", load_source(config.tables, config.specs))
@@ -277,7 +278,7 @@ def run_contact_import(config: ContactImportConfig) -> list[FootContact]:
     rows = validate_frame(read_csv(geoms), SPEC_TABLES["geoms"], str(geoms))
     clash = {r["name"] for r in rows} & {r["name"] for r in contact_rows(model, contacts, 0.1)}
     if clash:
-        raise ValueError(f"{geoms}: already has geoms {sorted(clash)}; contact was added before?")
+        raise WorkbenchError(f"{geoms}: already has geoms {sorted(clash)}; contact was added before?")
     files = {Path(config.out) / f.relative_to(config.specs): f.read_bytes()
              for f in Path(config.specs).rglob("*") if f.is_file()}
     files[Path(config.out) / "geoms.csv"] = csv_text(

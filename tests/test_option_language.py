@@ -1,0 +1,78 @@
+"""One option language across every command and subcommand (README, "A first session"): ``--out``
+is a folder, ``--out-file`` a file, an importer's outputs are ``--out-tables``/``--out-specs``
+(``--tables``/``--specs`` are always the model read), no former spellings and no abbreviations
+are accepted, and every parser takes ``--debug``. Checked on the parsers' own help texts."""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import io
+import re
+from pathlib import Path
+
+import pytest
+import tomllib
+
+SCRIPTS = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"][
+    "scripts"]
+SUBCOMMANDS = {"ostrich-import": ["mjcf", "osim", "mot", "architecture", "contact"],
+               "ostrich-export": ["osim"],
+               "ostrich-mocap": ["ik", "fill", "train-filler", "cyclic", "virtual-markers",
+                                 "accelerations", "pose-prior"]}
+PARSERS = [(name, sub) for name in sorted(SCRIPTS) for sub in SUBCOMMANDS.get(name, [None])]
+
+
+def command(name: str):
+    module, function = SCRIPTS[name].split(":")
+    return getattr(importlib.import_module(module), function)
+
+
+def help_options(name: str, sub: str | None) -> dict[str, str]:
+    """Each option of the parser and its help text, from ``--help``."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), pytest.raises(SystemExit) as done:
+        command(name)(([sub] if sub else []) + ["--help"])
+    assert done.value.code == 0
+    options, current = {}, None
+    for line in out.getvalue().splitlines():
+        found = re.match(r"^  (--[a-z0-9-]+)(?:[ ,]|$)(.*)", line)
+        if found:
+            current = found.group(1)
+            options[current] = found.group(2)
+        elif current and line.startswith("   "):
+            options[current] += " " + line.strip()
+        else:
+            current = None
+    return {flag: " ".join(text.split()) for flag, text in options.items()}
+
+
+def test_the_mocap_subcommands_listed_here_are_the_commands():
+    from workbench.mocap.cli import COMMANDS
+
+    assert sorted(COMMANDS) == sorted(SUBCOMMANDS["ostrich-mocap"])
+
+
+@pytest.mark.parametrize("name,sub", PARSERS)
+def test_options_mean_one_thing(name, sub):
+    options = help_options(name, sub)
+    assert "--debug" in options
+    if "--out" in options:
+        assert re.search(r"folder|directory", options["--out"]), options["--out"]
+    if "--out-file" in options:
+        assert not re.search(r"folder|directory", options["--out-file"]), options["--out-file"]
+    if "--out-tables" in options or "--out-specs" in options:
+        assert "--tables" not in options and "--specs" not in options
+    for flag in options:
+        assert flag == flag.lower() and "_" not in flag
+
+
+@pytest.mark.parametrize("argv,unknown", [
+    (["--policy", "x", "--out", "y.csv"], "--out"),            # --out-file's former spelling
+    (["--policy", "x", "--episode", "3"], "--episode"),         # an abbreviation of --episodes
+])
+def test_former_spellings_and_abbreviations_are_refused(argv, unknown, capsys):
+    with pytest.raises(SystemExit) as done:
+        command("ostrich-evaluate")(argv)
+    assert done.value.code == 2
+    assert f"unrecognized arguments: {unknown}" in capsys.readouterr().err
