@@ -198,5 +198,5 @@ def test_learning_curves_average_runs_on_common_steps(tmp_path):
 
     cut = load_logs([str(tmp_path / "a"), str(tmp_path / "b")], max_steps=150)
     assert [list(log.steps) for log in cut] == [[100], [100]]
-    assert curves_main(["--runs", str(tmp_path / "a"), "--max-steps", "200", "--out",
+    assert curves_main(["--runs", str(tmp_path / "a"), "--max-steps", "200", "--out-file",
                         str(tmp_path / "cut.png")]) == 0

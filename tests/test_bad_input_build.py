@@ -45,6 +45,11 @@ def _zero_axis(frame):
     return frame
 
 
+def _lengthrange_zero_width(frame):
+    frame.loc[0, ["lengthrange_lo_m", "lengthrange_hi_m"]] = ["0.4", "0.4"]
+    return frame
+
+
 def _lengthrange_reversed(frame):
     frame.loc[0, ["lengthrange_lo_m", "lengthrange_hi_m"]] = ["0.9", "0.5"]
     return frame
@@ -87,6 +92,9 @@ CASES = {
                               ["muscles.csv", "line 2 (r_ic)", "column 'range_lo'"]),
     "lmin above one": ("muscle_tables/muscles.csv", _set(0, "lmin", "1.2"),
                        ["muscles.csv", "line 2 (r_ic)", "column 'lmin'", "bracket"]),
+    "length range of zero width": ("muscle_tables/muscles.csv", _lengthrange_zero_width,
+                                   ["muscles.csv", "line 2 (r_ic)", "column 'lengthrange_lo_m'",
+                                    "ostrich-calibrate"]),
     "length range reversed": ("muscle_tables/muscles.csv", _lengthrange_reversed,
                               ["muscles.csv", "line 2 (r_ic)", "column 'lengthrange_lo_m'"]),
 }

@@ -11,7 +11,11 @@ CASES = {
     "no samples": (["--samples", "0", "--out", "{tmp}/c"], "--samples must be at least 1"),
     "one moment-arm point": (["--moment-arm-points", "1", "--out", "{tmp}/c"],
                              "--moment-arm-points must be at least 2"),
-    "no workers": (["--workers", "0", "--out", "{tmp}/c"], "--workers must be at least 1"),
+    "no threads": (["--threads", "0", "--out", "{tmp}/c"], "--threads must be at least 1"),
+    "unknown builtin muscle": (["--variant", "neck", "--builtin", "--builtin-muscles", "nosuch",
+                                "--out", "{tmp}/c"],
+                               "--builtin-muscles nosuch: no such muscle of the model; the valid "
+                               "ones: longus_colli_dorsali"),
     "write-tables without tables": (["--write-tables"], "name its folder with --tables"),
     "out is a file": (["--out", "{keep}"], "exists and is not a directory"),
     "missing tables": (["--tables", "{tmp}/none", "--out", "{tmp}/c"], "file not found"),

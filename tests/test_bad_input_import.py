@@ -10,6 +10,7 @@ from tests.conftest import assert_writes_nothing
 from workbench.opensim.cli import import_main
 
 ARM = Path(__file__).parent / "data" / "arm.xml"
+RANKIN = Path(__file__).parents[1] / "reference_data" / "rankin2016" / "Rankin2016_Ostrich.osim"
 
 CASES = {
     "no target folders": (["mjcf", str(ARM)], "give --out-tables and --out-specs"),
@@ -17,6 +18,8 @@ CASES = {
                       "no such model file"),
     "bad variant pair": (["mjcf", str(ARM), "--variant", "neck", "--out-tables", "{tmp}/t",
                           "--out-specs", "{tmp}/s"], "--variant must look like NAME=VALUE"),
+    "one length sample": (["osim", str(RANKIN), "--out-tables", "{tmp}/t", "--out-specs",
+                           "{tmp}/s", "--length-samples", "1"], "--length-samples must be at least 2"),
 }
 
 

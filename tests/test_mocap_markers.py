@@ -301,3 +301,27 @@ def test_a_pose_prior_carries_a_joint_whose_marker_is_hidden(models):
 
     assert mtp_error(with_prior) < 0.7 * mtp_error(without)
     assert _leg_rmse_deg(model, with_prior, truth) < _leg_rmse_deg(model, without, truth)
+
+
+def test_a_marker_on_a_body_the_variant_lacks_is_refused_naming_the_row(tmp_path, refused):
+    """The default markers sit on the legs; the neck variant has none of those bodies."""
+    import csv
+
+    import mujoco
+
+    from workbench.build import build_model
+    from workbench.mocap.cli import main as mocap_main
+    from workbench.mocap.markers import DEFAULT_MARKERS
+
+    neck = build_model("neck")
+    with open(DEFAULT_MARKERS, newline="") as table:
+        rows = list(csv.DictReader(table))
+    line, row = next((k + 2, r) for k, r in enumerate(rows)
+                     if mujoco.mj_name2id(neck, mujoco.mjtObj.mjOBJ_BODY, r["body"]) < 0)
+    trial = tmp_path / "trial.trc"
+    trial.write_text("not read: the markers table is checked first\n")
+    refused(mocap_main(["ik", "--files", str(trial), "--variant", "neck", "--out",
+                        str(tmp_path / "clips")]),
+            f"markers.csv, line {line} ({row['name']}), column 'body': no body {row['body']!r} "
+            "in variant neck; its bodies: ostrich")
+    assert not (tmp_path / "clips").exists()

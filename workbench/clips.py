@@ -83,7 +83,7 @@ def load_clip(name: str, model_name: str = "ostrich", folder: Path | None = None
         name = path.stem
     elif not name or Path(name).name != name or name.startswith("."):
         raise WorkbenchError(f"clip name {name!r} must be a plain name (no folders) or a .npz file; "
-                         "see list_clips()")
+                             "see list_clips()")
     else:
         path = (folder or CLIPS_DIR) / model_name / f"{name}.npz"
     if not path.is_file():
@@ -184,7 +184,7 @@ def motion_clip(model: mujoco.MjModel, motion, name: str, timestep_s: float = 0.
     missing = [j for j in joints if j not in motion.columns]
     if missing:
         raise WorkbenchError(f"the motion has no column for joint {missing[0]!r} "
-                         f"({len(missing)} of {len(joints)} missing)")
+                             f"({len(missing)} of {len(joints)} missing)")
     time = motion["time_s"].to_numpy(float)
     if len(time) < 4 or np.any(np.diff(time) <= 0):
         raise WorkbenchError("the motion needs at least 4 frames at increasing times")
@@ -242,12 +242,12 @@ def check_clip_joints(model: mujoco.MjModel, clip: Clip) -> None:
     if sorted(clip.joint_names) == sorted(joints):
         first = next(k for k, (a, b) in enumerate(zip(clip.joint_names, joints)) if a != b)
         raise WorkbenchError(f"clip {clip.name}'s joints are the model's in another order (column "
-                         f"{first}: {clip.joint_names[first]}, the model's {joints[first]}): its "
-                         "angles belong to another hinge order; convert it with "
-                         "workbench.clips.reordered_clip")
+                             f"{first}: {clip.joint_names[first]}, the model's {joints[first]}): its "
+                             "angles belong to another hinge order; convert it with "
+                             "workbench.clips.reordered_clip")
     missing = [name for name in joints if name not in clip.joint_names]
     raise WorkbenchError(f"clip {clip.name} is not a clip of this model: "
-                     + (f"it lacks the joint {missing[0]}" if missing else
+                         + (f"it lacks the joint {missing[0]}" if missing else
                         f"{len(clip.joint_names)} joints against the model's {len(joints)}"))
 
 
@@ -260,7 +260,7 @@ def clip_of_fewer_joints(model: mujoco.MjModel, clip: Clip) -> Clip:
     missing = [name for name in joints if name not in clip.joint_names]
     if missing or model.nq != model.njnt:
         raise WorkbenchError(f"clip {clip.name} is not a clip of this model: "
-                         + (f"it lacks the joint {missing[0]}" if missing else
+                             + (f"it lacks the joint {missing[0]}" if missing else
                             "the model has joints other than hinges and slides"))
     columns = [clip.joint_names.index(name) for name in joints]
     if columns != sorted(columns):

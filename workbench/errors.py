@@ -28,3 +28,15 @@ class TableError(WorkbenchError):
         if column is not None:
             where += f", column '{column}'"
         super().__init__(f"{where}: {message}")
+
+
+def check_names(given, known, what: str, option: str) -> None:
+    """Refuse the first of ``given`` that is not in ``known`` (e.g. muscles of the model):
+    a ``WorkbenchError`` naming ``option`` and listing the valid ``what`` (the first 20)."""
+    known = list(known)
+    for name in given:
+        if name not in known:
+            shown = ", ".join(known[:20]) + (f" and {len(known) - 20} more" if len(known) > 20
+                                             else "")
+            raise WorkbenchError(f"{option} {name}: no such {what}; the valid ones: "
+                                 f"{shown or 'none'}")

@@ -155,7 +155,7 @@ def reordered_qpos(source: mujoco.MjModel, target: mujoco.MjModel, qpos: np.ndar
         old = sorted(old)  # the source's order, in which its hinges turn the body
         if len(joints) != 3:
             raise WorkbenchError(f"reordered_qpos: body {target.body(body).name!r} needs three "
-                             "hinges to be reordered")
+                                 "hinges to be reordered")
         axes_old, axes_new = source.jnt_axis[old], target.jnt_axis[joints]
         for frame, values in enumerate(qpos):
             rotation = np.eye(3)

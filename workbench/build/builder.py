@@ -30,7 +30,7 @@ class _Builder:
     def __init__(self, checked: CheckedSource, variant: str, inertia: str = "tabulated"):
         if inertia not in INERTIA_SOURCES:
             raise WorkbenchError(f"unknown inertia source {inertia!r}; known: "
-                             f"{', '.join(INERTIA_SOURCES)}")
+                                 f"{', '.join(INERTIA_SOURCES)}")
         self.inertia, self.notes = inertia, []
         if variant not in checked.settings["variants"]:
             raise WorkbenchError(f"unknown variant {variant!r}; known: "

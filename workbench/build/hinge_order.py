@@ -44,12 +44,12 @@ def with_hinge_order(source: ModelSource, orders: dict[str, tuple[str, ...]],
         names = joints.loc[rows, "name"].tolist()
         if sorted(names) != sorted(order) or len(set(order)) != len(order):
             raise WorkbenchError(f"with_hinge_order: body {body!r} has the joints "
-                             f"{', '.join(names)}; the order {', '.join(order)} must name each once")
+                                 f"{', '.join(names)}; the order {', '.join(order)} must name each once")
         if any(joints.loc[rows, "type"] != "hinge"):
             raise WorkbenchError(f"with_hinge_order: body {body!r} has joints other than hinges")
         if joints.loc[rows, "variants"].nunique() != 1:
             raise WorkbenchError(f"with_hinge_order: body {body!r}'s joints belong to different "
-                             "variants; reorder them in the tables instead")
+                                 "variants; reorder them in the tables instead")
         index = joints.index.tolist()
         label = dict(zip(names, rows))
         for position, name in zip(sorted(rows), order):
@@ -119,7 +119,7 @@ def with_fixed_bodies(source: ModelSource, bodies: list[str],
         unknown = sorted(set(muscle_groups) - set(muscles.group))
         if unknown:
             raise WorkbenchError(f"muscle_groups: no muscle group {', '.join(unknown)} (the tables "
-                             f"have {', '.join(sorted(set(muscles.group)))})")
+                                 f"have {', '.join(sorted(set(muscles.group)))})")
         kept = set(muscles.name[muscles.group.isin(muscle_groups)])
         fixed.tables["muscles"] = muscles[muscles.name.isin(kept)].reset_index(drop=True)
         for table in ("path_points", "wrapping"):

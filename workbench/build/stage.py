@@ -65,7 +65,7 @@ def run(config: BuildConfig) -> BuildResult:
     check_output(config.render, option="--render")
     if config.render and min(config.width, config.height) < 1:
         raise WorkbenchError(f"--width and --height must be at least 1, got {config.width} x "
-                         f"{config.height}")
+                             f"{config.height}")
     start = time.perf_counter()
     notes: list[str] = []
     spec = build_spec(config.variant, load_source(config.tables, config.specs), config.inertia,
@@ -117,7 +117,7 @@ def refuse_existing_tables(tables: Path | None, specs: Path | None, force: bool)
     """Refuse a missing ``--tables``/``--specs`` or ones that already hold tables (unless ``force``)."""
     if tables is None or specs is None:
         raise WorkbenchError("give --out-tables and --out-specs: the folders the imported tables are written "
-                         "to (nothing is written into the project's own unless you name them)")
+                             "to (nothing is written into the project's own unless you name them)")
     existing = [p for p in (Path(tables), Path(specs)) if p.is_dir() and any(p.glob("*.csv"))]
     if existing and not force:
         raise WorkbenchError(f"{existing[0]} already holds tables; add --force to overwrite them")

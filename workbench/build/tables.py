@@ -142,8 +142,9 @@ def _vector_problem(record: dict, names: set[str]) -> tuple[str, str] | None:
 
 def row_problem(record: dict, names: set[str]) -> tuple[str, str] | None:
     """(column, message) of the first cross-column rule a parsed row breaks, or None:
-    lo <= hi pairs, muscle range lo < hi and lmin < 1 < lmax, non-zero quaternions and
-    joint axes, non-negative masses."""
+    lo <= hi pairs, muscle range lo < hi and lmin < 1 < lmax, a muscle length range of
+    non-zero width (or both ends 0: MuJoCo computes it), non-zero quaternions and joint axes,
+    non-negative masses."""
     problem = _pair_problem(record, names) or _vector_problem(record, names)
     if problem:
         return problem
@@ -156,6 +157,12 @@ def row_problem(record: dict, names: set[str]) -> tuple[str, str] | None:
         if not record["lmin"] < 1 < record["lmax"]:
             return "lmin", (f"lmin = {record['lmin']} and lmax = {record['lmax']} must bracket "
                             "the optimal length 1")
+        low, high = record.get("lengthrange_lo_m"), record.get("lengthrange_hi_m")
+        if low is not None and low == high != 0:
+            return "lengthrange_lo_m", (
+                f"lengthrange_lo_m = lengthrange_hi_m = {low}: a range of zero width makes "
+                "MuJoCo's compiler search the range by simulation (minutes per model); measure "
+                "it with ostrich-calibrate, or leave both 0 to let MuJoCo compute it")
     return None
 
 

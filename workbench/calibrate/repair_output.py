@@ -37,7 +37,7 @@ def split_variant(original: ModelSource, repaired: PathRepairs, keep_as: str) ->
     variant, every = repaired.variant, original.table_variants
     if keep_as in original.variants:
         raise WorkbenchError(f"variant {keep_as!r} exists already; name another to keep the "
-                         f"original {variant!r} as")
+                             f"original {variant!r} as")
     out = original.copy()
     out.settings["variants"][keep_as] = dict(out.settings["variants"][variant])
     order = out.table_variants  # variant names listed in this order, as imported

@@ -64,10 +64,10 @@ def _checked_pairs(config: RepairPathsConfig, source) -> list[tuple[str, str]]:
     for variant, keep in pairs:
         if variant not in variants:
             raise WorkbenchError(f"--repair {variant}={keep}: no variant {variant!r} with rows of "
-                             f"its own (the tables have {', '.join(variants)})")
+                                 f"its own (the tables have {', '.join(variants)})")
         if keep in source.variants or keeps.count(keep) > 1:
             raise WorkbenchError(f"--repair {variant}={keep}: variant {keep!r} exists already; "
-                             f"name another to keep the original {variant!r} as")
+                                 f"name another to keep the original {variant!r} as")
     return pairs
 
 

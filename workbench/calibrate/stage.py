@@ -21,7 +21,7 @@ from workbench.calibrate.jumps import dedupe, jumps_at, scan_jumps, swept_joints
 from workbench.calibrate.lengths import Extreme, LengthModel, diverse_starts, refine, sample_extremes
 from workbench.calibrate.moment_arms import moment_arm_curves
 from workbench.config import option, path_field
-from workbench.errors import WorkbenchError
+from workbench.errors import WorkbenchError, check_names
 from workbench.outputs import FORCE_HELP, check_output
 
 CANDIDATES = 40
@@ -158,15 +158,15 @@ def _builtin(model, muscles: list[MuscleJoints], names: list[str], bar) -> pd.Da
 
 
 def check_config(config: CalibrateConfig) -> None:
-    """ValueError naming the option for a value that cannot work."""
+    """A WorkbenchError naming the option for a value that cannot work."""
     for name, least in (("samples", 1), ("starts", 0), ("max_iterations", 1), ("threads", 1),
                         ("moment_arm_points", 2), ("jump_poses", 0), ("jump_steps", 2)):
         if getattr(config, name) < least:
             raise WorkbenchError(f"--{name.replace('_', '-')} must be at least {least}, got "
-                             f"{getattr(config, name)}")
+                                 f"{getattr(config, name)}")
     if config.write_tables and config.tables is None:
         raise WorkbenchError("--write-tables edits muscles.csv: name its folder with --tables "
-                         "(the project's own is muscle_tables/)")
+                             "(the project's own is muscle_tables/)")
 
     check_output(config.out, directory=True)
 
@@ -178,12 +178,14 @@ def run(config: CalibrateConfig) -> CalibrationResult:
     base = (source.settings["variants"].get(config.variant) or {}).get("base")
     if config.write_tables and base:
         raise WorkbenchError(f"--write-tables: variant {config.variant} is derived from {base} in "
-                         f"model.yaml and has no muscle rows of its own; writing would change "
-                         f"{base}'s")
+                             f"model.yaml and has no muscle rows of its own; writing would change "
+                             f"{base}'s")
     model = build_model(config.variant, source)
     muscles = muscle_joints(model)
     if not muscles:
         raise WorkbenchError(f"variant {config.variant!r} has no muscles to calibrate")
+    check_names(config.builtin_muscles, [m.muscle for m in muscles], "muscle of the model",
+                "--builtin-muscles")
     lengths, seconds = LengthModel(model), {}
     start = time.perf_counter()
     with tqdm(total=config.samples, desc="sampling poses", disable=not config.progress) as bar:

@@ -42,6 +42,10 @@ class Policy:
             raise FileNotFoundError(f"{folder} holds no policy.pt (train one with ostrich-train)")
         try:
             saved = torch.load(path, weights_only=False)
+        except Exception as error:  # any failure to read the file is the file's: name it
+            raise WorkbenchError(f"{path} cannot be read as a policy (truncated or not written "
+                                 f"by ostrich-train): {type(error).__name__}: {error}") from error
+        try:
             self.config = saved["config"]
             fields = {f: self.config[f] for f in AgentConfig.__dataclass_fields__
                       if f in self.config}  # policies written before a field existed: its default
@@ -51,8 +55,9 @@ class Policy:
             self.residual_size = RESIDUAL_ACTIONS if self.config.get("residual_force_bw") else 0
             self.action_size -= self.residual_size
             self.actor.load_state_dict(saved["actor"])
-        except (KeyError, RuntimeError, EOFError, ValueError) as error:
+        except (KeyError, TypeError, RuntimeError, EOFError, ValueError) as error:
             raise WorkbenchError(f"{path} is not a policy written by ostrich-train: {error}") from error
+        _refuse_non_finite(self.actor, path)
         self.actor.eval()
         self.task = self.config["task"]
 
@@ -64,9 +69,21 @@ class Policy:
         observations = np.asarray(observations, dtype=np.float32)
         if observations.shape[-1] != self.observation_size:
             raise WorkbenchError(f"the policy expects {self.observation_size} observation values, "
-                             f"got {observations.shape[-1]} (trained on {self.task})")
+                                 f"got {observations.shape[-1]} (trained on {self.task})")
         with torch.no_grad():
             return self.actor(torch.as_tensor(observations)).numpy()[..., :self.action_size]
+
+
+def _refuse_non_finite(actor, path: Path) -> None:
+    """A policy whose weights or normaliser hold NaN or inf (a diverged run) acts as garbage."""
+    import torch
+
+    tensors = list(actor.state_dict().values())
+    bad = sum(int((~torch.isfinite(t)).sum()) for t in tensors if t.is_floating_point())
+    if bad:
+        total = sum(t.numel() for t in tensors if t.is_floating_point())
+        raise WorkbenchError(f"{path}: {bad} of {total} weights are NaN or infinite (the run "
+                             "diverged); train again, e.g. with a lower learning rate")
 
 
 def load_policy(folder: Path) -> Policy:

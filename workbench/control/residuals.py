@@ -43,7 +43,7 @@ class RootResidual:
         for name in ("anneal_steps", "start_step"):
             if not isinstance(getattr(self, name), (int, np.integer)) or getattr(self, name) < 0:
                 raise WorkbenchError(f"residual {name} must be an integer >= 0, got "
-                                 f"{getattr(self, name)!r}")
+                                     f"{getattr(self, name)!r}")
         self.steps, self._scales = int(self.start_step), None
 
     @property

@@ -136,12 +136,12 @@ def choose_policy(config: RolloutConfig, spec):
         return lambda timestep: np.zeros(spec.shape)
     if not Path(config.policy).is_dir():
         raise WorkbenchError(f"unknown policy {config.policy!r}; use random, zero or the directory "
-                         "of a trained policy")
+                             "of a trained policy")
 
     policy = load_policy(Path(config.policy))
     if policy.action_size != spec.shape[0]:
         raise WorkbenchError(f"policy {config.policy} has {policy.action_size} actions; "
-                         f"{config.task} has {spec.shape[0]}")
+                             f"{config.task} has {spec.shape[0]}")
     return lambda timestep: policy(flat_observation(timestep.observation)[None])[0]
 
 
@@ -172,7 +172,7 @@ def check(config: RolloutConfig) -> None:
     for name in ("steps", "width", "height", "strip_frames"):
         if getattr(config, name) < 1:
             raise WorkbenchError(f"--{name.replace('_', '-')} must be at least 1, got "
-                             f"{getattr(config, name)}")
+                                 f"{getattr(config, name)}")
 
 
 def run(config: RolloutConfig) -> RolloutResult:

@@ -61,7 +61,7 @@ MUSCLE_VARIANTS = ("full", "legs")
 def _muscle_variant(variant: str) -> str:
     if variant not in MUSCLE_VARIANTS:
         raise WorkbenchError(f"unknown variant {variant!r} for a muscle task; use "
-                         f"{' or '.join(MUSCLE_VARIANTS)}")
+                             f"{' or '.join(MUSCLE_VARIANTS)}")
     return variant
 
 
@@ -206,5 +206,5 @@ def load(domain: str, task: str, task_kwargs: dict | None = None,
     unknown = sorted(set(task_kwargs or {}) - set(accepted))
     if unknown:
         raise WorkbenchError(f"task {domain}/{task} takes no {', '.join(map(repr, unknown))}; it "
-                         f"takes {', '.join(accepted)}")
+                             f"takes {', '.join(accepted)}")
     return factory(environment_kwargs=environment_kwargs, **(task_kwargs or {}))

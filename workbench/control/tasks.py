@@ -40,10 +40,10 @@ class OstrichTask(base.Task):
                  feedback: LengthFeedback | dict | None = None, effort: float = 0.0):
         if action_mapping not in ("affine", "published"):
             raise WorkbenchError(f"unknown action mapping {action_mapping!r}; use 'affine' or "
-                             "'published'")
+                                 "'published'")
         if random is not None and not isinstance(random, (int, np.integer, np.random.RandomState)):
             raise WorkbenchError(f"random must be an integer seed or a numpy RandomState, got "
-                             f"{random!r}")
+                                 f"{random!r}")
         super().__init__(random=random)
         self.action_mapping = action_mapping
         if isinstance(residual, dict):
@@ -52,7 +52,7 @@ class OstrichTask(base.Task):
         self.residual_actions: np.ndarray | None = None
         if action_space not in ACTION_SPACES:
             raise WorkbenchError(f"unknown action space {action_space!r}; use "
-                             f"{', '.join(ACTION_SPACES)}")
+                                 f"{', '.join(ACTION_SPACES)}")
         self.action_space = action_space
         if not (isinstance(effort, (int, float)) and np.isfinite(effort) and effort >= 0):
             raise WorkbenchError(f"effort must be a finite weight >= 0, got {effort!r}")
@@ -91,7 +91,7 @@ class OstrichTask(base.Task):
         action = np.asarray(action, dtype=float)
         if action.shape != (self.action_size(physics),):
             raise WorkbenchError(f"action has shape {action.shape}, expected "
-                             f"({self.action_size(physics)},)")
+                                 f"({self.action_size(physics)},)")
         if self.residual:
             action, self.residual_actions = action[:physics.model.nu], action[physics.model.nu:]
             self.residual.apply(physics, physics.ROOT_BODY, self.residual_actions)
@@ -109,7 +109,7 @@ class OstrichTask(base.Task):
         muscles = physics.muscle_ids()
         if len(muscles) != physics.model.nu:
             raise WorkbenchError(f"the {self.action_space} action space needs a model whose "
-                             "actuators are all muscles")
+                                 "actuators are all muscles")
         targets, velocities = self.length_targets(physics, action)
         return self.feedback.excitations(physics.model, physics.data, muscles, targets, velocities)
 

@@ -82,7 +82,7 @@ def _check_output(config: TrainConfig) -> None:
                    and getattr(saved, f.name) != getattr(config, f.name)]
         if changed:
             raise WorkbenchError(f"--resume: {', '.join('--' + c.replace('_', '-') for c in changed)} "
-                             f"differ from the run's saved config in {out}")
+                                 f"differ from the run's saved config in {out}")
         if latest_checkpoint(out) is None:
             raise CheckpointError(f"{out} holds no checkpoint to resume from")
     elif out.exists() and (out.is_file() or any(out.iterdir())):
@@ -167,7 +167,7 @@ class Trainer:
         observation = env.reset().observation
         if "muscle_lengths" not in observation:
             raise WorkbenchError(f"--exploration dep needs muscle lengths in the observation; "
-                             f"{self.config.task} has none")
+                                 f"{self.config.task} has none")
         start = 0
         for key, value in observation.items():
             if key == "muscle_lengths":
@@ -199,7 +199,7 @@ class Trainer:
                                   f"{(self.observation_size, self.action_size)}")
         if self.config.steps < state["steps"]:
             raise WorkbenchError(f"--steps {self.config.steps} is below the {state['steps']} steps "
-                             f"the run in {self.out} has reached; give a larger budget")
+                                 f"the run in {self.out} has reached; give a larger budget")
         self.agent.load_state_dict(state["agent"])
         for name in COUNTERS:
             setattr(self, name, state[name])

@@ -112,16 +112,16 @@ class TrainConfig(AgentConfig):
                      "replay_size"):
             if getattr(self, name) <= 0:
                 raise WorkbenchError(f"--{name.replace('_', '-')} must be positive, got "
-                                 f"{getattr(self, name)}")
+                                     f"{getattr(self, name)}")
         for name in ("test_episodes", "workers", "initial_random_steps", "learning_starts",
                      "batch_iterations", "residual_anneal_steps"):
             if getattr(self, name) < 0:
                 raise WorkbenchError(f"--{name.replace('_', '-')} must be >= 0, got "
-                                 f"{getattr(self, name)}")
+                                     f"{getattr(self, name)}")
 
         if self.action_space not in ACTION_SPACES:
             raise WorkbenchError(f"--action-space must be one of {', '.join(ACTION_SPACES)}, got "
-                             f"{self.action_space!r}")
+                                 f"{self.action_space!r}")
         self._check_numbers()
         if self.envs_per_worker < 1:
             raise WorkbenchError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
@@ -134,26 +134,26 @@ class TrainConfig(AgentConfig):
             value = getattr(self, field.name)
             if isinstance(value, float) and not np.isfinite(value):
                 raise WorkbenchError(f"--{field.name.replace('_', '-')} must be a finite number, "
-                                 f"got {value}")
+                                     f"got {value}")
         ranges = {"discount": (0.0, 1.0), "target_update_rate": (0.0, 1.0)}
         for name, (low, high) in ranges.items():
             if not low < getattr(self, name) <= high:
                 raise WorkbenchError(f"--{name.replace('_', '-')} must be in ({low}, {high}], got "
-                                 f"{getattr(self, name)}")
+                                     f"{getattr(self, name)}")
         for name in ("actor_learning_rate", "critic_learning_rate", "temperature_learning_rate",
                      "sac_initial_temperature"):
             if not getattr(self, name) > 0:
                 raise WorkbenchError(f"--{name.replace('_', '-')} must be positive, got "
-                                 f"{getattr(self, name)}")
+                                     f"{getattr(self, name)}")
         for name in ("exploration_scale", "target_action_noise_clip", "residual_force_bw",
                      "residual_cost", "effort_weight", "feedback_stiffness_per_m",
                      "feedback_damping_per_m_s", "reference_span"):
             if getattr(self, name) < 0:
                 raise WorkbenchError(f"--{name.replace('_', '-')} must be >= 0, got "
-                                 f"{getattr(self, name)}")
+                                     f"{getattr(self, name)}")
         if not self.value_max > self.value_min:
             raise WorkbenchError(f"--value-max ({self.value_max}) must exceed --value-min "
-                             f"({self.value_min})")
+                                 f"({self.value_min})")
         if self.time_limit is not None and not self.time_limit > 0:
             raise WorkbenchError(f"--time-limit must be positive, got {self.time_limit}")
 

@@ -72,7 +72,7 @@ def load_motion(config: ViewConfig, model: mujoco.MjModel) -> Motion:
         motion = Motion(model.qpos0[None].copy(), ROLLOUT_STEP_S)
     if motion.qpos.shape[1] != model.nq:
         raise WorkbenchError(f"--{'clip' if config.clip else 'rollout'} has {motion.qpos.shape[1]} "
-                         f"joint positions per frame; --variant {config.variant} has {model.nq}")
+                             f"joint positions per frame; --variant {config.variant} has {model.nq}")
     if not 0 <= config.frame < len(motion.qpos):
         raise WorkbenchError(f"--frame {config.frame} is outside 0..{len(motion.qpos) - 1}")
     return motion
@@ -86,7 +86,7 @@ def _rollout_motion(path: Path, model: mujoco.MjModel) -> Motion:
             qpos, excitations = np.asarray(data["qpos"]), np.asarray(data["excitations"])
     except (OSError, ValueError, KeyError) as error:
         raise WorkbenchError(f"--rollout {path} is not a rollout record (qpos, excitations): "
-                         f"{error}") from None
+                             f"{error}") from None
     if excitations.shape[1:] != (model.nu,):
         excitations = None  # another model's actuators: show the motion uncoloured
     return Motion(qpos, ROLLOUT_STEP_S, excitations)

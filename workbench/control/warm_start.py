@@ -30,8 +30,8 @@ def clip_observations(env, arrays: dict) -> tuple[np.ndarray, np.ndarray]:
     frames = len(act)
     if frames > task.clip.frames or act.shape[1] != physics.model.na:
         raise WorkbenchError(f"static-optimisation file has {frames} frames x {act.shape[1]} "
-                         f"activations; clip {task.clip.name!r} has {task.clip.frames} frames and "
-                         f"the model {physics.model.na} activations")
+                             f"activations; clip {task.clip.name!r} has {task.clip.frames} frames and "
+                             f"the model {physics.model.na} activations")
     qpos, qvel = task.clip.qpos, task.clip.qvel
     env.reset()
     observations = []
@@ -60,7 +60,7 @@ def pretrain_actor(agent, config, epochs: int | None = None, batch_size: int = 1
     observations, actions = clip_observations(env, arrays)
     if actions.shape[1] != agent.action_size:
         raise WorkbenchError(f"static-optimisation file has {actions.shape[1]} excitations; the "
-                         f"task has {agent.action_size} actions")
+                             f"task has {agent.action_size} actions")
     agent.normalizer.record(observations)
     agent.normalizer.apply_statistics()
     inputs, targets = torch.as_tensor(observations), torch.as_tensor(actions, dtype=torch.float32)

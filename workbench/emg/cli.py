@@ -140,7 +140,7 @@ def _with_lab_emg(reference, described, config: EmgReportConfig):
     unknown = [str(c) for c in channels.columns if str(c) not in known]
     if unknown:
         raise WorkbenchError(f"{source}: EMG channel(s) {', '.join(unknown)} name no muscle of the "
-                         f"muscle map; use one of {', '.join(sorted(known))}")
+                             f"muscle map; use one of {', '.join(sorted(known))}")
     try:
         timing, mean = emg_timing(time, channels, strikes, toe_offs, config.emg_name,
                                   config.emg_fraction)

@@ -24,7 +24,7 @@ def joint_torques(model: mujoco.MjModel, result, model_damping: bool = False) ->
     the result was solved with (static optimisation's default: no damping)."""
     if result.qacc is None or result.contact_points is None:
         raise WorkbenchError("the result has no accelerations or contact points (an older file): "
-                         "solve it again with ostrich-static-opt")
+                             "solve it again with ostrich-static-opt")
     inverse = inverse_model(model, model_damping)
     data = mujoco.MjData(inverse)
     bodies = [mujoco.mj_name2id(inverse, mujoco.mjtObj.mjOBJ_BODY, f) for f in result.feet]

@@ -165,7 +165,7 @@ def reduce_residuals(model: mujoco.MjModel, clip: Clip, passes: int = 2, progres
     trunk frame, where given (e.g. :func:`shared_com_shift` over many clips of the bird)."""
     if not (max_root_shift_m > 0 and max_root_turn_rad >= 0 and max_com_shift_m >= 0):
         raise WorkbenchError("the bounds must be a root translation > 0 m, a root rotation >= 0 rad "
-                         "and a centre-of-mass shift >= 0 m")
+                             "and a centre-of-mass shift >= 0 m")
     bound = np.r_[np.full(3, max_root_shift_m), np.full(3, max_root_turn_rad)]
     dofs = ROOT_DOFS if max_root_turn_rad > 0 else 3
     shift, com = np.zeros((clip.frames, ROOT_DOFS)), np.zeros(3)

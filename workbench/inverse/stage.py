@@ -121,7 +121,7 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
         raise WorkbenchError(f"--residual-passes must be at least 0, got {config.residual_passes}")
     if not (np.isfinite(config.max_root_shift_m) and config.max_root_shift_m > 0):
         raise WorkbenchError(f"--max-root-shift-m must be a positive number, got "
-                         f"{config.max_root_shift_m}")
+                             f"{config.max_root_shift_m}")
     for name in ("max_root_turn_deg", "max_com_shift_m"):
         value = getattr(config, name)
         if not (np.isfinite(value) and value >= 0):
@@ -135,14 +135,14 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     source = load_source(config.tables, config.specs)
     if config.variant not in source.variants:
         raise WorkbenchError(f"--variant {config.variant}: the model's tables have no such variant "
-                         f"({', '.join(source.variants)})")
+                             f"({', '.join(source.variants)})")
     model = build_model(config.variant, source)
     entry = source.settings["variants"][config.variant] or {}
     base = build_model(entry["base"], source) if "base" in entry else None
     clip = clip_for_model(model, load_clip(config.clip, entry.get("model_name", "ostrich")), base)
     if clip.qpos.shape[1] != model.nq:
         raise WorkbenchError(f"clip {clip.name} has {clip.qpos.shape[1]} joint positions per frame, "
-                         f"variant {config.variant} {model.nq}: a clip of another model")
+                             f"variant {config.variant} {model.nq}: a clip of another model")
     options = dict(feet=tuple(config.feet), stance_from_clip=config.stance_from_clip,
                    toe_stance=config.toe_stance,
                    residual_weight=config.residual_weight, reserve_weight=config.reserve_weight,

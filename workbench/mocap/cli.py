@@ -69,7 +69,7 @@ def _clip_model(config: CyclicConfig):
     if config.tables is None:
         if config.model != "ostrich":
             raise WorkbenchError(f"--model {config.model}: clips of another model than the ostrich "
-                             "need that model's --tables and --specs")
+                                 "need that model's --tables and --specs")
         return build_model(config.variant or "full")
     source = load_source(config.tables, config.specs)
     return build_model(config.variant or next(iter(source.variants)), source)
@@ -88,13 +88,13 @@ def _cyclic(argv: list[str]) -> int:
             start, stop = (int(part) for part in config.frames.split(":"))
         except ValueError:
             raise WorkbenchError(f"--frames must be START:STOP (two frame numbers), got "
-                             f"{config.frames!r}") from None
+                                 f"{config.frames!r}") from None
         model = _clip_model(config)
         source = load_clip(config.clip, config.model)
         if source.qpos.shape[1] != model.nq:
             raise WorkbenchError(f"clip {config.clip} has {source.qpos.shape[1]} joint positions per "
-                             f"frame, the model {model.nq}: give the clip's model with --tables "
-                             "and --specs")
+                                 f"frame, the model {model.nq}: give the clip's model with --tables "
+                                 "and --specs")
         clip, joins = cyclic_clip(model, source, start, stop, config.repeats, config.blend,
                                   config.name or None)
         write_files_atomically({Path(config.out_file): clip_bytes(clip)})
@@ -176,7 +176,7 @@ def _ensemble_members(folder: Path | None, held_out: list[str], markers,
         raise WorkbenchError(f"{option_name} {folder}: no errors.csv to name its held-out clips")
     if sorted(pd.read_csv(errors, dtype={"clip": str})["clip"].unique()) != held_out:
         raise WorkbenchError(f"{option_name} {folder}: its networks were not trained with these "
-                         f"held-out clips ({', '.join(held_out)}); give its --seed and --held-out")
+                             f"held-out clips ({', '.join(held_out)}); give its --seed and --held-out")
     return list(getattr(filler, "members", [filler]))
 
 
@@ -192,7 +192,7 @@ def _train_filler(argv: list[str]) -> int:
             raise WorkbenchError("--networks must be at least 1 (0 only with --members-from)")
         if not 0.0 <= config.mirror_probability <= 1.0:
             raise WorkbenchError(f"--mirror-probability must be within 0 and 1, got "
-                             f"{config.mirror_probability}")
+                                 f"{config.mirror_probability}")
         check_new_output(config.out, directory=True)
         clips = {n: load_clip(n) for n in published_clips()}
         setup = FillEvaluation(config.held_out, seed=config.seed, networks=config.networks,
@@ -278,7 +278,7 @@ def _table_from_clips(config, make_table, what: str) -> None:
     unknown = left_out - set(published_clips())
     if unknown:
         raise WorkbenchError(f"--exclude names clips that are not published clips: "
-                         f"{', '.join(sorted(unknown))}")
+                             f"{', '.join(sorted(unknown))}")
     names = [n for n in published_clips() if n not in left_out]
     table = make_table(build_model("full"), [load_clip(n) for n in names])
     write_files_atomically({Path(config.out_file): table.to_csv(index=False,

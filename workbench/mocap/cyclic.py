@@ -66,11 +66,11 @@ def cyclic_qpos(clip: Clip, start: int, stop: int, repeats: int = 4,
     """The cyclic joint positions (repeats x (stop - start) frames) and the join figures."""
     if not 0 <= start < stop < clip.frames:
         raise WorkbenchError(f"--frames {start}:{stop} must lie within 0:{clip.frames - 1} "
-                         "(stop is the frame after the section)")
+                             "(stop is the frame after the section)")
     length = stop - start
     if length < 4 * blend or repeats < 1:
         raise WorkbenchError(f"the section needs at least {4 * blend} frames and one repeat, got "
-                         f"{length} frames and {repeats} repeats")
+                             f"{length} frames and {repeats} repeats")
     dt, section = clip.timestep_s, clip.qpos[start:stop + 1]
     mismatch = section[-1] - section[0]
     forward = forward_joint(clip, mismatch)

@@ -72,7 +72,7 @@ def checked_filler(folder: Path, names):
     filler = load_filler(folder)
     if tuple(filler.names) != tuple(names):
         raise WorkbenchError(f"the filler in {folder} was trained on markers "
-                         f"{', '.join(filler.names)}; these are {', '.join(names)}")
+                             f"{', '.join(filler.names)}; these are {', '.join(names)}")
     return filler
 
 

@@ -18,7 +18,7 @@ from workbench.errors import WorkbenchError
 from workbench.mocap.from_markers import MarkersToClips, marker_errors_png, markers_to_clips
 from workbench.mocap.ik import IKConfig
 from workbench.mocap.ik_priors import load_joint_accelerations, load_pose_prior
-from workbench.mocap.markers import load_markers
+from workbench.mocap.markers import check_marker_bodies, load_markers
 from workbench.outputs import check_new_output, replace_directory
 
 UP_CHOICES = Literal["", "y", "z"]
@@ -67,13 +67,14 @@ def ik_command(argv: list[str]) -> int:
             raise WorkbenchError("give --files FILE (repeatable) and --out FOLDER")
         if not (math.isfinite(config.floor_noise_m) and config.floor_noise_m >= 0):
             raise WorkbenchError(f"--floor-noise-m must be 0 or a positive number, got "
-                             f"{config.floor_noise_m}")
+                                 f"{config.floor_noise_m}")
         if not (math.isfinite(config.pose_prior_weight) and config.pose_prior_weight >= 0):
             raise WorkbenchError(f"--pose-prior-weight must be 0 or a positive number, got "
-                             f"{config.pose_prior_weight}")
+                                 f"{config.pose_prior_weight}")
         check_new_output(config.out, directory=True)
         model = build_model(config.variant)
         markers = load_markers(config.markers)
+        check_marker_bodies(model, markers, config.markers, config.variant)
         prior = config.pose_prior_weight > 0 and (config.pose_prior or config.variant == "full")
         ik = IKConfig(iterations=config.iterations, floor_noise_m=config.floor_noise_m,
                       joint_accelerations=load_joint_accelerations(config.joint_accelerations),

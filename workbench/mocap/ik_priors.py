@@ -86,7 +86,7 @@ def leg_pose_prior(model: mujoco.MjModel, clips, prefixes=LEG_PREFIXES) -> pd.Da
     values = np.concatenate([c.qpos[:, columns] for c in clips])
     if len(values) <= len(joints):
         raise WorkbenchError(f"{len(values)} frames cannot give the covariance of {len(joints)} "
-                         f"joints")
+                             f"joints")
     table = pd.DataFrame({"joint": joints, "mean_rad": values.mean(axis=0)})
     covariance = np.cov(values.T)
     for k, name in enumerate(joints):

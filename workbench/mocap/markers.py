@@ -71,6 +71,20 @@ def load_markers(path: Path | str | None = None) -> pd.DataFrame:
     return frame
 
 
+def check_marker_bodies(model: mujoco.MjModel, markers: pd.DataFrame, path: Path | str | None,
+                        variant: str) -> None:
+    """Refuse a markers table row whose body the model (``variant``) lacks: a TableError
+    naming the file, line, marker and the model's bodies."""
+    bodies = [model.body(i).name for i in range(1, model.nbody)]
+    for index, body in enumerate(markers.body):
+        if body not in bodies:
+            shown = ", ".join(bodies[:15]) + (f" and {len(bodies) - 15} more"
+                                               if len(bodies) > 15 else "")
+            raise TableError(str(path or DEFAULT_MARKERS), f"no body {body!r} in variant "
+                             f"{variant}; its bodies: {shown}", line=index + 2, column="body",
+                             row_name=markers.name.iloc[index])
+
+
 def marker_positions(model: mujoco.MjModel, qpos: np.ndarray, markers: pd.DataFrame,
                      offsets: np.ndarray | None = None) -> np.ndarray:
     """(frames, markers, 3) world positions by MuJoCo's kinematics; ``offsets`` (markers, 3)

@@ -94,7 +94,7 @@ def osim_virtual_markers(osim_path: Path | str, motion_path: Path | str,
     unknown = sorted(set(placements.body) - known)
     if unknown:
         raise WorkbenchError(f"placements name bodies {unknown} that {Path(osim_path).name} lacks; "
-                         f"its bodies: {', '.join(sorted(known))}")
+                             f"its bodies: {', '.join(sorted(known))}")
     coordinates = opensim_model.getCoordinateSet()
     names = [coordinates.get(i).getName() for i in range(coordinates.getSize())]
     slides = {n for n in names if coordinates.get(n).getMotionType() == 2}  # translational

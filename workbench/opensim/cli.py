@@ -100,7 +100,7 @@ def _import_architecture(argv: list[str]) -> int:
     def main():
         if config.tables is None:
             raise WorkbenchError("give --tables: the folder whose muscles.csv is edited (the "
-                             "project's own is muscle_tables/)")
+                                 "project's own is muscle_tables/)")
         result = import_architecture(config.path, config.tables, config.map)
         print(f"architecture of {len(result.merged)} muscles written into "
               f"{config.tables}/muscles.csv")

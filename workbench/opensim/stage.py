@@ -50,6 +50,9 @@ class OsimImportConfig:
 def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]]:
     """Import an OpenSim model into tables and specs (see ``workbench.opensim.importer``)."""
     refuse_existing_tables(config.out_tables, config.out_specs, config.force)
+    if config.length_samples < 2:  # one pose gives every range zero width
+        raise WorkbenchError(f"--length-samples must be at least 2 (the poses that span each "
+                             f"muscle's length range), got {config.length_samples}")
     converted = osim_to_spec(config.path, config.torus_via_points)
     set_length_ranges(converted.spec, config.length_samples)
     imported = import_specs({config.name: (converted.spec, Path(config.path).parent)},
@@ -157,8 +160,8 @@ def _clip_poses(model, clips: list[str]) -> dict:
         unknown = [j for j in clip.joint_names if j not in joints]
         if unknown or len(clip.joint_names) != len(joints):
             raise WorkbenchError(f"--clip {name}: its joints are not the exported model's "
-                             f"({len(clip.joint_names)} against {len(joints)}"
-                             + (f"; {unknown[0]!r} unknown)" if unknown else ")"))
+                                 f"({len(clip.joint_names)} against {len(joints)}"
+                                 + (f"; {unknown[0]!r} unknown)" if unknown else ")"))
         rows = np.unique(np.linspace(0, clip.frames - 1, REPORT_CLIP_FRAMES).round().astype(int))
         poses[f"clip {clip.name}"] = pd.DataFrame(clip.qpos[rows], columns=list(clip.joint_names))
     return poses

@@ -77,7 +77,7 @@ class AgentConfig:
             sizes = ()
         if not sizes or min(sizes) < 1:
             raise WorkbenchError(f"--hidden-sizes must be positive integers like 256,256, "
-                             f"got {self.hidden_sizes!r}")
+                                 f"got {self.hidden_sizes!r}")
         return sizes
 
     def bodies(self) -> tuple[tuple[str, tuple[int, ...]], tuple[str, tuple[int, ...]]]:
@@ -93,7 +93,7 @@ class AgentConfig:
                      "simba_critic_blocks"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
                 raise WorkbenchError(f"--{name.replace('_', '-')} must be a positive integer, got "
-                                 f"{getattr(self, name)!r}")
+                                     f"{getattr(self, name)!r}")
         return (("simba", (self.simba_actor_width, self.simba_actor_blocks)),
                 ("simba", (self.simba_critic_width, self.simba_critic_blocks)))
 

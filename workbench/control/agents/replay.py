@@ -125,7 +125,7 @@ class Replay:
             if values.shape[0] != target.shape[0] or values.shape[2:] != target.shape[2:] \
                     or values.shape[1] > target.shape[1]:
                 raise WorkbenchError(f"replay {name} in {folder} has shape {values.shape}, "
-                                 f"expected {target.shape}")
+                                     f"expected {target.shape}")
             target[:, :values.shape[1]] = values
         self.head = np.load(folder / "replay_head.npy")
         self.filled = np.load(folder / "replay_filled.npy")
