@@ -1,6 +1,9 @@
 """Outputs: paths checked before any computation, directories swapped in whole, Ctrl-C."""
 
+import hashlib
 import os
+import subprocess
+import sys
 
 import pytest
 from conftest import snapshot
@@ -179,3 +182,49 @@ def test_commands_keep_a_users_file_in_their_output_folder(tmp_path, capsys, com
     assert "my_notes.txt" in capsys.readouterr().err and snapshot(out) == before
     assert main(argv + ["--force"]) == 0
     assert (out / "my_notes.txt").read_text() == "keep me"
+
+
+def test_a_second_run_into_an_output_being_written_is_refused_naming_the_first(tmp_path):
+    """Two processes: the first claims the output and waits (it says so); the second is
+    refused at once with the first's process id; once the first exits its lock is gone."""
+    from workbench.outputs import LOCKS, claim_output
+
+    out = tmp_path / "run"
+    first = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from workbench.outputs import check_output; "
+         f"check_output({str(out)!r}, directory=True); print('claimed', flush=True); "
+         "sys.stdin.read()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert first.stdout.readline().strip() == "claimed"
+        with pytest.raises(OutputError, match=rf"is being written by another run \(process "
+                                              rf"{first.pid}: -c\)"):
+            check_output(out, directory=True)
+    finally:
+        first.communicate("")
+    assert first.returncode == 0
+    check_output(out, directory=True)  # released at the first's exit: this process takes it
+    check_output(out, directory=True)  # and may claim it again
+    stale = tmp_path / "stale"
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True)
+    lock = LOCKS / (hashlib.sha1(str(stale.resolve()).encode()).hexdigest() + ".lock")
+    lock.write_text(f"{dead.stdout.strip()}\nold command\n{stale}\n")
+    claim_output(stale)  # a lock whose process is gone is taken over
+    assert lock.read_text().split("\n")[0] == str(os.getpid())
+
+
+def test_training_into_a_folder_another_run_writes_is_refused(tmp_path, capsys):
+    from workbench.control.cli import train_main
+
+    out = tmp_path / "run"
+    first = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from workbench.outputs import claim_output; "
+         f"claim_output({str(out)!r}); print('claimed', flush=True); sys.stdin.read()"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert first.stdout.readline().strip() == "claimed"
+        assert train_main(["--out", str(out), "--task", "ostrich/neck_reach", "--steps", "10"]) == 2
+    finally:
+        first.communicate("")
+    assert f"is being written by another run (process {first.pid}" in capsys.readouterr().err
+    assert not out.exists()

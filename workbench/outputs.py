@@ -4,13 +4,18 @@
 folder: raises :class:`OutputError` (one line naming the path) when the path
 is of the wrong kind or its nearest existing folder is not writable. Every
 stage uses it, so it lives below them, with ``write_files_atomically`` (single
-files) and ``replace_directory`` (whole folders).
+files) and ``replace_directory`` (whole folders). Each checked output is also locked for the
+checking process (:func:`claim_output`), so that a second run into the same output is refused
+at once instead of one silently replacing the other's files.
 """
 
 from __future__ import annotations
 
+import atexit
+import hashlib
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -21,8 +26,72 @@ class OutputError(WorkbenchError):
     """An output path that cannot be written."""
 
 
+LOCKS = Path(tempfile.gettempdir()) / "workbench-output-locks"
+"""Where output locks live (never beside the user's files): one file per locked path."""
+_CLAIMED: dict[Path, Path] = {}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _release_claims() -> None:
+    for lock in _CLAIMED.values():
+        try:
+            if lock.read_text().split("\n", 1)[0] == str(os.getpid()):
+                lock.unlink()
+        except OSError:
+            pass
+    _CLAIMED.clear()
+
+
+atexit.register(_release_claims)
+
+
+def claim_output(path: Path | str, option: str = "--out") -> None:
+    """Lock ``path`` for this process until it exits. A path another running process has
+    claimed is refused (OutputError naming that process and its command line); a lock left
+    by a process that no longer runs is taken over; claiming again in the same process is a
+    no-op (a notebook may retry)."""
+    path = Path(path).resolve()
+    if path in _CLAIMED:
+        return
+    LOCKS.mkdir(exist_ok=True)
+    lock = LOCKS / (hashlib.sha1(str(path).encode()).hexdigest() + ".lock")
+    stamp = f"{os.getpid()}\n{' '.join(sys.argv)}\n{path}\n"
+    for _ in range(2):
+        try:
+            descriptor = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                pid, command = (lock.read_text().split("\n") + [""])[:2]
+                pid = int(pid)
+            except (OSError, ValueError):
+                pid, command = -1, ""
+            if pid == os.getpid():
+                _CLAIMED[path] = lock
+                return
+            if pid > 0 and _alive(pid):
+                raise OutputError(f"{option} {path} is being written by another run (process "
+                                  f"{pid}: {command}); wait for it or choose another name") from None
+            lock.unlink(missing_ok=True)  # stale: its process is gone
+            continue
+        with os.fdopen(descriptor, "w") as handle:
+            handle.write(stamp)
+        _CLAIMED[path] = lock
+        return
+    raise OutputError(f"{option} {path}: another run took its lock at the same moment")
+
+
 def check_output(path: Path | str | None, directory: bool = False, option: str = "--out") -> None:
-    """Raise OutputError if ``path`` cannot be written as a file (or ``directory``)."""
+    """Raise OutputError if ``path`` cannot be written as a file (or ``directory``), or if
+    another running process is writing it (:func:`claim_output`)."""
     if path is None:
         return
     path = Path(path)
@@ -38,6 +107,7 @@ def check_output(path: Path | str | None, directory: bool = False, option: str =
         raise OutputError(f"{option} {path}: {parent} is not a directory")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{option} {path}: {parent} is not writable")
+    claim_output(path, option)
 
 
 def refuse_existing(path: Path | str, option: str = "--out") -> None:

@@ -15,6 +15,7 @@ installed. ``OUT/sweep.csv`` lists the runs and their final numbers.
 from __future__ import annotations
 
 import itertools
+import socket
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -110,13 +111,39 @@ def train_one(config) -> dict:
             "test_success_rate": last.get("test_success_rate")}
 
 
+RAY_CONNECT_TIMEOUT_S = 10.0
+"""How long ``--ray HOST:PORT`` (or ``ray://HOST:PORT``) may take to answer before the sweep
+gives up, before Ray's own retries (minutes) begin."""
+
+
+def check_ray_address(address: str, timeout_s: float = RAY_CONNECT_TIMEOUT_S) -> None:
+    """Refuse an address of the form [ray://]HOST:PORT at which nothing accepts a connection
+    within ``timeout_s`` ('local' and 'auto' are Ray's own to resolve)."""
+    if address in ("local", "auto"):
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        raise WorkbenchError(f"--ray {address}: give 'local', 'auto', HOST:PORT or "
+                             "ray://HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as error:
+        raise WorkbenchError(f"--ray {address}: nothing answers there within {timeout_s:g} s "
+                             f"({error}); is the cluster's head running (ray start --head)?") \
+            from error
+
+
 def _on_ray(runs, config: SweepConfig) -> list[dict]:
+    check_ray_address(config.ray)
     import ray
 
     if config.ray == "local":
         ray.init(include_dashboard=False, ignore_reinit_error=True, log_to_driver=False)
     else:
-        ray.init(address=config.ray, include_dashboard=False, ignore_reinit_error=True)
+        try:
+            ray.init(address=config.ray, include_dashboard=False, ignore_reinit_error=True)
+        except ConnectionError as error:
+            raise WorkbenchError(f"--ray {config.ray}: {error}") from error
     try:
         remote = ray.remote(num_cpus=config.cpus_per_run, max_retries=0)(train_one)
         return ray.get([remote.remote(run) for run in runs])

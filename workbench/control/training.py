@@ -52,7 +52,7 @@ from workbench.control.training_config import TrainConfig, saved_config
 from workbench.control.warm_start import pretrain_actor
 from workbench.control.workers import Environments, flat_observation, load_task
 from workbench.errors import WorkbenchError
-from workbench.outputs import write_files_atomically
+from workbench.outputs import claim_output, write_files_atomically
 
 RESUMABLE_CHANGES = ("steps", "resume", "progress", "checkpoint_every", "test_episodes",
                      "workers", "torch_threads", "keep_replay")
@@ -75,6 +75,7 @@ class TrainResult:
 
 def _check_output(config: TrainConfig) -> None:
     out = Path(config.out)
+    claim_output(out)  # a second run (or resume) into the same folder is refused at once
     if config.resume:
         saved = saved_config(out)
         changed = [f.name for f in dataclasses.fields(TrainConfig)

@@ -76,13 +76,20 @@ class _Group:
 
 
 def _serve(connection, task: str, seeds: list[int], task_kwargs: dict | None) -> None:
-    group = _Group(task, seeds, task_kwargs)
-    connection.send(group.start())
-    while True:
-        actions = connection.recv()
-        if actions is None:
-            return
-        connection.send(group.step(actions))
+    """A worker's loop: step its environments until the learner says stop (None) or is gone
+    (its end of the pipe closed, e.g. killed): then it exits quietly, no traceback."""
+    try:
+        group = _Group(task, seeds, task_kwargs)
+        connection.send(group.start())
+        while True:
+            actions = connection.recv()
+            if actions is None:
+                return
+            connection.send(group.step(actions))
+    except (EOFError, ConnectionResetError, BrokenPipeError):
+        return
+    except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the learner reports it
+        return
 
 
 class Environments:
