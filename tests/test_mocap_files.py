@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from workbench.clips import load_clip
-from workbench.errors import TableError
+from workbench.errors import TableError, WorkbenchError
 from workbench.mocap.marker_files import (
     MarkerData,
     leg_length_m,
@@ -355,3 +355,58 @@ def test_pose_prior_command_and_table(tmp_path, capsys):
     assert main(["ik", "--files", str(out), "--pose-prior-weight", "-1", "--out",
                  str(tmp_path / "clips")]) == 2
     assert "--pose-prior-weight" in capsys.readouterr().err and not (tmp_path / "clips").exists()
+
+
+def _c3d_file(path, frames=50, rate=240.0):  # (ezc3d itself aborts on a rate of 0)
+    import ezc3d
+
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [rate]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = ("head", "spine", "r_toe")
+    c3d["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    points = np.ones((4, 3, frames))
+    points[:3] = np.random.default_rng(0).uniform(-1000, 1000, (3, 3, frames))
+    c3d["data"]["points"] = points
+    c3d.write(str(path))
+    return path
+
+
+def _cut_last_line(text):
+    return text[:text.rstrip("\n").rindex("\t") - 3]
+
+
+def _drop_last_frame(text):
+    return text[:text.rstrip("\n").rindex("\n") + 1]
+
+
+def _rate_zero(text):
+    lines = text.split("\n")
+    lines[2] = "0\t" + lines[2].split("\t", 1)[1]
+    return "\n".join(lines)
+
+
+@pytest.mark.parametrize("damage,message", [
+    (_cut_last_line, "walk.trc, line 11: 7 of 8 values (the file is truncated?)"),  # 6 header
+    (_drop_last_frame, "walk.trc: NumFrames says 5 frames, the file holds 4"),
+    (_rate_zero, "walk.trc: DataRate must be a positive number of frames per second, got 0.0"),
+])
+def test_a_damaged_trc_is_refused_naming_what_is_wrong(damage, message, tmp_path):
+    positions = np.arange(5 * 2 * 3, dtype=float).reshape(5, 2, 3) * 10
+    path = tmp_path / "walk.trc"
+    path.write_text(damage(_trc_text(["r_hip", "r_knee"], positions, 100.0)))
+    with pytest.raises(WorkbenchError) as refused:
+        read_marker_file(path)
+    assert str(refused.value).startswith(str(tmp_path)) and message in str(refused.value)
+
+
+def test_a_truncated_c3d_is_refused_though_ezc3d_reads_what_is_left(tmp_path):
+    import ezc3d
+
+    whole = _c3d_file(tmp_path / "run.c3d")
+    assert read_c3d(whole).frames == 50
+    cut = tmp_path / "cut.c3d"
+    cut.write_bytes(whole.read_bytes()[:-600])
+    assert ezc3d.c3d(str(cut))["data"]["points"].shape[2] < 50  # ezc3d alone says nothing
+    with pytest.raises(WorkbenchError, match=r"cut.c3d: its header says 50 frames, the file "
+                                             r"holds \d+ \(truncated\?\)"):
+        read_c3d(cut)

@@ -15,6 +15,7 @@ The CSV format (``write_marker_csv``): ``time_s`` and, per marker, the columns
 from __future__ import annotations
 
 import io
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,8 +62,11 @@ def read_trc(path: Path | str, up: str = "y") -> MarkerData:
         rate, units = float(header["DataRate"]), header["Units"]
     except (KeyError, ValueError):
         raise WorkbenchError(f"{path}: line 3 needs DataRate and Units values") from None
+    _check_rate(rate, path, "DataRate")
     names = tuple(n.strip() for n in lines[3].split("\t")[2:] if n.strip())
-    body = "\n".join(line for line in lines[5:] if line.strip())
+    rows = [(number, line) for number, line in enumerate(lines[5:], 6) if line.strip()]
+    _check_trc_rows(rows, 2 + 3 * len(names), header.get("NumFrames"), path)
+    body = "\n".join(line for _, line in rows)
     table = pd.read_csv(io.StringIO(body), sep="\t", header=None)
     table = table.apply(pd.to_numeric, errors="coerce")
     coordinates = table.iloc[:, 2:2 + 3 * len(names)].to_numpy(float)
@@ -71,6 +75,44 @@ def read_trc(path: Path | str, up: str = "y") -> MarkerData:
                              constant_values=np.nan)
     positions = coordinates.reshape(len(table), len(names), 3) * _scale(units, path)
     return MarkerData(names, turned_to_z_up(positions, up), rate, str(path))
+
+
+def _check_rate(rate: float, path: Path, name: str) -> None:
+    if not (np.isfinite(rate) and rate > 0):
+        raise WorkbenchError(f"{path}: {name} must be a positive number of frames per second, "
+                             f"got {rate}")
+
+
+def _check_trc_rows(rows: list[tuple[int, str]], fields: int, frames: str | None,
+                    path: Path) -> None:
+    """Refuse a TRC whose data stops short: a last line with fewer values than the header's
+    markers need (a file cut mid-line), or fewer frames than its NumFrames says."""
+    if not rows:
+        raise WorkbenchError(f"{path}: no frames after the header")
+    counts = [len(line.split("\t")) for _, line in rows]
+    full = max(counts[:-1], default=fields)  # writers that drop trailing empty cells do it on
+    if counts[-1] < min(full, fields):       # every row; a cut shortens the last row alone
+        raise WorkbenchError(f"{path}, line {rows[-1][0]}: {counts[-1]} of {fields} values "
+                             "(the file is truncated?)")
+    if frames not in (None, "") and str(frames).strip().isdigit() and int(frames) != len(rows):
+        raise WorkbenchError(f"{path}: NumFrames says {int(frames)} frames, the file holds "
+                             f"{len(rows)} (truncated or edited?)")
+
+
+def _c3d_header_frames(path: Path, point: dict) -> int | None:
+    """The frame count a C3D file's own header states (header words 4 and 5, in the byte order
+    of its processor type; POINT:FRAMES past 65535 frames), or None where it says nothing:
+    ezc3d reads what is there and shortens its copy of the header to match."""
+    with open(path, "rb") as handle:
+        raw = handle.read(16)
+        if len(raw) < 16 or raw[1] != 0x50:
+            return None
+        handle.seek(512 * (raw[0] - 1) + 3)
+        big = handle.read(1) == bytes([86])  # a MIPS processor's file: big-endian words
+    first, last = struct.unpack(">HH" if big else "<HH", raw[6:10])
+    if last == 65535 and "FRAMES" in point:
+        return int(point["FRAMES"]["value"][0])
+    return last - first + 1 if last >= first else None
 
 
 def read_c3d(path: Path | str, up: str = "z") -> MarkerData:
@@ -90,8 +132,13 @@ def read_c3d(path: Path | str, up: str = "z") -> MarkerData:
     positions = np.array(c3d["data"]["points"][:3], float).transpose(2, 1, 0) * _scale(units, path)
     residuals = c3d["data"]["meta_points"]["residuals"][0].T
     positions[residuals < 0] = np.nan
-    return MarkerData(names, turned_to_z_up(positions, up), float(point["RATE"]["value"][0]),
-                      str(path))
+    said = _c3d_header_frames(path, point)
+    if said is not None and said != len(positions):
+        raise WorkbenchError(f"{path}: its header says {said} frames, the file holds "
+                             f"{len(positions)} (truncated?)")
+    rate = float(point["RATE"]["value"][0])
+    _check_rate(rate, path, "POINT:RATE")
+    return MarkerData(names, turned_to_z_up(positions, up), rate, str(path))
 
 
 def read_marker_csv(path: Path | str, up: str = "z") -> MarkerData:
