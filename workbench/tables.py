@@ -23,7 +23,8 @@ def read_csv(path: Path) -> pd.DataFrame:
         return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True,
                            encoding="utf-8-sig")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
-        raise TableError(str(path), f"not a readable CSV table ({error})") from None
+        reason = " ".join(str(error).split())  # pandas' messages end in a newline
+        raise TableError(str(path), f"not a readable CSV table ({reason})") from None
 
 
 def format_cell(value: Any) -> str:

@@ -53,7 +53,11 @@ def _scale(units: str, path: Path) -> float:
 def read_trc(path: Path | str, up: str = "y") -> MarkerData:
     """A TRC file (OpenSim's marker format; y up by its convention)."""
     path = Path(path)
-    lines = path.read_text().splitlines()
+    try:
+        lines = path.read_text().splitlines()
+    except UnicodeDecodeError as error:
+        raise WorkbenchError(f"{path}: not a text TRC file (byte {error.start} is not "
+                             "UTF-8)") from None
     if len(lines) < 6 or not lines[0].startswith("PathFileType"):
         raise WorkbenchError(f"{path}: not a TRC file (no PathFileType header)")
     keys, values = lines[1].split("\t"), lines[2].split("\t")
@@ -67,14 +71,31 @@ def read_trc(path: Path | str, up: str = "y") -> MarkerData:
     rows = [(number, line) for number, line in enumerate(lines[5:], 6) if line.strip()]
     _check_trc_rows(rows, 2 + 3 * len(names), header.get("NumFrames"), path)
     body = "\n".join(line for _, line in rows)
-    table = pd.read_csv(io.StringIO(body), sep="\t", header=None)
+    try:
+        table = pd.read_csv(io.StringIO(body), sep="\t", header=None)
+    except pd.errors.ParserError as error:
+        raise WorkbenchError(f"{path}: its data rows are not a table of the header's columns "
+                             f"({' '.join(str(error).split())}; line 1 is the file's line "
+                             f"{rows[0][0]})") from None
     table = table.apply(pd.to_numeric, errors="coerce")
     coordinates = table.iloc[:, 2:2 + 3 * len(names)].to_numpy(float)
     if coordinates.shape[1] < 3 * len(names):
         coordinates = np.pad(coordinates, ((0, 0), (0, 3 * len(names) - coordinates.shape[1])),
                              constant_values=np.nan)
     positions = coordinates.reshape(len(table), len(names), 3) * _scale(units, path)
+    _refuse_infinite(positions, names, path, rows[0][0])
     return MarkerData(names, turned_to_z_up(positions, up), rate, str(path))
+
+
+def _refuse_infinite(positions: np.ndarray, names: tuple, path: Path, first_line: int) -> None:
+    """A coordinate that is infinite (or overflowed in the unit conversion) is no position; a
+    missing sample is NaN (an empty cell), which the gap filling handles."""
+    bad = np.isinf(positions)
+    if bad.any():
+        frame, marker, axis = np.argwhere(bad)[0]
+        raise WorkbenchError(f"{path}, line {first_line + frame}: marker {names[marker]}'s "
+                             f"{'xyz'[axis]} is not a finite number (leave a missing sample "
+                             "empty)")
 
 
 def _check_rate(rate: float, path: Path, name: str) -> None:
@@ -171,6 +192,7 @@ def read_marker_csv(path: Path | str, up: str = "z") -> MarkerData:
         raise TableError(str(path), f"not a number: {cells.iat[row, col]!r} (leave the cell "
                          "empty for a missing sample)", line=int(row) + 2, column=columns[col])
     positions = values.reshape(len(table), len(names), 3) * np.array(scales)[None, :, None]
+    _refuse_infinite(positions, tuple(names), path, 2)
     rate = 1.0 / float(np.median(np.diff(time)))
     return MarkerData(tuple(names), turned_to_z_up(positions, up), rate, str(path))
 
