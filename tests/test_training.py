@@ -111,7 +111,7 @@ def test_evaluate_writes_one_row_per_episode(tmp_path, capsys):
     run(tiny_config(tmp_path / "run", steps=200))
     table_path = tmp_path / "episodes.csv"
     assert evaluate_main(["--policy", str(tmp_path / "run"), "--episodes", "2",
-                          "--out", str(table_path)]) == 0
+                          "--out-file", str(table_path)]) == 0
     table = pd.read_csv(table_path)
     assert list(table.columns) == ["episode", "return", "steps", "success",
                                    "mean_forward_velocity_m_s"]

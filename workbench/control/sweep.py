@@ -138,7 +138,10 @@ def _on_ray(runs, config: SweepConfig) -> list[dict]:
     import ray
 
     if config.ray == "local":
-        ray.init(include_dashboard=False, ignore_reinit_error=True, log_to_driver=False)
+        # Ray nices its workers to 15; a local sweep's runs are the user's main job, so they
+        # keep the priority of any other command (at 15 they crawled beside other work)
+        ray.init(include_dashboard=False, ignore_reinit_error=True, log_to_driver=False,
+                 _system_config={"worker_niceness": 0})
     else:
         try:
             ray.init(address=config.ray, include_dashboard=False, ignore_reinit_error=True)
