@@ -170,3 +170,16 @@ def test_imports_inside_functions_are_only_of_heavy_dependencies():
                 if not heavy:
                     late.append(f"{module_name(path)}:{node.lineno} {name}")
     assert not late, "imports that could stand at the top: " + "; ".join(sorted(late))
+
+
+def test_importing_the_stages_leaves_the_heavy_dependencies_out():
+    import subprocess
+    import sys
+
+    code = ("import sys, workbench.build, workbench.calibrate, workbench.opensim, "
+            "workbench.mocap, workbench.control, workbench.inverse, workbench.emg; "
+            "print(' '.join(m for m in ('torch', 'opensim', 'ray', 'playwright', "
+            "'matplotlib.pyplot') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == ""
