@@ -184,3 +184,14 @@ def flat_parameters(module):
     import torch
 
     return torch.cat([p.detach().flatten().clone() for p in module.parameters()])
+
+
+SLOW_TESTS = {line.strip() for line in (Path(__file__).parent / "slow_tests.txt").read_text()
+              .splitlines() if line.strip() and not line.startswith("#")}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests of ``slow_tests.txt`` (measured, see its header) ``slow``."""
+    for item in items:
+        if item.nodeid.split("[", 1)[0] in SLOW_TESTS:
+            item.add_marker(pytest.mark.slow)

@@ -76,7 +76,10 @@ def test_a_real_window_shows_the_bird_under_xvfb(tmp_path):
         viewer = subprocess.Popen(
             [sys.executable, "-c", "import sys; from workbench.control.cli import view_main; "
              "sys.exit(view_main(sys.argv[1:]))", "--variant", "legs", "--clip", "cyclic",
-             "--frame", "300"], env=env, stderr=subprocess.PIPE, text=True)
+             "--frame", "300"], env=env, stderr=subprocess.PIPE, text=True,
+            # a suite started in the background (CI, nohup ... &) ignores SIGINT, and a child
+            # inherits that: give the viewer Ctrl-C's default, as a terminal would
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         try:
             lines = []
             for line in viewer.stderr:  # the handshake: the window shows its first frame

@@ -89,9 +89,12 @@ def claim_output(path: Path | str, option: str = "--out") -> None:
     raise OutputError(f"{option} {path}: another run took its lock at the same moment")
 
 
-def check_output(path: Path | str | None, directory: bool = False, option: str = "--out") -> None:
-    """Raise OutputError if ``path`` cannot be written as a file (or ``directory``), or if
-    another running process is writing it (:func:`claim_output`)."""
+def check_output(path: Path | str | None, directory: bool = False, option: str = "--out",
+                 claim: bool = True) -> None:
+    """Raise OutputError if ``path`` cannot be written as a file (or ``directory``). With
+    ``claim`` (the default) this process also takes the path's lock, refused if another
+    running process holds it (:func:`claim_output`); a check made on behalf of other processes
+    (a sweep validating the runs its workers will write) passes ``claim=False``."""
     if path is None:
         return
     path = Path(path)
@@ -107,7 +110,8 @@ def check_output(path: Path | str | None, directory: bool = False, option: str =
         raise OutputError(f"{option} {path}: {parent} is not a directory")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{option} {path}: {parent} is not writable")
-    claim_output(path, option)
+    if claim:
+        claim_output(path, option)
 
 
 def refuse_existing(path: Path | str, option: str = "--out") -> None:

@@ -107,7 +107,7 @@ class TrainConfig(AgentConfig):
         if self.out is None:
             raise WorkbenchError("--out is required")
 
-        check_output(self.out, directory=True)
+        check_output(self.out, directory=True, claim=False)  # the trainer claims it
         for name in ("steps", "checkpoint_every", "epoch_steps", "update_every", "batch_size",
                      "replay_size"):
             if getattr(self, name) <= 0:
