@@ -34,7 +34,7 @@ def test_a_family_error_is_one_line_and_exit_2(capsys):
     def main():
         raise TableError("t.csv", "must be positive", line=3, column="fmax_n", row_name="r_gl")
 
-    assert run_cli(main, ()) == 2
+    assert run_cli(main) == 2
     assert capsys.readouterr().err == "error: t.csv, line 3 (r_gl), column 'fmax_n': must be positive\n"
 
 

@@ -111,14 +111,13 @@ def debugging() -> bool:
     return _DEBUG or os.environ.get("WORKBENCH_DEBUG", "") not in ("", "0")
 
 
-def run_cli(main: Callable[[], Any], errors: tuple[type[BaseException], ...] = ()) -> int:
-    """Run ``main``. A user error (the ``WorkbenchError`` family, a missing file, and
-    ``errors``) is one line on stderr and exit status 2; Ctrl-C says so and returns 130
-    (outputs are written whole or not at all, so nothing is left); anything else is a bug:
+def run_cli(main: Callable[[], Any]) -> int:
+    """Run ``main``. A user error (the ``WorkbenchError`` family, a missing file) is one line
+    on stderr and exit status 2; Ctrl-C says so and returns 130 (outputs are written whole or
+    not at all, so nothing is left); anything else is a bug:
     its traceback, a line asking to report it, exit status 1. With :func:`debugging`, user
     errors show their traceback as well."""
-    expected = (WorkbenchError, FileNotFoundError, NotADirectoryError,
-                *(e for e in errors if e is not ValueError))
+    expected = (WorkbenchError, FileNotFoundError, NotADirectoryError)
     try:
         main()
     except expected as error:

@@ -30,13 +30,18 @@ class TableError(WorkbenchError):
         super().__init__(f"{where}: {message}")
 
 
+def first_of(names, limit: int) -> str:
+    """``names`` joined by commas, the first ``limit`` of them and "and N more" for the rest."""
+    names = list(names)
+    return ", ".join(names[:limit]) + (f" and {len(names) - limit} more"
+                                       if len(names) > limit else "")
+
+
 def check_names(given, known, what: str, option: str) -> None:
     """Refuse the first of ``given`` that is not in ``known`` (e.g. muscles of the model):
     a ``WorkbenchError`` naming ``option`` and listing the valid ``what`` (the first 20)."""
     known = list(known)
     for name in given:
         if name not in known:
-            shown = ", ".join(known[:20]) + (f" and {len(known) - 20} more" if len(known) > 20
-                                             else "")
             raise WorkbenchError(f"{option} {name}: no such {what}; the valid ones: "
-                                 f"{shown or 'none'}")
+                                 f"{first_of(known, 20) or 'none'}")

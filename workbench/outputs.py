@@ -19,7 +19,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from workbench.errors import WorkbenchError
+from workbench.errors import WorkbenchError, first_of
 
 
 class OutputError(WorkbenchError):
@@ -174,9 +174,8 @@ def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: s
             raise WorkbenchError(f"{path} is not inside {out}")
     foreign = sorted(_files_under(out) - _own_files(out, marker)) if out.is_dir() else []
     if foreign and not force:
-        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3
-                                          else "")
-        raise OutputError(f"--out {out} holds files this command did not write ({shown}); "
+        raise OutputError(f"--out {out} holds files this command did not write "
+                          f"({first_of(foreign, 3)}); "
                           "choose an empty or new folder, or give --force to replace only the "
                           "command's own files and keep these")
     written = {str(Path(path).relative_to(out)) for path in files}

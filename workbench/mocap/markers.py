@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from workbench.errors import TableError, WorkbenchError
+from workbench.errors import TableError, WorkbenchError, first_of
 from workbench.tables import read_csv
 
 MARKER_COLUMNS = ["name", "body", "pos_x_m", "pos_y_m", "pos_z_m", "basis"]
@@ -78,10 +78,9 @@ def check_marker_bodies(model: mujoco.MjModel, markers: pd.DataFrame, path: Path
     bodies = [model.body(i).name for i in range(1, model.nbody)]
     for index, body in enumerate(markers.body):
         if body not in bodies:
-            shown = ", ".join(bodies[:15]) + (f" and {len(bodies) - 15} more"
-                                               if len(bodies) > 15 else "")
             raise TableError(str(path or DEFAULT_MARKERS), f"no body {body!r} in variant "
-                             f"{variant}; its bodies: {shown}", line=index + 2, column="body",
+                             f"{variant}; its bodies: {first_of(bodies, 15)}", line=index + 2,
+                             column="body",
                              row_name=markers.name.iloc[index])
 
 
