@@ -3,14 +3,15 @@
 #               shipped TD4 tracking policy on the cyclic running clip and write the EMG report
 #               of both (out/emg_report/report.html)
 #   make test   set up, then run the test suite (also what CI runs)
-# and for developers: make test-fast (tests marked slow left out), make lint (ruff, as CI runs it)
+# and for developers: make test-fast (tests marked slow left out), make lint (ruff, as CI runs it),
+# make reports (rebuild every folder under reports/; scripts/reports.sh FOLDER for one)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 VARIANTS := full neck legs-torque
 
-.PHONY: setup setup-rl demo test test-fast lint benchmark fidelity clean
+.PHONY: setup setup-rl demo test test-fast lint benchmark fidelity reports clean
 
 setup: $(STAMP)
 
@@ -56,7 +57,10 @@ benchmark: setup
 	$(BIN)/python benchmarks/static_opt_solver.py
 
 fidelity: setup
-	$(BIN)/python scripts/compare_with_published.py
+	bash scripts/reports.sh fidelity
+
+reports: setup  # every folder under reports/ (about 3 h; scripts/reports.sh FOLDER for one)
+	bash scripts/reports.sh
 
 clean:
 	rm -rf out .pytest_cache

@@ -23,6 +23,7 @@ case "$variant" in
   sac) lever=(--agent sac) ;;                         # SAC, tanh-Gaussian actor
   sac_simba) lever=(--agent sac --network simba) ;;
   crossq) lever=(--agent crossq) ;;                   # batch-renormalised critics, no targets
+  crossq_published) lever=(--agent crossq --action-mapping published) ;;  # both neck leaders
   early) lever=(--learning-starts 10000) ;;           # updates from 10k instead of 50k steps
   # Residual root forces up to 0.5 body weights (about static optimisation's p95 root residual
   # on the running clips), cost 0.1 per unit mean square (a tenth of the best tracking reward),

@@ -6,10 +6,12 @@
 #                            dynamics bounds; uniform on the clip after residual reduction;
 #                            uniform with the model's joint damping kept (the default before
 #                            2026-12-18, a simulation aid of the published model)
-# Parameters are mechanical choices; none is tuned on the EMG. Run: bash scripts/emg_reports.sh
+# Parameters are mechanical choices; none is tuned on the EMG. Run: bash scripts/emg_reports.sh [ROOT]
+# (ROOT: where the three folders go, default reports; each folder's README.md is kept)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
+ROOT=${1:-reports}
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 "$BIN/ostrich-static-opt" --clip cyclic --out-file "$WORK/uniform.npz"
@@ -20,13 +22,11 @@ trap 'rm -rf "$WORK"' EXIT
     --out-file "$WORK/volume_dynamics.npz"
 "$BIN/ostrich-static-opt" --clip cyclic --residual-passes 2 --out-file "$WORK/reduced.npz"
 "$BIN/ostrich-static-opt" --clip cyclic --model-damping --out-file "$WORK/damped.npz"
-"$BIN/ostrich-emg-report" --out reports/emg_cyclic --excitations "$WORK/uniform.npz"
-cp reports/emg_path_repair/README.md "$WORK/path_repair_readme.md"  # the report replaces the folder
-"$BIN/ostrich-emg-report" --out reports/emg_path_repair \
+"$BIN/ostrich-emg-report" --out "$ROOT/emg_cyclic" --force --excitations "$WORK/uniform.npz"
+"$BIN/ostrich-emg-report" --out "$ROOT/emg_path_repair" --force \
     --excitations "published_paths=$WORK/published.npz" \
     --excitations "repaired_paths=$WORK/uniform.npz"
-cp "$WORK/path_repair_readme.md" reports/emg_path_repair/README.md
-"$BIN/ostrich-emg-report" --out reports/emg_variants \
+"$BIN/ostrich-emg-report" --out "$ROOT/emg_variants" --force \
     --excitations "uniform=$WORK/uniform.npz" --excitations "volume=$WORK/volume.npz" \
     --excitations "dynamics=$WORK/dynamics.npz" \
     --excitations "volume_dynamics=$WORK/volume_dynamics.npz" \

@@ -2,6 +2,7 @@
 # Rankin et al.'s (2016) OpenSim ostrich (reference_data/rankin2016/, CC0) as workbench tables
 # (models/rankin2016/) with its validation report, a floor and foot contact spheres placed from
 # the walk's measured ground forces, and its walk and run as 40 Hz clips.
+#   bash scripts/import_rankin2016.sh [REPORT_FOLDER]     (default reports/osim_rankin2016)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
@@ -10,7 +11,7 @@ OUT=models/rankin2016
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 "$BIN/ostrich-import" osim "$SRC/Rankin2016_Ostrich.osim" --out-tables "$OUT/tables" --out-specs "$WORK/specs" \
-    --group R_femur=leg --group L_femur=leg --report reports/osim_rankin2016 \
+    --group R_femur=leg --group L_femur=leg --report "${1:-reports/osim_rankin2016}" \
     --motion "$SRC/Ostrich_Walk.mot" --motion "$SRC/Ostrich_Run.mot" --force
 rm -rf "$OUT/specs"
 "$BIN/ostrich-import" contact "$SRC/Ostrich_Walk_GRF_ground.xml" --motion "$SRC/Ostrich_Walk.mot" \

@@ -2,8 +2,8 @@
 # model, commit 206a603: ostrich.xml (full), ostrich_neck.xml (neck),
 # ostrich_legs_torque.xml (legs-torque). MIT licence; see specs/PROVENANCE.md.
 # Wrap repairs by ostrich-repair-paths --repair full=published --repair neck=published-neck (report: reports/path_repairs/).
-# Variant flexion-first added by scripts/hip_flexion_first.py --add-variant.
-# Variant legs added by scripts/legs_variant.py --add-variant.
+# Variant flexion-first added by ostrich-study hip-flexion-first --add-variant.
+# Variant legs added by ostrich-study legs-variant --add-variant.
 variants:
   full: {model_name: ostrich}
   neck: {model_name: ostrich_neck}
@@ -12,7 +12,7 @@ variants:
   published-neck: {model_name: ostrich_neck}
   flexion-first:
     description: 'full with each hip''s hinges flexion first (y, x, z): Rankin et al. 2016''s hip, his
-      coordinate ranges as limits (scripts/hip_flexion_first.py). Its wrapping is repaired only within
+      coordinate ranges as limits (ostrich-study hip-flexion-first). Its wrapping is repaired only within
       the published limits: 13 hip muscles jump beyond them (reports/hip_flexion_first)'
     model_name: ostrich
     base: full
@@ -29,7 +29,7 @@ variants:
   legs:
     description: 'full with the neck and head welded to the trunk at their mean pose over the cyclic clip
       and the 68 leg muscles only (for tracking and running: half the actions, none of the neck''s wrapped
-      paths); scripts/legs_variant.py'
+      paths); ostrich-study legs-variant'
     model_name: ostrich
     base: full
     fixed_bodies: [vertebra*, head]

@@ -25,4 +25,4 @@ def test_help_says_each_default_once(name):
         assert "--debug" in text, name
 
 
-SUBCOMMANDS = {"ostrich-import", "ostrich-export", "ostrich-mocap"}
+SUBCOMMANDS = {"ostrich-import", "ostrich-export", "ostrich-mocap", "ostrich-study"}

@@ -211,7 +211,7 @@ def test_ostrich_mocap_ik_fits_markers_to_the_flexion_first_variant(models, tmp_
 
 def test_the_shipped_flexion_first_copies_of_rankins_run(models, tmp_path, capsys):
     """clips/ostrich/rankin2016_run_flexion_first(_cyclic): Rankin's run fitted to flexion-first
-    (scripts/retarget_rankin2016.py --variant flexion-first) and made cyclic by the command;
+    (ostrich-study rankin-retarget --variant flexion-first) and made cyclic by the command;
     the cyclic command without --variant refuses it instead of posing it in full's chain."""
     from workbench.mocap.cli import main as mocap_main
     from workbench.mocap.cyclic import cyclic_clip

@@ -4,6 +4,7 @@ resampling and scaling by hand, and ``ostrich-mocap ik|fill|train-filler`` end t
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pandas as pd
@@ -11,6 +12,7 @@ import pytest
 
 from workbench.clips import load_clip
 from workbench.errors import TableError, WorkbenchError
+from workbench.mocap.from_markers import held_out_rmse
 from workbench.mocap.marker_files import (
     MarkerData,
     leg_length_m,
@@ -217,6 +219,15 @@ def test_train_filler_writes_a_filler_that_fill_uses(models, tmp_path):
     errors = pd.read_csv(out / "errors.csv", dtype={"clip": str})
     counts = errors.groupby("method").size()
     assert set(counts.index) == {"blstm", "linear", "cubic"} and counts.nunique() == 1
+    # the held-out error travels in filler.json, so the network works without the evaluation
+    blstm = errors.error_m[errors.method == "blstm"].to_numpy()
+    settings = json.loads((out / "filler.json").read_text())
+    assert settings["held_out_rmse_m"] == pytest.approx(np.sqrt(np.mean(blstm ** 2)), rel=1e-4)  # %.5g
+    alone = tmp_path / "alone"
+    alone.mkdir()
+    for name in ("filler.pt", "filler.json"):
+        (alone / name).write_bytes((out / name).read_bytes())
+    assert held_out_rmse(alone) == settings["held_out_rmse_m"]
     assert (gap_lengths(np.array([[0], [1], [1], [0], [1]], bool))[:, 0] == [0, 2, 2, 0, 1]).all()
     model, markers = models["full"], load_markers()
     truth = marker_positions(model, load_clip("0061").qpos[:40], markers)

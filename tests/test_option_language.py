@@ -14,12 +14,15 @@ from pathlib import Path
 import pytest
 import tomllib
 
+from workbench.studies.cli import STUDIES
+
 SCRIPTS = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"][
     "scripts"]
 SUBCOMMANDS = {"ostrich-import": ["mjcf", "osim", "mot", "architecture", "contact"],
                "ostrich-export": ["osim"],
                "ostrich-mocap": ["ik", "fill", "train-filler", "cyclic", "virtual-markers",
-                                 "accelerations", "pose-prior"]}
+                                 "accelerations", "pose-prior"],
+               "ostrich-study": sorted(STUDIES)}
 PARSERS = [(name, sub) for name in sorted(SCRIPTS) for sub in SUBCOMMANDS.get(name, [None])]
 
 

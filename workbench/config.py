@@ -2,7 +2,7 @@
 
 Each field of a stage's config needs ``metadata={"help": ...}``; the field
 becomes ``--field-name``. Supported types: str, int, float, bool (a flag),
-Path, ``X | None``, ``Literal[...]`` (choices) and ``list[str]`` (repeatable).
+Path, ``X | None``, ``Literal[...]`` (choices) and ``list[X]`` of those (repeatable).
 """
 
 from __future__ import annotations
@@ -49,7 +49,8 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
     elif typing.get_origin(kind) is Literal:
         options["choices"] = list(typing.get_args(kind))
     elif typing.get_origin(kind) is list:
-        options.update(action="append", default=None)
+        item = (typing.get_args(kind) or (str,))[0]
+        options.update(action="append", default=None, type=item)
         options["help"] = help_text if help_text.endswith("(repeatable)") else \
             f"{help_text} (repeatable)"
     else:

@@ -11,6 +11,7 @@ IK's pose prior).
 from __future__ import annotations
 
 import dataclasses
+import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ from workbench.clips import clip_bytes, load_clip, published_clips
 from workbench.config import option, parse_config, path_field, run_cli, subcommand_usage
 from workbench.errors import WorkbenchError
 from workbench.mocap.cyclic import cyclic_clip
-from workbench.mocap.fill import FillConfig, load_filler
+from workbench.mocap.fill import SETTINGS_FILE, FillConfig, load_filler
 from workbench.mocap.fill_evaluation import (
     FillEvaluation,
     evaluate_filler,
@@ -180,6 +181,14 @@ def _ensemble_members(folder: Path | None, held_out: list[str], markers,
     return list(getattr(filler, "members", [filler]))
 
 
+def _with_held_out_rmse(settings: bytes, errors: pd.DataFrame) -> bytes:
+    """The filler's settings file with its RMS error on the held-out samples (m), which the IK
+    takes as the filled samples' noise (``from_markers.held_out_rmse``)."""
+    values = json.loads(settings)
+    values["held_out_rmse_m"] = float(np.sqrt((errors.error_m[errors.method == "blstm"] ** 2).mean()))
+    return json.dumps(values, indent=1).encode()
+
+
 def _train_filler(argv: list[str]) -> int:
     config = parse_config(TrainFillerCommand, argv, "ostrich-mocap train-filler",
                           "Train the BLSTM marker gap filler on the project's clips and "
@@ -209,6 +218,8 @@ def _train_filler(argv: list[str]) -> int:
                                              bar.update, members, starts)
         by_marker, by_gap = summaries(errors)
         files = {config.out / name: content for name, content in filler.files().items()}
+        files[config.out / SETTINGS_FILE] = _with_held_out_rmse(files[config.out / SETTINGS_FILE],
+                                                                errors)
         files[config.out / "errors.csv"] = errors.to_csv(index=False, float_format="%.5g")
         files[config.out / "by_marker.csv"] = by_marker.to_csv(float_format="%.5g")
         files[config.out / "by_gap.csv"] = by_gap.to_csv(float_format="%.5g")

@@ -10,6 +10,7 @@ marker placement), which is why they are fitted together.
 from __future__ import annotations
 
 import dataclasses
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,7 +21,7 @@ import pandas as pd
 from workbench.clips import clip_from_qpos
 from workbench.errors import WorkbenchError
 from workbench.figures import png_bytes
-from workbench.mocap.fill import load_filler
+from workbench.mocap.fill import SETTINGS_FILE, load_filler
 from workbench.mocap.ik import IKConfig, default_ik_config, solve_ik
 from workbench.mocap.marker_files import on_marker_set, read_marker_file, resample, scale_to_model
 from workbench.mocap.markers import fill_gaps, marker_positions
@@ -120,11 +121,20 @@ def filler_for_ik(config: MarkersToClips, markers: pd.DataFrame):
         return None, config.ik
     folder = Path(config.fill)
     filler = checked_filler(folder, list(markers.name))
-    noise = 0.04
-    if (folder / "errors.csv").is_file():
-        errors = pd.read_csv(folder / "errors.csv")
-        noise = float(np.sqrt((errors.error_m[errors.method == "blstm"] ** 2).mean()))
-    return filler.fill, dataclasses.replace(config.ik, filled_noise_m=noise)
+    return filler.fill, dataclasses.replace(config.ik, filled_noise_m=held_out_rmse(folder))
+
+
+def held_out_rmse(folder: Path, unknown_m: float = 0.04) -> float:
+    """The filler's RMS error (m) on held-out samples: ``held_out_rmse_m`` of its filler.json
+    (``ostrich-mocap train-filler`` writes it), else from an ``errors.csv`` beside it (fillers
+    trained before), else ``unknown_m``."""
+    settings = json.loads((Path(folder) / SETTINGS_FILE).read_text())
+    if "held_out_rmse_m" in settings:
+        return float(settings["held_out_rmse_m"])
+    if (Path(folder) / "errors.csv").is_file():
+        errors = pd.read_csv(Path(folder) / "errors.csv")
+        return float(np.sqrt((errors.error_m[errors.method == "blstm"] ** 2).mean()))
+    return unknown_m
 
 
 def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,

@@ -20,8 +20,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.config import option, path_field
 from workbench.errors import WorkbenchError
 from workbench.figures import png_bytes
+from workbench.studies.output import StudyOutput
 
 CLIP_STEPS = {"tracking": 1000}
 """Control steps of a whole clip per task (cyclic: 1,001 frames at 0.025 s)."""
@@ -30,9 +32,10 @@ RUN_NAME = re.compile(r"^(?P<variant>.+)_seed(?P<seed>\d+)$")
 
 @dataclass
 class AblationConfig:
-    runs: Path
-    budget: int = 200_000
-    last_tests: int = 2
+    runs: Path = path_field("folder of TASK/VARIANT_seedN runs (scripts/ablation.sh)",
+                            Path("runs/ablation"))
+    budget: int = option("training steps each run is compared at", 200_000)
+    last_tests: int = option("test rows averaged into the metric at the budget", 2)
 
 
 def metric(task: str, log: pd.DataFrame) -> pd.Series:
@@ -105,3 +108,21 @@ def curves_png(runs: Path, task: str, budget: int) -> bytes:
     axes[0].legend(fontsize=7)
     figure.tight_layout()
     return png_bytes(figure, dpi=90)
+
+
+LIGHT_FILES = ("log.csv", "config.json", "learning_curve.png")
+"""Each run's files that the report keeps (no checkpoints, no replay buffers)."""
+
+
+def report(config: AblationConfig) -> StudyOutput:
+    """table.csv, TASK.png per task and each run's light artefacts under runs/TASK/RUN/."""
+    table = run(config)
+    files: dict[str, bytes | str] = {"table.csv": table.round(4).to_csv(index=False)}
+    runs = Path(config.runs)
+    for task in sorted(set(table.task)):
+        files[f"{task}.png"] = curves_png(runs, task, config.budget)
+        for folder in sorted((runs / task).iterdir()):
+            for name in LIGHT_FILES:
+                if (folder / name).is_file():
+                    files[f"runs/{task}/{folder.name}/{name}"] = (folder / name).read_bytes()
+    return StudyOutput(files, table.round(3).to_string(index=False), {"table": table})

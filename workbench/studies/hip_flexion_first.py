@@ -3,9 +3,9 @@
 Our hip turns the femur by three hinges in the order x (abduction), y (flexion), z (long-axis
 rotation), with the published OstrichRL limits. At a running hip's flexion (y near -75 degrees)
 x and z are nearly parallel, and Rankin et al.'s (2016) femur pose in that run asks for x and z
-far outside the limits (``scripts/rankin2016_pose_check.py``). Rankin's OpenSim hip turns the
+far outside the limits (``ostrich-study rankin-pose-check``). Rankin's OpenSim hip turns the
 same femur frame (ours is Rankin's with the axes renamed) by flexion first: in our axes the
-order y, x, z. This script builds that hip on a copy of our tables and sees what it changes.
+order y, x, z. This study builds that hip on a copy of our tables and sees what it changes.
 
 ``flexion_first_source`` reorders each hip's three hinges to y, x, z in a copy of our tables
 (``workbench.build.hinge_order``), with Rankin's coordinate ranges mapped onto ours. The mapping is fitted,
@@ -17,7 +17,7 @@ left) to 1e-5 rad, so Rankin's box of ranges becomes ours exactly. The muscles a
 (the tables' published length ranges); only the hip's hinges differ.
 
 Copies of the run, each made cyclic (frames 0:30, three repeats) and solved by
-``ostrich-static-opt``'s solver with Rankin's force plates (``scripts/rankin2016_static_opt.py``:
+``ostrich-static-opt``'s solver with Rankin's force plates (``ostrich-study rankin-static-opt``:
 measured ground forces, and the same with activation dynamics):
 
 * ``committed``: the committed retarget (``clips/ostrich/rankin2016_run``, fitted with the walk);
@@ -27,31 +27,53 @@ measured ground forces, and the same with activation dynamics):
   segment and the markers' offsets held (``pinned_markers``).
 
 The virtual markers are ``reference_data/rankin2016/virtual_markers.csv``: the trunk's mapped
-through the pelvis attachment fit (``scripts/rankin2016_placements.py``).
+through the pelvis attachment fit (``ostrich-study rankin-placements``).
 
 Writes, into --out: an EMG report per copy (``<copy>/``), ``summary.csv`` (per copy and variant:
 Jaccard per muscle and mean, root residuals, the right leg's reserves), ``pose.csv`` (per copy:
 marker RMSE; medians over the run of each segment's turn from Rankin's pose and of the hip
 joint centre's distance; the frames with a hip hinge at a limit).
 
-Run: python scripts/hip_flexion_first.py --out reports/hip_flexion_first (about 2 min)
+Run: ostrich-study hip-flexion-first --out reports/hip_flexion_first (about 2 min);
+``--add-variant SPECS`` writes the variant into SPECS/model.yaml instead.
 """
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import itertools
-import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from hip_moment_arms import RENAMED, pelvis_transform, with_rankin_hip
-from rankin2016_pose_check import retargeted_run, segment_rows
-from rankin2016_static_opt import SECTION, SUBJECTS, clip_report, with_jaccard
 
-ROOT = Path(__file__).resolve().parents[1]
-RANKIN = ROOT / "models" / "rankin2016"
+from workbench.build import build_model, load_source
+from workbench.build.hinge_order import with_hinge_order, write_variant
+from workbench.clips import load_clip, reordered_clip
+from workbench.config import path_field
+from workbench.errors import WorkbenchError
+from workbench.inverse.joint_loads import reserve_shares
+from workbench.inverse.smoothing import interior_frames
+from workbench.inverse.static_optimization import static_optimization
+from workbench.mocap.cyclic import cyclic_clip
+from workbench.mocap.markers import load_markers
+from workbench.studies.emg_comparison import emg_report, with_jaccard
+from workbench.studies.output import Progress, StudyOutput, csv_text, quiet
+from workbench.studies.rankin import CLIPS, DATA, RENAMED, pelvis_transform, rankin_model, with_rankin_hip
+from workbench.studies.rankin_pose_check import retargeted_run, segment_rows
+from workbench.studies.rankin_retarget import retarget_setup
+from workbench.studies.rankin_static_opt import SECTION, SUBJECTS, clip_report
+
+COMMAND = "ostrich-study hip-flexion-first"
+
+
+@dataclass
+class HipFlexionFirstConfig:
+    add_variant: Path | None = path_field("write the flexion-first variant into SPECS/model.yaml "
+                                          "(e.g. the project's specs) and stop")
+
+
 ORDER = ("y", "x", "z")
 """The flexion-first hinge order, in our axes (Rankin's extension, abduction, rotation)."""
 RANKIN_HIP = ("extension", "abduction", "rotation")
@@ -93,14 +115,12 @@ VARIANT = "flexion-first"
 def variant_entry(rankin, rotation: np.ndarray) -> tuple[dict, float]:
     """``model.yaml``'s entry for the flexion-first variant (``full`` with the hips reordered
     and Rankin's ranges as their limits, rounded to 1e-4 rad), and the mapping's fit error."""
-    from workbench.build import build_model, load_source
-    from workbench.build.hinge_order import with_hinge_order
 
     reordered = build_model("full", with_hinge_order(load_source(), HIP_ORDERS))
     ranges, worst = mapped_ranges(reordered, rankin, rotation)
     return {"description": "full with each hip's hinges flexion first (y, x, z): Rankin et al. "
-                           "2016's hip, his coordinate ranges as limits (scripts/"
-                           "hip_flexion_first.py). Its wrapping is repaired only within the "
+                           "2016's hip, his coordinate ranges as limits (ostrich-study "
+                           "hip-flexion-first). Its wrapping is repaired only within the "
                            "published limits: 13 hip muscles jump beyond them "
                            "(reports/hip_flexion_first)",
             "model_name": "ostrich", "base": "full",
@@ -112,21 +132,19 @@ def variant_entry(rankin, rotation: np.ndarray) -> tuple[dict, float]:
 def add_variant(specs: Path, entry: dict) -> None:
     """Put ``entry`` into ``specs``/model.yaml as the ``VARIANT`` variant (replacing one of that
     name), the rest of the file as it was (it is written as ``ostrich-import`` writes it)."""
-    from workbench.build.hinge_order import write_variant
 
-    write_variant(specs, VARIANT, entry, "scripts/hip_flexion_first.py --add-variant")
+    write_variant(specs, VARIANT, entry, "ostrich-study hip-flexion-first --add-variant")
 
 
 def checked_variant(rankin, rotation: np.ndarray):
-    """The committed flexion-first variant, built; SystemExit unless its limits are still
+    """The committed flexion-first variant, built; a WorkbenchError unless its limits are still
     Rankin's ranges mapped (``variant_entry``)."""
-    from workbench.build import build_model
 
     model = build_model(VARIANT)
     entry, _ = variant_entry(rankin, rotation)
     for name, (low, high) in entry["joint_ranges_rad"].items():
         if not np.allclose(model.joint(name).range, (low, high), atol=1e-6):
-            raise SystemExit(f"{VARIANT}'s {name} range {model.joint(name).range} is not Rankin's "
+            raise WorkbenchError(f"{VARIANT}'s {name} range {model.joint(name).range} is not Rankin's "
                              f"mapped ({low}, {high}): run --add-variant specs")
     return model
 
@@ -166,9 +184,6 @@ def pinned_markers(placements: pd.DataFrame, markers: pd.DataFrame) -> tuple[pd.
 def pinned_setup():
     """The retarget's IK setup with every marker's offset held at the table's (a 10 µm prior):
     the virtual markers are the same points on both models, so nothing is left to fit."""
-    import dataclasses
-
-    from retarget_rankin2016 import retarget_setup
 
     setup = retarget_setup()
     return dataclasses.replace(setup, ik=dataclasses.replace(setup.ik, offset_prior_m=1e-5))
@@ -189,23 +204,18 @@ def pose_figures(model, clip, rankin, their_qpos, pelvis_to_trunk) -> dict:
     return figures
 
 
-def cyclic_rows(full, flexion_first, out: Path, work: Path) -> list[dict]:
+def cyclic_rows(full, flexion_first) -> tuple[list[dict], dict]:
     """The published ``cyclic`` clip, solved as ``ostrich-static-opt`` does by default on
     ``full`` and, converted exactly (``reordered_clip``: the same body poses), on the
-    flexion-first variant; its EMG report in ``out``/cyclic and a row per model with the
-    reserves' shares (legs' median; each hip hinge's) over the interior frames."""
-    from workbench.clips import load_clip, reordered_clip
-    from workbench.inverse.joint_loads import reserve_shares
-    from workbench.inverse.smoothing import interior_frames
-    from workbench.inverse.static_optimization import static_optimization, write_result
+    flexion-first variant; a row per model with the reserves' shares (legs' median; each hip
+    hinge's) over the interior frames, and the files of its EMG report under cyclic/."""
 
     clip = load_clip("cyclic")
-    files, rows = [], []
+    results, rows = {}, []
     for label, model, copy in (("full", full, clip),
                                ("flexion_first", flexion_first,
                                 reordered_clip(full, flexion_first, clip))):
-        result = static_optimization(model, copy)
-        files += ["--excitations", f"{label}={write_result(result, work / f'cyclic_{label}.npz')}"]
+        result = results[label] = static_optimization(model, copy)
         shares = reserve_shares(model, result, frames=interior_frames(copy.frames))
         shares = shares.set_index("joint").share
         legs = shares[shares.index.str.startswith(("r_", "l_"))]
@@ -213,13 +223,12 @@ def cyclic_rows(full, flexion_first, out: Path, work: Path) -> list[dict]:
                      "reserve_share_legs_median": float(np.nanmedian(legs)),
                      **{f"reserve_share_{name}": float(shares[name])
                         for name in sorted(n for n in legs.index if "_hip_" in n)}})
-    return with_jaccard(rows, files, out / "cyclic")
+    files, summary = emg_report(results, "cyclic", command=COMMAND)
+    return with_jaccard(rows, summary), files
 
 
 def run_copies(full, flexion_first, placements: pd.DataFrame) -> dict:
     """The copies of the run (module docstring): per name, (model, clip, marker RMSE in m)."""
-    from workbench.clips import load_clip
-    from workbench.mocap.markers import load_markers
 
     pinned_placements, pinned = pinned_markers(placements, load_markers())
     return {"committed": (full, load_clip("rankin2016_run"), np.nan),
@@ -231,49 +240,35 @@ def run_copies(full, flexion_first, placements: pd.DataFrame) -> dict:
                 pinned_placements, flexion_first, pinned, pinned_setup()))}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    mode = parser.add_mutually_exclusive_group(required=True)
-    mode.add_argument("--out", type=Path, help="report folder (its reports replaced; a README.md "
-                                               "kept)")
-    mode.add_argument("--add-variant", type=Path, metavar="SPECS",
-                      help=f"write the {VARIANT} variant into SPECS/model.yaml and stop")
-    args = parser.parse_args()
-    from workbench.build import build_model, load_source
-    from workbench.clips import load_clip
-    from workbench.mocap.cyclic import cyclic_clip
-    from workbench.mocap.markers import load_markers
-    from workbench.outputs import write_files_atomically
-
-    rankin = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
-    rotation, _, _ = pelvis_transform(pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
-                                          pd.read_csv(RANKIN / "tables" / "path_points.csv"))
-    if args.add_variant:
-        entry, worst = variant_entry(rankin, rotation)
-        add_variant(args.add_variant, entry)
-        print(f"wrote variant {VARIANT} into {args.add_variant / 'model.yaml'} (Rankin's hip "
-              f"mapped to {worst:.1e} rad): {entry['joint_ranges_rad']}")
-        return
-    their_qpos = load_clip("rankin2016_run", "Rankin2016_Ostrich").qpos
-    placements = load_markers(ROOT / "reference_data" / "rankin2016" / "virtual_markers.csv")
+def run(config: HipFlexionFirstConfig | None = None, progress: Progress = quiet) -> StudyOutput:
+    """summary.csv, pose.csv and an EMG report per copy (module docstring)."""
+    rankin = rankin_model()
+    rotation, _, _ = pelvis_transform()
+    their_qpos = load_clip("rankin2016_run", CLIPS).qpos
+    placements = load_markers(DATA / "virtual_markers.csv")
     full, flexion_first = build_model("full"), checked_variant(rankin, rotation)
-    rows, poses = [], []
-    with tempfile.TemporaryDirectory() as work:
-        work = Path(work)
-        copies = run_copies(full, flexion_first, placements)
-        for name, (model, clip, rmse) in copies.items():
-            poses.append({"copy": name, "marker_rmse_mm": rmse * 1000,
-                          **pose_figures(model, clip, rankin, their_qpos, rotation @ RENAMED)})
-            cyclic, _ = cyclic_clip(model, clip, 0, SECTION, repeats=3)
-            rows += [dict(row, model=name) for row in
-                     clip_report(name, model, cyclic, SUBJECTS["ostrich"], args.out, work, LABELS)]
-        rows += cyclic_rows(full, flexion_first, args.out, work)
-    write_files_atomically({
-        args.out / "summary.csv": pd.DataFrame(rows).to_csv(index=False, float_format="%.4g").encode(),
-        args.out / "pose.csv": pd.DataFrame(poses).to_csv(index=False, float_format="%.4g").encode()})
-    print(pd.DataFrame(poses).T.to_string(float_format=lambda v: f"{v:.3f}"))
-    print(pd.DataFrame(rows).iloc[:, :10].to_string(index=False, float_format="%.3f"))
+    rows, poses, files = [], [], {}
+    for name, (model, clip, rmse) in run_copies(full, flexion_first, placements).items():
+        poses.append({"copy": name, "marker_rmse_mm": rmse * 1000,
+                      **pose_figures(model, clip, rankin, their_qpos, rotation @ RENAMED)})
+        cyclic, _ = cyclic_clip(model, clip, 0, SECTION, repeats=3)
+        copy_rows, report = clip_report(name, model, cyclic, SUBJECTS["ostrich"], LABELS, COMMAND)
+        rows += [dict(row, model=name) for row in copy_rows]
+        files.update(report)
+        progress(f"{name}: done")
+    cyclic, report = cyclic_rows(full, flexion_first)
+    rows += cyclic
+    files.update(report)
+    summary, pose = pd.DataFrame(rows), pd.DataFrame(poses)
+    files.update({"summary.csv": csv_text(summary), "pose.csv": csv_text(pose)})
+    text = (pose.T.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
+            + summary.iloc[:, :10].to_string(index=False, float_format="%.3f"))
+    return StudyOutput(files, text, {"summary": summary, "pose": pose})
 
 
-if __name__ == "__main__":
-    main()
+def add_to_specs(specs: Path) -> str:
+    """Write the flexion-first variant into ``specs``/model.yaml; what was written, in words."""
+    entry, worst = variant_entry(rankin_model(), pelvis_transform()[0])
+    add_variant(specs, entry)
+    return (f"wrote variant {VARIANT} into {Path(specs) / 'model.yaml'} (Rankin's hip mapped to "
+            f"{worst:.1e} rad): {entry['joint_ranges_rad']}")

@@ -34,24 +34,40 @@ Jaccard per muscle (the reports' summary convention), its root residual and grou
 the right leg's reserves (the share of each joint's net torque, ``joint_loads.reserve_shares``;
 Rankin's left leg has no muscles).
 
-Run: python scripts/rankin2016_static_opt.py --out reports/emg_rankin2016 (about 30 s)
+Run: ostrich-study rankin-static-opt --out reports/emg_rankin2016 (about 30 s): summary.csv and
+an EMG report per model (``rankin_model/``, ``ostrich/``)
 """
 
 from __future__ import annotations
 
-import argparse
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
-RANKIN = ROOT / "models" / "rankin2016"
-LOADS = ROOT / "reference_data" / "rankin2016" / "Ostrich_Run_GRF_ground.xml"
+from workbench.build import build_model, load_source
+from workbench.clips import load_clip
+from workbench.errors import WorkbenchError
+from workbench.inverse.foot_contact import ground_frame
+from workbench.inverse.joint_loads import reserve_shares
+from workbench.inverse.smoothing import interior_frames
+from workbench.inverse.stage import loads_options
+from workbench.inverse.static_optimization import static_optimization
+from workbench.opensim.ground_contact import MeasuredLoads, measured_ground_loads
+from workbench.studies.emg_comparison import emg_report, with_jaccard
+from workbench.studies.output import Progress, StudyOutput, csv_text, quiet
+from workbench.studies.rankin import CLIPS, DATA, MODEL
+
+LOADS = DATA / "Ostrich_Run_GRF_ground.xml"
 SECTION = 30
 """Frames of the run's one stride, as the cyclic clips repeat it."""
+COMMAND = "ostrich-study rankin-static-opt"
+
+
+@dataclass
+class RankinStaticOptConfig:
+    """No options: the study's models, clips and force plates are fixed (module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -73,9 +89,8 @@ class Subject:
 
 
 SUBJECTS = {
-    "rankin_model": Subject(RANKIN / "tables", RANKIN / "specs", "Rankin2016_Ostrich",
-                            ("R_pes", "L_pes"), "pelvis_tx", "",
-                            ROOT / "reference_data" / "rankin2016" / "emg_muscle_map.csv",
+    "rankin_model": Subject(MODEL / "tables", MODEL / "specs", CLIPS, ("R_pes", "L_pes"),
+                            "pelvis_tx", "", DATA / "emg_muscle_map.csv",
                             dict(stance_from_clip=True)),
     "ostrich": Subject(None, None, "ostrich", ("r_pes", "l_pes"), "root_x", "y", None, {})}
 
@@ -85,9 +100,6 @@ def cyclic_loads(model, cyclic, subject: Subject) -> dict:
     at frame k of the section for frame k of every repeat, the centres of pressure moved by
     the repeat's forward travel (the forward joint's advance, along the world axis it
     slides)."""
-    from workbench.inverse.stage import loads_options
-    from workbench.opensim.ground_contact import MeasuredLoads, measured_ground_loads
-
     loads = measured_ground_loads(LOADS, subject.feet, SECTION, cyclic.timestep_s, up=subject.up)
     repeats, forward = cyclic.frames // SECTION, cyclic.joint_names.index(subject.forward)
     advance = (cyclic.qpos[SECTION, forward] - cyclic.qpos[0, forward]) \
@@ -103,9 +115,6 @@ def variant_figures(model, result, recorded: np.ndarray, inside: np.ndarray) -> 
     """One variant's root residual force (median, 95th percentile; BW), peak vertical ground
     force (BW) and its RMS from the ``recorded`` total force (frames, 3; N), and the right
     leg's reserve shares over the ``inside`` frames (Rankin's left leg has no muscles)."""
-    from workbench.inverse.foot_contact import ground_frame
-    from workbench.inverse.joint_loads import reserve_shares
-
     weight, up = model.body_mass.sum() * np.linalg.norm(model.opt.gravity), ground_frame(model)[0]
     force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
     vertical = result.contact_forces.sum(axis=1) @ up / weight
@@ -121,75 +130,40 @@ def variant_figures(model, result, recorded: np.ndarray, inside: np.ndarray) -> 
             "reserve_share_right_leg_max_joint": str(right.joint.iloc[int(np.nanargmax(right.share))])}
 
 
-def subject_report(name: str, subject: Subject, out: Path, work: Path) -> list[dict]:
-    """Static optimisation of the subject's cyclic run in each variant, its EMG report in
-    ``out``; one summary row per variant."""
-    from workbench.build import build_model, load_source
-    from workbench.clips import load_clip
-
-    model = build_model("full", load_source(subject.tables, subject.specs))
-    return clip_report(name, model, load_clip("rankin2016_run_cyclic", subject.clips), subject,
-                       out, work)
-
-
-def clip_report(name: str, model, clip, subject: Subject, out: Path, work: Path,
-                labels=("solved_contact", "measured_grf", "measured_grf_dynamics")) -> list[dict]:
-    """``subject_report`` for a given ``model`` and cyclic ``clip`` of the run, with the
-    variants in ``labels``."""
-    from workbench.inverse.smoothing import interior_frames
-    from workbench.inverse.static_optimization import static_optimization, write_result
-
+def clip_report(name: str, model, clip, subject: Subject,
+                labels=("solved_contact", "measured_grf", "measured_grf_dynamics"),
+                command: str = COMMAND) -> tuple[list[dict], dict]:
+    """Static optimisation of a cyclic ``clip`` of the run on ``model`` in each variant of
+    ``labels``: one summary row per variant, and the files of their EMG report under
+    ``name``/."""
     if clip.frames % SECTION:
-        raise SystemExit(f"{clip.name}: {clip.frames} frames, not repeats of {SECTION}")
+        raise WorkbenchError(f"{clip.name}: {clip.frames} frames, not repeats of {SECTION}")
     measured = cyclic_loads(model, clip, subject)
     variants = {"solved_contact": subject.solved, "measured_grf": measured,
                 "measured_grf_dynamics": dict(measured, activation_dynamics=True)}
-    variants = {label: variants[label] for label in labels}
     recorded = measured["measured_forces"].sum(axis=1)
-    files, rows = [], []
-    for label, options in variants.items():
-        result = static_optimization(model, clip, feet=subject.feet, **options)
-        path = write_result(result, work / f"{name}_{label}.npz")
-        files += ["--excitations", f"{label}={path}"]
+    results, rows = {}, []
+    for label in labels:
+        results[label] = static_optimization(model, clip, feet=subject.feet, **variants[label])
         rows.append({"model": name, "variant": label,
-                     **variant_figures(model, result, recorded, interior_frames(clip.frames))})
-    return with_jaccard(rows, files, out / name, subject.muscle_map)
+                     **variant_figures(model, results[label], recorded,
+                                       interior_frames(clip.frames))})
+    files, summary = emg_report(results, name, subject.muscle_map, command)
+    return with_jaccard(rows, summary), files
 
 
-def with_jaccard(rows: list[dict], files: list[str], out: Path, muscle_map: Path | None = None
-                 ) -> list[dict]:
-    """``rows`` (one per ``variant``) with the mean and per-muscle Jaccard of the EMG report of
-    ``files`` (``--excitations`` arguments) written to ``out``."""
-    from workbench.emg.cli import main as emg_report
-
-    mapping = ["--muscle-map", str(muscle_map)] if muscle_map else []
-    if emg_report([*files, *mapping, "--out", str(out)]):
-        raise SystemExit(f"the EMG report {out} failed")
-    summary = pd.read_csv(out / "summary.csv")
-    for row in rows:
-        row.update(jaccard_mean=float(summary[f"jaccard ({row['variant']})"].mean()),
-                   **{f"jaccard_{muscle}": value for muscle, value in
-                      zip(summary.reference_muscle, summary[f"jaccard ({row['variant']})"])})
-    return rows
-
-
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True,
-                        help="report folder (its reports replaced; a README.md kept)")
-    args = parser.parse_args()
-
-    from workbench.outputs import write_files_atomically
-
-    rows = []
-    with tempfile.TemporaryDirectory() as work:
-        for name, subject in SUBJECTS.items():
-            rows += subject_report(name, subject, args.out, Path(work))
+def run(config: RankinStaticOptConfig | None = None, progress: Progress = quiet) -> StudyOutput:
+    """summary.csv and the EMG reports of both subjects (module docstring)."""
+    rows, files = [], {}
+    for name, subject in SUBJECTS.items():
+        model = build_model("full", load_source(subject.tables, subject.specs))
+        subject_rows, report = clip_report(name, model,
+                                           load_clip("rankin2016_run_cyclic", subject.clips),
+                                           subject)
+        rows += subject_rows
+        files.update(report)
+        progress(f"{name}: done")
     table = pd.DataFrame(rows)
-    write_files_atomically({args.out / "summary.csv":
-                            table.to_csv(index=False, float_format="%.4g").encode()})
-    print(table.iloc[:, :10].to_string(index=False, float_format="%.3f"))
-
-
-if __name__ == "__main__":
-    main()
+    files["summary.csv"] = csv_text(table)
+    return StudyOutput(files, table.iloc[:, :10].to_string(index=False, float_format="%.3f"),
+                       {"summary": table})

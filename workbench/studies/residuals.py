@@ -14,24 +14,50 @@ all frames and (``_interior``) over the frames whose smoothing window lies insid
 the 4 at each end, whose accelerations are extrapolated). Static optimisation as ``ostrich-static-opt``
 runs it by default (contact at the foot geoms).
 
-Run: python scripts/residuals_by_clip.py --passes 3 --out reports/residuals/residuals_by_clip.csv
-(also writes residuals_by_clip.png, and reserves_by_joint.csv and .png, every joint's share
-per clip, beside it; ``--from-table CSV`` redraws it from a table).
+Run: ostrich-study residuals --passes 3 --out reports/residuals: residuals_by_clip.csv and .png,
+reserves_by_joint.csv and .png (every joint's share per clip); with ``--shared-com``,
+residuals_shared_com.csv only; ``--from-table CSV`` only redraws residuals_by_clip.png.
 """
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from workbench.build import build_model
+from workbench.clips import list_clips, load_clip
+from workbench.config import option, path_field
+from workbench.figures import png_bytes
+from workbench.inverse.com_adjustment import shared_com_shift
+from workbench.inverse.joint_loads import reserve_shares
+from workbench.inverse.qp import ROOT_DOFS
+from workbench.inverse.residual_reduction import reduce_residuals
+from workbench.inverse.root_problem import residual_scale
+from workbench.inverse.smoothing import interior_frames
+from workbench.inverse.static_optimization import static_optimization
+from workbench.studies.output import Progress, StudyOutput, csv_text, quiet
+
+
+@dataclass
+class ResidualsConfig:
+    passes: int = option("passes of residual reduction", 2)
+    clips: list[str] = option("these clips only (default: every clip of the full model)", [])
+    max_root_shift_m: float = option("bound on the root translations' change (m)", 0.02)
+    max_root_turn_deg: float = option("bound on the root rotations' change (degrees; 0: none)",
+                                      2.0)
+    max_com_shift_m: float = option("bound on the trunk's centre-of-mass shift (m; 0: none)",
+                                    0.03)
+    shared_com: bool = option("one centre-of-mass shift for all the ostrich's clips, estimated "
+                              "over them together (within --max-com-shift-m), not one per clip",
+                              False)
+    from_table: Path | None = path_field("only draw residuals_by_clip.png from this residuals "
+                                         "table")
+
 
 def _row(model, result, weight: float, height: float, label: str) -> dict:
-    from workbench.inverse.joint_loads import reserve_shares
-    from workbench.inverse.qp import ROOT_DOFS
-    from workbench.inverse.smoothing import interior_frames
 
     inside = interior_frames(len(result.residuals))
     force = np.linalg.norm(result.residuals[:, :3], axis=1) / weight
@@ -68,11 +94,6 @@ def figure_png(table: pd.DataFrame) -> bytes:
     """Per clip, the residual force's median and 95th percentile and the residual moment's
     median (interior frames) before and after the reduction, against the goals; a log scale
     from 0.001, as the clips span 0.001-2 BW."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     panels = [panel for panel in PANELS if f"after_{panel[0]}" in table]  # older tables
@@ -94,20 +115,13 @@ def figure_png(table: pd.DataFrame) -> bytes:
     axes[0].set_title("Root residuals per clip, frames whose smoothing window is inside the clip")
     axes[-1].set_xticks(where, table["clip"].astype(str), rotation=90)
     figure.tight_layout()
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=90)
-    return buffer.getvalue()
+    return png_bytes(figure, dpi=90)
 
 
 def reserves_png(by_joint: pd.DataFrame) -> bytes:
     """Per joint, the reserve's share of its net torque after the reduction: the median over
     clips and the spread between their 25th and 75th percentiles, on a log scale, against the
     5 % goal; legs and neck in two panels."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     after = by_joint[by_joint.reduction == "after"].dropna(subset=["share"])
@@ -130,15 +144,11 @@ def reserves_png(by_joint: pd.DataFrame) -> bytes:
     figure.suptitle("Reserves' share of each joint's net torque after residual reduction, "
                     "interior frames")
     figure.tight_layout()
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=90)
-    return buffer.getvalue()
+    return png_bytes(figure, dpi=90)
 
 
 def _clip_rows(model, name: str, reduced, weight: float, height: float):
     """The clip's row of the table and its joints' reserve shares, before and after."""
-    from workbench.inverse.joint_loads import reserve_shares
-    from workbench.inverse.smoothing import interior_frames
 
     first = reduced.first
     row = {"clip": name, "frames": first.time_s.size,
@@ -156,73 +166,49 @@ def _clip_rows(model, name: str, reduced, weight: float, height: float):
     return row, shares
 
 
-def _shared_shift(model, names, bound_m: float) -> np.ndarray:
-    """One trunk centre-of-mass shift for all the ostrich's own clips (not the retargeted
-    rankin2016_*), each with the stance of a first static optimisation."""
-    from workbench.clips import load_clip
-    from workbench.inverse.com_adjustment import shared_com_shift
-    from workbench.inverse.static_optimization import static_optimization
+def shared_shift(model, names, bound_m: float) -> np.ndarray:
+    """One trunk centre-of-mass shift (m) for all the ostrich's own clips in ``names`` (not the
+    retargeted rankin2016_*), each with the stance of a first static optimisation."""
 
     clips = [load_clip(n) for n in names if not n.startswith("rankin")]
     stances = [static_optimization(model, clip).stance for clip in clips]
-    shift = shared_com_shift(model, clips, stances, bound_m)
-    print(f"shared centre-of-mass shift over {len(clips)} clips: {np.round(1000 * shift, 1)} mm",
-          flush=True)
-    return shift
+    return shared_com_shift(model, clips, stances, bound_m)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True)
-    parser.add_argument("--passes", type=int, default=2)
-    parser.add_argument("--clips", nargs="*", default=None)
-    parser.add_argument("--max-root-shift-m", type=float, default=0.02,
-                        help="bound on the root translations' change (m)")
-    parser.add_argument("--max-root-turn-deg", type=float, default=2.0,
-                        help="bound on the root rotations' change (degrees; 0: none)")
-    parser.add_argument("--max-com-shift-m", type=float, default=0.03,
-                        help="bound on the trunk's centre-of-mass shift (m; 0: none)")
-    parser.add_argument("--shared-com", action="store_true",
-                        help="one centre-of-mass shift for all the ostrich's clips, estimated "
-                             "over them together (within --max-com-shift-m), not one per clip")
-    parser.add_argument("--from-table", type=Path, default=None,
-                        help="only draw the figure of this residuals table")
-    args = parser.parse_args()
-    from workbench.outputs import write_files_atomically
-
-    if args.from_table:
-        table = pd.read_csv(args.from_table, dtype={"clip": str})
-        write_files_atomically({args.out: figure_png(table)})
-        return
-    from workbench.build import build_model
-    from workbench.clips import list_clips, load_clip
-    from workbench.inverse.residual_reduction import reduce_residuals
-    from workbench.inverse.root_problem import residual_scale
-
+def run(config: ResidualsConfig, progress: Progress = quiet) -> StudyOutput:
+    """The residuals table and figures over ``config.clips`` (module docstring)."""
+    if config.from_table:
+        table = pd.read_csv(config.from_table, dtype={"clip": str})
+        return StudyOutput({"residuals_by_clip.png": figure_png(table)}, "redrew the figure")
     model = build_model("full")
     scale = residual_scale(model)  # body weight; body weight x standing COM height
     weight, height = 1 / scale[0], scale[0] / scale[3]
-    names = args.clips or list_clips(model=model)
-    given = _shared_shift(model, names, args.max_com_shift_m) if args.shared_com else None
+    names = config.clips or list_clips(model=model)
+    given = None
+    if config.shared_com:
+        given = shared_shift(model, names, config.max_com_shift_m)
+        progress(f"shared centre-of-mass shift: {np.round(1000 * given, 1)} mm")
     rows, joints = [], []
     for name in names:
-        reduced = reduce_residuals(model, load_clip(name), args.passes,
-                                   max_root_shift_m=args.max_root_shift_m,
-                                   max_root_turn_rad=np.deg2rad(args.max_root_turn_deg),
-                                   max_com_shift_m=args.max_com_shift_m, com_shift_m=given)
+        reduced = reduce_residuals(model, load_clip(name), config.passes,
+                                   max_root_shift_m=config.max_root_shift_m,
+                                   max_root_turn_rad=np.deg2rad(config.max_root_turn_deg),
+                                   max_com_shift_m=config.max_com_shift_m, com_shift_m=given)
         row, shares = _clip_rows(model, name, reduced, weight, height)
         rows.append(row)
         joints += shares
-        print(name, {k: round(v, 3) for k, v in row.items() if isinstance(v, float)}, flush=True)
+        progress(f"{name}: {({k: round(v, 3) for k, v in row.items() if isinstance(v, float)})}")
     table = pd.DataFrame(rows)
+    summary = table[["clip", "before_residual_force_median_bw_interior",
+                     "after_residual_force_median_bw_interior",
+                     "after_residual_moment_median_bw_h_interior"]].round(4).to_string(index=False)
+    if config.shared_com:
+        return StudyOutput({"residuals_shared_com.csv": csv_text(table)}, summary,
+                           {"residuals_shared_com": table})
     by_joint = pd.concat(joints)[["clip", "reduction", "joint", "reserve_rms_nm", "torque_rms_nm",
                                   "share"]]
-    write_files_atomically({args.out: table.to_csv(index=False, float_format="%.4g"),
-                            args.out.with_name("reserves_by_joint.csv"):
-                                by_joint.to_csv(index=False, float_format="%.4g"),
-                            args.out.with_name("reserves_by_joint.png"): reserves_png(by_joint),
-                            args.out.with_suffix(".png"): figure_png(table)})
-
-
-if __name__ == "__main__":
-    main()
+    return StudyOutput({"residuals_by_clip.csv": csv_text(table),
+                        "reserves_by_joint.csv": csv_text(by_joint),
+                        "reserves_by_joint.png": reserves_png(by_joint),
+                        "residuals_by_clip.png": figure_png(table)}, summary,
+                       {"residuals_by_clip": table, "reserves_by_joint": by_joint})

@@ -3,7 +3,7 @@ our hip can take Rankin's pose at all.
 
 Our femur, tibiotarsus and tarsometatarsus frames are Rankin's with the axes renamed (their
 muscle attachments agree within 0.1 mm), and our trunk frame is Rankin's pelvis frame moved
-rigidly (``hip_moment_arms.pelvis_transform``: 28 attachments within 0.05 mm; a pure pitch of
+rigidly (``rankin.pelvis_transform``: 28 attachments within 0.05 mm; a pure pitch of
 28.65 degrees). So, frame by frame of ``rankin2016_run`` (ours, retargeted) against
 ``Rankin2016_Ostrich/rankin2016_run`` (Rankin's model and motion), this writes:
 
@@ -13,37 +13,51 @@ rigidly (``hip_moment_arms.pelvis_transform``: 28 attachments within 0.05 mm; a 
   joint limits.
 
 The committed retarget's trunk markers are ours mapped into Rankin's pelvis frame through the
-attachment fit (``scripts/rankin2016_placements.py``, since 2026-12-20); before, they ignored
+attachment fit (``ostrich-study rankin-placements``, since 2026-12-20); before, they ignored
 the frames' 28.65-degree pitch and the retargeted trunk sat 20.8 degrees from Rankin's pelvis.
 
-Run: python scripts/rankin2016_pose_check.py --out reports/retarget_rankin2016/pose_check.csv
+Run: ostrich-study rankin-pose-check --out reports/retarget_rankin2016 (pose_check.csv)
 """
 
 from __future__ import annotations
 
-import argparse
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pandas as pd
-from hip_moment_arms import RENAMED, pelvis_transform, with_rankin_hip
-from retarget_rankin2016 import GAITS, markers_files, retarget_setup
 
-ROOT = Path(__file__).resolve().parents[1]
-RANKIN = ROOT / "models" / "rankin2016"
+from workbench.build import build_model
+from workbench.clips import load_clip
+from workbench.kinematics import Y_UP_TO_Z_UP
+from workbench.mocap.from_markers import markers_to_clips
+from workbench.mocap.markers import load_markers
+from workbench.studies.output import StudyOutput, csv_text
+from workbench.studies.rankin import (
+    CLIPS,
+    RENAMED,
+    pelvis_transform,
+    rankin_model,
+    turn_deg,
+    with_rankin_hip,
+)
+from workbench.studies.rankin_retarget import GAITS, markers_files, retarget_setup
+
+
+@dataclass
+class RankinPoseCheckConfig:
+    """No options: the run and both models are fixed (module docstring)."""
+
+
 SEGMENTS = (("ostrich", "pelvis"), ("r_femur", "R_femur"), ("r_tibiotarsus", "R_tibiotarsus"),
             ("r_tarsometatarsus", "R_tarsometatarsus"))
 HIPS = ("r_hip_x", "r_hip_y", "r_hip_z")
 
 
-def _turn_deg(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.degrees(np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1))))
-
-
 def segment_rows(ours, rankin, our_qpos, their_qpos, pelvis_to_trunk) -> list[dict]:
     """Per frame: world orientation differences (deg) and joint-centre distances (m)."""
-    from workbench.kinematics import Y_UP_TO_Z_UP
 
     mine, theirs = mujoco.MjData(ours), mujoco.MjData(rankin)
     rows = []
@@ -56,7 +70,7 @@ def segment_rows(ours, rankin, our_qpos, their_qpos, pelvis_to_trunk) -> list[di
             frame_map = pelvis_to_trunk if their_body == "pelvis" else RENAMED
             wanted = Y_UP_TO_Z_UP @ theirs.xmat[rankin.body(their_body).id].reshape(3, 3) \
                 @ frame_map.T
-            row[f"{our_body}_turn_deg"] = _turn_deg(
+            row[f"{our_body}_turn_deg"] = turn_deg(
                 mine.xmat[ours.body(our_body).id].reshape(3, 3), wanted)
             if their_body != "pelvis":
                 row[f"{our_body}_origin_m"] = float(np.linalg.norm(
@@ -68,7 +82,7 @@ def segment_rows(ours, rankin, our_qpos, their_qpos, pelvis_to_trunk) -> list[di
 
 def rankin_hip_angles(ours, rankin, our_qpos, their_qpos, rotation) -> np.ndarray:
     """(frames, 3) rad: our hip hinges that put our femur in our trunk's frame as Rankin's sits
-    in its pelvis's (``hip_moment_arms.with_rankin_hip`` per frame, from the retargeted
+    in its pelvis's (``rankin.with_rankin_hip`` per frame, from the retargeted
     angles; limits not applied); ``rotation`` the pelvis attachment fit's."""
     columns = [ours.joint(name).qposadr[0] for name in HIPS]
     return np.array([with_rankin_hip(ours, q_ours, rankin, q_theirs, rotation)[0][columns]
@@ -78,14 +92,9 @@ def rankin_hip_angles(ours, rankin, our_qpos, their_qpos, rotation) -> np.ndarra
 def retargeted_run(placements: pd.DataFrame, model=None, markers: pd.DataFrame | None = None,
                    setup=None):
     """The run retargeted onto our ostrich (``model``; None: ``full``) with ``placements`` (as
-    scripts/retarget_rankin2016.py does; ``markers``, ``setup``: our markers table and the
+    ``rankin_retarget`` does; ``markers``, ``setup``: our markers table and the
     ``MarkersToClips``, None: the project's and ``retarget_setup()``): the clip and its marker
     RMSE (m)."""
-    import tempfile
-
-    from workbench.build import build_model
-    from workbench.mocap.from_markers import markers_to_clips
-    from workbench.mocap.markers import load_markers
 
     with tempfile.TemporaryDirectory() as folder:
         paths = markers_files(Path(folder), placements, {"run": GAITS["run"]})
@@ -95,26 +104,15 @@ def retargeted_run(placements: pd.DataFrame, model=None, markers: pd.DataFrame |
     return result.clips[0], float(result.report.marker_rmse_m.iloc[0])
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True, help="CSV to write (not replaced)")
-    args = parser.parse_args()
-    from workbench.build import build_model, load_source
-    from workbench.clips import load_clip
-    from workbench.outputs import refuse_existing, write_files_atomically
-
-    refuse_existing(args.out, option="--out")
-    ours = build_model("full")
-    rankin = build_model("full", load_source(RANKIN / "tables", RANKIN / "specs"))
-    rotation, _, residual = pelvis_transform(
-        pd.read_csv(ROOT / "muscle_tables" / "path_points.csv"),
-        pd.read_csv(RANKIN / "tables" / "path_points.csv"))
+def run(config: RankinPoseCheckConfig | None = None) -> StudyOutput:
+    """pose_check.csv (module docstring)."""
+    ours, rankin = build_model("full"), rankin_model()
+    rotation, _, residual = pelvis_transform()
     clip = load_clip("rankin2016_run")
-    theirs = load_clip("rankin2016_run", "Rankin2016_Ostrich").qpos
+    theirs = load_clip("rankin2016_run", CLIPS).qpos
     frames = min(len(clip.qpos), len(theirs))
-    pelvis_to_trunk = rotation @ RENAMED
     table = pd.DataFrame(segment_rows(ours, rankin, clip.qpos[:frames], theirs[:frames],
-                                      pelvis_to_trunk))
+                                      rotation @ RENAMED))
     hips = rankin_hip_angles(ours, rankin, clip.qpos[:frames], theirs[:frames], rotation)
     for index, name in enumerate(HIPS):
         joint = ours.joint(name)
@@ -122,11 +120,7 @@ def main() -> None:
         table[f"{name}_as_rankin_deg"] = np.degrees(hips[:, index])
         table[f"{name}_as_rankin_within_limits"] = (
             (hips[:, index] >= joint.range[0]) & (hips[:, index] <= joint.range[1]))
-    write_files_atomically({args.out: table.to_csv(index=False, float_format="%.4g")})
-    print(f"pelvis attachments fitted within {residual * 1000:.2f} mm, the frames "
-          f"{_turn_deg(np.eye(3), rotation):.2f} degrees apart")
-    print(table.median(numeric_only=True).round(3).to_string())
-
-
-if __name__ == "__main__":
-    main()
+    summary = (f"pelvis attachments fitted within {residual * 1000:.2f} mm, the frames "
+               f"{turn_deg(np.eye(3), rotation):.2f} degrees apart\n"
+               + table.median(numeric_only=True).round(3).to_string())
+    return StudyOutput({"pose_check.csv": csv_text(table)}, summary, {"pose_check": table})

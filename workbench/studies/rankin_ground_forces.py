@@ -1,7 +1,7 @@
 """The ground forces static optimisation solves from the kinematics, against Rankin et al.'s
 (2016) force plates: on Rankin's own model and on our ostrich, walk and run.
 
-For each model (``rankin2016_static_opt.SUBJECTS``) and gait, ``ostrich-static-opt``'s defaults
+For each model (``rankin_static_opt.SUBJECTS``) and gait, ``ostrich-static-opt``'s defaults
 solve the ground forces at the feet's contact geoms (Rankin's model: the heel and toe spheres
 that ``ostrich-import contact`` placed from the walk's plates, so only its run is independent of
 them; our ostrich: its toe bones); the record (``Ostrich_{Walk,Run}_GRF_ground.xml``) is read
@@ -16,18 +16,33 @@ smoothing window lies inside the clip:
   (a foot loaded above 5 % of body weight) disagree.
 
 Writes ``ground_forces.csv`` and ``ground_forces.png`` (vertical force per foot over time) into
---out. Run: python scripts/rankin2016_ground_forces.py --out reports/emg_rankin2016 (about 10 s)
+--out. Run: ostrich-study rankin-ground-forces --out reports/emg_rankin2016 (about 10 s)
 """
 
 from __future__ import annotations
 
-import argparse
-import io
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from rankin2016_static_opt import ROOT, SUBJECTS
+
+from workbench.build import build_model, load_source
+from workbench.clips import load_clip
+from workbench.figures import png_bytes
+from workbench.inverse.foot_contact import ground_frame
+from workbench.inverse.smoothing import interior_frames
+from workbench.inverse.stage import loads_options
+from workbench.inverse.static_optimization import static_optimization
+from workbench.opensim.ground_contact import measured_ground_loads
+from workbench.studies.output import StudyOutput, csv_text
+from workbench.studies.rankin import DATA
+from workbench.studies.rankin_static_opt import SUBJECTS
+
+
+@dataclass
+class RankinGroundForcesConfig:
+    """No options: the study's models, clips and force plates are fixed (module docstring)."""
+
 
 GAITS = {"walk": "Ostrich_Walk_GRF_ground.xml", "run": "Ostrich_Run_GRF_ground.xml"}
 COP_LOAD = 0.2
@@ -38,15 +53,9 @@ under small loads, ``ground_contact.LOADED_FRACTION``)."""
 def compare_gait(model, subject, gait: str):
     """One model's solved ground forces for ``gait`` against the record: the summary row and
     the per-frame vertical forces (BW) for the figure."""
-    from workbench.clips import load_clip
-    from workbench.inverse.foot_contact import ground_frame
-    from workbench.inverse.smoothing import interior_frames
-    from workbench.inverse.stage import loads_options
-    from workbench.inverse.static_optimization import static_optimization
-    from workbench.opensim.ground_contact import measured_ground_loads
 
     clip = load_clip(f"rankin2016_{gait}", subject.clips)
-    record = measured_ground_loads(ROOT / "reference_data" / "rankin2016" / GAITS[gait],
+    record = measured_ground_loads(DATA / GAITS[gait],
                                    subject.feet, clip.frames, clip.timestep_s, up=subject.up)
     solved = static_optimization(model, clip, feet=subject.feet, **subject.solved)
     weight = model.body_mass.sum() * np.linalg.norm(model.opt.gravity)
@@ -76,9 +85,6 @@ def compare_gait(model, subject, gait: str):
 
 def figure_png(curves: dict) -> bytes:
     """Vertical force per foot over time, solved against recorded, one panel per model and gait."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     figure, axes = plt.subplots(len(SUBJECTS), len(GAITS), figsize=(12, 6), squeeze=False)
@@ -96,19 +102,11 @@ def figure_png(curves: dict) -> bytes:
             axis.set_xlabel("time (s)")
             axis.legend(fontsize=7)
     figure.tight_layout()
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=100)
-    plt.close(figure)
-    return buffer.getvalue()
+    return png_bytes(figure, dpi=100)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True, help="folder for the two files")
-    args = parser.parse_args()
-    from workbench.build import build_model, load_source
-    from workbench.outputs import write_files_atomically
-
+def run(config: RankinGroundForcesConfig | None = None) -> StudyOutput:
+    """ground_forces.csv and ground_forces.png (module docstring)."""
     rows, curves = [], {}
     for name, subject in SUBJECTS.items():
         model = build_model("full", load_source(subject.tables, subject.specs))
@@ -116,11 +114,6 @@ def main() -> None:
             row, curves[name, gait] = compare_gait(model, subject, gait)
             rows.append({"model": name, **row})
     table = pd.DataFrame(rows)
-    write_files_atomically({
-        args.out / "ground_forces.csv": table.to_csv(index=False, float_format="%.4g").encode(),
-        args.out / "ground_forces.png": figure_png(curves)})
-    print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
-
-
-if __name__ == "__main__":
-    main()
+    return StudyOutput({"ground_forces.csv": csv_text(table), "ground_forces.png": figure_png(curves)},
+                       table.to_string(index=False, float_format=lambda v: f"{v:.3f}"),
+                       {"ground_forces": table})

@@ -1,0 +1,218 @@
+"""The studies behind reports/ (``workbench.studies``, ``ostrich-study``): their pieces against
+MuJoCo's own quantities and hand-made cases, and the command's output rules. No test reads
+``reports/``."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+
+import mujoco
+import numpy as np
+import pandas as pd
+import pytest
+
+from workbench.clips import load_clip
+from workbench.studies import rl_ablation
+from workbench.studies.cli import main
+from workbench.studies.emg_comparison import with_jaccard
+from workbench.studies.hip_flexion_first import LATERAL_M, pinned_markers
+from workbench.studies.hip_moment_arms import axis_moment_arms, mid_stance
+from workbench.studies.rankin import RENAMED, pelvis_transform, turn_deg
+from workbench.studies.rankin_retarget import _agreement
+from workbench.studies.stance import StanceConfig, force_stance
+from workbench.studies.stance import run as stance_run
+
+
+def dense_moments(model, data) -> np.ndarray:
+    """MuJoCo's actuator moments (d length / d qvel), (nu, nv)."""
+    dense = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(dense, data.actuator_moment, data.moment_rownnz, data.moment_rowadr,
+                            data.moment_colind)
+    return dense
+
+
+def test_moment_arms_about_a_hinge_axis_are_mujocos_moments(models):
+    """About the world axis of the flexion hinge r_hip_y, turning the femur only by that hinge,
+    each muscle's moment arm is minus MuJoCo's d length / d q of that hinge."""
+    model = models["full"]
+    data = mujoco.MjData(model)
+    data.qpos[:] = load_clip("0080").qpos[20]
+    mujoco.mj_forward(model, data)
+    hips = ("r_hip_x", "r_hip_y", "r_hip_z")
+    names = ["r_ic", "r_ilp", "r_fcm", "r_isf"]
+    arms = axis_moment_arms(model, data.qpos.copy(), names, hips, data.xaxis[model.joint("r_hip_y").id])
+    moments = dense_moments(model, data)
+    dof = model.joint("r_hip_y").dofadr[0]
+    for name in names:
+        assert arms[name] == pytest.approx(-moments[model.actuator(name).id, dof], abs=1e-6)
+    assert max(abs(a) for a in arms.values()) > 0.01  # hip muscles: centimetres
+
+
+def test_mid_stance_is_the_middle_of_the_lowest_frames(models):
+    """Lowering the root in frames 6-9 of twenty puts the foot lowest there: mid-stance is frame
+    8, the middle of the lowest 20 % (4 frames, 6-9)."""
+    model = models["full"]
+    qpos = np.tile(model.qpos0, (20, 1))
+    height = model.joint("root_z").qposadr[0]
+    qpos[:, height] += np.where(np.isin(np.arange(20), [6, 7, 8, 9]), -0.1, 0.0) \
+        + 0.001 * np.arange(20)
+    chosen = mid_stance(model, qpos, "r_pes", fraction=0.2)
+    assert np.array_equal(chosen, qpos[8])
+
+
+def test_rankin_pelvis_is_ours_pitched_by_28_65_degrees():
+    """The rigid fit of the shared pelvis attachments: within 0.1 mm, a pure pitch (about the
+    lateral axis) of about 28.65 degrees (0.5 rad), as the two models' pelvis frames differ."""
+    rotation, _, residual = pelvis_transform()
+    assert residual < 1e-4
+    assert np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9)
+    assert turn_deg(np.eye(3), rotation) == pytest.approx(28.65, abs=0.1)
+    assert abs(rotation[1, 1]) == pytest.approx(1.0, abs=1e-3)  # y (lateral) kept
+    assert np.allclose(RENAMED @ [0, 1, 0], [0, 0, 1])  # OpenSim's up is our z
+
+
+def test_agreement_finds_sign_and_offset():
+    """Ours = 5 - theirs: r = -1, sign -1, offset 5 degrees, nothing left."""
+    theirs = np.sin(np.linspace(0, 6, 50)) * 30
+    angles = pd.DataFrame({"rankin_knee_deg": theirs, "ours_knee_deg": 5 - theirs})
+    r, sign, offset, rms = _agreement(angles, "knee")
+    assert (r, sign) == (pytest.approx(-1.0), -1.0)
+    assert offset == pytest.approx(5.0) and rms == pytest.approx(0.0, abs=1e-9)
+
+
+def test_pinned_markers_are_the_same_point_on_both_models():
+    """Each leg segment gets one marker LATERAL_M beside its origin: on our y (left) axis, and on
+    Rankin's the same point in his axes; toe markers are left out of both."""
+    placements = pd.DataFrame([{"name": "r_toe", "body": "R_pes", "pos_x_m": 0, "pos_y_m": 0,
+                                "pos_z_m": 0, "basis": "b"},
+                               {"name": "r_knee", "body": "R_femur", "pos_x_m": 0.1,
+                                "pos_y_m": 0, "pos_z_m": 0, "basis": "b"}])
+    markers = placements.assign(body=["r_pes", "r_femur"])
+    theirs, ours = pinned_markers(placements, markers)
+    assert "r_toe" not in set(theirs.name) | set(ours.name)
+    pinned = ours[ours.name == "r_femur_lateral"].iloc[0]
+    assert (pinned.body, pinned.pos_y_m) == ("r_femur", -LATERAL_M)  # right leg: to the right
+    other = theirs[theirs.name == "r_femur_lateral"].iloc[0]
+    assert other.body == "R_femur"
+    assert np.allclose(RENAMED @ other[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float),
+                       pinned[["pos_x_m", "pos_y_m", "pos_z_m"]].to_numpy(float))
+    assert len(ours) == len(theirs) == 1 + 6
+
+
+def test_with_jaccard_reads_each_variants_column():
+    summary = pd.DataFrame({"reference_muscle": ["GL", "FL"], "jaccard (a)": [0.2, 0.4],
+                            "jaccard (b)": [1.0, 0.0]})
+    rows = with_jaccard([{"variant": "a"}, {"variant": "b"}], summary)
+    assert rows[0]["jaccard_mean"] == pytest.approx(0.3) and rows[0]["jaccard_FL"] == 0.4
+    assert rows[1]["jaccard_mean"] == pytest.approx(0.5) and rows[1]["jaccard_GL"] == 1.0
+
+
+def test_force_stance_sees_no_contact_in_the_air(models):
+    """The clip's stance by contact force, against the same frames lifted 1 m: no foot touches."""
+    model, clip = models["full"], load_clip("0080")
+    weight = float(model.body_mass.sum() * np.linalg.norm(model.opt.gravity))
+    stance = force_stance(model, clip, weight)
+    assert stance.shape == (clip.frames, 2) and stance.any()
+    lifted = clip.qpos.copy()
+    lifted[:, model.joint("root_z").qposadr[0]] += 1.0
+    assert not force_stance(model, dataclasses.replace(clip, qpos=lifted), weight).any()
+
+
+@pytest.mark.slow
+def test_stance_study_on_one_clip():
+    """One clip's row: every method's duty factors are shares of the clip's frames, the
+    disagreements percentages, and the CSV holds the table."""
+    output = stance_run(StanceConfig(clips=["0080"]))
+    table = output.tables["stance_by_clip"]
+    assert list(table["clip"]) == ["0080"] and set(output.files) == {"stance_by_clip.csv"}
+    for method in ("fixed", "clip", "toes"):
+        assert 0.0 < table[f"{method}_duty_right"].iloc[0] < 1.0
+        assert 0.0 <= table[f"force_vs_{method}_disagreeing_frames_pct"].iloc[0] <= 100.0
+    assert 0.0 <= table["force_duty_left"].iloc[0] <= 1.0
+    assert table["fixed_residual_p95_bw"].iloc[0] >= table["fixed_residual_median_bw"].iloc[0]
+    assert len(pd.read_csv(io.StringIO(output.files["stance_by_clip.csv"]))) == 1
+
+
+def fake_run(folder, tests: list[tuple[int, float, float]]):
+    """A run folder with ``log.csv`` rows (steps, success rate, return) and a config."""
+    folder.mkdir(parents=True)
+    log = pd.DataFrame([{"steps": s, "test_success_rate": r, "test_return": g,
+                         "wall_time_s": 10.0 * s / 1000} for s, r, g in tests])
+    log.to_csv(folder / "log.csv", index=False)
+    (folder / "config.json").write_text(json.dumps({"agent": "td4"}))
+    (folder / "checkpoints").mkdir()
+    (folder / "checkpoints" / "replay.pt").write_bytes(b"big")
+
+
+def test_ablation_report_ranks_runs_at_the_budget_and_keeps_only_light_files(tmp_path):
+    """Metric = mean success of the last two tests within the budget (a later test beyond it is
+    ignored); runs ranked by it; the report carries logs and configs, never checkpoints."""
+    runs = tmp_path / "runs"
+    fake_run(runs / "neck" / "a_seed0", [(100, 0.0, -9), (200, 0.2, -5), (300, 0.4, -4),
+                                         (400, 1.0, 0)])
+    fake_run(runs / "neck" / "b_seed1", [(100, 0.5, -3), (200, 0.7, -2), (300, 0.9, -1)])
+    output = rl_ablation.report(rl_ablation.AblationConfig(runs, budget=300))
+    table = output.tables["table"]
+    assert list(table.variant) == ["b", "a"]
+    assert table.metric.tolist() == pytest.approx([0.8, 0.3])
+    assert table.best_metric.tolist() == pytest.approx([0.9, 0.4])
+    assert not [name for name in output.files if "checkpoints" in name]
+    assert {"table.csv", "neck.png", "runs/neck/a_seed0/log.csv",
+            "runs/neck/b_seed1/config.json"} <= set(output.files)
+
+
+def test_ostrich_study_writes_refuses_and_replaces_only_its_files(tmp_path, capsys):
+    """``ostrich-study rankin-placements --out DIR``: the placements (hip and toe markers on
+    Rankin's bodies); a second run refuses the existing file (exit 2, file unchanged), --force
+    replaces it and keeps the user's file beside it."""
+    out = tmp_path / "study"
+    assert main(["rankin-placements", "--out", str(out)]) == 0
+    table = pd.read_csv(out / "virtual_markers.csv")
+    assert {"r_hip", "l_knee", "r_toe"} <= set(table.name)
+    assert set(table[table.name == "r_toe"].body) == {"R_pes"}
+    (out / "notes.txt").write_text("mine")
+    (out / "virtual_markers.csv").write_text("old")
+    capsys.readouterr()
+    assert main(["rankin-placements", "--out", str(out)]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "virtual_markers.csv" in error
+    assert (out / "virtual_markers.csv").read_text() == "old"
+    assert main(["rankin-placements", "--out", str(out), "--force"]) == 0
+    assert pd.read_csv(out / "virtual_markers.csv").equals(table)
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_ostrich_study_names_what_is_missing(tmp_path, capsys):
+    assert main(["published-comparison", "--published", str(tmp_path), "--out",
+                 str(tmp_path / "o")]) == 2
+    assert "--published" in capsys.readouterr().err
+    assert main(["stance"]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert main(["nosuch"]) == 2
+    assert not (tmp_path / "o").exists()
+
+
+def test_policies_table_reads_logs_and_evaluations(tmp_path):
+    """The last log row and the evaluation's means; a task without success or velocity leaves
+    the cell empty; a folder with no policy is refused by name."""
+    from workbench.errors import WorkbenchError
+    from workbench.studies.policies import PoliciesConfig
+    from workbench.studies.policies import run as policies_run
+
+    folder = tmp_path / "neck"
+    folder.mkdir()
+    pd.DataFrame({"steps": [10, 20], "wall_time_s": [360.0, 7200.0], "test_return": [-5.0, -1.0],
+                  "test_episode_length": [3.0, 4.0]}).to_csv(folder / "log.csv", index=False)
+    (folder / "config.json").write_text(json.dumps({"task": "ostrich/neck_reach"}))
+    pd.DataFrame({"return": [1.0, 2.0], "steps": [10, 20], "success": [1.0, 0.0],
+                  "mean_forward_velocity_m_s": [np.nan, np.nan]}).to_csv(
+        folder / "evaluation.csv", index=False)
+    output = policies_run(PoliciesConfig(tmp_path))
+    row = output.tables["policies"].iloc[0]
+    assert (row["steps"], row["wall time (h)"], row["success"]) == (20, 2.0, 0.5)
+    assert row["forward velocity (m/s)"] == "" and row["mean return"] == 1.5
+    assert output.files["policies.md"].splitlines()[2].startswith("| neck | ostrich/neck_reach | 20 |")
+    with pytest.raises(WorkbenchError, match="no policy folder"):
+        policies_run(PoliciesConfig(tmp_path / "nothing"))
