@@ -27,14 +27,15 @@ setup-rl: setup  # kept for old instructions: torch is now part of the plain set
 
 demo: setup
 	@for variant in $(VARIANTS); do \
-	  $(BIN)/ostrich-build --variant $$variant --out out/$$variant --render out/$$variant.png || exit 1; \
+	  $(BIN)/ostrich-build --variant $$variant --out out/$$variant --render out/$$variant.png --force \
+	    || exit 1; \
 	done
-	$(BIN)/ostrich-static-opt --clip cyclic --out-file out/cyclic_static_opt.npz
+	$(BIN)/ostrich-static-opt --clip cyclic --out-file out/cyclic_static_opt.npz --force
 	$(BIN)/ostrich-rollout --task ostrich/mocap_tracking --clip cyclic --mode test \
 	  --policy policies/mocap_tracking_cyclic --steps 1000 --first-episode \
-	  --record out/cyclic_td4_policy.npz
+	  --record out/cyclic_td4_policy.npz --force
 	$(BIN)/ostrich-emg-report --excitations static_optimisation=out/cyclic_static_opt.npz \
-	  --excitations td4_policy=out/cyclic_td4_policy.npz --out out/emg_report
+	  --excitations td4_policy=out/cyclic_td4_policy.npz --out out/emg_report --force
 
 test: setup
 	$(BIN)/python -m pytest --nbmake tests examples

@@ -65,6 +65,15 @@ def snapshot(folder: Path) -> dict[str, bytes]:
             if p.is_file()}
 
 
+def exit_status(command, argv: list[str]) -> int:
+    """``command(argv)``'s exit status: what it returns, or the status argparse exits with on a
+    command line it refuses (a missing required option, an unknown one, a bad value)."""
+    try:
+        return command(argv)
+    except SystemExit as done:
+        return done.code
+
+
 def assert_writes_nothing(command, argv: list[str], tmp_path: Path, refused, message: str) -> None:
     """Run ``command`` on ``argv`` ({tmp}: the test folder, {keep}: a file there) and check the
     refusal: exit 2, one line with ``message``, no new file, ``keep`` untouched."""
@@ -72,7 +81,7 @@ def assert_writes_nothing(command, argv: list[str], tmp_path: Path, refused, mes
     keep.write_text("keep")
     before = sorted(p.name for p in tmp_path.iterdir())
     argv = [a.format(tmp=tmp_path, keep=keep) for a in argv]
-    refused(command(argv), message)
+    refused(exit_status(command, argv), message)
     assert sorted(p.name for p in tmp_path.iterdir()) == before and keep.read_text() == "keep"
 
 

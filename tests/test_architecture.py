@@ -6,6 +6,7 @@ import xml.etree.ElementTree as ElementTree
 
 import pandas as pd
 import pytest
+from conftest import exit_status
 
 from workbench.build.inertia_report import RANKIN_OSIM
 from workbench.opensim.architecture import DEFAULT_MAP
@@ -50,8 +51,8 @@ def test_a_bad_map_is_refused_naming_row_and_column(table_copy, tmp_path, refuse
     bad = pd.read_csv(DEFAULT_MAP)
     bad.loc[3, "mujoco_muscle"] = "r_wing"
     bad.to_csv(tmp_path / "map.csv", index=False)
-    refused(import_main(["architecture", str(RANKIN_OSIM), "--tables",
+    refused(exit_status(import_main, ["architecture", str(RANKIN_OSIM), "--tables",
                          str(table_copy / "muscle_tables"), "--map", str(tmp_path / "map.csv")]),
             "map.csv, line 5", "column 'mujoco_muscle'", "no muscle 'r_wing'")
     assert path.read_bytes() == before
-    refused(import_main(["architecture", str(RANKIN_OSIM)]), "give --tables")
+    refused(exit_status(import_main, ["architecture", str(RANKIN_OSIM)]), "required: --tables")

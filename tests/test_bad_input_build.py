@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from conftest import exit_status
 
 from workbench.build.cli import build_main
 
@@ -138,7 +139,7 @@ def test_model_yaml_that_is_not_a_mapping_is_named(table_copy, capsys):
 
 def test_a_failing_render_leaves_neither_model_nor_picture(tmp_path, refused):
     out, picture = tmp_path / "out", tmp_path / "picture.png"
-    refused(build_main(["--variant", "neck", "--out", str(out), "--render", str(picture),
+    refused(exit_status(build_main, ["--variant", "neck", "--out", str(out), "--render", str(picture),
                         "--camera", "no_such_camera"]), "no camera 'no_such_camera'")
     assert not out.exists() and not picture.exists()
 
@@ -200,6 +201,6 @@ def test_a_variant_is_any_name_the_tables_define(table_copy, capsys, refused, mo
         mujoco.mj_forward(model, data)
         lengths.append(data.ten_length.copy())
     assert np.array_equal(*lengths)
-    refused(build_main([*where, "--variant", "published"]), "unknown variant 'published'",
+    refused(exit_status(build_main, [*where, "--variant", "published"]), "unknown variant 'published'",
             "before-repair")
-    refused(static_opt_main([*where, "--variant", "published"]), "before-repair")
+    refused(exit_status(static_opt_main, [*where, "--variant", "published"]), "before-repair")

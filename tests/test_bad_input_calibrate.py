@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from conftest import exit_status
 
 from tests.conftest import assert_writes_nothing
 from workbench.calibrate.cli import main as calibrate_main
@@ -38,7 +39,7 @@ def test_write_tables_of_a_derived_variant_is_refused(tmp_path, refused):
     tables = tmp_path / "tables"
     shutil.copytree(DEFAULT_TABLES, tables)
     before = (tables / "muscles.csv").read_bytes()
-    refused(calibrate_main(["--variant", "flexion-first", "--write-tables", "--tables",
+    refused(exit_status(calibrate_main, ["--variant", "flexion-first", "--write-tables", "--tables",
                             str(tables), "--samples", "10", "--jump-poses", "0"]),
             "is derived from full in model.yaml and has no muscle rows of its own")
     assert (tables / "muscles.csv").read_bytes() == before

@@ -7,6 +7,7 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import exit_status
 
 from tests.conftest import snapshot
 from tests.test_emg_report import FRAMES, _synthetic
@@ -109,7 +110,7 @@ CASES = {
     "missing timing file": (lambda tmp_path: ["--excitations", str(_synthetic(tmp_path)),
                                               "--reference-timing", str(tmp_path / "none.csv")],
                             "none.csv: reference timing file not found"),
-    "no excitations": (lambda tmp_path: [], "--excitations FILE is required"),
+    "no excitations": (lambda tmp_path: [], "required: --excitations"),
     "missing file": (lambda tmp_path: ["--excitations", str(tmp_path / "none.npz")],
                      "file not found"),
     "nan excitation": (_excitations(excitations=np.full((FRAMES, 2), np.nan)),
@@ -166,14 +167,14 @@ def test_bad_input_is_refused_and_the_earlier_report_is_intact(case, tmp_path, r
     out = tmp_path / "report"
     shutil.copytree(earlier_report, out)
     before = snapshot(out)
-    refused(report_main([*make_argv(tmp_path), "--out", str(out)]), message)
+    refused(exit_status(report_main, [*make_argv(tmp_path), "--out", str(out)]), message)
     assert snapshot(out) == before
 
 
 def test_output_that_is_a_file_is_refused(tmp_path, refused):
     target = tmp_path / "report.txt"
     target.write_text("keep")
-    refused(report_main(["--excitations", str(_synthetic(tmp_path)), "--out", str(target)]),
+    refused(exit_status(report_main, ["--excitations", str(_synthetic(tmp_path)), "--out", str(target)]),
             "exists and is not a directory")
     assert target.read_text() == "keep"
 
@@ -181,7 +182,7 @@ def test_output_that_is_a_file_is_refused(tmp_path, refused):
 def test_a_folder_of_other_files_is_not_replaced(tmp_path, refused):
     (tmp_path / "thesis").mkdir()
     (tmp_path / "thesis" / "chapter1.tex").write_text("precious")
-    refused(report_main(["--excitations", str(_synthetic(tmp_path)), "--out",
+    refused(exit_status(report_main, ["--excitations", str(_synthetic(tmp_path)), "--out",
                          str(tmp_path / "thesis")]), "did not write")
     assert (tmp_path / "thesis" / "chapter1.tex").read_text() == "precious"
 

@@ -6,12 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import exit_status
 
 from tests.conftest import assert_writes_nothing
 from workbench.control.cli import evaluate_main
 
 CASES = {
-    "no policy": (["--out-file", "{tmp}/e.csv"], "--policy is required"),
+    "no policy": (["--out-file", "{tmp}/e.csv"], "required: --policy"),
     "folder without a policy": (["--policy", "{tmp}", "--out-file", "{tmp}/e.csv"],
                                 "holds no policy.pt"),
     "zero episodes": (["--policy", "{tmp}", "--episodes", "0"], "--episodes must be positive"),
@@ -60,6 +61,6 @@ def test_a_damaged_policy_file_is_named_in_one_line(corrupt, message, tmp_path, 
     folder = tmp_path / "policy"
     folder.mkdir()
     corrupt(folder / "policy.pt")
-    refused(evaluate_main(["--policy", str(folder), "--episodes", "1", "--out-file",
+    refused(exit_status(evaluate_main, ["--policy", str(folder), "--episodes", "1", "--out-file",
                            str(tmp_path / "e.csv")]), f"{folder / 'policy.pt'}", message)
     assert not (tmp_path / "e.csv").exists()

@@ -8,7 +8,7 @@ from tests.conftest import assert_writes_nothing
 from workbench.control.cli import train_main
 
 CASES = {
-    "no out": (["--task", "ostrich/neck_reach"], "--out is required"),
+    "no out": (["--task", "ostrich/neck_reach"], "required: --out"),
     "unknown task": (["--task", "ostrich/fly", "--out", "{tmp}/r"], "unknown task ostrich/fly"),
     "task without domain": (["--task", "neck_reach", "--out", "{tmp}/r"], "DOMAIN/TASK"),
     "zero budget": (["--steps", "0", "--out", "{tmp}/r"], "--steps must be positive"),

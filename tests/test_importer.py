@@ -7,6 +7,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from conftest import exit_status
 
 from workbench.build import (
     UnsupportedModelError,
@@ -76,8 +77,8 @@ def test_import_cli_missing_file(tmp_path, capsys):
 
 
 def test_import_must_be_told_where_to_write_and_keeps_existing_tables(tmp_path, capsys):
-    assert import_main(["mjcf", str(ARM)]) == 2
-    assert "give --out-tables and --out-specs" in capsys.readouterr().err
+    assert exit_status(import_main, ["mjcf", str(ARM)]) == 2
+    assert "required: --out-tables, --out-specs" in capsys.readouterr().err
     target = ["--out-tables", str(tmp_path / "t"), "--out-specs", str(tmp_path / "s")]
     assert import_main(["mjcf", str(ARM), "--name", "arm", *target]) == 0
     before = (tmp_path / "t" / "muscles.csv").read_bytes()

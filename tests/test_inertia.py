@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import trimesh
+from conftest import exit_status
 
 from workbench.build import build_model
 from workbench.build.cli import build_main
@@ -146,7 +147,7 @@ def test_ostrich_build_refuses_a_bad_mesh_and_writes_nothing(table_copy, refused
     out = table_copy / "out"
     argv = ["--tables", str(table_copy / "muscle_tables"), "--specs", str(table_copy / "specs"),
             "--out", str(out)]
-    refused(build_main(argv + ["--inertia", "computed"]), "mesh 'r_femur'", "millimetres")
+    refused(exit_status(build_main, argv + ["--inertia", "computed"]), "mesh 'r_femur'", "millimetres")
     assert not out.exists()
 
 
@@ -156,10 +157,10 @@ def test_inertia_table_errors_name_row_and_column(table_copy, refused):
     frame.loc[1, "method"] = "blob"
     frame.to_csv(path, index=False)
     argv = ["--tables", str(table_copy / "muscle_tables"), "--specs", str(table_copy / "specs")]
-    refused(build_main(argv), "inertia.csv", "line 3 (r_femur)", "column 'method'", "'blob'")
+    refused(exit_status(build_main, argv), "inertia.csv", "line 3 (r_femur)", "column 'method'", "'blob'")
     frame.loc[1, ["method", "meshes"]] = ["hull", "r_phalanx1"]
     frame.to_csv(path, index=False)
-    refused(build_main(argv), "inertia.csv", "line 3", "column 'meshes'",
+    refused(exit_status(build_main, argv), "inertia.csv", "line 3", "column 'meshes'",
             "not a mesh geom of body 'r_femur'")
 
 
@@ -198,3 +199,19 @@ def test_inertia_report_compares_every_listed_segment(tmp_path, capsys):
     (tmp_path / "mine" / "notes.txt").write_text("mine")
     assert inertia_report_main(["--out", str(tmp_path / "mine"), "--osim", "none"]) == 2
     assert (tmp_path / "mine" / "notes.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize("pair,message", [
+    ("r_femr=R_femur", "--osim-body r_femr: no such body of the model; the valid ones: ostrich"),
+    ("r_femur=R_femr", "--osim-body r_femr: no such OpenSim body (any case); the valid ones: "
+                       "pelvis, r_femur"),
+    ("r_femur", "--osim-body r_femur: give MUJOCO=OSIM"),
+])
+def test_inertia_report_names_bodies_neither_model_has(pair, message, tmp_path, refused):
+    from conftest import exit_status
+
+    from workbench.build.cli import inertia_report_main
+
+    refused(exit_status(inertia_report_main, ["--out", str(tmp_path / "r"), "--osim-body", pair]),
+            message)
+    assert not (tmp_path / "r").exists()

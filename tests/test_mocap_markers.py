@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 import torch
+from conftest import exit_status
 
 from workbench.clips import load_clip
 from workbench.kinematics import subtree
@@ -320,7 +321,7 @@ def test_a_marker_on_a_body_the_variant_lacks_is_refused_naming_the_row(tmp_path
                      if mujoco.mj_name2id(neck, mujoco.mjtObj.mjOBJ_BODY, r["body"]) < 0)
     trial = tmp_path / "trial.trc"
     trial.write_text("not read: the markers table is checked first\n")
-    refused(mocap_main(["ik", "--files", str(trial), "--variant", "neck", "--out",
+    refused(exit_status(mocap_main, ["ik", "--files", str(trial), "--variant", "neck", "--out",
                         str(tmp_path / "clips")]),
             f"markers.csv, line {line} ({row['name']}), column 'body': no body {row['body']!r} "
             "in variant neck; its bodies: ostrich")

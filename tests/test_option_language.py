@@ -23,6 +23,8 @@ SUBCOMMANDS = {"ostrich-import": ["mjcf", "osim", "mot", "architecture", "contac
                "ostrich-mocap": ["ik", "fill", "train-filler", "cyclic", "virtual-markers",
                                  "accelerations", "pose-prior"],
                "ostrich-study": sorted(STUDIES)}
+RESUMING = ("ostrich-train", "ostrich-sweep")
+"""Commands whose existing --out is their own run, continued with --resume (no --force)."""
 PARSERS = [(name, sub) for name in sorted(SCRIPTS) for sub in SUBCOMMANDS.get(name, [None])]
 
 
@@ -68,6 +70,9 @@ def test_options_mean_one_thing(name, sub):
         assert "--tables" not in options and "--specs" not in options
     for flag in options:
         assert flag == flag.lower() and "_" not in flag
+    if any(flag in options for flag in ("--out", "--out-file", "--record", "--render", "--video",
+                                        "--strip")) and name not in RESUMING:
+        assert "--force" in options, "an existing output is refused unless --force says so"
 
 
 @pytest.mark.parametrize("argv,unknown", [
@@ -79,3 +84,53 @@ def test_former_spellings_and_abbreviations_are_refused(argv, unknown, capsys):
         command("ostrich-evaluate")(argv)
     assert done.value.code == 2
     assert f"unrecognized arguments: {unknown}" in capsys.readouterr().err
+
+
+def refusal(name: str, sub: str | None, argv: list[str], capsys) -> str:
+    """The one-line error of a command line the parser refuses (exit 2)."""
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as done:
+        command(name)(([sub] if sub else []) + argv)
+    assert done.value.code == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("error: ") and len(error.splitlines()) == 1, error
+    return error
+
+
+def test_required_options_are_required_by_the_parser_in_one_line(capsys):
+    """Every option whose help says "(required)" is one argparse requires: given nothing, the
+    parser names them all on one line; an unknown option is one line too."""
+    requiring = 0
+    for name, sub in PARSERS:
+        options = help_options(name, sub)
+        required = [flag for flag, text in options.items() if "(required)" in text]
+        if required:
+            requiring += 1
+            error = refusal(name, sub, [], capsys)
+            assert all(flag in error for flag in required), (name, sub, error)
+        refusal(name, sub, ["--nosuch"], capsys)  # unknown (or a required one missing): one line
+    assert requiring >= 15  # the importers, exporters, mocap tools, train, evaluate, the report
+
+
+def test_the_model_options_mean_the_same_everywhere():
+    """A command that reads a model by --tables, --specs and --variant takes them from one shared
+    set (``workbench.config.ModelOptions``), or, where the model must be given, from
+    ``GivenModel``: the same words in every help text."""
+    import dataclasses
+
+    from workbench.config import GivenModel, ModelOptions
+
+    def words(config, name):
+        field = {f.name: f for f in dataclasses.fields(config)}[name]
+        return " ".join(field.metadata["help"].split())
+
+    shared = {(words(c, "tables"), words(c, "specs")) for c in (ModelOptions, GivenModel)}
+    using = 0
+    for name, sub in PARSERS:
+        options = help_options(name, sub)
+        if "--tables" in options and "--specs" in options and "--variant" in options:
+            using += 1
+            pair = tuple(options[f].split(" ", 1)[1] for f in ("--tables", "--specs"))  # no metavar
+            assert any(all(text.startswith(words) for text, words in zip(pair, known))
+                       for known in shared), (name, sub, pair)
+    assert using >= 6  # build, inertia report, calibrate, static-opt, export, mot, cyclic

@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import opensim
 import pytest
+from conftest import exit_status
 
 from workbench.build import build_model, load_source
 from workbench.opensim.cli import export_main, import_main
@@ -72,11 +73,11 @@ def test_reimport_gives_back_the_paths(exported, models, tmp_path):
 
 def test_export_refuses_an_existing_file_and_missing_out(exported, refused):
     before = exported.read_bytes()
-    refused(export_main(["osim", "--out-file", str(exported)]), "exists")
-    refused(export_main(["osim"]), "give --out-file")
-    refused(export_main(["osim", "--out-file", str(exported.with_name("x.osim")), "--clip",
+    refused(exit_status(export_main, ["osim", "--out-file", str(exported)]), "exists")
+    refused(exit_status(export_main, ["osim"]), "required: --out-file")
+    refused(exit_status(export_main, ["osim", "--out-file", str(exported.with_name("x.osim")), "--clip",
                          "cyclic"]), "give --report")
-    refused(export_main(["osim", "--out-file", str(exported.with_name("y.osim")), "--clip",
+    refused(exit_status(export_main, ["osim", "--out-file", str(exported.with_name("y.osim")), "--clip",
                          "no_such_clip", "--report", str(exported.with_name("check"))]),
             "no_such_clip")
     assert exported.read_bytes() == before

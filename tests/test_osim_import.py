@@ -11,6 +11,7 @@ import numpy as np
 import opensim
 import pandas as pd
 import pytest
+from conftest import exit_status
 
 from workbench.build import build_model, load_source
 from workbench.build.inertia_report import RANKIN_OSIM
@@ -262,12 +263,12 @@ def test_read_mot_converts_degrees_and_names_bad_files(tmp_path):
 
 def test_import_osim_refuses_bad_input_and_writes_nothing(tmp_path, refused):
     tables, specs = tmp_path / "tables", tmp_path / "specs"
-    refused(import_main(["osim", str(tmp_path / "none.osim"), "--out-tables", str(tables),
+    refused(exit_status(import_main, ["osim", str(tmp_path / "none.osim"), "--out-tables", str(tables),
                          "--out-specs", str(specs)]), "none.osim: file not found")
     (tmp_path / "junk.osim").write_text("<OpenSimDocument><Model>")
-    refused(import_main(["osim", str(tmp_path / "junk.osim"), "--out-tables", str(tables),
+    refused(exit_status(import_main, ["osim", str(tmp_path / "junk.osim"), "--out-tables", str(tables),
                          "--out-specs", str(specs)]), "junk.osim: OpenSim cannot load it")
-    refused(import_main(["osim", str(RANKIN_OSIM)]), "give --out-tables and --out-specs")
+    refused(exit_status(import_main, ["osim", str(RANKIN_OSIM)]), "required: --out-tables, --out-specs")
     assert not tables.exists() and not specs.exists()
 
 

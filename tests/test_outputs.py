@@ -228,3 +228,38 @@ def test_training_into_a_folder_another_run_writes_is_refused(tmp_path, capsys):
         first.communicate("")
     assert f"is being written by another run (process {first.pid}" in capsys.readouterr().err
     assert not out.exists()
+
+
+OUT_FILE_COMMANDS = {
+    "ostrich-static-opt": ["--clip", "0080", "--out-file", "{out}"],
+    "ostrich-evaluate": ["--policy", "policies/neck_reach", "--episodes", "1", "--out-file", "{out}"],
+    "ostrich-curves": ["--runs", "policies/neck_reach", "--out-file", "{out}"],
+    "ostrich-rollout": ["--task", "ostrich/neck_reach", "--steps", "2", "--record", "{out}"],
+    "ostrich-view": ["--clip", "0080", "--out-file", "{out}"],
+    "ostrich-mocap cyclic": ["--clip", "0080", "--frames", "0:20", "--out-file", "{out}"],
+    "ostrich-mocap accelerations": ["--out-file", "{out}"],
+    "ostrich-import mot": ["reference_data/rankin2016/Ostrich_Run.mot", "--tables",
+                           "models/rankin2016/tables", "--specs", "models/rankin2016/specs",
+                           "--out-file", "{out}"],
+    "ostrich-export osim": ["--out-file", "{out}"],
+}
+"""A command line per command that writes a file, the file being {out}."""
+
+
+@pytest.mark.parametrize("command", sorted(OUT_FILE_COMMANDS))
+def test_an_existing_output_file_is_refused_the_same_in_every_command(command, tmp_path, refused):
+    """The file exists: one line naming it, exit 2, the file as it was, before any work."""
+    import importlib
+
+    import tomllib
+    from conftest import exit_status
+
+    name, _, sub = command.partition(" ")
+    scripts = tomllib.loads(open("pyproject.toml").read())["project"]["scripts"]
+    module, function = scripts[name].split(":")
+    main = getattr(importlib.import_module(module), function)
+    out = tmp_path / "existing.out"
+    out.write_text("mine")
+    argv = ([sub] if sub else []) + [a.format(out=out) for a in OUT_FILE_COMMANDS[command]]
+    refused(exit_status(main, argv), str(out), "exists")
+    assert out.read_text() == "mine"

@@ -6,6 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from conftest import exit_status
 
 from workbench.build import build_model, compare_models
 from workbench.build.fidelity import random_poses
@@ -142,13 +143,13 @@ def test_the_command_writes_tables_that_build_both_variants(source, tmp_path, ca
                           poses=30, seconds=0)
     assert kept.tendon_length_max_diff_m == 0
     assert build_model("published", new).geom("r_il_hip").type == mujoco.mjtGeom.mjGEOM_SPHERE
-    refused(repair_main(argv), "--out")
+    refused(exit_status(repair_main, argv), "--out")
     other = argv[:-1] + [str(tmp_path / "other")]
-    refused(repair_main(other + ["--repair", "published"]), "VARIANT=KEEP_AS")
-    refused(repair_main(other + ["--repair", "published=neck"]), "exists already")
+    refused(exit_status(repair_main, other + ["--repair", "published"]), "VARIANT=KEEP_AS")
+    refused(exit_status(repair_main, other + ["--repair", "published=neck"]), "exists already")
     # a variant model.yaml derives (flexion-first) has no rows to repair, nor is its name free
-    refused(repair_main(other + ["--repair", "flexion-first=ff"]), "with rows of its own")
-    refused(repair_main(other[:-4] + ["--repair", "published=flexion-first", "--out",
+    refused(exit_status(repair_main, other + ["--repair", "flexion-first=ff"]), "with rows of its own")
+    refused(exit_status(repair_main, other[:-4] + ["--repair", "published=flexion-first", "--out",
                                       str(tmp_path / "other")]), "exists already")
     assert not (tmp_path / "other").exists()
 

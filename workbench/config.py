@@ -40,9 +40,13 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
     default = field.default if field.default is not dataclasses.MISSING else (
         field.default_factory() if field.default_factory is not dataclasses.MISSING else None)
     # One "(default: ...)" per option: none added where the text says the default itself.
-    said = "(default" in help_text
-    options: dict[str, Any] = {"help": help_text if said else f"{help_text} (default: {default})",
+    said = "(default" in help_text or "(required" in help_text
+    required = bool(field.metadata.get("required"))
+    suffix = " (required)" if required else f" (default: {default})"
+    options: dict[str, Any] = {"help": help_text if said else help_text + suffix,
                                "default": default}
+    if required:
+        options["required"] = True
     kind = unwrap_optional(kind)
     if kind is bool:
         options["action"] = argparse.BooleanOptionalAction
@@ -52,7 +56,7 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
         item = (typing.get_args(kind) or (str,))[0]
         options.update(action="append", default=None, type=item)
         options["help"] = help_text if help_text.endswith("(repeatable)") else \
-            f"{help_text} (repeatable)"
+            f"{help_text}{' (required)' if required else ''} (repeatable)"
     else:
         options["type"] = kind
     if field.metadata.get("positional"):
@@ -60,9 +64,17 @@ def _argument(field: dataclasses.Field, kind: Any) -> tuple[list[str], dict]:
     return [flag], options
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """``argparse`` whose errors (a missing required option, an unknown one, a bad value) are one
+    line on stderr, as the commands' other user errors are, and exit status 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def arg_parser(config: type, prog: str, description: str) -> argparse.ArgumentParser:
     """An ``argparse`` parser with one option per field of ``config``."""
-    parser = argparse.ArgumentParser(prog=prog, description=description, allow_abbrev=False)
+    parser = OneLineParser(prog=prog, description=description, allow_abbrev=False)
     hints = typing.get_type_hints(config)
     for field in dataclasses.fields(config):
         names, options = _argument(field, hints[field.name])
@@ -136,15 +148,48 @@ def run_cli(main: Callable[[], Any]) -> int:
     return 0
 
 
-def path_field(help_text: str, default: Path | None = None, positional: bool = False) -> Any:
-    """A path option (``positional``: an argument without a flag)."""
-    return dataclasses.field(default=default, metadata={"help": help_text, "positional": positional})
+def path_field(help_text: str, default: Path | None = None, positional: bool = False,
+               required: bool = False) -> Any:
+    """A path option (``positional``: an argument without a flag; ``required``: the command
+    line must give it, though Python callers may leave it None and have the stage say so)."""
+    return dataclasses.field(default=default, metadata={"help": help_text, "positional": positional,
+                                                        "required": required})
 
 
-def option(help_text: str, default: Any) -> Any:
+def option(help_text: str, default: Any, required: bool = False) -> Any:
+    """An option with its help text (``required``: as for :func:`path_field`)."""
+    metadata = {"help": help_text, "required": required}
     if isinstance(default, list):
-        return dataclasses.field(default_factory=lambda: list(default), metadata={"help": help_text})
-    return dataclasses.field(default=default, metadata={"help": help_text})
+        return dataclasses.field(default_factory=lambda: list(default), metadata=metadata)
+    return dataclasses.field(default=default, metadata=metadata)
+
+
+VARIANT_HELP = ("model variant, a name in the specs' model.yaml; the project's: full (legs and "
+                "neck, 120 muscles), neck (rib cage fixed, 52 neck muscles), legs (neck welded, 68 "
+                "leg muscles), legs-torque (motors, no muscles), published / published-neck (full "
+                "and neck with the published OstrichRL wrapping, before ostrich-repair-paths), "
+                "flexion-first (full with the hips' hinges flexion first)")
+
+
+@dataclasses.dataclass
+class ModelOptions:
+    """The model a command reads, by the same three options in every command: ``--tables`` and
+    ``--specs`` (the project's ``muscle_tables/`` and ``specs/`` when not given; another
+    model's clips live in ``clips/<its model name>/``) and ``--variant``."""
+
+    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
+    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
+    variant: str = option(VARIANT_HELP, "full")
+
+
+@dataclasses.dataclass
+class GivenModel:
+    """A model the command must be told (an imported one, say): ``--tables`` and ``--specs``,
+    both required."""
+
+    tables: Path | None = path_field("muscle tables of the model", required=True)
+    specs: Path | None = path_field("skeleton specs of the model (read, not changed)",
+                                    required=True)
 
 
 def subcommand_usage(argv: list[str], usage: str) -> int:

@@ -123,15 +123,21 @@ def refuse_existing(path: Path | str, option: str = "--out") -> None:
                           f"{'folder' if path.is_dir() else 'file'} name")
 
 
-def check_new_output(path: Path | str, directory: bool = False, option: str = "--out") -> None:
+def check_new_output(path: Path | str | None, directory: bool = False, option: str = "--out",
+                     force: bool = False) -> None:
     """``check_output`` and ``refuse_existing`` together: a new file or folder that can be
-    written, checked before any long computation."""
+    written, checked before any long computation; with ``force`` an existing one may be
+    replaced (the user said so). None (the output not asked for) passes."""
+    if path is None:
+        return
     check_output(path, directory=directory, option=option)
-    refuse_existing(path, option=option)
+    if not force:
+        refuse_existing(path, option=option)
 
 
-FORCE_HELP = ("when --out holds files this command did not write, replace only the command's "
-              "own earlier files and keep those")
+FORCE_HELP = ("replace existing outputs: a file this command would write (an --out-file ...) that "
+              "exists; in an --out folder holding files this command did not write, only the "
+              "command's own earlier files (the others are kept)")
 """The help text of every command's ``--force`` (see :func:`replace_directory`)."""
 MANIFEST = ".workbench-outputs"
 """The list of files a command wrote into its output folder (one relative path a line)."""

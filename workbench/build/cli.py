@@ -6,7 +6,6 @@ from workbench.build.inertia_report import InertiaReportConfig
 from workbench.build.inertia_report import run as run_report
 from workbench.build.stage import BuildConfig, run
 from workbench.config import parse_config, run_cli
-from workbench.errors import WorkbenchError
 from workbench.outputs import check_output, replace_directory
 
 
@@ -35,8 +34,6 @@ def inertia_report_main(argv: list[str] | None = None) -> int:
                           "MuJoCo model and an OpenSim model.")
 
     def main():
-        if config.out is None:
-            raise WorkbenchError("give --out: the folder for inertia.csv and inertia.png")
         check_output(config.out, directory=True)
         report = run_report(config)
         files = {config.out / "inertia.csv": report.table.to_csv(index=False, float_format="%.9g"),

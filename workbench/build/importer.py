@@ -28,6 +28,7 @@ from workbench.build.spec_rows import (
     element_row,
     resolve_fromto,
 )
+from workbench.errors import check_names
 
 _ANGULAR_JOINTS = {"hinge", "ball"}
 
@@ -277,8 +278,12 @@ def import_mjcf(paths: dict[str, Path | str], groups: dict[str, str] | None = No
 
 def import_specs(specs: dict[str, tuple[mujoco.MjSpec, Path]],
                  groups: dict[str, str] | None = None) -> ImportedModel:
-    """Import uncompiled specs, each with the folder its mesh files are in."""
+    """Import uncompiled specs, each with the folder its mesh files are in; ``groups`` as for
+    :func:`import_mjcf` (a body no spec has is refused, the valid ones listed)."""
     per_variant, settings, notes, meshes = {}, {}, [], {}
+    first = next(iter(specs.values()))[0]
+    check_names(groups or {}, [body.name for body in first.bodies if body.name != "world"],
+                "body of the model", "--group")
     for variant, (spec, mesh_root) in specs.items():
         per_variant[variant] = _Extractor(spec, groups or {}).rows()
         mine = read_settings(spec)

@@ -20,8 +20,8 @@ import pandas as pd
 
 from workbench.build.builder import build_model, build_spec
 from workbench.build.source import PROJECT_ROOT, load_source
-from workbench.config import option, path_field
-from workbench.errors import WorkbenchError
+from workbench.config import ModelOptions, option, path_field
+from workbench.errors import WorkbenchError, check_names
 from workbench.figures import png_bytes
 from workbench.osim_files import read_osim_bodies, tensor
 from workbench.outputs import FORCE_HELP
@@ -30,14 +30,11 @@ RANKIN_OSIM = PROJECT_ROOT / "reference_data" / "rankin2016" / "Rankin2016_Ostri
 
 
 @dataclass
-class InertiaReportConfig:
+class InertiaReportConfig(ModelOptions):
     """What ``ostrich-inertia-report`` compares and where it writes ``inertia.csv`` and
     ``inertia.png``."""
 
-    out: Path | None = path_field("folder for inertia.csv and inertia.png (required)")
-    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
-    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
-    variant: str = option("model variant whose bodies are compared", "full")
+    out: Path | None = path_field("folder for inertia.csv and inertia.png", required=True)
     osim: str = option("OpenSim model to compare with, or 'none' (default: Rankin et al. "
                        "2016's ostrich, vendored in reference_data/rankin2016/)", str(RANKIN_OSIM))
     osim_body: list[str] = option("MuJoCo body matched to an OpenSim body, as MUJOCO=OSIM "
@@ -61,7 +58,13 @@ def _properties(model: mujoco.MjModel, body: str) -> tuple[float, np.ndarray, np
 def _osim_rows(config: InertiaReportConfig, bodies: list[str]) -> dict[str, pd.Series]:
     frame = read_osim_bodies(config.osim)
     by_lower = {name.lower(): row for name, row in frame.set_index("body").iterrows()}
-    pairs = dict(item.split("=", 1) for item in config.osim_body if "=" in item)
+    for item in config.osim_body:
+        if "=" not in item:
+            raise WorkbenchError(f"--osim-body {item}: give MUJOCO=OSIM (e.g. ostrich=pelvis)")
+    pairs = dict(item.split("=", 1) for item in config.osim_body)
+    check_names(pairs, bodies, "body of the model", "--osim-body")
+    check_names([name.lower() for name in pairs.values()], by_lower, "OpenSim body (any case)",
+                "--osim-body")
     matched = {}
     for body in bodies:
         row = by_lower.get(pairs.get(body, body).lower())

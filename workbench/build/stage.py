@@ -14,24 +14,16 @@ from workbench.build.importer import ImportedModel, import_mjcf
 from workbench.build.render import render_image, write_png
 from workbench.build.source import load_source
 from workbench.build.writer import model_files, write_import
-from workbench.config import option, path_field
+from workbench.config import ModelOptions, option, path_field
 from workbench.errors import WorkbenchError
-from workbench.outputs import FORCE_HELP, check_output, replace_directory
+from workbench.outputs import FORCE_HELP, check_new_output, check_output, replace_directory
 
 
 @dataclass
-class BuildConfig:
+class BuildConfig(ModelOptions):
     """What ``ostrich-build`` builds and where it writes it."""
 
-    variant: str = option("model variant, a name in the tables' model.yaml; the project's: full "
-                          "(legs and neck, 120 muscles), neck (rib cage fixed, 52 neck muscles), "
-                          "legs-torque (motors, no muscles), or published / published-neck (full "
-                          "and neck with the published OstrichRL wrapping, before "
-                          "ostrich-repair-paths), flexion-first (full with the hips' hinges "
-                          "flexion first)", "full")
     out: Path | None = path_field("folder for the self-contained ostrich.xml and its meshes")
-    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
-    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
     inertia: Literal["tabulated", "computed"] = option(
         "segment inertia: tabulated (the bodies table, the published values) or computed "
         "(flesh envelopes around the bone meshes for the bodies specs/inertia.csv lists)",
@@ -62,7 +54,7 @@ def run(config: BuildConfig) -> BuildResult:
     Nothing is written unless the whole build (and render) succeeds.
     """
     check_output(config.out, directory=True)
-    check_output(config.render, option="--render")
+    check_new_output(config.render, option="--render", force=config.force)
     if config.render and min(config.width, config.height) < 1:
         raise WorkbenchError(f"--width and --height must be at least 1, got {config.width} x "
                              f"{config.height}")
@@ -95,9 +87,9 @@ class ImportConfig:
     variant: list[str] = option("another variant of the same model, as NAME=PATH", [])
     group: list[str] = option("muscle group of a body subtree, as BODY=GROUP "
                               "(a muscle whose path touches BODY's subtree gets GROUP)", [])
-    out_tables: Path | None = path_field("folder to write the muscle tables into (required)")
-    out_specs: Path | None = path_field("folder to write the skeleton specs and meshes into "
-                                        "(required)")
+    out_tables: Path | None = path_field("folder to write the muscle tables into", required=True)
+    out_specs: Path | None = path_field("folder to write the skeleton specs and meshes into",
+                                        required=True)
     header: str = option("comment written at the top of model.yaml (provenance)", "")
     force: bool = option("overwrite tables and specs already in --out-tables / --out-specs", False)
 

@@ -54,7 +54,7 @@ def repair_main(argv: list[str] | None = None) -> int:
             for repair in found.repairs:
                 print(f"  {repair.geom}: {repair.kind}, {repair.description} (lengths change "
                       f"{repair.length_change_rms_m * 1000:.1f} mm RMS)")
-        replace_directory(config.out, result.files, f"{REPORT}/repairs.csv")
+        replace_directory(config.out, result.files, f"{REPORT}/repairs.csv", force=config.force)
         print(f"wrote {config.out}")
 
     return run_cli(repair)

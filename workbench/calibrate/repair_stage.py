@@ -14,7 +14,7 @@ from workbench.calibrate.path_repairs import repair_paths
 from workbench.calibrate.repair_output import curves_png, repairs_table, split_variant
 from workbench.config import option, path_field
 from workbench.errors import WorkbenchError
-from workbench.outputs import check_new_output
+from workbench.outputs import FORCE_HELP, check_new_output
 
 REPORT = "path_repairs"
 """The report's folder inside ``--out``."""
@@ -25,7 +25,8 @@ class RepairPathsConfig:
     """What ``ostrich-repair-paths`` reads, repairs and writes."""
 
     out: Path | None = path_field("new folder: muscle_tables/ and specs/ (the repaired tables) "
-                                  f"and {REPORT}/ (the report) (required)")
+                                  f"and {REPORT}/ (the report)", required=True)
+    force: bool = option(FORCE_HELP, False)
     tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
     specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
     repair: list[str] = option("VARIANT=KEEP_AS: repair VARIANT, keeping its original rows as "
@@ -78,7 +79,7 @@ def run_repair(config: RepairPathsConfig) -> RepairPathsResult:
     for name in ("jump_poses", "jump_steps", "verify_poses", "rounds"):
         if getattr(config, name) < 1:
             raise WorkbenchError(f"--{name.replace('_', '-')} must be at least 1")
-    check_new_output(config.out, directory=True)
+    check_new_output(config.out, directory=True, force=config.force)
     source = load_source(config.tables, config.specs)
     pairs = _checked_pairs(config, source)
     results, report = [], Path(config.out) / REPORT

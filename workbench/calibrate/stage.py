@@ -20,7 +20,7 @@ from workbench.calibrate.builtin import builtin_length_range
 from workbench.calibrate.jumps import dedupe, jumps_at, scan_jumps, swept_joints
 from workbench.calibrate.lengths import Extreme, LengthModel, diverse_starts, refine, sample_extremes
 from workbench.calibrate.moment_arms import moment_arm_curves
-from workbench.config import option, path_field
+from workbench.config import ModelOptions, option, path_field
 from workbench.errors import WorkbenchError, check_names
 from workbench.outputs import FORCE_HELP, check_output
 
@@ -31,16 +31,10 @@ RESOLUTION_M = 1e-6
 
 
 @dataclass
-class CalibrateConfig:
+class CalibrateConfig(ModelOptions):
     """What ``ostrich-calibrate`` computes and writes."""
 
-    variant: str = option("model variant whose muscles are calibrated, a name in the tables' "
-                          "model.yaml (the project's: full, neck, published, published-neck, "
-                          "flexion-first)",
-                          "full")
     out: Path | None = path_field("folder for length_ranges.csv, the report and its figures")
-    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
-    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
     samples: int = option("random joint poses sampled within the joint limits", 4000)
     starts: int = option("best samples each extreme is refined from (0: no refinement)", 3)
     max_iterations: int = option("L-BFGS-B iterations per refinement", 60)

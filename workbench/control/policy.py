@@ -25,7 +25,7 @@ from workbench.control.residuals import ACTIONS as RESIDUAL_ACTIONS
 from workbench.control.training_config import trained_task_kwargs
 from workbench.control.workers import load_task
 from workbench.errors import WorkbenchError
-from workbench.outputs import check_output, write_files_atomically
+from workbench.outputs import FORCE_HELP, check_new_output, write_files_atomically
 
 
 class Policy:
@@ -97,7 +97,7 @@ class EvaluateConfig:
 
     task: str | None = option("task as DOMAIN/TASK (default: the one the policy was trained on)",
                               None)
-    policy: Path | None = path_field("directory of a trained policy (policy.pt)")
+    policy: Path | None = path_field("directory of a trained policy (policy.pt)", required=True)
     episodes: int = option("episodes to run", 100)
     seed: int = option("seed of the task", 0)
     clip: str | None = option("clip of a mocap tracking task (default: the policy's)", None)
@@ -105,6 +105,7 @@ class EvaluateConfig:
     action_mapping: str | None = option("action mapping of the task: affine or published "
                                         "(default: the one the policy was trained with)", None)
     out_file: Path | None = path_field("per-episode CSV to write")
+    force: bool = option(FORCE_HELP, False)
 
 
 def evaluate(config: EvaluateConfig) -> pd.DataFrame:
@@ -114,7 +115,7 @@ def evaluate(config: EvaluateConfig) -> pd.DataFrame:
     if config.episodes < 1:
         raise WorkbenchError(f"--episodes must be positive, got {config.episodes}")
 
-    check_output(config.out_file, option="--out-file")
+    check_new_output(config.out_file, option="--out-file", force=config.force)
     policy = load_policy(config.policy)
     task = config.task or policy.task
     kwargs = dict(policy.task_kwargs)
@@ -141,7 +142,8 @@ class CurvesConfig:
     title: str = option("figure title", "learning curve")
     max_steps: int = option("draw every run only up to this many environment steps (an equal "
                             "budget; 0: all)", 0)
-    out_file: Path | None = path_field("PNG file to write")
+    out_file: Path | None = path_field("PNG file to write", required=True)
+    force: bool = option(FORCE_HELP, False)
 
 
 def load_logs(runs: list[str], max_steps: int = 0) -> list[pd.DataFrame]:
@@ -160,6 +162,7 @@ def plot_curves(config: CurvesConfig) -> None:
     """Learning curves of ``runs`` (mean ± sd per label) as a PNG."""
     if not config.runs or config.out_file is None:
         raise WorkbenchError("give at least one --runs DIR and --out-file PNG")
+    check_new_output(config.out_file, option="--out-file", force=config.force)
     if config.label and len(config.label) != len(config.runs):
         raise WorkbenchError(f"{len(config.label)} --label for {len(config.runs)} --runs")
     logs = load_logs(config.runs, config.max_steps)

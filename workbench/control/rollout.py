@@ -28,7 +28,7 @@ from workbench.control.suite import load
 from workbench.control.training_config import ACTION_OPTIONS, trained_task_kwargs
 from workbench.control.workers import flat_observation
 from workbench.errors import WorkbenchError
-from workbench.outputs import check_output, write_files_atomically
+from workbench.outputs import FORCE_HELP, check_new_output, write_files_atomically
 
 REFERENCE_RGBA = (0.35, 0.55, 0.95, 0.6)
 STANCE_FORCE_N = 20.0
@@ -52,6 +52,7 @@ class RolloutConfig:
     strip: Path | None = path_field("write a PNG strip of frames here")
     record: Path | None = path_field("per-step record to write (.npz: time, qpos, qvel, excitations, "
                                      "activations, muscle forces ...)")
+    force: bool = option(FORCE_HELP, False)
     camera: str = option("camera name of the model, or 'free' for a free side view", "side")
     width: int = option("frame width in pixels", 640)
     height: int = option("frame height in pixels", 480)
@@ -168,7 +169,8 @@ def _pelvis_height(physics) -> float:
 def check(config: RolloutConfig) -> None:
     """ValueError naming the option for a count or size that cannot work."""
     for option_name in ("video", "strip", "record"):
-        check_output(getattr(config, option_name), option=f"--{option_name}")
+        check_new_output(getattr(config, option_name), option=f"--{option_name}",
+                         force=config.force)
     for name in ("steps", "width", "height", "strip_frames"):
         if getattr(config, name) < 1:
             raise WorkbenchError(f"--{name.replace('_', '-')} must be at least 1, got "

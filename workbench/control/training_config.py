@@ -27,7 +27,7 @@ class TrainConfig(AgentConfig):
     steps: int = option("training budget in control steps (all environments together)",
                         1_000_000)
     seed: int = option("seed of the networks, the exploration and the environments", 0)
-    out: Path | None = path_field("output directory of the run")
+    out: Path | None = path_field("output directory of the run", required=True)
     resume: bool = option("continue the run in --out from its last checkpoint", False)
     checkpoint_every: int = option("steps between checkpoints", 100_000)
     keep_replay: bool = option("store the replay buffer in checkpoints (exact resume)", True)

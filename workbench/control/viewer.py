@@ -24,7 +24,7 @@ from workbench.build.render import offscreen_renderer, scene_camera, write_png
 from workbench.clips import clip_of_fewer_joints, load_clip
 from workbench.config import option, path_field
 from workbench.errors import WorkbenchError
-from workbench.outputs import check_output
+from workbench.outputs import FORCE_HELP, check_new_output
 
 KEYS = {"pause": 32, "forward": 46, "back": 44, "faster": 61, "faster_shift": 334,
         "slower": 45}
@@ -43,6 +43,7 @@ class ViewConfig:
     speed: float = option("playback speed, 1 = real time", 1.0)
     frames: int = option("stop after showing this many frames (0: until the window closes)", 0)
     out_file: Path | None = path_field("render one frame offscreen into this PNG instead")
+    force: bool = option(FORCE_HELP, False)
     camera: str = option("camera of --out-file: a model camera or 'free'", "free")
     width: int = option("--out-file width in pixels", 960)
     height: int = option("--out-file height in pixels", 720)
@@ -135,7 +136,7 @@ class Player:
 
 
 def check(config: ViewConfig) -> None:
-    check_output(config.out_file, option="--out-file")
+    check_new_output(config.out_file, option="--out-file", force=config.force)
     if not (np.isfinite(config.speed) and config.speed > 0):
         raise WorkbenchError(f"--speed must be a positive number, got {config.speed}")
     for name in ("width", "height"):

@@ -32,7 +32,7 @@ class EmgReportConfig:
 
     excitations: list[str] = option("per-frame excitations (.npz from ostrich-static-opt or a "
                                     "rollout), as FILE or LABEL=FILE; repeat to compare several",
-                                    [])
+                                    [], required=True)
     out: Path = path_field("folder for report.html, timing.csv, metrics.csv and figures/",
                            Path("out/emg_report"))
     on: float = option("an excitation counts as on above this", 0.1)

@@ -20,7 +20,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from workbench.errors import WorkbenchError
+from workbench.errors import WorkbenchError, first_of
 from workbench.gait import clip_floor
 from workbench.kinematics import collision_geoms, up_direction
 
@@ -95,7 +95,8 @@ def foot_contacts(model: mujoco.MjModel, feet, points: Points = "geoms",
     for name in feet:
         body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         if body < 0:
-            raise WorkbenchError(f"no foot body {name!r} in the model")
+            raise WorkbenchError(f"--feet {name}: no such body in the model; the valid ones: "
+                                 f"{first_of([model.body(i).name for i in range(1, model.nbody)], 20)}")
         bodies.append(body)
     up, first, second = ground_frame(model)
     edges = [mu * first, -mu * first, mu * second, -mu * second]

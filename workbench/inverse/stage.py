@@ -14,18 +14,18 @@ from tqdm.auto import tqdm
 
 from workbench.build import build_model, load_source
 from workbench.clips import Clip, clip_for_model, load_clip
-from workbench.config import option, path_field
+from workbench.config import ModelOptions, option, path_field
 from workbench.errors import WorkbenchError
 from workbench.inverse.foot_contact import ground_frame
 from workbench.inverse.frame_balance import FEET
 from workbench.inverse.residual_reduction import reduce_residuals
 from workbench.inverse.static_optimization import StaticOptimizationResult, static_optimization, write_result
 from workbench.opensim.ground_contact import measured_ground_loads
-from workbench.outputs import check_output
+from workbench.outputs import FORCE_HELP, check_new_output
 
 
 @dataclass
-class StaticOptimizationConfig:
+class StaticOptimizationConfig(ModelOptions):
     """What ``ostrich-static-opt`` solves and writes."""
 
     clip: str = option("motion clip (see workbench.mocap.list_clips())", "cyclic")
@@ -35,6 +35,7 @@ class StaticOptimizationConfig:
         "comparison) or flexion-first (full with the hips' hinges flexion first; a clip of full "
         "is converted to it)", "full")
     out_file: Path | None = path_field("per-frame result file to write (.npz)")
+    force: bool = option(FORCE_HELP, False)
     residual_weight: float = option("weight of squared root residuals (N, N m)", 1e3)
     reserve_weight: float = option("weight of squared joint reserve torques (N m)", 1e2)
     stance_height_m: float = option("a foot below this (centre of mass) and slow is in stance", 0.07)
@@ -46,9 +47,6 @@ class StaticOptimizationConfig:
     stance_from_clip: bool = option("derive each foot's stance height and speed thresholds from "
                                     "its own trajectory in the clip (Otsu's split) instead of "
                                     "--stance-height-m / --stance-speed-m-s", False)
-    tables: Path | None = path_field("muscle tables of another model (default: the project's "
-                                     "ostrich); its clips are clips/<model name>/")
-    specs: Path | None = path_field("skeleton specs of that model")
     feet: list[str] = option("a body the ground may push (repeatable)", list(FEET))
     weighting: Literal["uniform", "volume"] = option(
         "activation weights of the cost: uniform (sum a_i^2) or volume (sum V_i a_i^2, V_i "
@@ -116,7 +114,7 @@ def loads_options(model: mujoco.MjModel, loads) -> dict:
 
 def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     """Static optimisation of ``config.clip`` on the built model (``config.variant``)."""
-    check_output(config.out_file, option="--out-file")
+    check_new_output(config.out_file, option="--out-file", force=config.force)
     if config.residual_passes < 0:
         raise WorkbenchError(f"--residual-passes must be at least 0, got {config.residual_passes}")
     if not (np.isfinite(config.max_root_shift_m) and config.max_root_shift_m > 0):

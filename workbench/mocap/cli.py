@@ -22,7 +22,7 @@ from tqdm.auto import tqdm
 
 from workbench.build import build_model, load_source
 from workbench.clips import clip_bytes, load_clip, published_clips
-from workbench.config import option, parse_config, path_field, run_cli, subcommand_usage
+from workbench.config import ModelOptions, option, parse_config, path_field, run_cli, subcommand_usage
 from workbench.errors import WorkbenchError
 from workbench.mocap.cyclic import cyclic_clip
 from workbench.mocap.fill import SETTINGS_FILE, FillConfig, load_filler
@@ -39,14 +39,14 @@ from workbench.mocap.ik_priors import joint_acceleration_scales, leg_pose_prior
 from workbench.mocap.marker_files import marker_csv_text, read_marker_file
 from workbench.mocap.markers import load_markers
 from workbench.mocap.virtual_markers import osim_virtual_markers
-from workbench.outputs import check_new_output, replace_directory, write_files_atomically
+from workbench.outputs import FORCE_HELP, check_new_output, replace_directory, write_files_atomically
 
 
 @dataclass
-class CyclicConfig:
+class CyclicConfig(ModelOptions):
     """What ``ostrich-mocap cyclic`` reads and writes."""
 
-    clip: str = option("source clip name (see workbench.mocap.list_clips())", "")
+    clip: str = option("source clip name (see workbench.mocap.list_clips())", "", required=True)
     frames: str = option("the section START:STOP (frame numbers; STOP is the frame after the "
                          "section, where the next repeat begins)", "")
     repeats: int = option("how many times the section is repeated", 4)
@@ -56,10 +56,8 @@ class CyclicConfig:
                         "ostrich also needs --tables and --specs", "ostrich")
     variant: str = option("the model's variant the clip is of (e.g. flexion-first; default: "
                           "the ostrich's full, another model's first)", "")
-    tables: Path | None = path_field("muscle tables of another model (default: the project's "
-                                     "ostrich)")
-    specs: Path | None = path_field("skeleton specs of that model")
-    out_file: Path | None = path_field("clip file to write (.npz, required; not overwritten)")
+    out_file: Path | None = path_field("clip file to write (.npz)", required=True)
+    force: bool = option(FORCE_HELP, False)
 
 
 def _clip_model(config: CyclicConfig):
@@ -82,9 +80,7 @@ def _cyclic(argv: list[str]) -> int:
                           "smoothly.")
 
     def main():
-        if not config.clip or config.out_file is None:
-            raise WorkbenchError("give --clip NAME, --frames START:STOP and --out-file FILE.npz")
-        check_new_output(config.out_file, option="--out-file")
+        check_new_output(config.out_file, option="--out-file", force=config.force)
         try:
             start, stop = (int(part) for part in config.frames.split(":"))
         except ValueError:
@@ -112,12 +108,13 @@ def _cyclic(argv: list[str]) -> int:
 class FillCommand:
     """What ``ostrich-mocap fill`` reads and writes."""
 
-    file: Path | None = path_field("marker file (.c3d, .trc, .csv)")
+    file: Path | None = path_field("marker file (.c3d, .trc, .csv)", required=True)
     fill: str = option("gap filling: linear, cubic, or a trained filler's folder (ostrich-mocap "
                        "train-filler; it fills at the rate it was trained at), as in "
                        "ostrich-mocap ik", "cubic")
     up: UP_CHOICES = option("the file's vertical axis (default: TRC y, C3D and CSV z)", "")
-    out_file: Path | None = path_field("marker CSV to write (m, z up; required, not overwritten)")
+    out_file: Path | None = path_field("marker CSV to write (m, z up)", required=True)
+    force: bool = option(FORCE_HELP, False)
 
 
 def _fill(argv: list[str]) -> int:
@@ -125,9 +122,7 @@ def _fill(argv: list[str]) -> int:
                           "Fill the gaps of a marker file; writes the markers CSV format.")
 
     def main():
-        if config.file is None or config.out_file is None:
-            raise WorkbenchError("give --file MARKERS and --out-file FILLED.csv")
-        check_new_output(config.out_file, option="--out-file")
+        check_new_output(config.out_file, option="--out-file", force=config.force)
         data = read_marker_file(config.file, config.up or None)
         filled = filled_markers(data.positions, config.fill, data.names)
         write_files_atomically({Path(config.out_file): marker_csv_text(
@@ -161,7 +156,8 @@ class TrainFillerCommand:
                                        "(r_ and l_ markers swapped, lateral axis reversed)", 0.0)
     out: Path | None = path_field("new folder: filler.pt, filler.json (and filler_1.pt ... "
                                   "for an ensemble), errors.csv, by_marker.csv, by_gap.csv, "
-                                  "fill_errors.png (required)")
+                                  "fill_errors.png", required=True)
+    force: bool = option(FORCE_HELP, False)
 
 
 def _ensemble_members(folder: Path | None, held_out: list[str], markers,
@@ -195,14 +191,12 @@ def _train_filler(argv: list[str]) -> int:
                           "evaluate it on held-out clips against linear and cubic splines.")
 
     def main():
-        if config.out is None:
-            raise WorkbenchError("give --out FOLDER")
         if config.networks < (0 if config.members_from else 1):
             raise WorkbenchError("--networks must be at least 1 (0 only with --members-from)")
         if not 0.0 <= config.mirror_probability <= 1.0:
             raise WorkbenchError(f"--mirror-probability must be within 0 and 1, got "
                                  f"{config.mirror_probability}")
-        check_new_output(config.out, directory=True)
+        check_new_output(config.out, directory=True, force=config.force)
         clips = {n: load_clip(n) for n in published_clips()}
         setup = FillEvaluation(config.held_out, seed=config.seed, networks=config.networks,
                                fill=FillConfig(hidden=config.hidden, steps=config.steps,
@@ -224,7 +218,7 @@ def _train_filler(argv: list[str]) -> int:
         files[config.out / "by_marker.csv"] = by_marker.to_csv(float_format="%.5g")
         files[config.out / "by_gap.csv"] = by_gap.to_csv(float_format="%.5g")
         files[config.out / "fill_errors.png"] = figure_png(errors)
-        replace_directory(config.out, files, "filler.json")
+        replace_directory(config.out, files, "filler.json", force=config.force)
         print("RMS error on hidden samples (mm) by gap length:")
         print((by_gap * 1000).round(1).to_string())
         print(f"wrote {config.out}")
@@ -236,11 +230,12 @@ def _train_filler(argv: list[str]) -> int:
 class VirtualMarkersCommand:
     """What ``ostrich-mocap virtual-markers`` reads and writes."""
 
-    model: Path | None = path_field("OpenSim model (.osim)")
-    motion: Path | None = path_field("OpenSim motion of that model (.mot)")
+    model: Path | None = path_field("OpenSim model (.osim)", required=True)
+    motion: Path | None = path_field("OpenSim motion of that model (.mot)", required=True)
     placements: Path | None = path_field("where each marker sits on the model's bodies (name, "
-                                         "body, pos_x_m, pos_y_m, pos_z_m, basis)")
-    out_file: Path | None = path_field("marker CSV to write (m, z up; not overwritten)")
+                                         "body, pos_x_m, pos_y_m, pos_z_m, basis)", required=True)
+    out_file: Path | None = path_field("marker CSV to write (m, z up)", required=True)
+    force: bool = option(FORCE_HELP, False)
 
 
 def _virtual_markers(argv: list[str]) -> int:
@@ -249,9 +244,7 @@ def _virtual_markers(argv: list[str]) -> int:
                           "located by OpenSim, as a marker CSV for ostrich-mocap ik.")
 
     def main():
-        if None in (config.model, config.motion, config.placements, config.out_file):
-            raise WorkbenchError("give --model, --motion, --placements and --out-file")
-        check_new_output(config.out_file, option="--out-file")
+        check_new_output(config.out_file, option="--out-file", force=config.force)
         data, notes = osim_virtual_markers(config.model, config.motion,
                                            load_markers(config.placements))
         for note in notes:
@@ -269,7 +262,8 @@ class AccelerationsCommand:
 
     exclude: str = option("clips left out (comma-separated), e.g. those kept for evaluation", "")
     percentile: float = option("percentile of each joint's absolute acceleration", 99.0)
-    out_file: Path | None = path_field("joint-accelerations CSV to write (not overwritten)")
+    out_file: Path | None = path_field("joint-accelerations CSV to write", required=True)
+    force: bool = option(FORCE_HELP, False)
 
 
 @dataclass
@@ -277,14 +271,13 @@ class PosePriorCommand:
     """What ``ostrich-mocap pose-prior`` reads and writes."""
 
     exclude: str = option("clips left out (comma-separated), e.g. those kept for evaluation", "")
-    out_file: Path | None = path_field("pose-prior CSV to write (not overwritten)")
+    out_file: Path | None = path_field("pose-prior CSV to write", required=True)
+    force: bool = option(FORCE_HELP, False)
 
 
 def _table_from_clips(config, make_table, what: str) -> None:
     """Write ``make_table(model, clips)`` over the published clips less ``config.exclude``."""
-    if config.out_file is None:
-        raise WorkbenchError("give --out-file FILE.csv")
-    check_new_output(config.out_file, option="--out-file")
+    check_new_output(config.out_file, option="--out-file", force=config.force)
     left_out = {n for n in config.exclude.split(",") if n}
     unknown = left_out - set(published_clips())
     if unknown:

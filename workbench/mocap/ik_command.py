@@ -19,7 +19,7 @@ from workbench.mocap.from_markers import MarkersToClips, marker_errors_png, mark
 from workbench.mocap.ik import IKConfig
 from workbench.mocap.ik_priors import load_joint_accelerations, load_pose_prior
 from workbench.mocap.markers import check_marker_bodies, load_markers
-from workbench.outputs import check_new_output, replace_directory
+from workbench.outputs import FORCE_HELP, check_new_output, replace_directory
 
 UP_CHOICES = Literal["", "y", "z"]
 
@@ -29,7 +29,7 @@ class IKCommand:
     """What ``ostrich-mocap ik`` reads and writes."""
 
     files: list[str] = option("marker files (.c3d, .trc, .csv) of one bird and marker placement: "
-                              "fitted together, sharing the marker offsets", [])
+                              "fitted together, sharing the marker offsets", [], required=True)
     markers: Path | None = path_field("markers table (name, body, pos_x_m, pos_y_m, pos_z_m, "
                                       "basis; default: specs/markers.csv)")
     up: UP_CHOICES = option("the files' vertical axis (default: TRC y, C3D and CSV z)", "")
@@ -54,7 +54,8 @@ class IKCommand:
                           "(e.g. flexion-first); the default pose prior, learnt on full's "
                           "joints, is used only for full", "full")
     out: Path | None = path_field("new folder for the clips (NAME.npz per file), report.csv, "
-                                  "offsets.csv, marker_errors.csv and .png (required)")
+                                  "offsets.csv, marker_errors.csv and .png", required=True)
+    force: bool = option(FORCE_HELP, False)
 
 
 def ik_command(argv: list[str]) -> int:
@@ -63,15 +64,13 @@ def ik_command(argv: list[str]) -> int:
                           "kinematics.")
 
     def main():
-        if not config.files or config.out is None:
-            raise WorkbenchError("give --files FILE (repeatable) and --out FOLDER")
         if not (math.isfinite(config.floor_noise_m) and config.floor_noise_m >= 0):
             raise WorkbenchError(f"--floor-noise-m must be 0 or a positive number, got "
                                  f"{config.floor_noise_m}")
         if not (math.isfinite(config.pose_prior_weight) and config.pose_prior_weight >= 0):
             raise WorkbenchError(f"--pose-prior-weight must be 0 or a positive number, got "
                                  f"{config.pose_prior_weight}")
-        check_new_output(config.out, directory=True)
+        check_new_output(config.out, directory=True, force=config.force)
         model = build_model(config.variant)
         markers = load_markers(config.markers)
         check_marker_bodies(model, markers, config.markers, config.variant)
@@ -96,7 +95,7 @@ def ik_command(argv: list[str]) -> int:
         files[config.out / "marker_errors.csv"] = result.marker_errors.to_csv(
             index=False, float_format="%.5g")
         files[config.out / "marker_errors.png"] = marker_errors_png(result.marker_errors)
-        replace_directory(config.out, files, "report.csv")
+        replace_directory(config.out, files, "report.csv", force=config.force)
         print(result.report.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         print(f"wrote {len(result.clips)} clip(s) to {config.out}")
 

@@ -8,7 +8,6 @@ import numpy as np
 
 from workbench.build.stage import ImportConfig, run_import
 from workbench.config import parse_config, run_cli, subcommand_usage
-from workbench.errors import WorkbenchError
 from workbench.opensim.architecture import import_architecture
 from workbench.opensim.ground_contact import ContactImportConfig, run_contact_import
 from workbench.opensim.stage import (
@@ -98,9 +97,6 @@ def _import_architecture(argv: list[str]) -> int:
                           "Fill muscles.csv's architecture columns from an OpenSim model.")
 
     def main():
-        if config.tables is None:
-            raise WorkbenchError("give --tables: the folder whose muscles.csv is edited (the "
-                                 "project's own is muscle_tables/)")
         result = import_architecture(config.path, config.tables, config.map)
         print(f"architecture of {len(result.merged)} muscles written into "
               f"{config.tables}/muscles.csv")

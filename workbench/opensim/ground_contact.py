@@ -34,11 +34,11 @@ from workbench.build.schema import SPEC_TABLES
 from workbench.build.source import load_source
 from workbench.build.tables import csv_text, validate_frame
 from workbench.clips import motion_clip
-from workbench.config import option, path_field
+from workbench.config import GivenModel, option, path_field
 from workbench.errors import WorkbenchError
 from workbench.kinematics import turned_to_z_up, up_direction
 from workbench.osim_files import OsimError, read_mot
-from workbench.outputs import check_output, refuse_existing, replace_directory
+from workbench.outputs import FORCE_HELP, check_new_output, replace_directory
 from workbench.tables import read_csv
 
 LOADED_FRACTION = 0.2
@@ -244,16 +244,15 @@ def resampled_forces(forces: pd.DataFrame, times: np.ndarray) -> pd.DataFrame:
 
 
 @dataclass
-class ContactImportConfig:
+class ContactImportConfig(GivenModel):
     """What ``ostrich-import contact`` reads and where it writes the specs with contact."""
 
     path: Path = path_field("OpenSim ExternalLoads file (.xml) naming the loaded feet and its "
                             "ground-force data file", positional=True)
-    motion: Path | None = path_field("OpenSim motion (.mot) recorded with those forces (required)")
-    tables: Path | None = path_field("muscle tables of the model (required)")
-    specs: Path | None = path_field("skeleton specs of the model (required; read, not changed)")
+    motion: Path | None = path_field("OpenSim motion (.mot) recorded with those forces", required=True)
     out: Path | None = path_field("new specs folder: a copy of --specs with the floor and foot "
-                                  "spheres added (required; not overwritten)")
+                                  "spheres added (not overwritten)", required=True)
+    force: bool = option(FORCE_HELP, False)
     radius_m: float = option("radius of each foot contact sphere, m (a toe pad)", 0.02)
 
 
@@ -263,8 +262,7 @@ def run_contact_import(config: ContactImportConfig) -> list[FootContact]:
         raise WorkbenchError("give --motion, --tables, --specs (the model) and --out (new specs)")
     if not config.radius_m > 0:
         raise WorkbenchError(f"--radius-m must be positive, got {config.radius_m}")
-    check_output(config.out, directory=True)
-    refuse_existing(config.out)
+    check_new_output(config.out, directory=True, force=config.force)
     model = build_model("full", load_source(config.tables, config.specs))
     loads, datafile = read_external_loads(config.path)
     slides = {model.joint(i).name for i in range(model.njnt)
@@ -283,5 +281,5 @@ def run_contact_import(config: ContactImportConfig) -> list[FootContact]:
              for f in Path(config.specs).rglob("*") if f.is_file()}
     files[Path(config.out) / "geoms.csv"] = csv_text(
         rows + contact_rows(model, contacts, config.radius_m), SPEC_TABLES["geoms"])
-    replace_directory(config.out, files, marker="geoms.csv")
+    replace_directory(config.out, files, marker="geoms.csv", force=config.force)
     return contacts

@@ -17,13 +17,19 @@ from workbench.build.source import load_source
 from workbench.build.stage import name_pairs, refuse_existing_tables
 from workbench.build.writer import write_import
 from workbench.clips import clip_bytes, load_clip, motion_clip
-from workbench.config import option, path_field
+from workbench.config import GivenModel, ModelOptions, option, path_field
 from workbench.errors import WorkbenchError
 from workbench.opensim.export import export_osim
 from workbench.opensim.importer import osim_to_spec, set_length_ranges
 from workbench.opensim.validation import validation_report
 from workbench.osim_files import load_osim, read_mot
-from workbench.outputs import check_output, refuse_existing, replace_directory, write_files_atomically
+from workbench.outputs import (
+    FORCE_HELP,
+    check_new_output,
+    check_output,
+    replace_directory,
+    write_files_atomically,
+)
 
 
 @dataclass
@@ -33,8 +39,8 @@ class OsimImportConfig:
     path: Path = path_field("OpenSim 4 model (.osim) to import", positional=True)
     name: str = option("variant name of the imported model", "full")
     group: list[str] = option("muscle group of a body subtree, as BODY=GROUP", [])
-    out_tables: Path | None = path_field("folder to write the muscle tables into (required)")
-    out_specs: Path | None = path_field("folder to write the skeleton specs into (required)")
+    out_tables: Path | None = path_field("folder to write the muscle tables into", required=True)
+    out_specs: Path | None = path_field("folder to write the skeleton specs into", required=True)
     torus_via_points: bool = option("replace each wrap torus by a via point at its centre "
                                     "(default: leave tori out, the path runs straight)", False)
     length_samples: int = option("random poses that set each muscle's MuJoCo lengthrange", 2000)
@@ -88,15 +94,14 @@ def _osim_report(config: OsimImportConfig, converted) -> dict[Path, bytes | str]
 
 
 @dataclass
-class MotionImportConfig:
+class MotionImportConfig(GivenModel):
     """What ``ostrich-import mot`` reads and where it writes the clip."""
 
     path: Path = path_field("OpenSim motion (.mot or .sto; degrees or radians as its header "
                             "says)", positional=True)
-    tables: Path | None = path_field("muscle tables of the model the motion drives (required)")
-    specs: Path | None = path_field("skeleton specs of that model (required)")
     variant: str = option("model variant", "full")
-    out_file: Path | None = path_field("clip file to write (.npz, required; not overwritten)")
+    out_file: Path | None = path_field("clip file to write (.npz)", required=True)
+    force: bool = option(FORCE_HELP, False)
     name: str = option("clip name (default: the motion file's name)", "")
     timestep_s: float = option("seconds between clip frames (the tasks use 0.025)", 0.025)
 
@@ -105,8 +110,7 @@ def run_motion_import(config: MotionImportConfig):
     """Resample an OpenSim motion into a clip of the model built from ``tables``/``specs``."""
     if config.tables is None or config.specs is None or config.out_file is None:
         raise WorkbenchError("give --tables, --specs (the model) and --out-file (the clip file)")
-    check_output(config.out_file, option="--out-file")
-    refuse_existing(config.out_file, option="--out-file")
+    check_new_output(config.out_file, option="--out-file", force=config.force)
     if not config.timestep_s > 0:
         raise WorkbenchError(f"--timestep-s must be positive, got {config.timestep_s}")
     model = build_model(config.variant, load_source(config.tables, config.specs))
@@ -124,8 +128,8 @@ class ArchitectureImportConfig:
 
     path: Path = path_field("OpenSim model (.osim) whose muscles' architecture is merged",
                             positional=True)
-    tables: Path | None = path_field("muscle tables folder whose muscles.csv is edited in place "
-                                     "(required)")
+    tables: Path | None = path_field("muscle tables folder whose muscles.csv is edited in place",
+                                     required=True)
     map: Path = path_field("name map CSV (opensim_muscle, mujoco_muscle); default: Rankin 2016 "
                            "onto the ostrich, both legs",
                            default=Path(__file__).resolve().parents[2] / "reference_data"
@@ -133,13 +137,11 @@ class ArchitectureImportConfig:
 
 
 @dataclass
-class ExportConfig:
+class ExportConfig(ModelOptions):
     """What ``ostrich-export osim`` exports and where."""
 
-    out_file: Path | None = path_field("the .osim file to write (required; not overwritten)")
-    variant: str = option("model variant to export, a name in the tables' model.yaml", "full")
-    tables: Path | None = path_field("muscle tables folder (default: the project's muscle_tables/)")
-    specs: Path | None = path_field("skeleton specs folder (default: the project's specs/)")
+    out_file: Path | None = path_field("the .osim file to write", required=True)
+    force: bool = option(FORCE_HELP, False)
     report: Path | None = path_field("also check the exported model's lengths and moment arms "
                                      "in OpenSim against MuJoCo and write validation.csv/png here")
     random_poses: int = option("random poses the --report checks, within the joint limits", 20)
@@ -171,9 +173,10 @@ def run_export(config: ExportConfig) -> tuple[Path, list[str]]:
     """Export the built model as an .osim file (see ``workbench.opensim.export``)."""
     if config.out_file is None:
         raise WorkbenchError("give --out-file: the .osim file to write")
-    check_output(config.out_file, option="--out-file")
-    refuse_existing(config.out_file, option="--out-file")
+    check_new_output(config.out_file, option="--out-file", force=config.force)
     check_output(config.report, directory=True, option="--report")
+    for name in ("validation.csv", "validation.png") if config.report else ():
+        check_new_output(Path(config.report) / name, option="--report", force=config.force)
     if config.clip and not config.report:
         raise WorkbenchError("--clip names poses for the --report to check: give --report too")
     source = load_source(config.tables, config.specs)
