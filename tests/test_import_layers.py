@@ -12,7 +12,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1] / "workbench"
 
 BASE = ("errors", "outputs", "config", "tables", "figures", "kinematics", "gait", "clips",
-        "osim_files")
+        "osim_files", "npz_files", "c3d_files")
 LAYER = {**{name: 0 for name in BASE}, "build": 1, "calibrate": 2, "opensim": 2, "mocap": 3,
          "control": 4, "inverse": 4, "emg": 5, "studies": 6}
 """Each top-level module or package of ``workbench`` and its layer: an import may go down, or

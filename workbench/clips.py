@@ -25,6 +25,7 @@ import numpy as np
 
 from workbench.errors import WorkbenchError
 from workbench.kinematics import apply_joint_couplings, reordered_qpos
+from workbench.npz_files import read_npz
 from workbench.outputs import write_files_atomically
 
 CLIPS_DIR = Path(__file__).resolve().parents[1] / "clips"
@@ -61,9 +62,8 @@ def list_clips(model_name: str = "ostrich", folder: Path | None = None,
         joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
         kept = []
         for path in paths:
-            with np.load(path) as data:
-                if tuple(data["joint_names"]) == joints:
-                    kept.append(path)
+            if tuple(read_npz(path, ["joint_names"], "a clip")["joint_names"]) == joints:
+                kept.append(path)
         paths = kept
     return [p.stem for p in paths]
 
@@ -89,10 +89,34 @@ def load_clip(name: str, model_name: str = "ostrich", folder: Path | None = None
     if not path.is_file():
         known = ", ".join(list_clips(model_name, folder)) or "none"
         raise WorkbenchError(f"no clip {name!r} for {model_name}; known: {known}")
-    with np.load(path) as data:
-        return Clip(name, data["qpos"], data["qvel"], tuple(data["joint_names"]),
-                    tuple(data["body_names"]), data["xipos"], data["ximat"],
-                    float(data["timestep_s"]))
+    return checked_clip(name, path, read_npz(path, CLIP_ARRAYS, "a clip"))
+
+
+CLIP_ARRAYS = ("qpos", "qvel", "joint_names", "body_names", "xipos", "ximat", "timestep_s")
+"""The arrays of a clip file (``clip_bytes``)."""
+
+
+def checked_clip(name: str, path: Path, data: dict[str, np.ndarray]) -> Clip:
+    """The clip of a file's arrays, refused (naming the file) unless their shapes agree and
+    their values are finite."""
+    qpos, frames = data["qpos"], len(data["qpos"])
+    bodies = len(data["body_names"])
+    shapes = {"qpos": (frames, len(data["joint_names"])), "qvel": (frames, None),
+              "xipos": (frames, bodies, 3), "ximat": (frames, bodies, 3, 3)}
+    for key, shape in shapes.items():
+        array = data[key]
+        fits = array.ndim == len(shape) and all(n in (None, m) for n, m in zip(shape, array.shape))
+        if array.dtype.kind not in "fiu" or not fits or not np.isfinite(array).all():
+            wanted = str(shape).replace("None", "velocities")
+            raise WorkbenchError(f"{path}: {key} must be finite numbers of shape {wanted}, got "
+                                 f"{array.dtype} {array.shape}")
+    step = data["timestep_s"]
+    if step.shape != () or step.dtype.kind != "f" or not (np.isfinite(step) and step > 0):
+        raise WorkbenchError(f"{path}: timestep_s must be one positive number of seconds")
+    if frames < 1:
+        raise WorkbenchError(f"{path}: no frames")
+    return Clip(name, qpos, data["qvel"], tuple(map(str, data["joint_names"])),
+                tuple(map(str, data["body_names"])), data["xipos"], data["ximat"], float(step))
 
 
 def clip_bytes(clip: Clip) -> bytes:

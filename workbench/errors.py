@@ -30,6 +30,13 @@ class TableError(WorkbenchError):
         super().__init__(f"{where}: {message}")
 
 
+def said(failure: BaseException, limit: int = 160) -> str:
+    """A library's exception in one short line (its type and message, whitespace folded), for
+    a user error that names what went wrong reading a file."""
+    text = " ".join(str(failure).split())
+    return f"{type(failure).__name__}: {text[:limit]}{'...' if len(text) > limit else ''}"
+
+
 def first_of(names, limit: int) -> str:
     """``names`` joined by commas, the first ``limit`` of them and "and N more" for the rest."""
     names = list(names)

@@ -80,36 +80,62 @@ def read_mot(path: Path | str, translational: set[str] | frozenset = frozenset()
     """An OpenSim motion (``.mot``/``.sto``): ``time_s`` and one column per coordinate, angles in
     rad (converted when the header says ``inDegrees=yes``), the ``translational`` coordinates in m.
     ``angles=False``: no column is an angle (ground forces, N, and points, m), none converted.
-    Column names like ``/jointset/hip/hip_flexion/value`` become ``hip_flexion``."""
+    Column names like ``/jointset/hip/hip_flexion/value`` become ``hip_flexion``. A file that is
+    not a whole motion (no header end, ragged or non-numeric rows, non-finite values, times that
+    do not increase, fewer rows than its ``nRows``) is an ``OsimError`` naming it."""
     path = Path(path)
-    if not path.is_file():
-        raise OsimError(f"{path}: file not found")
-    lines = path.read_text().splitlines()
+    lines = _motion_lines(path)
     try:
         end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
     except StopIteration:
         raise OsimError(f"{path}: no 'endheader' line; not an OpenSim motion file") from None
     header = {k.strip().lower(): v.strip() for k, _, v in
               (line.partition("=") for line in lines[:end]) if v}
-    degrees = header.get("indegrees", "no").lower() == "yes"
-    names = lines[end + 1].split()
+    names = lines[end + 1].split() if end + 1 < len(lines) else []
     if not names or names[0].lower() != "time":
         raise OsimError(f"{path}, line {end + 2}: the first column must be 'time'")
-    rows = [line.split() for line in lines[end + 2:] if line.strip()]
-    for number, row in enumerate(rows, start=end + 3):
-        if len(row) != len(names):
-            raise OsimError(f"{path}, line {number}: {len(row)} values for {len(names)} columns")
-    try:
-        values = np.array(rows, float)
-    except ValueError as error:
-        raise OsimError(f"{path}: a value is not a number ({error})") from None
+    values = _motion_values(path, names, lines[end + 2:], end + 3, header.get("nrows"))
     columns = ["time_s"] + [_coordinate_name(n) for n in names[1:]]
     frame = pd.DataFrame(values, columns=columns)
-    if degrees and angles:
+    if header.get("indegrees", "no").lower() == "yes" and angles:
         for name in columns[1:]:
             if name not in translational:
                 frame[name] = np.radians(frame[name])
     return frame
+
+
+def _motion_lines(path: Path) -> list[str]:
+    if not path.is_file():
+        raise OsimError(f"{path}: file not found")
+    try:
+        return path.read_text().splitlines()
+    except UnicodeDecodeError as error:
+        raise OsimError(f"{path}: not a text file (byte {error.start} is not UTF-8)") from None
+
+
+def _motion_values(path: Path, names: list[str], lines: list[str], first: int,
+                   rows_said: str | None) -> np.ndarray:
+    """The motion's rows as numbers, checked (see :func:`read_mot`)."""
+    rows = [line.split() for line in lines if line.strip()]
+    for number, row in enumerate(rows, start=first):
+        if len(row) != len(names):
+            raise OsimError(f"{path}, line {number}: {len(row)} values for {len(names)} columns")
+    try:
+        values = np.array(rows, float).reshape(len(rows), len(names))
+    except ValueError as error:
+        raise OsimError(f"{path}: a value is not a number ({error})") from None
+    if not len(values):
+        raise OsimError(f"{path}: no rows after the column names")
+    if rows_said is not None and rows_said.isdigit() and len(values) < int(rows_said):
+        raise OsimError(f"{path}: {len(values)} rows, the header says nRows={rows_said} "
+                        "(truncated?)")
+    bad = np.argwhere(~np.isfinite(values))
+    if len(bad):
+        raise OsimError(f"{path}, line {first + bad[0][0]}: {names[bad[0][1]]} is not finite")
+    if np.any(np.diff(values[:, 0]) <= 0):
+        row = int(np.flatnonzero(np.diff(values[:, 0]) <= 0)[0]) + 1
+        raise OsimError(f"{path}, line {first + row}: time does not increase")
+    return values
 
 
 def _coordinate_name(column: str) -> str:

@@ -24,7 +24,7 @@ from workbench.control.evaluation import run_episodes
 from workbench.control.residuals import ACTIONS as RESIDUAL_ACTIONS
 from workbench.control.training_config import trained_task_kwargs
 from workbench.control.workers import load_task
-from workbench.errors import WorkbenchError
+from workbench.errors import WorkbenchError, said
 from workbench.outputs import FORCE_HELP, check_new_output, write_files_atomically
 
 
@@ -44,7 +44,7 @@ class Policy:
             saved = torch.load(path, weights_only=False)
         except Exception as error:  # any failure to read the file is the file's: name it
             raise WorkbenchError(f"{path} cannot be read as a policy (truncated or not written "
-                                 f"by ostrich-train): {type(error).__name__}: {error}") from error
+                                 f"by ostrich-train): {said(error)}") from error
         try:
             self.config = saved["config"]
             fields = {f: self.config[f] for f in AgentConfig.__dataclass_fields__
@@ -56,7 +56,8 @@ class Policy:
             self.action_size -= self.residual_size
             self.actor.load_state_dict(saved["actor"])
         except (KeyError, TypeError, RuntimeError, EOFError, ValueError) as error:
-            raise WorkbenchError(f"{path} is not a policy written by ostrich-train: {error}") from error
+            raise WorkbenchError(f"{path} is not a policy written by ostrich-train: "
+                                 f"{said(error)}") from error
         _refuse_non_finite(self.actor, path)
         self.actor.eval()
         self.task = self.config["task"]

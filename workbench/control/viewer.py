@@ -24,6 +24,7 @@ from workbench.build.render import offscreen_renderer, scene_camera, write_png
 from workbench.clips import clip_of_fewer_joints, load_clip
 from workbench.config import option, path_field
 from workbench.errors import WorkbenchError
+from workbench.npz_files import read_npz
 from workbench.outputs import FORCE_HELP, check_new_output
 
 KEYS = {"pause": 32, "forward": 46, "back": 44, "faster": 61, "faster_shift": 334,
@@ -82,12 +83,8 @@ def load_motion(config: ViewConfig, model: mujoco.MjModel) -> Motion:
 def _rollout_motion(path: Path, model: mujoco.MjModel) -> Motion:
     if not path.is_file():
         raise FileNotFoundError(f"--rollout {path}: no such file")
-    try:
-        with np.load(path) as data:
-            qpos, excitations = np.asarray(data["qpos"]), np.asarray(data["excitations"])
-    except (OSError, ValueError, KeyError) as error:
-        raise WorkbenchError(f"--rollout {path} is not a rollout record (qpos, excitations): "
-                             f"{error}") from None
+    data = read_npz(path, ["qpos", "excitations"], "a rollout record (ostrich-rollout --record)")
+    qpos, excitations = data["qpos"], data["excitations"]
     if excitations.shape[1:] != (model.nu,):
         excitations = None  # another model's actuators: show the motion uncoloured
     return Motion(qpos, ROLLOUT_STEP_S, excitations)

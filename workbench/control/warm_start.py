@@ -18,6 +18,7 @@ import numpy as np
 
 from workbench.control.workers import flat_observation, load_task
 from workbench.errors import WorkbenchError
+from workbench.npz_files import read_npz
 
 
 def clip_observations(env, arrays: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -54,8 +55,8 @@ def pretrain_actor(agent, config, epochs: int | None = None, batch_size: int = 1
     path = Path(config.init_from_static_opt)
     if not path.is_file():
         raise FileNotFoundError(f"no static-optimisation file {path}")
-    with np.load(path) as data:
-        arrays = {k: data[k] for k in ("activations", "excitations")}
+    data = read_npz(path, ["activations", "excitations"], "a static-optimisation file")
+    arrays = {k: data[k] for k in ("activations", "excitations")}
     env = load_task(config.task, config.seed, {**config.task_kwargs(), "mode": "test"})
     observations, actions = clip_observations(env, arrays)
     if actions.shape[1] != agent.action_size:

@@ -8,7 +8,6 @@ are of the right leg); stance maps onto 0–50 % and swing onto 50–100 %.
 
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from workbench.emg.reference import intervals_of, load_muscle_map, load_referenc
 from workbench.emg.timing import best_shift_correlation, jaccard, on_intervals, timing_errors
 from workbench.errors import WorkbenchError
 from workbench.gait import contact_events, normalise, segment_strides
+from workbench.npz_files import read_npz
 
 SIMULATED_SOURCE = "this model"
 
@@ -66,18 +66,8 @@ class Comparison:
 
 
 def _read_npz(path: Path) -> dict[str, np.ndarray]:
-    try:
-        loaded = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
-        raise ExcitationFileError(f"{path}: not a readable .npz file ({error})") from None
-    if not isinstance(loaded, np.lib.npyio.NpzFile):
-        raise ExcitationFileError(f"{path}: a single array (.npy), expected an .npz of "
-                                  "time_s, excitations, actuator_names and stance")
-    try:
-        with loaded as data:
-            return {k: data[k] for k in data.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
-        raise ExcitationFileError(f"{path}: truncated or damaged .npz ({error})") from None
+    return read_npz(path, what="an .npz of time_s, excitations, actuator_names and stance",
+                    error=ExcitationFileError)
 
 
 def _check_shapes(path: Path, arrays: dict[str, np.ndarray]) -> None:

@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.c3d_files import read_c3d_contents
 from workbench.emg.timing import emg_envelope, envelope_intervals
-from workbench.errors import TableError
+from workbench.errors import TableError, WorkbenchError
 from workbench.gait import normalise, segment_strides
 
 
@@ -74,29 +75,25 @@ def emg_timing(time: np.ndarray, channels: pd.DataFrame, strikes: np.ndarray, to
 def load_emg_c3d(path: Path | str, side: str = "Right") -> tuple[np.ndarray, pd.DataFrame,
                                                                  np.ndarray, np.ndarray]:
     """Raw analog channels (named by their C3D labels) and the ``side`` foot's
-    ``Foot Strike`` / ``Foot Off`` events of a C3D file (read with ezc3d)."""
-    import ezc3d
-
+    ``Foot Strike`` / ``Foot Off`` events of a C3D file (read with ezc3d in a child process,
+    ``workbench.c3d_files``)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: file not found")
     try:
-        c3d = ezc3d.c3d(str(path))
-    except Exception as error:  # ezc3d raises plain RuntimeError/IOError on foreign files
-        raise TableError(str(path), f"not a readable C3D file ({error})") from None
-    rate = float(c3d["header"]["analogs"]["frame_rate"])
-    analogs = np.asarray(c3d["data"]["analogs"])[0]  # channels x samples
-    labels = [str(label).strip() for label in c3d["parameters"]["ANALOG"]["LABELS"]["value"]]
-    if rate <= 0 or not analogs.size:
+        contents = read_c3d_contents(path)
+    except WorkbenchError as error:
+        raise TableError(str(path), str(error).removeprefix(f"{path}: ")) from None
+    rate = float(contents["analog_rate"][0])
+    analogs = contents["analogs"]  # channels x samples
+    labels = list(contents["analog_labels"])
+    if not (np.isfinite(rate) and rate > 0) or not analogs.size or len(labels) != len(analogs):
         raise TableError(str(path), "has no analog (EMG) channels")
     time = np.arange(analogs.shape[1]) / rate
-    events = c3d["parameters"].get("EVENT", {})
-    if "LABELS" not in events:
+    if not len(contents["event_labels"]):
         raise TableError(str(path), "has no gait events (Foot Strike / Foot Off)")
-    times = np.asarray(events["TIMES"]["value"], dtype=float)
-    moments = times[0] * 60.0 + times[1]  # minutes and seconds
-    kinds = [str(v).strip() for v in events["LABELS"]["value"]]
-    sides = [str(v).strip() for v in events["CONTEXTS"]["value"]]
+    moments = contents["event_times_s"]
+    kinds, sides = list(contents["event_labels"]), list(contents["event_contexts"])
     pick = lambda label: np.sort([t for t, k, s in zip(moments, kinds, sides)
                                   if k == label and s == side])
     return time, pd.DataFrame(analogs.T, columns=labels), pick("Foot Strike"), pick("Foot Off")

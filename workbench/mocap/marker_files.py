@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.c3d_files import read_c3d_contents
 from workbench.errors import TableError, WorkbenchError
 from workbench.kinematics import turned_to_z_up
 from workbench.mocap.markers import marker_positions
@@ -120,7 +121,7 @@ def _check_trc_rows(rows: list[tuple[int, str]], fields: int, frames: str | None
                              f"{len(rows)} (truncated or edited?)")
 
 
-def _c3d_header_frames(path: Path, point: dict) -> int | None:
+def _c3d_header_frames(path: Path, frames_parameter: np.ndarray) -> int | None:
     """The frame count a C3D file's own header states (header words 4 and 5, in the byte order
     of its processor type; POINT:FRAMES past 65535 frames), or None where it says nothing:
     ezc3d reads what is there and shortens its copy of the header to match."""
@@ -131,33 +132,31 @@ def _c3d_header_frames(path: Path, point: dict) -> int | None:
         handle.seek(512 * (raw[0] - 1) + 3)
         big = handle.read(1) == bytes([86])  # a MIPS processor's file: big-endian words
     first, last = struct.unpack(">HH" if big else "<HH", raw[6:10])
-    if last == 65535 and "FRAMES" in point:
-        return int(point["FRAMES"]["value"][0])
+    if last == 65535 and len(frames_parameter):
+        return int(frames_parameter[0])
     return last - first + 1 if last >= first else None
 
 
 def read_c3d(path: Path | str, up: str = "z") -> MarkerData:
-    """A C3D file, read with ezc3d (imported here only)."""
-    import ezc3d
-
+    """A C3D file (read with ezc3d in a child process, ``workbench.c3d_files``)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no marker file {path}")
-    try:
-        c3d = ezc3d.c3d(str(path))
-    except Exception as error:  # ezc3d raises plain RuntimeErrors on bad files
-        raise WorkbenchError(f"{path}: not a readable C3D file ({error})") from None
-    point = c3d["parameters"]["POINT"]
-    names = tuple(str(n).strip() for n in point["LABELS"]["value"])
-    units = point["UNITS"]["value"][0] if "UNITS" in point else "mm"
-    positions = np.array(c3d["data"]["points"][:3], float).transpose(2, 1, 0) * _scale(units, path)
-    residuals = c3d["data"]["meta_points"]["residuals"][0].T
-    positions[residuals < 0] = np.nan
-    said = _c3d_header_frames(path, point)
-    if said is not None and said != len(positions):
-        raise WorkbenchError(f"{path}: its header says {said} frames, the file holds "
+    contents = read_c3d_contents(path)
+    names = tuple(contents["point_labels"])
+    units = contents["point_units"][0] if len(contents["point_units"]) else "mm"
+    positions = contents["positions"] * _scale(units, path)
+    if contents["residuals"].shape != positions.shape[:2] or len(names) != positions.shape[1]:
+        raise WorkbenchError(f"{path}: {len(names)} point labels for {positions.shape[1]} points "
+                             "(a damaged C3D file)")
+    positions[contents["residuals"] < 0] = np.nan
+    frames = _c3d_header_frames(path, contents["point_frames"])
+    if frames is not None and frames != len(positions):
+        raise WorkbenchError(f"{path}: its header says {frames} frames, the file holds "
                              f"{len(positions)} (truncated?)")
-    rate = float(point["RATE"]["value"][0])
+    if not len(contents["point_rate"]):
+        raise WorkbenchError(f"{path}: no POINT:RATE parameter")
+    rate = float(contents["point_rate"][0])
     _check_rate(rate, path, "POINT:RATE")
     return MarkerData(names, turned_to_z_up(positions, up), rate, str(path))
 
