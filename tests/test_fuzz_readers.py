@@ -265,3 +265,49 @@ def test_a_c3d_file_that_crashes_the_reader_is_refused_not_fatal(tmp_path):
     if crashed.returncode < 0:  # with this ezc3d, the reason is the crash itself
         with pytest.raises(WorkbenchError, match="crashed on it"):
             read_marker_file(path)
+
+
+def test_damaged_external_loads_files_are_refused_or_read_whole(tmp_path):
+    """OpenSim ExternalLoads XML (the force plates' description), its data file beside it."""
+    from workbench.opensim.ground_contact import read_external_loads
+
+    valid = open("reference_data/rankin2016/Ostrich_Run_GRF_ground.xml").read()
+
+    def whole(result):
+        loads, datafile = result
+        assert loads and all(load.body and load.force and load.point for load in loads)
+        assert datafile.name
+
+    @BOUND
+    @given(content=damage(valid))
+    def check(content):
+        _refused_or_whole(read_external_loads, tmp_path / "loads.xml", content, whole)
+
+    check()
+
+
+def test_a_command_on_damaged_input_exits_2_in_one_line_or_writes_a_whole_file(tmp_path, capsys):
+    """Through a command (``ostrich-mocap fill`` on a damaged marker CSV): exit 2 with one
+    ``error:`` line and no output file, or exit 0 with a whole, finite output."""
+    from workbench.mocap.cli import main
+    from workbench.mocap.marker_files import read_marker_csv
+
+    @settings(max_examples=int(EXAMPLES or 30), deadline=None, derandomize=EXAMPLES is None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(content=damage(VALID["walk.csv"]))
+    def check(content):
+        source, out = tmp_path / "walk.csv", tmp_path / "filled.csv"
+        source.write_bytes(content)
+        out.unlink(missing_ok=True)
+        capsys.readouterr()
+        code = main(["fill", "--file", str(source), "--fill", "linear", "--out-file", str(out)])
+        error = capsys.readouterr().err.strip()
+        if code == 2:
+            assert error.startswith("error: ") and len(error.splitlines()) == 1, error
+            assert not out.exists()
+        else:
+            assert code == 0, error
+            filled = read_marker_csv(out).positions
+            assert np.isfinite(filled[~np.isnan(filled)]).all()
+
+    check()

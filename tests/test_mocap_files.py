@@ -421,3 +421,20 @@ def test_a_truncated_c3d_is_refused_though_ezc3d_reads_what_is_left(tmp_path):
     with pytest.raises(WorkbenchError, match=r"cut.c3d: its header says 50 frames, the file "
                                              r"holds \d+ \(truncated\?\)"):
         read_c3d(cut)
+
+
+def test_a_marker_the_file_never_shows_is_named():
+    """A marker whose every sample is missing is named (as one the file lacks is), and its
+    positions stay missing; a marker seen once is not named."""
+    from workbench.mocap.marker_files import on_marker_set
+
+    markers = load_markers()
+    names = tuple(markers.name[:3])
+    positions = np.random.default_rng(0).normal(size=(5, 3, 3))
+    positions[:, 1] = np.nan       # never seen
+    positions[1:, 2] = np.nan      # seen in the first frame only
+    out, notes = on_marker_set(MarkerData(names, positions, 40.0, "trial.trc"), markers)
+    assert [n for n in notes if "never seen" in n] == [
+        f"marker {names[1]}: in trial.trc but never seen (no frame has it); fitted as missing"]
+    assert np.isnan(out[:, 1]).all() and np.isfinite(out[0, 2]).all()
+    assert sum("not in trial.trc" in n for n in notes) == len(markers) - 3

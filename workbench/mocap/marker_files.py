@@ -220,12 +220,16 @@ def marker_csv_text(data: MarkerData) -> str:
 
 def on_marker_set(data: MarkerData, markers: pd.DataFrame) -> tuple[np.ndarray, list[str]]:
     """Positions (frames, len(markers), 3) in the table's order (NaN for markers the file lacks)
-    and one line per marker that the file lacks or the table does not know."""
+    and one line per marker that the file lacks, never shows (every sample missing) or the
+    table does not know."""
     out = np.full((data.frames, len(markers), 3), np.nan)
     notes = []
     for index, name in enumerate(markers.name):
         if name in data.names:
             out[:, index] = data.positions[:, data.names.index(name)]
+            if np.isnan(out[:, index]).any(axis=1).all():
+                notes.append(f"marker {name}: in {data.source or 'the file'} but never seen (no "
+                             "frame has it); fitted as missing")
         else:
             notes.append(f"marker {name}: not in {data.source or 'the file'}; fitted as missing")
     notes += [f"marker {n} of {data.source or 'the file'}: not in the markers table; ignored"

@@ -35,7 +35,7 @@ from workbench.build.source import load_source
 from workbench.build.tables import csv_text, validate_frame
 from workbench.clips import motion_clip
 from workbench.config import GivenModel, option, path_field
-from workbench.errors import WorkbenchError
+from workbench.errors import WorkbenchError, said
 from workbench.kinematics import turned_to_z_up, up_direction
 from workbench.osim_files import OsimError, read_mot
 from workbench.outputs import FORCE_HELP, check_new_output, replace_directory
@@ -79,8 +79,8 @@ def read_external_loads(path: Path | str) -> tuple[list[FootLoad], Path]:
         raise OsimError(f"{path}: file not found")
     try:
         root = ElementTree.parse(path).getroot()
-    except ElementTree.ParseError as error:
-        raise OsimError(f"{path}: not an XML file ({error})") from None
+    except (ElementTree.ParseError, UnicodeDecodeError, ValueError) as error:
+        raise OsimError(f"{path}: not an XML file ({said(error)})") from None
     loads = []
     for element in root.iter("ExternalForce"):
         text = {child.tag: (child.text or "").strip() for child in element}
@@ -88,6 +88,10 @@ def read_external_loads(path: Path | str) -> tuple[list[FootLoad], Path]:
             if text.get(frame, "ground") != "ground":
                 raise OsimError(f"{path}: ExternalForce on {text.get('applied_to_body')!r} has "
                                 f"{frame} {text[frame]!r}; only 'ground' is supported")
+        missing = [tag for tag in ("applied_to_body", "force_identifier", "point_identifier")
+                   if not text.get(tag)]
+        if missing:
+            raise OsimError(f"{path}: an ExternalForce has no {missing[0]}")
         loads.append(FootLoad(text["applied_to_body"], text["force_identifier"],
                               text["point_identifier"], text.get("torque_identifier", "")))
     datafile = root.findtext(".//datafile")
