@@ -26,10 +26,12 @@ opensim.Logger.removeFileSink()  # no opensim.log in the working directory
 
 
 def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False,
-          special_points: bool = False) -> Path:
+          special_points: bool = False, offsets: bool = False, spline: bool = True) -> Path:
     """A two-segment limb: a pin hip on ground, a CustomJoint knee (flexion and a locked
     varus), a muscle from thigh to shank wrapped around a knee cylinder or sphere. ``coupled``:
-    the knee also slides along x by a spline of the flexion and turns about y by 0.3 x it."""
+    the knee also slides along x by a spline of the flexion and turns about y by 0.3 x it;
+    ``offsets``: that turn is 0.3 x + 0.25 (not 0 at 0) and the varus, locked at 0.1, stands
+    between it and the flexion; ``spline=False``: no sliding."""
     model = opensim.Model()
     model.setName("limb")
     thigh = opensim.Body("thigh", 2.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.02, 0.002, 0.02))
@@ -47,22 +49,23 @@ def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False,
     transform.updTransformAxis(0).set_function(opensim.LinearFunction(1.0, 0.0))
     transform.updTransformAxis(1).setCoordinateNames(varus)
     transform.updTransformAxis(1).set_function(opensim.LinearFunction(1.0, 0.0))
-    if coupled:
-        spline = opensim.SimmSpline()
+    if coupled and spline:
+        slide = opensim.SimmSpline()
         for x in np.linspace(-2.0, 0.2, 12):
-            spline.addPoint(float(x), float(0.01 * np.sin(x) + 0.004 * x * x + 0.002))
+            slide.addPoint(float(x), float(0.01 * np.sin(x) + 0.004 * x * x + 0.002))
         transform.updTransformAxis(3).setCoordinateNames(flexion)
-        transform.updTransformAxis(3).set_function(spline)
+        transform.updTransformAxis(3).set_function(slide)
+    if coupled:
         transform.updTransformAxis(2).setCoordinateNames(flexion)
-        transform.updTransformAxis(2).set_function(opensim.LinearFunction(0.3, 0.0))
+        transform.updTransformAxis(2).set_function(opensim.LinearFunction(0.3, 0.25 if offsets
+                                                                          else 0.0))
     knee = opensim.CustomJoint("knee", thigh, opensim.Vec3(0, -0.4, 0), opensim.Vec3(0, 0, 0.1),
                                shank, opensim.Vec3(0, 0.02, 0), opensim.Vec3(0.05, 0, 0), transform)
     model.addJoint(knee)
     knee.upd_coordinates(0).setRangeMin(-2.0)
     knee.upd_coordinates(0).setRangeMax(0.2)
     knee.upd_coordinates(1).setDefaultValue(0.1)
-    knee.upd_coordinates(1).setDefaultLocked(not coupled)  # a locked axis between driven ones
-    # would need a body of its own
+    knee.upd_coordinates(1).setDefaultLocked(not coupled or offsets)
     muscle = opensim.Millard2012EquilibriumMuscle("extensor", 1500.0, 0.12, 0.25, 0.1)
     muscle.addNewPathPoint("origin", thigh, opensim.Vec3(0.05, -0.1, 0.0))
     muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.04, -0.08, 0.0))
@@ -198,6 +201,63 @@ def test_a_coupled_knee_is_coupled_by_joint_equalities(tmp_path, capsys):
     built = build_model("full", load_source(tables, specs))
     assert built.neq == 2 and np.allclose(built.eq_data, model.eq_data)
     assert "coupled to 'knee_flexion'" in capsys.readouterr().out
+
+
+def test_offset_couplings_and_a_locked_axis_between_driven_ones_match_opensim(tmp_path):
+    """A coupled rotation that is not 0 at 0 (0.3 x flexion + 0.25 rad) after a coordinate
+    locked at 0.1 rad between it and the flexion, and a spline translation not 0 at 0: the
+    bodies sit where OpenSim puts them (the rotation is linear: exact; the spline's quartic fit
+    within 0.1 mm) and the muscles' lengths agree."""
+    path = _limb(tmp_path / "limb.osim", None, coupled=True, offsets=True)
+    converted, model = _converted(path)
+    assert "knee_varus" not in converted.coordinates and model.neq == 2
+    osim_model = load_osim(path)
+    poses = random_poses(osim_model, list(converted.coordinates), 40, seed=3)
+    bodies, muscles = compare(osim_model, model, poses)
+    assert bodies.error_m.max() < 1e-4
+    summary = summarise(muscles).set_index("muscle")
+    assert summary.length_max_mm.max() < 0.1
+    exact = _limb(tmp_path / "exact.osim", None, coupled=True, offsets=True, spline=False)
+    converted, model = _converted(exact)
+    bodies, muscles = compare(load_osim(exact), model, poses)
+    assert bodies.error_m.max() < 1e-9 and model.neq == 1  # linear coupling: exact
+    assert summarise(muscles).length_max_mm.max() < 1e-6
+
+
+@pytest.mark.parametrize("function", ["linear", "spline"])
+def test_a_coordinate_coupler_constraint_becomes_a_joint_equality(tmp_path, function):
+    """The knee's varus made a function of its flexion by a CoordinateCouplerConstraint (as
+    the patella and knee translations of the common lower-limb models are): 0.2 x + 0.05 rad,
+    or a spline through it plus a curve. Poses that obey the constraint put the bodies where
+    OpenSim does: exactly for the linear function, within the quartic fit for the spline."""
+    path = _limb(tmp_path / "limb.osim", None, coupled=True, spline=False)
+    model = opensim.Model(str(path))
+    if function == "linear":
+        law = opensim.LinearFunction(0.2, 0.05)
+    else:
+        law = opensim.SimmSpline()
+        for x in np.linspace(-2.0, 0.2, 10):
+            law.addPoint(float(x), float(0.2 * x + 0.05 + 0.02 * np.sin(2 * x)))
+    names = opensim.ArrayStr()
+    names.append("knee_flexion")
+    constraint = opensim.CoordinateCouplerConstraint()
+    constraint.setName("varus_follows_flexion")
+    constraint.setIndependentCoordinateNames(names)
+    constraint.setDependentCoordinateName("knee_varus")
+    constraint.setFunction(law)
+    model.addConstraint(constraint)
+    model.finalizeConnections()
+    model.printToXML(str(path))
+    converted, mujoco_model = _converted(path)
+    note = next(n for n in converted.notes if "varus_follows_flexion" in n)
+    assert "knee_varus = f(knee_flexion)" in note
+    assert ("exact (linear)" in note) == (function == "linear")
+    osim_model = load_osim(path)
+    free = [c for c in converted.coordinates if c != "knee_varus"]
+    poses = random_poses(osim_model, free, 30, seed=4)
+    poses["knee_varus"] = [law.calcValue(opensim.Vector(1, float(q))) for q in poses.knee_flexion]
+    bodies, _ = compare(osim_model, mujoco_model, poses)
+    assert bodies.error_m.max() < (1e-9 if function == "linear" else 1e-4)
 
 
 def test_a_function_of_two_coordinates_is_refused_by_name(tmp_path):

@@ -43,7 +43,7 @@ import numpy as np
 from workbench.build.inertia import SegmentInertia
 from workbench.build.spec_rows import UnsupportedModelError
 from workbench.kinematics import quat_matrix
-from workbench.opensim.joints import Axis, axis_rotation, constant_rotations, transform_axes
+from workbench.opensim.joints import Axis, axis_rotation, coupler, rotation_frames, transform_axes
 from workbench.opensim.paths import add_muscle
 from workbench.osim_files import load_osim, tensor, vec3
 
@@ -148,7 +148,8 @@ class _Converter:
         axes = transform_axes(joint, self.opensim, self.locked, self.ranges)
         offset = sum((a.value * a.axis for a in axes if a.kind == "translation"
                       and (a.coordinate is None or a.polynomial is not None)), np.zeros(3))
-        leading, trailing = constant_rotations(joint, [a for a in axes if a.kind == "rotation"])
+        rotations = [a for a in axes if a.kind == "rotation"]
+        leading, trailing, turned = rotation_frames(rotations)
         # Constant rotations fold into the frames: F' = F R_leading, C'^-1 = R_trailing C^-1.
         frame_rot, child_rot = parent_rot @ leading, child_rot @ trailing.T
         rot = frame_rot @ child_rot.T  # the body's orientation in its parent at q = 0
@@ -161,9 +162,9 @@ class _Converter:
         for item in axes:  # slides first: OpenSim translates in F, then rotates
             if item.kind == "translation" and item.coordinate is not None:
                 self.add_joint(body, joint, item, child_pos, child_rot @ leading.T @ item.axis)
-        for item in axes:  # each rotation axis is fixed in the frame the previous ones turned
-            if item.kind == "rotation" and item.coordinate is not None:
-                self.add_joint(body, joint, item, child_pos, child_rot @ item.axis)
+        for item, axis in zip(rotations, turned):  # each axis in the frame the ones before
+            if axis is not None:                      # turned (see rotation_frames)
+                self.add_joint(body, joint, item, child_pos, child_rot @ axis)
 
     def add_joint(self, body, joint, item: Axis, anchor, axis) -> None:
         if item.polynomial is not None:
@@ -310,8 +311,30 @@ class _Converter:
                 self.out.notes.append(f"force {force.getName()!r} ({force.getConcreteClassName()}) "
                                       "not represented")
         for constraint in self.model.getConstraintSet():
+            if constraint.getConcreteClassName() == "CoordinateCouplerConstraint" \
+                    and constraint.get_isEnforced():
+                self.add_coupler(self.opensim.CoordinateCouplerConstraint.safeDownCast(constraint))
+                continue
             self.out.notes.append(f"constraint {constraint.getName()!r} "
                                   f"({constraint.getConcreteClassName()}) not represented")
+
+    def add_coupler(self, constraint) -> None:
+        """A CoordinateCouplerConstraint as a joint equality between the two coordinates'
+        joints (MuJoCo's starts them at 0, so its constant term is f(0))."""
+        dependent, independent, coefficients, error = coupler(constraint, self.opensim, self.ranges)
+        absent = [n for n in (dependent, independent) if n not in self.out.coordinates]
+        if absent:
+            self.out.notes.append(f"constraint {constraint.getName()!r}: coordinate {absent[0]!r} "
+                                  "has no MuJoCo joint (locked); not represented")
+            return
+        equality = self.spec.add_equality(name=constraint.getName(), type=mujoco.mjtEq.mjEQ_JOINT,
+                                          name1=dependent, name2=independent)
+        data = list(equality.data)
+        data[:5] = coefficients.tolist()
+        equality.data = data
+        how = "exact (linear)" if error == 0.0 else f"fitted by a quartic, largest error {error:.2e}"
+        self.out.notes.append(f"constraint {constraint.getName()!r}: {dependent} = f({independent}) "
+                              f"by a joint equality; {how}")
 
     def add_motor(self, actuator) -> None:
         """A CoordinateActuator: a MuJoCo motor on the coordinate's joint, gear = optimal force."""

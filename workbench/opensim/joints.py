@@ -6,7 +6,9 @@ or a function of one coordinate: a *coupled* axis, which becomes a MuJoCo joint
 of its own tied to the coordinate's joint by a joint equality constraint,
 ``q_axis = p(q_coordinate) - f(0)`` with ``p`` a polynomial of degree <= 4 fitted
 to the function over the coordinate's range (exact for a LinearFunction; the
-fit error is noted otherwise) and ``f(0)`` built into the body's placement.
+fit error is noted otherwise) and ``f(0)`` built into the body's placement (a
+translation's into its position, a rotation's into its orientation, see
+``rotation_frames``).
 """
 
 from __future__ import annotations
@@ -84,35 +86,63 @@ def _custom_axis(joint, transform_axis, index: int, opensim, ranges: dict) -> Ax
             return Axis(kind, axis, coordinates[0], 0.0, label)
         return Axis(kind, axis, coordinates[0], intercept, label,
                     np.array([0.0, slope, 0.0, 0.0, 0.0]))
-    low, high = ranges[coordinates[0]]
-    x = np.linspace(max(low, -np.pi), min(high, np.pi), FIT_POINTS)
-    y = np.array([function.calcValue(opensim.Vector(1, float(v))) for v in x])
+    coefficients, error = quartic(function, opensim, *ranges[coordinates[0]])
     at_zero = float(function.calcValue(opensim.Vector(1, 0.0)))
-    coefficients = np.polynomial.polynomial.polyfit(x, y, FIT_DEGREE)
-    error = float(np.abs(np.polynomial.polynomial.polyval(x, coefficients) - y).max())
     coefficients[0] -= at_zero
     return Axis(kind, axis, coordinates[0], at_zero, label, coefficients, error)
 
 
-def constant_rotations(joint, rotations: list[Axis]) -> tuple[np.ndarray, np.ndarray]:
-    """The constant rotations before the first and after the last driven one, as matrices;
-    a constant rotation between driven ones would need a body of its own (refused), as would a
-    coupled rotation that is not zero at zero."""
+def quartic(function, opensim, low: float, high: float) -> tuple[np.ndarray, float]:
+    """Coefficients a0..a4 of the quartic in one coordinate that fits the OpenSim ``function``
+    over [``low``, ``high``] (clipped to ±π), and its largest error there (0 for a
+    LinearFunction, represented exactly)."""
+    if function.getConcreteClassName() == "LinearFunction":
+        linear = opensim.LinearFunction.safeDownCast(function)
+        return np.array([linear.getIntercept(), linear.getSlope(), 0.0, 0.0, 0.0]), 0.0
+    x = np.linspace(max(low, -np.pi), min(high, np.pi), FIT_POINTS)
+    y = np.array([function.calcValue(opensim.Vector(1, float(v))) for v in x])
+    coefficients = np.polynomial.polynomial.polyfit(x, y, FIT_DEGREE)
+    return coefficients, float(np.abs(np.polynomial.polynomial.polyval(x, coefficients) - y).max())
+
+
+def coupler(constraint, opensim, ranges: dict) -> tuple[str, str, np.ndarray, float]:
+    """A CoordinateCouplerConstraint (dependent = f(independent)) as (dependent, independent,
+    the quartic's coefficients, its largest error); MuJoCo's joint equality holds one
+    independent joint, so a function of several is refused by name."""
+    names = constraint.getIndependentCoordinateNames()
+    independent = [names.get(i) for i in range(names.getSize())]
+    if len(independent) != 1:
+        raise UnsupportedModelError(f"constraint {constraint.getName()!r}: a coupling to "
+                                    f"{len(independent)} coordinates is not supported (one is)")
+    coefficients, error = quartic(constraint.getFunction(), opensim, *ranges[independent[0]])
+    return constraint.getDependentCoordinateName(), independent[0], coefficients, error
+
+
+def rotation_frames(rotations: list[Axis]) -> tuple[np.ndarray, np.ndarray, list]:
+    """The joint's rotations as MuJoCo hinges: the constant rotation before the first driven
+    one (``leading``), the constant rotation moved past the last (``trailing``) and each driven
+    rotation's axis in the joint's frame after ``leading`` (None for a constant one).
+
+    OpenSim turns the child by R1 R2 R3, each about its axis in the frame the ones before turned
+    (as MuJoCo's hinges of one body do). A constant turn C standing before a driven one moves
+    past it by turning that one's axis: C R(a, t) = R(C a, t) C. So constants anywhere (a locked
+    coordinate between driven ones) and a coupled rotation that is not 0 at 0 (its value at 0,
+    R(a, f(q)) = R(a, f(q) - f(0)) R(a, f(0))) all end in ``trailing``, which the child frame
+    takes; the hinges stay exact."""
     driven = [i for i, a in enumerate(rotations) if a.coordinate is not None]
-    first, last = (driven[0], driven[-1]) if driven else (len(rotations), len(rotations))
-    leading, trailing = np.eye(3), np.eye(3)
+    first = driven[0] if driven else len(rotations)
+    leading, pending, axes = np.eye(3), np.eye(3), []
     for index, item in enumerate(rotations):
-        if item.coordinate is not None and item.polynomial is not None and item.value != 0.0:
-            raise UnsupportedModelError(f"joint {joint.getName()!r}, {item.name}: a coupled "
-                                        "rotation that is not 0 at 0 is not supported")
-        if item.coordinate is not None or item.value == 0.0:
+        if item.coordinate is None:
+            axes.append(None)
+            if item.value == 0.0:
+                continue
+            if index < first:
+                leading = leading @ axis_rotation(item.axis, item.value)
+            else:
+                pending = pending @ axis_rotation(item.axis, item.value)
             continue
-        if first < index < last:
-            raise UnsupportedModelError(f"joint {joint.getName()!r}: a constant rotation between "
-                                        "driven ones is not supported")
-        turn = axis_rotation(item.axis, item.value)
-        if index < first:
-            leading = leading @ turn
-        else:
-            trailing = trailing @ turn
-    return leading, trailing
+        axes.append(pending @ item.axis)
+        if item.polynomial is not None and item.value != 0.0:  # the coupled turn's value at 0
+            pending = pending @ axis_rotation(item.axis, item.value)
+    return leading, pending, axes
