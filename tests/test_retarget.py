@@ -66,8 +66,6 @@ def test_the_retargeted_clips_load_in_the_task_and_in_static_optimisation(models
     from workbench.control.suite import load
     from workbench.inverse.static_optimization import static_optimization
 
-    report = pd.read_csv(RANKIN.parents[1] / "reports" / "retarget_rankin2016" / "report.csv")
-    assert set(report["clip"]) == {"rankin2016_walk", "rankin2016_run"}
     for name in ("rankin2016_walk", "rankin2016_run"):
         clip = load_clip(name)
         assert clip.timestep_s == 0.025 and clip.qpos.shape[1] == models["full"].nq

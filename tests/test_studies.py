@@ -216,3 +216,18 @@ def test_policies_table_reads_logs_and_evaluations(tmp_path):
     assert output.files["policies.md"].splitlines()[2].startswith("| neck | ostrich/neck_reach | 20 |")
     with pytest.raises(WorkbenchError, match="no policy folder"):
         policies_run(PoliciesConfig(tmp_path / "nothing"))
+
+
+def test_no_test_or_example_reads_the_committed_reports():
+    """Tests and the example notebooks compute what they check: none opens a file under
+    reports/ (the studies make them; a report may be rebuilt or removed)."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    reading = re.compile(r"""["'](\.\./)?reports/|/ *["']reports["']""")
+    found = [f"{path.relative_to(root)}:{number}"
+             for path in [*root.glob("tests/*.py"), *root.glob("examples/*.ipynb")]
+             for number, line in enumerate(path.read_text().splitlines(), 1)
+             if reading.search(line) and path.name != "test_studies.py"]
+    assert not found, "reads a committed report: " + ", ".join(found)
