@@ -8,6 +8,7 @@ import numpy as np
 
 from workbench.build.stage import ImportConfig, run_import
 from workbench.config import parse_config, run_cli, subcommand_usage
+from workbench.errors import first_of
 from workbench.opensim.architecture import import_architecture
 from workbench.opensim.ground_contact import ContactImportConfig, run_contact_import
 from workbench.opensim.stage import (
@@ -23,44 +24,31 @@ from workbench.opensim.stage import (
 
 def import_main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] == "osim":
-        return _import_osim(argv[1:])
-    if argv and argv[0] == "mot":
-        return _import_motion(argv[1:])
-    if argv and argv[0] == "architecture":
-        return _import_architecture(argv[1:])
-    if argv and argv[0] == "contact":
-        return _import_contact(argv[1:])
-    if not argv or argv[0] != "mjcf":
-        return subcommand_usage(argv, "usage: ostrich-import mjcf|osim|mot|architecture|contact "
-                                      "PATH [options]  (see ostrich-import KIND --help)")
-    config = parse_config(ImportConfig, argv[1:], "ostrich-import mjcf",
+    if argv and argv[0] in IMPORTS:
+        return IMPORTS[argv[0]](argv[1:])
+    return subcommand_usage(argv, "usage: ostrich-import mjcf|osim|mot|architecture|contact "
+                                  "PATH [options]  (see ostrich-import KIND --help)")
+
+
+def _report_import(imported, written, config) -> None:
+    """What an import into tables and specs says: counts, notes, files written."""
+    counts = ", ".join(f"{len(rows)} {name}" for name, rows in imported.rows.items() if rows)
+    print(f"imported {counts}")
+    for note in imported.notes:
+        print(f"note: {note}")
+    print(f"wrote {len(written)} files under {config.out_tables} and {config.out_specs}")
+
+
+def _import_mjcf(argv: list[str]) -> int:
+    config = parse_config(ImportConfig, argv, "ostrich-import mjcf",
                           "Import a MuJoCo musculoskeletal model into tables and specs.")
-
-    def main():
-        imported, written = run_import(config)
-        counts = ", ".join(f"{len(rows)} {name}" for name, rows in imported.rows.items())
-        print(f"imported {counts}")
-        for note in imported.notes:
-            print(f"note: {note}")
-        print(f"wrote {len(written)} files under {config.out_tables} and {config.out_specs}")
-
-    return run_cli(main)
+    return run_cli(lambda: _report_import(*run_import(config), config))
 
 
 def _import_osim(argv: list[str]) -> int:
     config = parse_config(OsimImportConfig, argv, "ostrich-import osim",
                           "Import an OpenSim 4 model into tables and specs (through OpenSim).")
-
-    def main():
-        imported, written = run_osim_import(config)
-        counts = ", ".join(f"{len(rows)} {name}" for name, rows in imported.rows.items() if rows)
-        print(f"imported {counts}")
-        for note in imported.notes:
-            print(f"note: {note}")
-        print(f"wrote {len(written)} files under {config.out_tables} and {config.out_specs}")
-
-    return run_cli(main)
+    return run_cli(lambda: _report_import(*run_osim_import(config), config))
 
 
 def _import_motion(argv: list[str]) -> int:
@@ -101,14 +89,16 @@ def _import_architecture(argv: list[str]) -> int:
         print(f"architecture of {len(result.merged)} muscles written into "
               f"{config.tables}/muscles.csv")
         if result.unmapped_table:
-            shown = ", ".join(result.unmapped_table[:6])
-            more = f" and {len(result.unmapped_table) - 6} more" if len(result.unmapped_table) > 6 else ""
             print(f"{len(result.unmapped_table)} muscles not in the map (left as they were): "
-                  f"{shown}{more}")
+                  f"{first_of(result.unmapped_table, 6)}")
         if result.unused_opensim:
             print(f"OpenSim muscles no row maps: {', '.join(result.unused_opensim)}")
 
     return run_cli(main)
+
+
+IMPORTS = {"mjcf": _import_mjcf, "osim": _import_osim, "mot": _import_motion,
+           "architecture": _import_architecture, "contact": _import_contact}
 
 
 def export_main(argv: list[str] | None = None) -> int:
