@@ -79,7 +79,7 @@ def read_external_loads(path: Path | str) -> tuple[list[FootLoad], Path]:
         raise OsimError(f"{path}: file not found")
     try:
         root = ElementTree.parse(path).getroot()
-    except (ElementTree.ParseError, UnicodeDecodeError, ValueError) as error:
+    except (ElementTree.ParseError, UnicodeError, ValueError, LookupError) as error:
         raise OsimError(f"{path}: not an XML file ({said(error)})") from None
     loads = []
     for element in root.iter("ExternalForce"):
