@@ -260,6 +260,101 @@ def test_a_coordinate_coupler_constraint_becomes_a_joint_equality(tmp_path, func
     assert bodies.error_m.max() < (1e-9 if function == "linear" else 1e-4)
 
 
+def _planar_knee(path: Path, wraps: int = 2) -> Path:
+    """A planar knee (a pin about z) with an extensor round the front of two z cylinders, one on
+    the thigh above the knee and one on the shank below it (``wraps=1``: the thigh's alone)."""
+    model = opensim.Model()
+    model.setName("knee")
+    thigh = opensim.Body("thigh", 2.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.02, 0.002, 0.02))
+    shank = opensim.Body("shank", 1.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.01, 0.001, 0.01))
+    model.addBody(thigh)
+    model.addBody(shank)
+    model.addJoint(opensim.WeldJoint("hip", model.getGround(), opensim.Vec3(0, 1, 0),
+                                     opensim.Vec3(0, 0, 0), thigh, opensim.Vec3(0, 0, 0),
+                                     opensim.Vec3(0, 0, 0)))
+    knee = opensim.PinJoint("knee", thigh, opensim.Vec3(0, -0.4, 0), opensim.Vec3(0, 0, 0),
+                            shank, opensim.Vec3(0, 0, 0), opensim.Vec3(0, 0, 0))
+    model.addJoint(knee)
+    knee.upd_coordinates(0).setName("knee_angle")
+    knee.upd_coordinates(0).setRangeMin(-1.5)
+    knee.upd_coordinates(0).setRangeMax(0.0)
+    muscle = opensim.Millard2012EquilibriumMuscle("extensor", 1500.0, 0.12, 0.25, 0.1)
+    muscle.addNewPathPoint("origin", thigh, opensim.Vec3(0.03, -0.1, 0.0))
+    muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.03, -0.15, 0.0))
+    for body, name, y, radius in ((thigh, "femur_wrap", -0.36, 0.04),
+                                  (shank, "tibia_wrap", -0.05, 0.035))[:wraps]:
+        cylinder = opensim.WrapCylinder()
+        cylinder.setName(name)
+        cylinder.set_radius(radius)
+        cylinder.set_length(0.2)
+        cylinder.set_translation(opensim.Vec3(0.0, y, 0.0))
+        cylinder.set_quadrant("+x")
+        body.addWrapObject(cylinder)
+        muscle.getGeometryPath().addPathWrap(cylinder)
+    model.addForce(muscle)
+    model.finalizeConnections()
+    opensim.OpenSimObject.setSerializeAllDefaults(True)
+    try:
+        model.printToXML(str(path))
+    finally:
+        opensim.OpenSimObject.setSerializeAllDefaults(False)
+    return path
+
+
+def _cuts_femur_cylinder(path: Path, angle: float) -> bool:
+    """Whether OpenSim's extensor path at knee ``angle`` runs closer to the femur cylinder's axis
+    than its radius (0.04 m) on a straight run: OpenSim wraps one object after the other, so a
+    later wrap can pull the path back through an earlier one."""
+    model = opensim.Model(str(path))
+    state = model.initSystem()
+    model.getCoordinateSet().get("knee_angle").setValue(state, angle)
+    model.realizePosition(state)
+    current = model.getMuscles().get("extensor").getGeometryPath().getCurrentPath(state)
+    thigh = model.getBodySet().get("thigh")
+    points = []
+    for index in range(current.getSize()):
+        local = model.getGround().findStationLocationInAnotherFrame(
+            state, current.get(index).getLocationInGround(state), thigh)
+        points.append(np.array([local.get(0), local.get(1)]))
+    axis = np.array([0.0, -0.36])
+    runs = [(a, b) for a, b in zip(points, points[1:])]
+    closest = min(np.linalg.norm(a + np.clip(np.dot(axis - a, b - a) / np.dot(b - a, b - a), 0, 1)
+                                 * (b - a) - axis) for a, b in runs)
+    return bool(closest < 0.04 - 1e-3)  # a wrap point itself lies on the surface
+
+
+def test_two_wraps_on_one_segment_become_a_wrapping_chain(tmp_path):
+    """Two parallel cylinders on the extensor's one segment: a MuJoCo wrapping chain in
+    OpenSim's order (non-parallel ones keep the first, noted). Straight, the length is OpenSim's;
+    flexed, the chain is never shorter than the path round the femur cylinder alone (an obstacle
+    only lengthens a taut path), while OpenSim's own path there cuts through the femur cylinder,
+    which is why the two differ (by up to 17 mm at 1.5 rad)."""
+    path = _planar_knee(tmp_path / "knee.osim")
+    converted, model = _converted(path)
+    assert any("wrapping chain" in n for n in converted.notes)
+    tendon = model.tendon("extensor_tendon").id
+    start, count = model.tendon_adr[tendon], model.tendon_num[tendon]
+    assert list(model.wrap_type[start:start + count]).count(mujoco.mjtWrap.mjWRAP_CYLINDER) == 2
+    osim_model = load_osim(path)
+    poses = pd.DataFrame({"knee_angle": np.linspace(-1.5, 0.0, 16)})
+    _, chain = compare(osim_model, model, poses)
+    _, one_model = _converted(_planar_knee(tmp_path / "one.osim", wraps=1))
+    _, femur_only = compare(osim_model, one_model, poses)
+    ours = chain[chain.muscle == "extensor"].mujoco_length_m.to_numpy()
+    first = femur_only[femur_only.muscle == "extensor"].mujoco_length_m.to_numpy()
+    theirs = chain[chain.muscle == "extensor"].opensim_length_m.to_numpy()
+    assert abs(ours[-1] - theirs[-1]) < 1e-6  # straight: both paths the same
+    assert np.all(ours >= first - 1e-9) and ours[0] > first[0] + 1e-3
+    assert _cuts_femur_cylinder(path, -1.5) and not _cuts_femur_cylinder(path, 0.0)
+    tilted = opensim.Model(str(path))
+    opensim.WrapCylinder.safeDownCast(tilted.getBodySet().get("shank").getWrapObjectSet().get(
+        "tibia_wrap")).set_xyz_body_rotation(opensim.Vec3(0.3, 0.0, 0.0))
+    tilted.finalizeConnections()
+    tilted.printToXML(str(tmp_path / "tilted.osim"))
+    notes = osim_to_spec(tmp_path / "tilted.osim").notes
+    assert any("wrap 'tibia_wrap' shares a segment with 'femur_wrap'; left out" in n for n in notes)
+
+
 def test_a_function_of_two_coordinates_is_refused_by_name(tmp_path):
     path = _limb(tmp_path / "limb.osim", None)
     text = path.read_text().replace("<coordinates>knee_varus</coordinates>",

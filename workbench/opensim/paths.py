@@ -3,8 +3,9 @@
 Path points become sites on their base bodies (a point on an offset frame is
 moved onto the frame's body). A path wrap (OpenSim: an object and a range of
 path points) goes between the two consecutive points of its range whose
-straight segment passes closest to the wrap object at the default pose; two
-wraps on one segment keep the first (noted).
+straight segment passes closest to the wrap object at the default pose. Several
+wraps on one segment are kept in OpenSim's order as a MuJoCo wrapping chain
+(consecutive wrap geoms, each with its side site; MuJoCo 4).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import math
 import mujoco
 import numpy as np
 
+from workbench.opensim.joints import axis_rotation
 from workbench.osim_files import vec3
 
 DEFAULT_TIME_CONSTANTS_S = (0.01, 0.04)  # MuJoCo's, where a muscle type has none
@@ -60,34 +62,81 @@ def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
     return float(np.linalg.norm(a + t * ab - c))
 
 
-def _wrap_segments(converter, muscle, points: list[np.ndarray]) -> dict[int, tuple[str, str]]:
-    """Segment index (after point k, 0-based) -> (wrap geom, side site) for the muscle, or
-    ("", torus) for a torus's via point."""
+def _wrap_segments(converter, muscle, points: list[np.ndarray]) -> dict[int, list[tuple]]:
+    """Segment index (after point k, 0-based) -> the wraps on it in OpenSim's order, each
+    (wrap geom, side site, OpenSim wrap object), or ("", torus, object) for a torus's via
+    point."""
     state, placed = converter.state, {}
     geoms = {g.name for g in converter.spec.geoms}
     sites = {s.name for s in converter.spec.sites}
     wraps = muscle.getGeometryPath().getWrapSet()
     for index in range(wraps.getSize()):
         wrap = wraps.get(index)
-        name = wrap.getWrapObjectName()
+        name, obj = wrap.getWrapObjectName(), wrap.getWrapObject()
         if name not in geoms and name not in converter.tori:
             continue  # not represented (already noted): the path goes straight
         first = max(wrap.getStartPoint(), 1) - 1
         last = (len(points) if wrap.getEndPoint() < 1 else wrap.getEndPoint()) - 1
-        obj = wrap.getWrapObject()
-        centre = vec3(obj.getFrame().findStationLocationInGround(state, obj.get_translation()))
+        centre = _wrap_centre(obj, state)
         candidates = range(first, max(first + 1, last))
         segment = min(candidates, key=lambda k: _segment_distance(points[k], points[k + 1], centre))
-        if segment in placed:
-            converter.out.notes.append(f"muscle {muscle.getName()!r}: wrap {name!r} shares a "
-                                       f"segment with {placed[segment][0]!r}; left out")
-            continue
         if name in converter.tori:
-            placed[segment] = ("", name)
+            placed.setdefault(segment, []).append(("", name, obj))
             continue
         side = f"{name}_side" if f"{name}_side" in sites else ""
-        placed[segment] = (name, side)
+        placed.setdefault(segment, []).append((name, side, obj))
     return placed
+
+
+def _wrap_centre(obj, state) -> np.ndarray:
+    return vec3(obj.getFrame().findStationLocationInGround(state, obj.get_translation()))
+
+
+def _parallel_cylinders(converter, objects, tolerance: float = 1e-6) -> bool:
+    """Whether every wrap object is a cylinder and their axes are parallel at the default pose
+    (what MuJoCo's wrapping chain requires)."""
+    axes = []
+    for obj in objects:
+        if obj.getConcreteClassName() != "WrapCylinder":
+            return False
+        frame = obj.getFrame().getTransformInGround(converter.state).R()
+        rotation = np.array([[frame.get(i, j) for j in range(3)] for i in range(3)])
+        turn = np.eye(3)
+        for axis, angle in zip(np.eye(3), vec3(obj.get_xyz_body_rotation())):
+            turn = turn @ axis_rotation(axis, float(angle))
+        axes.append(rotation @ turn @ np.array([0.0, 0.0, 1.0]))
+    return all(np.linalg.norm(np.cross(axes[0], axis)) < tolerance for axis in axes[1:])
+
+
+def _wrap_tendon(converter, muscle, tendon, sites: list[str], wraps: dict) -> None:
+    """The tendon's path: each site, then the wraps of the segment after it in OpenSim's order
+    (two or more geoms in a row make a MuJoCo wrapping chain, each with its side site; a torus
+    goes through a via point at its centre)."""
+    name = muscle.getName()
+    for index, site in enumerate(sites):
+        tendon.wrap_site(site)
+        segment = wraps.get(index, [])
+        chain = [(geom, obj) for geom, _, obj in segment if geom]
+        if len(chain) > 1 and _parallel_cylinders(converter, [obj for _, obj in chain]):
+            converter.out.notes.append(
+                f"muscle {name!r}: wraps {', '.join(repr(g) for g, _ in chain)} share a segment: "
+                "a MuJoCo wrapping chain, in OpenSim's order")
+        elif len(chain) > 1:
+            others = ", ".join(repr(g) for g, _ in chain[1:])
+            verb = "wraps {} share" if len(chain) > 2 else "wrap {} shares"
+            converter.out.notes.append(
+                f"muscle {name!r}: {verb.format(others)} a segment with {chain[0][0]!r}; left out "
+                "(MuJoCo's wrapping chain takes parallel cylinders only)")
+            segment = [entry for entry in segment if not entry[0] or entry[0] == chain[0][0]]
+        for geom, side, _ in segment:
+            if geom:
+                tendon.wrap_geom(geom, side)
+                continue
+            body, centre = converter.tori[side]  # a torus: through a via point at its centre
+            via = f"{name}_{side}_via"
+            converter.bodies[body].add_site(name=via, pos=centre.tolist(), size=[0.003, 0, 0],
+                                            group=3, rgba=[0.8, 0.2, 0.2, 1])
+            tendon.wrap_site(via)
 
 
 def add_muscle(converter, muscle) -> None:
@@ -100,21 +149,9 @@ def add_muscle(converter, muscle) -> None:
         site, ground = _point_site(converter, name, path.get(index), index)
         sites.append(site)
         points.append(ground)
-    wraps = _wrap_segments(converter, muscle, points)
     tendon = spec.add_tendon(name=f"{name}_tendon")
     tendon.width = 0.004
-    for index, site in enumerate(sites):
-        tendon.wrap_site(site)
-        if index in wraps:
-            geom, side = wraps[index]
-            if geom:
-                tendon.wrap_geom(geom, side)
-            else:  # a torus: through a via point at its centre
-                body, centre = converter.tori[side]
-                via = f"{name}_{side}_via"
-                converter.bodies[body].add_site(name=via, pos=centre.tolist(), size=[0.003, 0, 0],
-                                                group=3, rgba=[0.8, 0.2, 0.2, 1])
-                tendon.wrap_site(via)
+    _wrap_tendon(converter, muscle, tendon, sites, _wrap_segments(converter, muscle, points))
     activation = _property(muscle, "activation_time_constant", opensim)
     deactivation = _property(muscle, "deactivation_time_constant", opensim)
     if activation is None or deactivation is None:
