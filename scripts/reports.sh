@@ -37,7 +37,7 @@ study() { "$BIN/ostrich-study" "$@"; }
 build() {
   local name=$1 out=$WORK/$1
   case "$name" in
-    architecture) "$BIN/ostrich-calibrate" --out "$out" --no-figures --workers 1
+    architecture) "$BIN/ostrich-calibrate" --out "$out" --no-figures --threads 1
                   rm -f "$out/moment_arms.csv" ;;  # left out for size
     calibration) "$BIN/ostrich-calibrate" --out "$out" ;;
     emg_cyclic|emg_path_repair|emg_variants)
