@@ -311,3 +311,24 @@ def test_a_command_on_damaged_input_exits_2_in_one_line_or_writes_a_whole_file(t
             assert np.isfinite(filled[~np.isnan(filled)]).all()
 
     check()
+
+
+def test_damaged_osim_models_are_refused_or_imported(tmp_path):
+    """OpenSim's own parser reads .osim files; damage (truncation, flipped bytes, bad cells)
+    ends in one line naming the file, or in an import whose sites are all finite. OpenSim takes
+    about a second a model: a few examples."""
+    from tests.test_osim_import import _limb
+    from workbench.opensim.importer import osim_to_spec
+
+    valid = _limb(tmp_path / "valid.osim", "cylinder").read_text()
+
+    def whole(converted):
+        assert all(np.isfinite(site.pos).all() for site in converted.spec.sites)
+
+    @settings(max_examples=int(EXAMPLES or 10), deadline=None, derandomize=EXAMPLES is None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(content=damage(valid))
+    def check(content):
+        _refused_or_whole(osim_to_spec, tmp_path / "limb.osim", content, whole)
+
+    check()
