@@ -39,7 +39,7 @@ build() {
   case "$name" in
     architecture) "$BIN/ostrich-calibrate" --out "$out" --no-figures --threads 1
                   rm -f "$out/moment_arms.csv" ;;  # left out for size
-    calibration) "$BIN/ostrich-calibrate" --out "$out" ;;
+    calibration) "$BIN/ostrich-calibrate" --out "$out" --builtin ;;  # with builtin_comparison.csv
     emg_cyclic|emg_path_repair|emg_variants)
       [ -d "$WORK/emg" ] || bash scripts/emg_reports.sh "$WORK/emg"  # the three at once
       rm -rf "$out" && mv "$WORK/emg/$name" "$out" ;;
