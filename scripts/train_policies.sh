@@ -23,10 +23,14 @@ run() {  # run NAME STEPS OPTIONS...
   fi
   exec "$TRAIN" --out "policies/$name" --steps "$steps" "$@"
 }
-case "${1:?usage: train_policies.sh neck_reach|run_torque|mocap_tracking_cyclic|mocap_tracking_cyclic_cold|run}" in
+case "${1:?usage: train_policies.sh neck_reach|neck_reach_simba|run_torque|mocap_tracking_cyclic|mocap_tracking_cyclic_cold|run}" in
   # Returns are discounted sums of -distance (m): at most 100 x 1.6 m below zero.
   neck_reach) run neck_reach "${STEPS:-3000000}" --task ostrich/neck_reach \
       --value-min -150 --value-max 0 --checkpoint-every 50000 ;;
+  # The learning ablation's neck leader over two seeds (reports/rl/ablation, round 3): TD4 with
+  # SimBa actor and critics, mean test return -163 at 200k steps against TD4's -219, at TD4's speed.
+  neck_reach_simba) run neck_reach_simba "${STEPS:-3000000}" --task ostrich/neck_reach \
+      --network simba --value-min -150 --value-max 0 --checkpoint-every 50000 ;;
   # Forward speed (m/s) per step: returns between -100 (backwards) and 500 (5 m/s for ever).
   run_torque) run run_torque "${STEPS:-3000000}" --task ostrich/run_torque \
       --value-min -100 --value-max 500 --checkpoint-every 50000 ;;
