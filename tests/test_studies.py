@@ -231,3 +231,37 @@ def test_no_test_or_example_reads_the_committed_reports():
              for number, line in enumerate(path.read_text().splitlines(), 1)
              if reading.search(line) and path.name != "test_studies.py"]
     assert not found, "reads a committed report: " + ", ".join(found)
+
+
+@pytest.mark.slow
+def test_residuals_study_on_one_clip_reduces_its_root_residual():
+    """One pass of residual reduction on one running clip: the root residual force's interior
+    median falls, the root moves within its bound, and every joint's reserve share is listed
+    before and after."""
+    from workbench.studies.residuals import ResidualsConfig
+    from workbench.studies.residuals import run as residuals_run
+
+    output = residuals_run(ResidualsConfig(passes=1, clips=["0080"]))
+    row = output.tables["residuals_by_clip"].iloc[0]
+    assert row["after_residual_force_median_bw_interior"] < row["before_residual_force_median_bw_interior"]
+    assert row["root_shift_max_m"] <= 0.02 + 1e-9
+    joints = output.tables["reserves_by_joint"]
+    assert set(joints.reduction) == {"before", "after"} and (joints.share.dropna() >= 0).all()
+    assert {"residuals_by_clip.csv", "reserves_by_joint.png"} <= set(output.files)
+
+
+def test_legs_variant_welds_the_neck_at_the_clips_mean_pose():
+    """The entry's welded neck angles are the clip's mean joint angles of the neck and head
+    (computed here from the clip), its muscles the legs' only."""
+    import yaml
+
+    from workbench.studies.legs_variant import LegsVariantConfig
+    from workbench.studies.legs_variant import run as legs_run
+
+    entry = yaml.safe_load(legs_run(LegsVariantConfig(clip="0080")).files["legs_variant.yaml"])["legs"]
+    clip = load_clip("0080")
+    for name, angle in entry["fixed_pose_rad"].items():
+        assert angle == pytest.approx(clip.qpos[:, clip.joint_names.index(name)].mean(), abs=1e-6)
+    assert all(name.startswith(("v", "head", "neck", "skull")) or "vertebra" in name
+               for name in entry["fixed_pose_rad"]) and len(entry["fixed_pose_rad"]) > 10
+    assert entry["muscle_groups"] == ["leg"] and entry["base"] == "full"

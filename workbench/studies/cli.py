@@ -91,7 +91,7 @@ def write_output(output, out: Path, force: bool) -> list[Path]:
         for path in files:
             refuse_existing(path, option="--out")
     for path in output.elsewhere:
-        refuse_existing(path, option=str(path.parent))
+        refuse_existing(path, option="output")  # e.g. a clip --clips-out names
     write_files_atomically({**files, **output.elsewhere})
     return [*files, *output.elsewhere]
 
