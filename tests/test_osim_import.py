@@ -16,6 +16,7 @@ from conftest import exit_status
 from workbench.build import build_model, load_source
 from workbench.build.inertia_report import RANKIN_OSIM
 from workbench.build.spec_rows import UnsupportedModelError
+from workbench.errors import WorkbenchError
 from workbench.opensim.cli import import_main
 from workbench.opensim.importer import osim_to_spec, set_length_ranges
 from workbench.opensim.validation import compare, random_poses, summarise
@@ -171,6 +172,41 @@ def test_conditional_and_moving_points_are_approximated_and_named(tmp_path):
     _, muscles = compare(osim_model, model, bent)
     special = muscles[muscles.muscle == "special"].iloc[0]
     assert abs(special.mujoco_length_m - special.opensim_length_m) < 0.03
+
+
+def test_moving_points_carried_by_slides_move_as_opensims(tmp_path):
+    """``--moving-points slides``: the moving point rides three slides coupled (linearly, so
+    exactly) to the knee flexion; with the knee bent within the conditional point's range (where
+    OpenSim has it on, as MuJoCo always does) the special muscle's length is OpenSim's, and its
+    moment arm is minus the derivative of OpenSim's length (by central differences in OpenSim).
+    OpenSim's own computeMomentArm leaves the moving point's motion out (5-8 mm less here), so
+    the check is against the length's derivative."""
+    path = _limb(tmp_path / "limb.osim", None, special_points=True)
+    converted = osim_to_spec(path, moving_points="slides")
+    set_length_ranges(converted.spec, 200)
+    model = converted.spec.compile()
+    assert any("'special-moving': moving path point carried by 3 slide(s)" in n and "exact" in n
+               for n in converted.notes)
+    assert model.neq == 3 and model.body("special-moving_carrier").id > 0
+    osim_model = load_osim(path)
+    bent = pd.DataFrame({c: [-1.8 if c == "knee_flexion" else 0.0, -0.7 if c == "knee_flexion"
+                             else 0.0] for c in converted.coordinates})
+    _, muscles = compare(osim_model, model, bent)
+    special = muscles[muscles.muscle == "special"]
+    assert np.abs(special.mujoco_length_m - special.opensim_length_m).max() < 1e-6
+    state = osim_model.initSystem()
+    flexion = osim_model.getCoordinateSet().get("knee_flexion")
+    path_of = osim_model.getMuscles().get("special").getGeometryPath()
+
+    def length(q):
+        flexion.setValue(state, q)
+        osim_model.realizePosition(state)
+        return path_of.getLength(state)
+
+    derivative = [(length(q + 1e-6) - length(q - 1e-6)) / 2e-6 for q in (-1.8, -0.7)]
+    assert np.allclose(special["mujoco_arm:knee_flexion"], -np.array(derivative), atol=1e-6)
+    with pytest.raises(WorkbenchError, match="--moving-points"):
+        osim_to_spec(path, moving_points="bent")
 
 
 def test_architecture_comes_from_opensim(tmp_path):

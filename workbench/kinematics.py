@@ -33,6 +33,25 @@ def apply_joint_couplings(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray
     return qpos
 
 
+def coupled_tendon_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """:func:`dense_tendon_jacobian` with each joint equality's chain rule folded in: a driving
+    joint's column gains the coupled joint's column times the coupling's slope at the pose
+    (d p / d q of its polynomial), so a hinge's moment arm counts what its coupled slides and
+    hinges do (an imported knee's translations, a moving path point's carrier)."""
+    jacobian = dense_tendon_jacobian(model, data)
+    for index in range(model.neq):
+        if model.eq_type[index] != mujoco.mjtEq.mjEQ_JOINT or not model.eq_active0[index]:
+            continue
+        first, second = model.eq_obj1id[index], model.eq_obj2id[index]
+        if second < 0:
+            continue  # a joint held at a constant: nothing drives it
+        driver = data.qpos[model.jnt_qposadr[second]] - model.qpos0[model.jnt_qposadr[second]]
+        slope = np.polynomial.polynomial.polyval(
+            driver, np.polynomial.polynomial.polyder(model.eq_data[index, :5]))
+        jacobian[:, model.jnt_dofadr[second]] += slope * jacobian[:, model.jnt_dofadr[first]]
+    return jacobian
+
+
 def up_direction(model) -> np.ndarray:
     """Unit vector against ``model``'s gravity (world frame): z for the ostrich, y for a model
     imported from OpenSim."""

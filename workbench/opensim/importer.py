@@ -42,6 +42,7 @@ import numpy as np
 
 from workbench.build.inertia import SegmentInertia
 from workbench.build.spec_rows import UnsupportedModelError
+from workbench.errors import WorkbenchError
 from workbench.kinematics import quat_matrix
 from workbench.opensim.joints import Axis, axis_rotation, coupler, rotation_frames, transform_axes
 from workbench.opensim.paths import add_muscle
@@ -87,7 +88,8 @@ def _xyz_body_fixed(angles: np.ndarray) -> np.ndarray:
 
 
 class _Converter:
-    def __init__(self, path: Path | str, torus_via_points: bool = False):
+    def __init__(self, path: Path | str, torus_via_points: bool = False,
+                 moving_points: str = "fixed"):
         import opensim
 
         self.opensim = opensim
@@ -101,7 +103,7 @@ class _Converter:
         self.bodies = {"ground": self.spec.worldbody}
         self.out = OsimModel(self.spec)
         self.tori: dict[str, tuple[str, np.ndarray]] = {}  # torus -> (body, centre)
-        self.torus_via_points = torus_via_points
+        self.torus_via_points, self.moving_points = torus_via_points, moving_points
         self.locked = {c.getName(): float(c.getDefaultValue()) for c in self.model.getCoordinateSet()
                        if c.get_locked()}
         self.ranges = {c.getName(): (c.getRangeMin(), c.getRangeMax())
@@ -357,12 +359,16 @@ class _Converter:
             add_muscle(self, muscle)
 
 
-def osim_to_spec(path: Path | str, torus_via_points: bool = False) -> OsimModel:
+def osim_to_spec(path: Path | str, torus_via_points: bool = False,
+                 moving_points: str = "fixed") -> OsimModel:
     """Convert the OpenSim model at ``path`` (see the module docstring). A torus (an ansa the
     path runs through) is left out (the path goes straight), or with ``torus_via_points``
     replaced by a via point at its centre; on Rankin et al.'s ostrich leaving it out is closer
-    to OpenSim (ILFBp 14 vs 56 mm RMS over the walk)."""
-    return _Converter(path, torus_via_points).convert()
+    to OpenSim (ILFBp 14 vs 56 mm RMS over the walk). ``moving_points``: ``fixed`` (each moving
+    path point where the default pose puts it) or ``slides`` (carried, ``opensim.moving_points``)."""
+    if moving_points not in ("fixed", "slides"):
+        raise WorkbenchError(f"--moving-points {moving_points}: use fixed or slides")
+    return _Converter(path, torus_via_points, moving_points).convert()
 
 
 def set_length_ranges(spec: mujoco.MjSpec, samples: int = 2000, seed: int = 0) -> None:

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from workbench.opensim.joints import axis_rotation
+from workbench.opensim.moving_points import moving_site
 from workbench.osim_files import vec3
 
 DEFAULT_TIME_CONSTANTS_S = (0.01, 0.04)  # MuJoCo's, where a muscle type has none
@@ -37,9 +38,16 @@ def _point_site(converter, muscle_name: str, point, index: int) -> tuple[str, np
     """Add the site of one path point; return its name and its ground position."""
     state = converter.state
     kind = point.getConcreteClassName()
+    name = point.getName() or f"P{index + 1}"
+    if not name.startswith(muscle_name):  # site names are global in MuJoCo
+        name = f"{muscle_name}-{name}"
+    if kind == "MovingPathPoint" and converter.moving_points == "slides":
+        moving_site(converter, muscle_name, point, name)
+        return name, vec3(point.getLocationInGround(state))
     if kind == "MovingPathPoint":
         converter.out.notes.append(f"muscle {muscle_name!r}, point {point.getName()!r}: moving "
-                                   "path point fixed at its default-pose location")
+                                   "path point fixed at its default-pose location (--moving-points "
+                                   "slides carries it)")
     elif kind == "ConditionalPathPoint":
         converter.out.notes.append(f"muscle {muscle_name!r}, point {point.getName()!r}: "
                                    "conditional path point kept on at every pose")
@@ -47,9 +55,6 @@ def _point_site(converter, muscle_name: str, point, index: int) -> tuple[str, np
     transform = frame.findTransformInBaseFrame()
     local = transform.shiftFrameStationToBase(point.getLocation(state))
     body = frame.findBaseFrame().getName()
-    name = point.getName() or f"P{index + 1}"
-    if not name.startswith(muscle_name):  # site names are global in MuJoCo
-        name = f"{muscle_name}-{name}"
     converter.bodies[body].add_site(name=name, pos=vec3(local).tolist(), size=[0.003, 0, 0],
                                     group=3, rgba=[0.8, 0.2, 0.2, 1])
     ground = point.getLocationInGround(state)

@@ -6,6 +6,7 @@ import math
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -41,6 +42,10 @@ class OsimImportConfig:
     group: list[str] = option("muscle group of a body subtree, as BODY=GROUP", [])
     out_tables: Path | None = path_field("folder to write the muscle tables into", required=True)
     out_specs: Path | None = path_field("folder to write the skeleton specs into", required=True)
+    moving_points: Literal["fixed", "slides"] = option(
+        "moving path points: fixed (where the default pose puts them) or slides (carried by "
+        "slide joints coupled to their coordinates; adds joints, so clips of the model need "
+        "them)", "fixed")
     torus_via_points: bool = option("replace each wrap torus by a via point at its centre "
                                     "(default: leave tori out, the path runs straight)", False)
     length_samples: int = option("random poses that set each muscle's MuJoCo lengthrange", 2000)
@@ -59,7 +64,7 @@ def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]
     if config.length_samples < 2:  # one pose gives every range zero width
         raise WorkbenchError(f"--length-samples must be at least 2 (the poses that span each "
                              f"muscle's length range), got {config.length_samples}")
-    converted = osim_to_spec(config.path, config.torus_via_points)
+    converted = osim_to_spec(config.path, config.torus_via_points, config.moving_points)
     set_length_ranges(converted.spec, config.length_samples)
     imported = import_specs({config.name: (converted.spec, Path(config.path).parent)},
                             name_pairs(config.group, "--group"))

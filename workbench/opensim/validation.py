@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.figures import png_bytes
-from workbench.kinematics import apply_joint_couplings, dense_tendon_jacobian
+from workbench.kinematics import apply_joint_couplings, coupled_tendon_jacobian
 from workbench.osim_files import load_osim
 
 MOMENT_ARM_FLOOR_M = 1e-4  # a coordinate is crossed where a moment arm exceeds this anywhere
@@ -70,7 +70,7 @@ def compare(osim_model, model: mujoco.MjModel, poses: pd.DataFrame) -> tuple[pd.
             theirs = np.array([theirs.get(i) for i in range(3)])
             body_rows.append({"pose": index, "body": body.getName(),
                               "error_m": float(np.linalg.norm(ours - theirs))})
-        jacobian = dense_tendon_jacobian(model, data)
+        jacobian = coupled_tendon_jacobian(model, data)
         for muscle in muscles:
             tendon = model.actuator_trnid[model.actuator(muscle.getName()).id, 0]
             path = muscle.getGeometryPath()
