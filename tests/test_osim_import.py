@@ -230,6 +230,8 @@ def test_a_coupled_knee_is_coupled_by_joint_equalities(tmp_path, capsys):
     assert bodies.error_m.max() < 1e-4  # the spline's quartic fit
     summary = summarise(muscles).set_index("muscle")
     assert summary.length_max_mm.max() < 0.1
+    # the moment arms count the coupled slide and turn (30 mm off without their chain rule)
+    assert summary.moment_arm_max_mm.max() < 0.1
     # through the tables: the couplings survive the import and the build
     tables, specs = tmp_path / "tables", tmp_path / "specs"
     assert import_main(["osim", str(path), "--out-tables", str(tables), "--out-specs", str(specs),
