@@ -438,6 +438,12 @@ def test_rankin_imports_into_tables_that_build_and_match_opensim(tmp_path, capsy
     validation = pd.read_csv(report / "validation.csv")
     assert set(validation.poses) >= {"Ostrich_Walk"} and len(validation.muscle.unique()) == 34
     assert (report / "validation.png").exists()
+    # each muscle that misses the 5 mm goal over the walk has its reason in the report: an
+    # approximation of its path that the import names
+    walk = validation[validation.poses == "Ostrich_Walk"].set_index("muscle")
+    missing = walk[walk.length_rms_mm >= 5.0]
+    assert len(missing) and missing.approximations.fillna("").str.len().gt(0).all(), missing
+    assert "moving path point" in walk.loc["R_FCM", "approximations"]
 
 
 def test_read_mot_converts_degrees_and_names_bad_files(tmp_path):

@@ -93,7 +93,7 @@ def _osim_report(config: OsimImportConfig, converted) -> dict[Path, bytes | str]
         if missing:
             raise WorkbenchError(f"--motion {name}: no column for coordinate {missing[0]!r}")
     table, figure = validation_report(config.path, converted.spec.compile(), coordinates,
-                                      motions, config.random_poses)
+                                      motions, config.random_poses, notes=converted.notes)
     return {config.report / "validation.csv": table.to_csv(index=False, float_format="%.6g"),
             config.report / "validation.png": figure}
 

@@ -112,11 +112,14 @@ def summarise(muscles: pd.DataFrame) -> pd.DataFrame:
 
 
 def validation_report(osim_path, model: mujoco.MjModel, coordinates: list[str],
-                      motions: dict[str, pd.DataFrame], random_count: int, seed: int = 0):
+                      motions: dict[str, pd.DataFrame], random_count: int, seed: int = 0,
+                      notes: list[str] = ()):
     """Per muscle and pose set (each motion, and ``random_count`` random poses): length and
-    moment-arm errors against OpenSim (:func:`summarise`), the worst body-origin error, and a
-    figure (PNG bytes)."""
+    moment-arm errors against OpenSim (:func:`summarise`), the worst body-origin error, the
+    import's approximations on the muscle's path (``notes`` naming it or its wrap objects: the
+    reason a muscle is off), and a figure (PNG bytes)."""
     osim_model = load_osim(osim_path)
+    reasons = path_approximations(osim_model, notes)
     sets = {name: frame[coordinates] for name, frame in motions.items()}
     if random_count:
         sets[f"random in the coordinate ranges ({random_count})"] = random_poses(
@@ -132,9 +135,22 @@ def validation_report(osim_path, model: mujoco.MjModel, coordinates: list[str],
         table = summarise(muscles)
         table.insert(0, "poses", name)
         table["body_origin_error_max_m"] = float(bodies.error_m.max())
+        table["approximations"] = table.muscle.map(reasons).fillna("")
         tables.append(table)
     table = pd.concat(tables, ignore_index=True)
     return table, _figure(table)
+
+
+def path_approximations(osim_model, notes) -> dict[str, str]:
+    """Per muscle, the import's notes about its path: those naming the muscle or one of the
+    wrap objects on its path (an ellipsoid's stand-in, a torus left out, a moving point fixed)."""
+    found = {}
+    for muscle in osim_model.getMuscles():
+        name, wraps = muscle.getName(), muscle.getGeometryPath().getWrapSet()
+        keys = [f"muscle {name!r}"] + [f"wrap {wraps.get(i).getWrapObjectName()!r}"
+                                       for i in range(wraps.getSize())]
+        found[name] = "; ".join(note for note in notes if any(key in note for key in keys))
+    return found
 
 
 def _figure(table: pd.DataFrame) -> bytes:
