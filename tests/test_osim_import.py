@@ -26,6 +26,29 @@ WALK = RANKIN_OSIM.parent / "Ostrich_Walk.mot"
 opensim.Logger.removeFileSink()  # no opensim.log in the working directory
 
 
+def _thigh_and_shank(name: str):
+    """A new OpenSim model ``name`` with a 2 kg thigh and a 1 kg shank (not yet jointed)."""
+    model = opensim.Model()
+    model.setName(name)
+    thigh = opensim.Body("thigh", 2.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.02, 0.002, 0.02))
+    shank = opensim.Body("shank", 1.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.01, 0.001, 0.01))
+    model.addBody(thigh)
+    model.addBody(shank)
+    return model, thigh, shank
+
+
+def _written(model, path: Path) -> Path:
+    """``model`` written to ``path`` with every property, so OpenSim fills none from the
+    <defaults> of a model loaded before in the process (Rankin's raise minimum_activation)."""
+    model.finalizeConnections()
+    opensim.OpenSimObject.setSerializeAllDefaults(True)
+    try:
+        model.printToXML(str(path))
+    finally:
+        opensim.OpenSimObject.setSerializeAllDefaults(False)
+    return path
+
+
 def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False,
           special_points: bool = False, offsets: bool = False, spline: bool = True) -> Path:
     """A two-segment limb: a pin hip on ground, a CustomJoint knee (flexion and a locked
@@ -33,12 +56,7 @@ def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False,
     the knee also slides along x by a spline of the flexion and turns about y by 0.3 x it;
     ``offsets``: that turn is 0.3 x + 0.25 (not 0 at 0) and the varus, locked at 0.1, stands
     between it and the flexion; ``spline=False``: no sliding."""
-    model = opensim.Model()
-    model.setName("limb")
-    thigh = opensim.Body("thigh", 2.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.02, 0.002, 0.02))
-    shank = opensim.Body("shank", 1.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.01, 0.001, 0.01))
-    model.addBody(thigh)
-    model.addBody(shank)
+    model, thigh, shank = _thigh_and_shank("limb")
     model.addJoint(opensim.PinJoint("hip", model.getGround(), opensim.Vec3(0, 1, 0),
                                     opensim.Vec3(0.1, 0.2, 0.3), thigh, opensim.Vec3(0, 0, 0),
                                     opensim.Vec3(0, 0, 0)))
@@ -91,15 +109,7 @@ def _limb(path: Path, wrap: str | None = "cylinder", coupled: bool = False,
     model.addForce(flexor)
     if special_points:  # a third muscle through a conditional and a moving path point
         _add_special_muscle(model, thigh, shank)
-    model.finalizeConnections()
-    # Every property written: OpenSim fills unwritten ones from the <defaults> of any model
-    # loaded before in the process (Rankin's raise minimum_activation above 0.01).
-    opensim.OpenSimObject.setSerializeAllDefaults(True)
-    try:
-        model.printToXML(str(path))
-    finally:
-        opensim.OpenSimObject.setSerializeAllDefaults(False)
-    return path
+    return _written(model, path)
 
 
 def _add_special_muscle(model, thigh, shank) -> None:
@@ -301,12 +311,7 @@ def test_a_coordinate_coupler_constraint_becomes_a_joint_equality(tmp_path, func
 def _planar_knee(path: Path, wraps: int = 2) -> Path:
     """A planar knee (a pin about z) with an extensor round the front of two z cylinders, one on
     the thigh above the knee and one on the shank below it (``wraps=1``: the thigh's alone)."""
-    model = opensim.Model()
-    model.setName("knee")
-    thigh = opensim.Body("thigh", 2.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.02, 0.002, 0.02))
-    shank = opensim.Body("shank", 1.0, opensim.Vec3(0, -0.2, 0), opensim.Inertia(0.01, 0.001, 0.01))
-    model.addBody(thigh)
-    model.addBody(shank)
+    model, thigh, shank = _thigh_and_shank("knee")
     model.addJoint(opensim.WeldJoint("hip", model.getGround(), opensim.Vec3(0, 1, 0),
                                      opensim.Vec3(0, 0, 0), thigh, opensim.Vec3(0, 0, 0),
                                      opensim.Vec3(0, 0, 0)))
@@ -330,13 +335,7 @@ def _planar_knee(path: Path, wraps: int = 2) -> Path:
         body.addWrapObject(cylinder)
         muscle.getGeometryPath().addPathWrap(cylinder)
     model.addForce(muscle)
-    model.finalizeConnections()
-    opensim.OpenSimObject.setSerializeAllDefaults(True)
-    try:
-        model.printToXML(str(path))
-    finally:
-        opensim.OpenSimObject.setSerializeAllDefaults(False)
-    return path
+    return _written(model, path)
 
 
 def _cuts_femur_cylinder(path: Path, angle: float) -> bool:
