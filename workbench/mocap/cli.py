@@ -33,7 +33,7 @@ from workbench.mocap.fill_evaluation import (
     held_out_clips,
     summaries,
 )
-from workbench.mocap.from_markers import filled_markers
+from workbench.mocap.from_markers import blstm_rmse, filled_markers
 from workbench.mocap.ik_command import UP_CHOICES, ik_command
 from workbench.mocap.ik_priors import joint_acceleration_scales, leg_pose_prior
 from workbench.mocap.marker_files import marker_csv_text, read_marker_file
@@ -181,7 +181,7 @@ def _with_held_out_rmse(settings: bytes, errors: pd.DataFrame) -> bytes:
     """The filler's settings file with its RMS error on the held-out samples (m), which the IK
     takes as the filled samples' noise (``from_markers.held_out_rmse``)."""
     values = json.loads(settings)
-    values["held_out_rmse_m"] = float(np.sqrt((errors.error_m[errors.method == "blstm"] ** 2).mean()))
+    values["held_out_rmse_m"] = blstm_rmse(errors)
     return json.dumps(values, indent=1).encode()
 
 

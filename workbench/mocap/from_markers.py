@@ -132,9 +132,13 @@ def held_out_rmse(folder: Path, unknown_m: float = 0.04) -> float:
     if "held_out_rmse_m" in settings:
         return float(settings["held_out_rmse_m"])
     if (Path(folder) / "errors.csv").is_file():
-        errors = pd.read_csv(Path(folder) / "errors.csv")
-        return float(np.sqrt((errors.error_m[errors.method == "blstm"] ** 2).mean()))
+        return blstm_rmse(pd.read_csv(Path(folder) / "errors.csv"))
     return unknown_m
+
+
+def blstm_rmse(errors: pd.DataFrame) -> float:
+    """The BLSTM's RMS error (m) over a filler evaluation's hidden samples (errors.csv)."""
+    return float(np.sqrt((errors.error_m[errors.method == "blstm"] ** 2).mean()))
 
 
 def markers_to_clips(model, paths: list[Path | str], markers: pd.DataFrame,

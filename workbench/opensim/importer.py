@@ -44,7 +44,17 @@ from workbench.build.inertia import SegmentInertia
 from workbench.build.spec_rows import UnsupportedModelError
 from workbench.errors import WorkbenchError
 from workbench.kinematics import quat_matrix
-from workbench.opensim.joints import Axis, axis_rotation, coupler, rotation_frames, transform_axes
+from workbench.opensim.joints import (
+    Axis,
+    add_joint_coupling,
+    axis_rotation,
+    coupler,
+    polynomial_range,
+    pose,
+    rotation_frames,
+    transform_axes,
+    xyz_body_fixed,
+)
 from workbench.opensim.paths import add_muscle
 from workbench.osim_files import load_osim, tensor, vec3
 
@@ -65,13 +75,6 @@ class OsimModel:
 
 
 
-def _pose(transform) -> tuple[np.ndarray, np.ndarray]:
-    """(position, rotation matrix) of a SimTK Transform."""
-    rotation = transform.R()
-    matrix = np.array([[rotation.get(i, j) for j in range(3)] for i in range(3)])
-    return vec3(transform.p()), matrix
-
-
 def _quat(matrix: np.ndarray) -> list[float]:
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, np.ascontiguousarray(matrix, float).ravel())
@@ -80,11 +83,6 @@ def _quat(matrix: np.ndarray) -> list[float]:
 
 
 
-def _xyz_body_fixed(angles: np.ndarray) -> np.ndarray:
-    out = np.eye(3)
-    for axis, angle in zip(np.eye(3), angles):
-        out = out @ axis_rotation(axis, float(angle))
-    return out
 
 
 class _Converter:
@@ -145,8 +143,8 @@ class _Converter:
         return ordered
 
     def add_body(self, joint) -> None:
-        parent_pos, parent_rot = _pose(joint.getParentFrame().findTransformInBaseFrame())
-        child_pos, child_rot = _pose(joint.getChildFrame().findTransformInBaseFrame())
+        parent_pos, parent_rot = pose(joint.getParentFrame().findTransformInBaseFrame())
+        child_pos, child_rot = pose(joint.getChildFrame().findTransformInBaseFrame())
         axes = transform_axes(joint, self.opensim, self.locked, self.ranges)
         offset = sum((a.value * a.axis for a in axes if a.kind == "translation"
                       and (a.coordinate is None or a.polynomial is not None)), np.zeros(3))
@@ -187,17 +185,10 @@ class _Converter:
         """A joint for a coupled axis, tied to its coordinate's joint by a joint equality."""
         kind = mujoco.mjtJoint.mjJNT_HINGE if item.kind == "rotation" else mujoco.mjtJoint.mjJNT_SLIDE
         name = f"{joint.getName()}_{item.name}"
-        low, high = self.ranges[item.coordinate]
-        x = np.linspace(max(low, -np.pi), min(high, np.pi), 101)
-        values = np.polynomial.polynomial.polyval(x, item.polynomial)
         body.add_joint(name=name, type=kind, pos=np.asarray(anchor).tolist(),
-                       axis=np.asarray(axis).tolist(), range=[float(values.min()),
-                                                              float(values.max()) + 1e-9])
-        equality = self.spec.add_equality(name=f"{name}_coupling", type=mujoco.mjtEq.mjEQ_JOINT,
-                                          name1=name, name2=item.coordinate)
-        data = list(equality.data)
-        data[:5] = item.polynomial.tolist()
-        equality.data = data
+                       axis=np.asarray(axis).tolist(),
+                       range=polynomial_range(item.polynomial, *self.ranges[item.coordinate]))
+        add_joint_coupling(self.spec, f"{name}_coupling", name, item.coordinate, item.polynomial)
         how = "exact (linear)" if item.fit_error == 0.0 else \
             f"fitted by a quartic, largest error {item.fit_error:.2e}"
         self.out.notes.append(f"joint {joint.getName()!r}, {item.name}: coupled to "
@@ -222,7 +213,7 @@ class _Converter:
                 self.out.notes.append(f"wrap {name!r}: inactive in OpenSim; left out")
                 continue
             pos = vec3(wrap.get_translation()).tolist()
-            quat = _quat(_xyz_body_fixed(vec3(wrap.get_xyz_body_rotation())))
+            quat = _quat(xyz_body_fixed(vec3(wrap.get_xyz_body_rotation())))
             if kind == "WrapCylinder":
                 cylinder = self.opensim.WrapCylinder.safeDownCast(wrap)
                 size = [cylinder.get_radius(), cylinder.get_length() / 2, 0.0]
@@ -298,7 +289,7 @@ class _Converter:
 
     def add_marker(self, marker) -> None:
         frame = marker.getParentFrame()
-        pos, rot = _pose(frame.findTransformInBaseFrame())
+        pos, rot = pose(frame.findTransformInBaseFrame())
         location = pos + rot @ vec3(marker.get_location())
         self.bodies[frame.findBaseFrame().getName()].add_site(
             name=marker.getName(), pos=location.tolist(), size=[0.01, 0, 0], group=MARKER_GROUP,
@@ -329,11 +320,7 @@ class _Converter:
             self.out.notes.append(f"constraint {constraint.getName()!r}: coordinate {absent[0]!r} "
                                   "has no MuJoCo joint (locked); not represented")
             return
-        equality = self.spec.add_equality(name=constraint.getName(), type=mujoco.mjtEq.mjEQ_JOINT,
-                                          name1=dependent, name2=independent)
-        data = list(equality.data)
-        data[:5] = coefficients.tolist()
-        equality.data = data
+        add_joint_coupling(self.spec, constraint.getName(), dependent, independent, coefficients)
         how = "exact (linear)" if error == 0.0 else f"fitted by a quartic, largest error {error:.2e}"
         self.out.notes.append(f"constraint {constraint.getName()!r}: {dependent} = f({independent}) "
                               f"by a joint equality; {how}")

@@ -33,6 +33,39 @@ def axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     return matrix.reshape(3, 3)
 
 
+def pose(transform) -> tuple[np.ndarray, np.ndarray]:
+    """(position, rotation matrix) of a SimTK Transform."""
+    rotation = transform.R()
+    return vec3(transform.p()), np.array([[rotation.get(i, j) for j in range(3)] for i in range(3)])
+
+
+def xyz_body_fixed(angles) -> np.ndarray:
+    """The rotation of body-fixed x, y, z turns (OpenSim's ``xyz_body_rotation``)."""
+    out = np.eye(3)
+    for axis, angle in zip(np.eye(3), angles):
+        out = out @ axis_rotation(axis, float(angle))
+    return out
+
+
+def polynomial_range(coefficients: np.ndarray, low: float, high: float) -> list[float]:
+    """The range of a coupling polynomial over a coordinate's [``low``, ``high``] (clipped to
+    ±π), a coupled joint's limits."""
+    values = np.polynomial.polynomial.polyval(
+        np.linspace(max(low, -np.pi), min(high, np.pi), 101), coefficients)
+    return [float(values.min()), float(values.max()) + 1e-9]
+
+
+def add_joint_coupling(spec, name: str, coupled: str, driver: str,
+                       coefficients: np.ndarray) -> None:
+    """A MuJoCo joint equality ``name``: joint ``coupled`` = the quartic ``coefficients``
+    (a0..a4) of joint ``driver`` (both measured from 0, MuJoCo's reference pose)."""
+    equality = spec.add_equality(name=name, type=mujoco.mjtEq.mjEQ_JOINT, name1=coupled,
+                                 name2=driver)
+    data = list(equality.data)
+    data[:5] = np.asarray(coefficients, float).tolist()
+    equality.data = data
+
+
 @dataclass
 class Axis:
     kind: str  # "rotation" or "translation"

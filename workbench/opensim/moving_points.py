@@ -15,7 +15,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from workbench.opensim.joints import quartic
+from workbench.opensim.joints import add_joint_coupling, polynomial_range, pose, quartic
 from workbench.osim_files import vec3
 
 CARRIER_MASS_KG = 1e-6
@@ -28,7 +28,7 @@ def moving_site(converter, muscle_name: str, point, name: str) -> None:
     moving = opensim.MovingPathPoint.safeDownCast(point)
     frame = point.getParentFrame()
     transform = frame.findTransformInBaseFrame()
-    rotation = np.array([[transform.R().get(i, j) for j in range(3)] for i in range(3)])
+    _, rotation = pose(transform)
     axes = []
     for axis, function, has, coordinate in (
             (0, moving.get_x_location(), moving.hasXCoordinate, moving.getXCoordinate),
@@ -61,13 +61,6 @@ def moving_site(converter, muscle_name: str, point, name: str) -> None:
 
 def _coupled_slide(converter, carrier, joint: str, axis: np.ndarray, coordinate: str,
                    coefficients: np.ndarray) -> None:
-    low, high = converter.ranges[coordinate]
-    x = np.linspace(max(low, -np.pi), min(high, np.pi), 101)
-    values = np.polynomial.polynomial.polyval(x, coefficients)
     carrier.add_joint(name=joint, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist(),
-                      range=[float(values.min()), float(values.max()) + 1e-9])
-    equality = converter.spec.add_equality(name=f"{joint}_coupling", type=mujoco.mjtEq.mjEQ_JOINT,
-                                           name1=joint, name2=coordinate)
-    data = list(equality.data)
-    data[:5] = coefficients.tolist()
-    equality.data = data
+                      range=polynomial_range(coefficients, *converter.ranges[coordinate]))
+    add_joint_coupling(converter.spec, f"{joint}_coupling", joint, coordinate, coefficients)

@@ -15,7 +15,7 @@ import math
 import mujoco
 import numpy as np
 
-from workbench.opensim.joints import axis_rotation
+from workbench.opensim.joints import pose, xyz_body_fixed
 from workbench.opensim.moving_points import moving_site
 from workbench.osim_files import vec3
 
@@ -104,12 +104,8 @@ def _parallel_cylinders(converter, objects, tolerance: float = 1e-6) -> bool:
     for obj in objects:
         if obj.getConcreteClassName() != "WrapCylinder":
             return False
-        frame = obj.getFrame().getTransformInGround(converter.state).R()
-        rotation = np.array([[frame.get(i, j) for j in range(3)] for i in range(3)])
-        turn = np.eye(3)
-        for axis, angle in zip(np.eye(3), vec3(obj.get_xyz_body_rotation())):
-            turn = turn @ axis_rotation(axis, float(angle))
-        axes.append(rotation @ turn @ np.array([0.0, 0.0, 1.0]))
+        _, rotation = pose(obj.getFrame().getTransformInGround(converter.state))
+        axes.append(rotation @ xyz_body_fixed(vec3(obj.get_xyz_body_rotation()))[:, 2])
     return all(np.linalg.norm(np.cross(axes[0], axis)) < tolerance for axis in axes[1:])
 
 
