@@ -12,7 +12,7 @@ WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 "$BIN/ostrich-import" osim "$SRC/Rankin2016_Ostrich.osim" --out-tables "$OUT/tables" --out-specs "$WORK/specs" \
     --group R_femur=leg --group L_femur=leg --report "${1:-reports/osim_rankin2016}" \
-    --motion "$SRC/Ostrich_Walk.mot" --motion "$SRC/Ostrich_Run.mot" --force
+    --motion "$SRC/Ostrich_Walk.mot" --motion "$SRC/Ostrich_Run.mot" --stand-ins chosen --force
 rm -rf "$OUT/specs"
 "$BIN/ostrich-import" contact "$SRC/Ostrich_Walk_GRF_ground.xml" --motion "$SRC/Ostrich_Walk.mot" \
     --tables "$OUT/tables" --specs "$WORK/specs" --out "$OUT/specs"

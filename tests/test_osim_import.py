@@ -19,7 +19,9 @@ from workbench.build.spec_rows import UnsupportedModelError
 from workbench.errors import WorkbenchError
 from workbench.opensim.cli import import_main
 from workbench.opensim.importer import osim_to_spec, set_length_ranges
-from workbench.opensim.validation import compare, random_poses, summarise
+from workbench.opensim.stand_in_choice import choose_stand_ins
+from workbench.opensim.wrap_stand_ins import StandIn
+from workbench.opensim.validation import compare, opensim_jumps, random_poses, summarise
 from workbench.osim_files import OsimError, load_osim, read_mot
 
 WALK = RANKIN_OSIM.parent / "Ostrich_Walk.mot"
@@ -308,9 +310,11 @@ def test_a_coordinate_coupler_constraint_becomes_a_joint_equality(tmp_path, func
     assert bodies.error_m.max() < (1e-9 if function == "linear" else 1e-4)
 
 
-def _planar_knee(path: Path, wraps: int = 2) -> Path:
+def _planar_knee(path: Path, wraps: int = 2, ellipsoid: tuple | None = None,
+                 quadrant: str = "+x") -> Path:
     """A planar knee (a pin about z) with an extensor round the front of two z cylinders, one on
-    the thigh above the knee and one on the shank below it (``wraps=1``: the thigh's alone)."""
+    the thigh above the knee and one on the shank below it (``wraps=1``: the thigh's alone;
+    ``ellipsoid``: the thigh's is an ellipsoid of these semi-axes (m), on ``quadrant``)."""
     model, thigh, shank = _thigh_and_shank("knee")
     model.addJoint(opensim.WeldJoint("hip", model.getGround(), opensim.Vec3(0, 1, 0),
                                      opensim.Vec3(0, 0, 0), thigh, opensim.Vec3(0, 0, 0),
@@ -326,12 +330,16 @@ def _planar_knee(path: Path, wraps: int = 2) -> Path:
     muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.03, -0.15, 0.0))
     for body, name, y, radius in ((thigh, "femur_wrap", -0.36, 0.04),
                                   (shank, "tibia_wrap", -0.05, 0.035))[:wraps]:
-        cylinder = opensim.WrapCylinder()
+        if ellipsoid and body is thigh:
+            cylinder = opensim.WrapEllipsoid()
+            cylinder.set_dimensions(opensim.Vec3(*ellipsoid))
+        else:
+            cylinder = opensim.WrapCylinder()
+            cylinder.set_radius(radius)
+            cylinder.set_length(0.2)
         cylinder.setName(name)
-        cylinder.set_radius(radius)
-        cylinder.set_length(0.2)
         cylinder.set_translation(opensim.Vec3(0.0, y, 0.0))
-        cylinder.set_quadrant("+x")
+        cylinder.set_quadrant(quadrant)
         body.addWrapObject(cylinder)
         muscle.getGeometryPath().addPathWrap(cylinder)
     model.addForce(muscle)
@@ -392,6 +400,118 @@ def test_two_wraps_on_one_segment_become_a_wrapping_chain(tmp_path):
     assert any("wrap 'tibia_wrap' shares a segment with 'femur_wrap'; left out" in n for n in notes)
 
 
+def test_an_ellipsoid_stand_in_takes_its_quadrant_in_the_ellipsoids_own_frame(tmp_path):
+    """An ellipsoid long along y becomes a cylinder along y (the rule); its "+z" quadrant's side
+    site lies 1.5 radii along the ellipsoid's own +z from its centre (hand-computed), and a
+    quadrant along the cylinder's own axis picks no side (no site)."""
+    path = _planar_knee(tmp_path / "knee.osim", 1, ellipsoid=(0.03, 0.2, 0.03), quadrant="+z")
+    spec = osim_to_spec(path).spec
+    assert np.allclose(spec.site("femur_wrap_side").pos, [0.0, -0.36, 1.5 * 0.03])
+    geom = spec.geom("femur_wrap")
+    assert geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER and geom.size[0] == pytest.approx(0.03)
+    axis = np.zeros(9)
+    mujoco.mju_quat2Mat(axis, np.asarray(geom.quat, float))
+    assert np.allclose(np.abs(axis.reshape(3, 3)[:, 2]), [0, 1, 0])  # its z axis along y
+    along = _planar_knee(tmp_path / "along.osim", 1, ellipsoid=(0.03, 0.2, 0.03), quadrant="y")
+    assert "femur_wrap_side" not in {s.name for s in osim_to_spec(along).spec.sites}
+
+
+def test_ellipsoid_stand_ins_are_chosen_by_length_against_opensim(tmp_path, capsys):
+    """An elliptical knee (semi-axes 25 and 60 mm across, long along the knee's axis): the
+    stand-in chosen over random poses is no further from OpenSim's lengths than the rule's
+    cylinder over other poses, within the 5 mm goal, and the import prints each muscle's error."""
+    path = _planar_knee(tmp_path / "knee.osim", 1, ellipsoid=(0.025, 0.06, 0.2))
+    osim_model = load_osim(path)
+    chosen = choose_stand_ins(path, random_poses(osim_model, ["knee_angle"], 20, seed=3), "20")
+    stand_in, reason = chosen["femur_wrap"]
+    assert "extensor" in reason and "mm" in reason
+    poses = pd.DataFrame({"knee_angle": np.linspace(-1.5, 0.0, 31)})
+    errors = {}
+    for name, given in (("rule", None), ("chosen", chosen)):
+        converted = osim_to_spec(path, stand_ins=given)
+        set_length_ranges(converted.spec, 20)
+        _, lengths = compare(osim_model, converted.spec.compile(), poses)
+        errors[name] = summarise(lengths).set_index("muscle").loc["extensor", "length_rms_mm"]
+    assert errors["chosen"] <= errors["rule"] + 1e-6 and errors["chosen"] < 5.0, errors
+    assert import_main(["osim", str(path), "--out-tables", str(tmp_path / "t"), "--out-specs",
+                        str(tmp_path / "s"), "--stand-ins", "chosen", "--random-poses", "20",
+                        "--length-samples", "20"]) == 0
+    printed = capsys.readouterr().out
+    assert f"approximated by {stand_in.describe()}; chosen of" in printed
+    assert exit_status(import_main, ["osim", str(path), "--out-tables", str(tmp_path / "t2"),
+                                     "--out-specs", str(tmp_path / "s2"), "--stand-ins", "chosen",
+                                     "--torus-via-points"]) == 2
+
+
+def _ring_knee(path: Path) -> Path:
+    """The planar knee with its extensor through a torus on the thigh (inner radius 10 mm,
+    axis along the thigh, 10 mm in front of the straight path at full extension)."""
+    model, thigh, shank = _thigh_and_shank("ring")
+    model.addJoint(opensim.WeldJoint("hip", model.getGround(), opensim.Vec3(0, 1, 0),
+                                     opensim.Vec3(0, 0, 0), thigh, opensim.Vec3(0, 0, 0),
+                                     opensim.Vec3(0, 0, 0)))
+    knee = opensim.PinJoint("knee", thigh, opensim.Vec3(0, -0.4, 0), opensim.Vec3(0, 0, 0),
+                            shank, opensim.Vec3(0, 0, 0), opensim.Vec3(0, 0, 0))
+    model.addJoint(knee)
+    knee.upd_coordinates(0).setName("knee_angle")
+    knee.upd_coordinates(0).setRangeMin(-1.5)
+    knee.upd_coordinates(0).setRangeMax(0.0)
+    muscle = opensim.Millard2012EquilibriumMuscle("extensor", 1500.0, 0.12, 0.25, 0.1)
+    muscle.addNewPathPoint("origin", thigh, opensim.Vec3(0.03, -0.1, 0.0))
+    muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.03, -0.15, 0.0))
+    torus = opensim.WrapTorus()
+    torus.setName("ansa")
+    torus.set_inner_radius(0.01)
+    torus.set_outer_radius(0.03)
+    torus.set_translation(opensim.Vec3(0.04, -0.36, 0.0))
+    torus.set_xyz_body_rotation(opensim.Vec3(np.pi / 2, 0, 0))
+    thigh.addWrapObject(torus)
+    muscle.getGeometryPath().addPathWrap(torus)
+    model.addForce(muscle)
+    return _written(model, path)
+
+
+def test_a_torus_stand_in_is_chosen_by_length_against_opensim(tmp_path):
+    """Through a ring: left out (the rule), the path is up to 64 mm shorter than OpenSim's; a
+    via point at the centre forces it 5 mm off the ring's edge; a sphere of the inner radius
+    wrapped from inside (side site at its centre) lets it pass where OpenSim's does. The chosen
+    stand-in is the one closest to OpenSim over other poses than those it was chosen on."""
+    path = _ring_knee(tmp_path / "ring.osim")
+    osim_model = load_osim(path)
+    chosen = choose_stand_ins(path, random_poses(osim_model, ["knee_angle"], 12, seed=5), "12")
+    assert chosen["ansa"][0].kind == "ring" and chosen["ansa"][0].radius_m == pytest.approx(0.01)
+    poses = pd.DataFrame({"knee_angle": np.linspace(-1.5, 0.0, 16)})
+    errors = {}
+    for name, given in (("rule", None), ("via", {"ansa": (StandIn("via_point"), "")}),
+                        ("chosen", chosen)):
+        converted = osim_to_spec(path, stand_ins=given)
+        set_length_ranges(converted.spec, 20)
+        _, lengths = compare(osim_model, converted.spec.compile(), poses)
+        errors[name] = summarise(lengths).length_rms_mm.iloc[0]
+    assert errors["chosen"] < 5.0 < errors["via"] < errors["rule"], errors
+
+
+def test_jumps_of_opensims_own_path_are_found_between_motion_frames():
+    """Hand-made lengths (m): MuJoCo's smooth, OpenSim's the same but 0.43 m longer over frames
+    10-12 (its wrapping failing); a real change of both together is no jump; a motion that
+    starts inside a jump is flagged at its start, not everywhere else."""
+    mujoco_m = 0.4 + 0.05 * np.sin(np.linspace(0, 3, 30))
+    opensim_m = mujoco_m.copy()
+    opensim_m[10:13] += 0.43
+    assert np.flatnonzero(opensim_jumps(opensim_m, mujoco_m)).tolist() == [10, 11, 12]
+    moving = mujoco_m.copy()
+    moving[20:] += 0.03  # both lengthen by 30 mm in one frame: no jump of OpenSim's alone
+    assert not opensim_jumps(moving, moving).any()
+    opensim_m = mujoco_m.copy()
+    opensim_m[:4] += 0.2
+    assert np.flatnonzero(opensim_jumps(opensim_m, mujoco_m)).tolist() == [0, 1, 2, 3]
+    frame = pd.DataFrame({"muscle": "m", "opensim_length_m": opensim_m,
+                          "mujoco_length_m": mujoco_m})
+    row = summarise(frame, ordered=True).iloc[0]
+    assert row.opensim_jump_frames == 4 and row.length_rms_mm_outside_jumps == pytest.approx(0)
+    assert row.length_rms_mm == pytest.approx(1000 * np.sqrt(4 * 0.2 ** 2 / 30))
+
+
 def test_a_function_of_two_coordinates_is_refused_by_name(tmp_path):
     path = _limb(tmp_path / "limb.osim", None)
     text = path.read_text().replace("<coordinates>knee_varus</coordinates>",
@@ -405,10 +525,11 @@ def test_rankin_imports_into_tables_that_build_and_match_opensim(tmp_path, capsy
     tables, specs, report = tmp_path / "tables", tmp_path / "specs", tmp_path / "report"
     assert import_main(["osim", str(RANKIN_OSIM), "--out-tables", str(tables), "--out-specs", str(specs),
                         "--group", "R_femur=leg", "--length-samples", "200", "--report",
-                        str(report), "--motion", str(WALK), "--random-poses", "5"]) == 0
+                        str(report), "--motion", str(WALK), "--random-poses", "5",
+                        "--stand-ins", "chosen"]) == 0
     out = capsys.readouterr().out
     for fragment in ("34 muscles", "9 motors", "WrapTorus", "ellipsoid", "moving path point",
-                     "locked in OpenSim"):
+                     "locked in OpenSim", "chosen of 13 stand-ins", "R_ILa "):
         assert fragment in out
     model = build_model("full", load_source(tables, specs))
     assert model.nu == 43 and model.body_mass.sum() == pytest.approx(78.64, abs=0.01)
@@ -432,8 +553,10 @@ def test_rankin_imports_into_tables_that_build_and_match_opensim(tmp_path, capsy
     assert len(unwrapped) >= 5
     assert summary.loc[unwrapped, "length_rms_mm"].max() < 1.0
     assert summary.loc[unwrapped, "moment_arm_rms_mm"].max() < 1.0
-    wrapped_within_goal = (summary.drop(index=unwrapped).length_rms_mm < 5.0).sum()
-    assert wrapped_within_goal >= 22  # of 29 (measured: 24; tori, ellipsoids, R_FCM miss)
+    wrapped = summary.drop(index=unwrapped)
+    misses = set(wrapped.index[wrapped.length_rms_mm >= 5.0])
+    # measured: all but the torus's two muscles and R_FCM (the rule's ellipsoids: 24 of 29)
+    assert misses <= {"R_ILFBa", "R_ILFBp", "R_FCM"} and len(wrapped) == 29, misses
     validation = pd.read_csv(report / "validation.csv")
     assert set(validation.poses) >= {"Ostrich_Walk"} and len(validation.muscle.unique()) == 34
     assert (report / "validation.png").exists()
@@ -443,6 +566,9 @@ def test_rankin_imports_into_tables_that_build_and_match_opensim(tmp_path, capsy
     missing = walk[walk.length_rms_mm >= 5.0]
     assert len(missing) and missing.approximations.fillna("").str.len().gt(0).all(), missing
     assert "moving path point" in walk.loc["R_FCM", "approximations"]
+    # R_ILFBa's 0.1 m: OpenSim's own path over its torus jumps by 0.43 m at some walk frames
+    assert walk.loc["R_ILFBa", "opensim_jump_frames"] > 0
+    assert walk.loc["R_ILFBa", "length_rms_mm_outside_jumps"] < walk.loc["R_ILFBa", "length_rms_mm"] / 3
 
 
 def test_read_mot_converts_degrees_and_names_bad_files(tmp_path):

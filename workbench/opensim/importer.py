@@ -21,15 +21,15 @@ Construction, exact where MuJoCo has the same element:
   for a quadrant; each path wrap goes on the segment of its range whose straight
   line passes closest to the object at the default pose.
 
-Approximated, one note per element: ellipsoids (a cylinder along the long axis when
-elongated, else a sphere of the mean semi-axis), tori (left out: the path runs straight through
-the ring, or a via point at the centre),
-moving path points (fixed where they are at the default pose), conditional
-path points (always on). CoordinateActuators become motors. Not represented, one note per
-element: other forces, inactive wrap objects, constraints (e.g. coordinate couplers), display
-geometry, and any
-coordinate function that is not the identity (these raise instead when they
-drive a rotation, because the kinematics would be wrong).
+Approximated, one note per element: ellipsoids and tori, by a stand-in MuJoCo can wrap over
+(``wrap_stand_ins``: by a rule, or as given, e.g. chosen by ``stand_in_choice``; a quadrant's
+side site lies along the quadrant's axis of the object's own frame),
+moving path points (fixed where they are at the default pose, or carried by coupled slides:
+``moving_points``), conditional path points (always on); a coordinate function that is not
+linear (a coupled knee's spline) or a CoordinateCouplerConstraint's becomes a joint equality
+with a fitted quartic, its largest error noted (``joints``). CoordinateActuators become motors.
+Not represented, one note per element: other forces, inactive wrap objects, other constraints,
+display geometry; a function of two coordinates is refused by name.
 """
 
 from __future__ import annotations
@@ -47,7 +47,6 @@ from workbench.kinematics import quat_matrix
 from workbench.opensim.joints import (
     Axis,
     add_joint_coupling,
-    axis_rotation,
     coupler,
     polynomial_range,
     pose,
@@ -56,10 +55,10 @@ from workbench.opensim.joints import (
     xyz_body_fixed,
 )
 from workbench.opensim.paths import add_muscle
+from workbench.opensim.wrap_stand_ins import ELLIPSOID, TORUS, StandIn, rule_stand_in
 from workbench.osim_files import load_osim, tensor, vec3
 
 SIDE_SITE_DISTANCE = 1.5  # side sites sit this many radii from the wrap axis
-ELONGATED = 2.0  # an ellipsoid this elongated is wrapped as a cylinder
 WRAP_GROUP, MARKER_GROUP = 5, 4
 
 
@@ -87,7 +86,7 @@ def _quat(matrix: np.ndarray) -> list[float]:
 
 class _Converter:
     def __init__(self, path: Path | str, torus_via_points: bool = False,
-                 moving_points: str = "fixed"):
+                 moving_points: str = "fixed", stand_ins: dict | None = None):
         import opensim
 
         self.opensim = opensim
@@ -102,6 +101,7 @@ class _Converter:
         self.out = OsimModel(self.spec)
         self.tori: dict[str, tuple[str, np.ndarray]] = {}  # torus -> (body, centre)
         self.torus_via_points, self.moving_points = torus_via_points, moving_points
+        self.stand_ins = stand_ins or {}  # wrap object -> (StandIn, why it was chosen)
         self.locked = {c.getName(): float(c.getDefaultValue()) for c in self.model.getCoordinateSet()
                        if c.get_locked()}
         self.ranges = {c.getName(): (c.getRangeMin(), c.getRangeMax())
@@ -216,51 +216,50 @@ class _Converter:
             quat = _quat(xyz_body_fixed(vec3(wrap.get_xyz_body_rotation())))
             if kind == "WrapCylinder":
                 cylinder = self.opensim.WrapCylinder.safeDownCast(wrap)
-                size = [cylinder.get_radius(), cylinder.get_length() / 2, 0.0]
-                shape = mujoco.mjtGeom.mjGEOM_CYLINDER
+                stand_in = StandIn("cylinder", cylinder.get_radius(), 2, cylinder.get_length() / 2)
             elif kind == "WrapSphere":
-                radius = self.opensim.WrapSphere.safeDownCast(wrap).get_radius()
-                size, shape = [radius, 0.0, 0.0], mujoco.mjtGeom.mjGEOM_SPHERE
-            elif kind == "WrapEllipsoid":
-                dimensions = vec3(self.opensim.WrapEllipsoid.safeDownCast(wrap).get_dimensions())
-                shape, size, quat = self.ellipsoid_stand_in(name, dimensions, quat)
-            elif kind == "WrapTorus" and self.torus_via_points:
-                self.tori[name] = (body.getName(), np.asarray(pos))
-                self.out.notes.append(f"wrap {name!r}: torus approximated by a via point at its "
-                                      "centre (paths pass through the ring)")
-                continue
+                stand_in = StandIn("sphere", self.opensim.WrapSphere.safeDownCast(wrap).get_radius())
+            elif kind in (ELLIPSOID, TORUS):
+                stand_in = self.stand_in(wrap, kind, name)
             else:
                 self.out.notes.append(f"wrap {name!r}: {kind} not represented; paths through it "
                                       "go straight")
                 continue
-            holder.add_geom(name=name, type=shape, size=size, pos=pos, quat=quat, contype=0,
-                            conaffinity=0, group=WRAP_GROUP, rgba=[0, 0, 0.8, 0.5])
-            self.add_side_site(holder, name, wrap.get_quadrant(), pos, quat, size[0])
+            if stand_in.kind == "via_point":
+                self.tori[name] = (body.getName(), np.asarray(pos))
+            if stand_in.kind in ("via_point", "none"):
+                continue
+            shape, size, rotation = stand_in.geom(quat)
+            holder.add_geom(name=name, type=shape, size=size, pos=pos, quat=_quat(rotation),
+                            contype=0, conaffinity=0, group=WRAP_GROUP, rgba=[0, 0, 0.8, 0.5])
+            if stand_in.kind == "ring":  # the side site at the centre: MuJoCo's inside wrapping
+                holder.add_site(name=f"{name}_side", pos=pos, size=[0.002, 0, 0], group=WRAP_GROUP)
+                continue
+            self.add_side_site(holder, name, wrap.get_quadrant(), pos, quat, size[0],
+                               stand_in.side_axis)
 
-    def ellipsoid_stand_in(self, name: str, dimensions: np.ndarray, quat: list[float]):
-        """MuJoCo cannot wrap ellipsoids: an elongated one (longest semi-axis >= 2 x the
-        middle one) becomes a cylinder along its long axis with the mean of the other two as
-        radius, a rounder one a sphere of the mean semi-axis."""
-        order = np.argsort(dimensions)[::-1]
-        if dimensions[order[0]] >= ELONGATED * dimensions[order[1]]:
-            radius = float(dimensions[order[1:]].mean())
-            # turn the cylinder's z axis onto the ellipsoid's long axis
-            turn = {0: axis_rotation(np.array([0.0, 1.0, 0.0]), np.pi / 2),
-                    1: axis_rotation(np.array([1.0, 0.0, 0.0]), -np.pi / 2), 2: np.eye(3)}
-            quat = _quat(quat_matrix(quat) @ turn[int(order[0])])
-            length = float(dimensions[order[0]])
-            self.out.notes.append(f"wrap {name!r}: ellipsoid {dimensions.round(4).tolist()} "
-                                  f"approximated by a cylinder of radius {radius:.4f} m along "
-                                  f"its {'xyz'[order[0]]} axis")
-            return mujoco.mjtGeom.mjGEOM_CYLINDER, [radius, length, 0.0], quat
-        radius = float(dimensions.mean())
-        self.out.notes.append(f"wrap {name!r}: ellipsoid {dimensions.round(4).tolist()} "
-                              f"approximated by a sphere of radius {radius:.4f} m")
-        return mujoco.mjtGeom.mjGEOM_SPHERE, [radius, 0.0, 0.0], quat
+    def stand_in(self, wrap, kind: str, name: str) -> StandIn:
+        """The given stand-in of an ellipsoid or torus, else the rule's; noted."""
+        what = "WrapTorus"
+        torus = self.opensim.WrapTorus.safeDownCast(wrap)
+        dimensions = None if torus is None else np.array([torus.get_inner_radius(),
+                                                          torus.get_outer_radius()])
+        if kind == ELLIPSOID:
+            dimensions = vec3(self.opensim.WrapEllipsoid.safeDownCast(wrap).get_dimensions())
+            what = f"ellipsoid {dimensions.round(4).tolist()}"
+        given = self.stand_ins.get(name)
+        stand_in, reason = given if given else (
+            rule_stand_in(kind, dimensions, self.torus_via_points), "")
+        self.out.notes.append(f"wrap {name!r}: {what} approximated by {stand_in.describe()}"
+                              + (f"; {reason}" if reason else ""))
+        return stand_in
 
-    def add_side_site(self, holder, name: str, quadrant: str, pos, quat, radius: float) -> None:
+    def add_side_site(self, holder, name: str, quadrant: str, pos, quat, radius: float,
+                      usable=lambda axis: True) -> None:
+        """A side site ``SIDE_SITE_DISTANCE`` radii from the object's centre along the
+        quadrant's axis of the object's own frame (orientation ``quat``), where ``usable``."""
         quadrant = quadrant.strip().lower()
-        if quadrant in ("", "all"):
+        if quadrant in ("", "all") or not usable("xyz".index(quadrant[-1])):
             return
         sign = -1.0 if quadrant.startswith("-") else 1.0
         local = np.zeros(3)
@@ -347,15 +346,17 @@ class _Converter:
 
 
 def osim_to_spec(path: Path | str, torus_via_points: bool = False,
-                 moving_points: str = "fixed") -> OsimModel:
+                 moving_points: str = "fixed", stand_ins: dict | None = None) -> OsimModel:
     """Convert the OpenSim model at ``path`` (see the module docstring). A torus (an ansa the
     path runs through) is left out (the path goes straight), or with ``torus_via_points``
     replaced by a via point at its centre; on Rankin et al.'s ostrich leaving it out is closer
     to OpenSim (ILFBp 14 vs 56 mm RMS over the walk). ``moving_points``: ``fixed`` (each moving
-    path point where the default pose puts it) or ``slides`` (carried, ``opensim.moving_points``)."""
+    path point where the default pose puts it) or ``slides`` (carried, ``opensim.moving_points``).
+    ``stand_ins``: wrap object name -> (``StandIn``, reason noted) for ellipsoids and tori,
+    overriding the rule (``opensim.wrap_stand_ins``; chosen by ``opensim.stand_in_choice``)."""
     if moving_points not in ("fixed", "slides"):
         raise WorkbenchError(f"--moving-points {moving_points}: use fixed or slides")
-    return _Converter(path, torus_via_points, moving_points).convert()
+    return _Converter(path, torus_via_points, moving_points, stand_ins).convert()
 
 
 def set_length_ranges(spec: mujoco.MjSpec, samples: int = 2000, seed: int = 0) -> None:

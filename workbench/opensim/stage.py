@@ -22,7 +22,8 @@ from workbench.config import GivenModel, ModelOptions, option, path_field
 from workbench.errors import WorkbenchError
 from workbench.opensim.export import export_osim
 from workbench.opensim.importer import osim_to_spec, set_length_ranges
-from workbench.opensim.validation import validation_report
+from workbench.opensim.stand_in_choice import choose_stand_ins
+from workbench.opensim.validation import random_poses, validation_report
 from workbench.osim_files import load_osim, read_mot
 from workbench.outputs import (
     FORCE_HELP,
@@ -48,6 +49,12 @@ class OsimImportConfig:
         "them)", "fixed")
     torus_via_points: bool = option("replace each wrap torus by a via point at its centre "
                                     "(default: leave tori out, the path runs straight)", False)
+    stand_ins: Literal["rule", "chosen"] = option(
+        "what MuJoCo wraps over in place of OpenSim's ellipsoids and tori: rule (an elongated "
+        "ellipsoid a cylinder along its long axis, else a sphere; tori as --torus-via-points "
+        "says) or chosen (per object the sphere, cylinder, via point or nothing whose muscle "
+        "lengths are closest to OpenSim's over the --motion frames, else over --random-poses "
+        "poses; each muscle's error printed)", "rule")
     length_samples: int = option("random poses that set each muscle's MuJoCo lengthrange", 2000)
     report: Path | None = path_field("also check lengths and moment arms against OpenSim and "
                                      "write validation.csv and validation.png here")
@@ -61,10 +68,15 @@ class OsimImportConfig:
 def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]]:
     """Import an OpenSim model into tables and specs (see ``workbench.opensim.importer``)."""
     refuse_existing_tables(config.out_tables, config.out_specs, config.force)
+    check_output(config.report, directory=True, option="--report")
     if config.length_samples < 2:  # one pose gives every range zero width
         raise WorkbenchError(f"--length-samples must be at least 2 (the poses that span each "
                              f"muscle's length range), got {config.length_samples}")
-    converted = osim_to_spec(config.path, config.torus_via_points, config.moving_points)
+    if config.stand_ins == "chosen" and config.torus_via_points:
+        raise WorkbenchError("--torus-via-points fixes what --stand-ins chosen chooses: give one")
+    motions = _motions(config)
+    stand_ins = _chosen_stand_ins(config, motions) if config.stand_ins == "chosen" else {}
+    converted = osim_to_spec(config.path, config.torus_via_points, config.moving_points, stand_ins)
     set_length_ranges(converted.spec, config.length_samples)
     imported = import_specs({config.name: (converted.spec, Path(config.path).parent)},
                             name_pairs(config.group, "--group"))
@@ -73,7 +85,7 @@ def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]
             if column in row and column != "fmax_n":
                 row[column] = value
     imported.notes = converted.notes + imported.notes
-    report = _osim_report(config, converted) if config.report else {}
+    report = _osim_report(config, converted, motions) if config.report else {}
     header = f"Imported by ostrich-import osim from {Path(config.path).name}"
     written = write_import(imported, config.out_tables, config.out_specs, header)
     if report:
@@ -82,16 +94,42 @@ def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]
     return imported, written
 
 
-def _osim_report(config: OsimImportConfig, converted) -> dict[Path, bytes | str]:
-    check_output(config.report, directory=True, option="--report")
+def _motions(config: OsimImportConfig) -> dict[str, pd.DataFrame]:
+    """The --motion files by name, each with a column per coordinate of the model."""
     osim_model = load_osim(config.path)
+    coordinates = [c.getName() for c in osim_model.getCoordinateSet() if not c.get_locked()]
     translational = {c.getName() for c in osim_model.getCoordinateSet() if c.getMotionType() == 2}
     motions = {Path(m).stem: read_mot(m, translational) for m in config.motion}
-    coordinates = list(converted.coordinates)
     for name, frame in motions.items():
         missing = [c for c in coordinates if c not in frame.columns]
         if missing:
             raise WorkbenchError(f"--motion {name}: no column for coordinate {missing[0]!r}")
+    return motions
+
+
+STAND_IN_FRAMES = 100
+"""Most frames of one motion over which --stand-ins chosen compares (evenly spaced)."""
+
+
+def _chosen_stand_ins(config: OsimImportConfig, motions: dict[str, pd.DataFrame]) -> dict:
+    """The ellipsoids' and tori's stand-ins chosen over the motions (thinned), or random poses
+    (seed 1: not the --report's own random poses) when there is no motion."""
+    coordinates = list(osim_to_spec(config.path, moving_points=config.moving_points).coordinates)
+    if motions:
+        poses = pd.concat([frame[coordinates].iloc[np.unique(np.linspace(
+            0, len(frame) - 1, STAND_IN_FRAMES).round().astype(int))] for frame in motions.values()])
+        label = f"{len(poses)} frames of {', '.join(motions)}"
+    elif config.random_poses > 0:
+        poses = random_poses(load_osim(config.path), coordinates, config.random_poses, seed=1)
+        label = f"{len(poses)} random poses within the coordinate ranges"
+    else:
+        raise WorkbenchError("--stand-ins chosen compares over --motion frames or --random-poses "
+                             "poses: give a motion or a positive --random-poses")
+    return choose_stand_ins(config.path, poses, label, config.moving_points)
+
+
+def _osim_report(config: OsimImportConfig, converted, motions) -> dict[Path, bytes | str]:
+    coordinates = list(converted.coordinates)
     table, figure = validation_report(config.path, converted.spec.compile(), coordinates,
                                       motions, config.random_poses, notes=converted.notes)
     return {config.report / "validation.csv": table.to_csv(index=False, float_format="%.6g"),

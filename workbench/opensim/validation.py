@@ -19,6 +19,7 @@ from workbench.kinematics import apply_joint_couplings, coupled_tendon_jacobian
 from workbench.osim_files import load_osim
 
 MOMENT_ARM_FLOOR_M = 1e-4  # a coordinate is crossed where a moment arm exceeds this anywhere
+JUMP_M, STEADY_M = 0.02, 0.005  # a jump of OpenSim's path between frames, while MuJoCo's is steady
 
 
 def random_poses(osim_model, coordinates: list[str], count: int, seed: int = 0) -> pd.DataFrame:
@@ -50,6 +51,28 @@ def _opensim_pose(osim_model, state, pose: pd.Series) -> None:
     for name, value in pose.items():
         coordinates.get(name).setValue(state, float(value), False)
     osim_model.realizePosition(state)
+
+
+def opensim_lengths(osim_model, poses: pd.DataFrame, muscles: list[str]) -> np.ndarray:
+    """OpenSim's muscle-tendon lengths (m), (poses, muscles), at each pose (coordinate columns)."""
+    state = osim_model.initSystem()
+    paths = [osim_model.getMuscles().get(name).getGeometryPath() for name in muscles]
+    lengths = np.empty((len(poses), len(muscles)))
+    for row, (_, pose) in enumerate(poses.iterrows()):
+        _opensim_pose(osim_model, state, pose)
+        lengths[row] = [path.getLength(state) for path in paths]
+    return lengths
+
+
+def mujoco_lengths(model: mujoco.MjModel, poses: pd.DataFrame, muscles: list[str]) -> np.ndarray:
+    """The converted model's lengths (m) of the muscles' tendons, (poses, muscles)."""
+    data = mujoco.MjData(model)
+    tendons = [model.actuator_trnid[model.actuator(name).id, 0] for name in muscles]
+    lengths = np.empty((len(poses), len(muscles)))
+    for row, (_, pose) in enumerate(poses.iterrows()):
+        _mujoco_pose(model, data, pose)
+        lengths[row] = data.ten_length[tendons]
+    return lengths
 
 
 def compare(osim_model, model: mujoco.MjModel, poses: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -85,14 +108,34 @@ def compare(osim_model, model: mujoco.MjModel, poses: pd.DataFrame) -> tuple[pd.
     return pd.DataFrame(body_rows), pd.DataFrame(muscle_rows)
 
 
-def summarise(muscles: pd.DataFrame) -> pd.DataFrame:
+def opensim_jumps(opensim_m: np.ndarray, mujoco_m: np.ndarray) -> np.ndarray:
+    """Which frames of a motion (in order) lie inside a jump of OpenSim's own path: its length
+    changes by more than ``JUMP_M`` between two frames while MuJoCo's changes by less than
+    ``STEADY_M`` (OpenSim's wrapping failing, e.g. over a torus), until it jumps back. A frame
+    is flagged where the sum of such jumps up to it is ``JUMP_M / 2`` from its median over the
+    motion (so a motion that starts inside a jump is read the right way round)."""
+    opensim_change, mujoco_change = np.diff(opensim_m), np.diff(mujoco_m)
+    jumps = np.where((np.abs(opensim_change) > JUMP_M) & (np.abs(mujoco_change) < STEADY_M),
+                     opensim_change, 0.0)
+    offset = np.concatenate([[0.0], np.cumsum(jumps)])
+    return np.abs(offset - np.median(offset)) > JUMP_M / 2
+
+
+def summarise(muscles: pd.DataFrame, ordered: bool = False) -> pd.DataFrame:
     """Per muscle: RMS and max length error (mm), and over its crossed coordinates the RMS and
-    max moment-arm error (mm), with the worst coordinate."""
+    max moment-arm error (mm), with the worst coordinate. ``ordered`` (the poses are a motion's
+    frames in order): also the frames inside jumps of OpenSim's own path
+    (:func:`opensim_jumps`) and the RMS length error outside them."""
     rows = []
     for name, group in muscles.groupby("muscle", sort=False):
         length = 1000 * (group.mujoco_length_m - group.opensim_length_m)
         row = {"muscle": name, "length_rms_mm": float(np.sqrt((length ** 2).mean())),
                "length_max_mm": float(length.abs().max())}
+        if ordered:
+            inside = opensim_jumps(group.opensim_length_m.to_numpy(),
+                                   group.mujoco_length_m.to_numpy())
+            row["opensim_jump_frames"] = int(inside.sum())
+            row["length_rms_mm_outside_jumps"] = float(np.sqrt((length[~inside] ** 2).mean()))
         worst, worst_value, errors = "", 0.0, []
         for column in [c for c in group.columns if c.startswith("opensim_arm:")]:
             coordinate = column.split(":", 1)[1]
@@ -132,7 +175,7 @@ def validation_report(osim_path, model: mujoco.MjModel, coordinates: list[str],
     tables = []
     for name, poses in sets.items():
         bodies, muscles = compare(osim_model, model, poses)
-        table = summarise(muscles)
+        table = summarise(muscles, ordered=name in motions)
         table.insert(0, "poses", name)
         table["body_origin_error_max_m"] = float(bodies.error_m.max())
         table["approximations"] = table.muscle.map(reasons).fillna("")
