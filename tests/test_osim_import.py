@@ -20,8 +20,8 @@ from workbench.errors import WorkbenchError
 from workbench.opensim.cli import import_main
 from workbench.opensim.importer import osim_to_spec, set_length_ranges
 from workbench.opensim.stand_in_choice import choose_stand_ins
-from workbench.opensim.wrap_stand_ins import StandIn
 from workbench.opensim.validation import compare, opensim_jumps, random_poses, summarise
+from workbench.opensim.wrap_stand_ins import StandIn
 from workbench.osim_files import OsimError, load_osim, read_mot
 
 WALK = RANKIN_OSIM.parent / "Ostrich_Walk.mot"
