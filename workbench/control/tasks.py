@@ -7,6 +7,7 @@ Rewards and terminations read :class:`OstrichPhysics` quantities only.
 from __future__ import annotations
 
 import collections
+from dataclasses import dataclass
 
 import numpy as np
 from dm_control.rl import control
@@ -21,6 +22,17 @@ from workbench.control.residuals import RootResidual, residual_options
 from workbench.errors import WorkbenchError
 
 CONTROL_TIMESTEP = 0.025
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A goal task's observation entries: the achieved position, the goal, goal minus achieved
+    (or None), and the distance (m) within which an episode ends in success."""
+
+    achieved: str
+    desired: str
+    difference: str | None
+    success_distance: float
 
 
 class OstrichTask(base.Task):
@@ -216,6 +228,9 @@ class NeckReach(OstrichTask):
 
     reward_range = (-5.0, 0.0)
     success_distance, reset_every = 0.05, 100
+    goal = Goal("beak_position", "target_position", "beak_to_target", success_distance)
+    """Where the observation holds the goal, for hindsight relabelling (``--hindsight-fraction``):
+    the reward is -|target - beak| (m), terminal within ``success_distance``."""
 
     def __init__(self, action_mapping: Mapping = "affine", random=None, residual=None,
                  action_space: str = "excitation", feedback=None):

@@ -39,6 +39,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from workbench.control.agents.dep import DEP
+from workbench.control.agents.hindsight import GoalColumns, Hindsight
 from workbench.control.checkpoints import (
     CheckpointError,
     latest_checkpoint,
@@ -128,6 +129,15 @@ class _Episodes:
                 "train_episodes": len(rows)}
 
 
+def observation_columns(observation: dict) -> dict[str, slice]:
+    """Each entry's columns in the flat observation (the entries in order, flattened)."""
+    columns, start = {}, 0
+    for key, value in observation.items():
+        size = int(np.asarray(value).size)
+        columns[key], start = slice(start, start + size), start + size
+    return columns
+
+
 class Trainer:
     """The training loop of one run (see module docstring)."""
 
@@ -147,6 +157,8 @@ class Trainer:
         self.dep_sensors = None
         if config.exploration == "dep":
             self._attach_dep()
+        if config.hindsight_fraction > 0:
+            self._attach_hindsight()
         self.steps, self.epoch, self.wall_s, self.sim_s, self.learner_s = 0, 0, 0.0, 0.0, 0.0
         self.updates_due, self.log, self.resumed_from = 0.0, pd.DataFrame(), None
         self.pretraining: dict | None = None
@@ -169,17 +181,25 @@ class Trainer:
         if "muscle_lengths" not in observation:
             raise WorkbenchError(f"--exploration dep needs muscle lengths in the observation; "
                                  f"{self.config.task} has none")
-        start = 0
-        for key, value in observation.items():
-            if key == "muscle_lengths":
-                break
-            start += np.asarray(value).size
         muscles = env.physics.muscle_ids()
         low, high = env.physics.model.actuator_lengthrange[muscles].T
-        columns = slice(start, start + len(muscles))
+        columns = observation_columns(observation)["muscle_lengths"]
         self.dep_sensors = lambda obs: 2.0 * (obs[:, columns] - low) / (high - low) - 1.0
         self.dep_columns = muscles
         self.agent.dep = DEP(len(muscles), self.environments, self.agent.rng)
+
+    def _attach_hindsight(self) -> None:
+        """Hindsight relabelling over the task's goal observations (``task.goal``)."""
+        env = load_task(self.config.task, self.config.seed, self.config.task_kwargs())
+        goal = getattr(env.task, "goal", None)
+        if goal is None:
+            raise WorkbenchError(f"--hindsight-fraction needs a goal task (neck_reach); "
+                                 f"{self.config.task} has no goal")
+        columns = observation_columns(env.reset().observation)
+        difference = columns[goal.difference] if goal.difference else None
+        self.agent.hindsight = Hindsight(
+            GoalColumns(columns[goal.achieved], columns[goal.desired], difference,
+                        goal.success_distance), self.config.hindsight_fraction, self.agent.rng)
 
     def _dep_act(self, observations: np.ndarray) -> np.ndarray | None:
         """DEP's actions when it acts this step, else None (it learns every step)."""

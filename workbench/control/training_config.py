@@ -140,6 +140,9 @@ class TrainConfig(AgentConfig):
             if not low < getattr(self, name) <= high:
                 raise WorkbenchError(f"--{name.replace('_', '-')} must be in ({low}, {high}], got "
                                      f"{getattr(self, name)}")
+        if not 0.0 <= self.hindsight_fraction <= 1.0:
+            raise WorkbenchError(f"--hindsight-fraction must be in [0, 1], got "
+                                 f"{self.hindsight_fraction}")
         for name in ("actor_learning_rate", "critic_learning_rate", "temperature_learning_rate",
                      "sac_initial_temperature"):
             if not getattr(self, name) > 0:

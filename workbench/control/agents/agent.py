@@ -89,6 +89,9 @@ class Agent:
         knows where the muscle lengths lie in the observations."""
         self.replay = Replay(config.replay_size, observation_size, action_size, environments,
                              self.rng)
+        self.hindsight = None
+        """Hindsight relabelling (``workbench.control.agents.hindsight``), set by the trainer,
+        which knows where a goal task's observation holds its goal."""
         self.updates = 0
 
     def _sac_updaters(self, config: AgentConfig, action_size: int) -> None:
@@ -135,7 +138,11 @@ class Agent:
     def update(self) -> dict[str, float]:
         """One critic update, and an actor + target update every ``actor_delay`` of them."""
         config = self.config
-        sample = self.replay.sample(config.batch_size, config.return_steps, config.discount)
+        if self.hindsight is not None:
+            sample = self.hindsight.sample(self.replay, config.batch_size, config.return_steps,
+                                           config.discount)
+        else:
+            sample = self.replay.sample(config.batch_size, config.return_steps, config.discount)
         batch = {k: torch.as_tensor(v) for k, v in sample.items()}
         losses = {"critic_loss": self.update_critics(batch)}
         self.updates += 1

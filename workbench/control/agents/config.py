@@ -69,6 +69,10 @@ class AgentConfig:
     ou_theta: float = option("mean-reversion rate of the OU noise", 0.15)
     ou_dt: float = option("time step of the OU noise", 0.01)
     replay_size: int = option("replay buffer capacity (transitions)", 1_000_000)
+    hindsight_fraction: float = option(
+        "share of each batch replayed with a goal the episode reached later (hindsight "
+        "relabelling, HER's future strategy: 0.8 is its 4 future goals per real one); goal "
+        "tasks only (neck_reach); 0: off", 0.0)
 
     def hidden(self) -> tuple[int, ...]:
         try:
