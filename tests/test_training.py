@@ -186,9 +186,18 @@ def test_tracking_tests_start_at_the_clip_start_and_imported_models_train(tmp_pa
     result = run(config)
     log = pd.read_csv(tmp_path / "rankin" / "log.csv")
     assert result.steps == 400 and list(log["steps"]) == [200, 400]
-    # from frame 0 of the 31-frame run, an untrained policy falls off the clip: never a success
-    assert (log["test_success_rate"] == 0.0).all()
-    assert (log["test_episode_length"] < 30).all()
+    # from frame 0 of the 31-frame run a test episode lasts at most its 30 steps
+    assert (log["test_episode_length"] <= 30).all()
+    # the test task the trainer builds starts every episode at the clip's frame 0 (the bird's
+    # pose there, which a training start drawn along the clip would not repeat)
+    from workbench.clips import load_clip
+    from workbench.control.workers import load_task
+
+    test_env = load_task(config.task, 7, config.test_task_kwargs())
+    first = load_clip("rankin2016_run", "Rankin2016_Ostrich").qpos[0]
+    for _ in range(3):
+        test_env.reset()
+        assert np.allclose(test_env.physics.data.qpos, first)
 
 
 def test_training_writes_tensorboard_scalars_equal_to_its_log(tmp_path):
