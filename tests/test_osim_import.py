@@ -221,6 +221,32 @@ def test_moving_points_carried_by_slides_move_as_opensims(tmp_path):
         osim_to_spec(path, moving_points="bent")
 
 
+def test_a_kinked_moving_point_fits_closer_over_the_motions_range(tmp_path):
+    """A moving point whose x follows a spline with a kink at -1.2 rad: one quartic over the
+    knee's whole range misses it by millimetres; fitted over the range a motion covers (-1.0
+    to -0.6 rad, given as ``fit_ranges``; the import passes its --motion frames' range), the
+    muscle's length is OpenSim's there to within 0.2 mm, and the note says where it was fitted."""
+    model = opensim.Model(str(_limb(tmp_path / "limb.osim", None, special_points=True)))
+    points = model.getMuscles().get("special").getGeometryPath().getPathPointSet()
+    moving = opensim.MovingPathPoint.safeDownCast(points.get("special-moving"))
+    kinked = opensim.SimmSpline()
+    for q in np.linspace(-2.0, 0.2, 23):
+        kinked.addPoint(float(q), float(0.02 + 0.2 * max(0.0, -1.2 - q)))
+    moving.set_x_location(kinked)
+    path = _written(model, tmp_path / "kinked.osim")
+    osim_model = load_osim(path)
+    poses = pd.DataFrame({"knee_flexion": np.linspace(-1.0, -0.6, 9)})
+    errors = {}
+    for name, ranges in (("whole range", None), ("motion", {"knee_flexion": (-1.0, -0.6)})):
+        converted = osim_to_spec(path, moving_points="slides", fit_ranges=ranges)
+        set_length_ranges(converted.spec, 20)
+        _, lengths = compare(osim_model, converted.spec.compile(), poses)
+        errors[name] = summarise(lengths).set_index("muscle").loc["special", "length_max_mm"]
+        note = next(n for n in converted.notes if "'special-moving'" in n)
+        assert ("over the motions' range" in note) == (ranges is not None)
+    assert errors["motion"] < 0.2 < errors["whole range"], errors  # measured: 0.007 and 0.78
+
+
 def test_architecture_comes_from_opensim(tmp_path):
     converted, model = _converted(_limb(tmp_path / "limb.osim"))
     extensor = converted.architecture["extensor"]

@@ -86,7 +86,8 @@ def _quat(matrix: np.ndarray) -> list[float]:
 
 class _Converter:
     def __init__(self, path: Path | str, torus_via_points: bool = False,
-                 moving_points: str = "fixed", stand_ins: dict | None = None):
+                 moving_points: str = "fixed", stand_ins: dict | None = None,
+                 fit_ranges: dict | None = None):
         import opensim
 
         self.opensim = opensim
@@ -102,6 +103,7 @@ class _Converter:
         self.tori: dict[str, tuple[str, np.ndarray]] = {}  # torus -> (body, centre)
         self.torus_via_points, self.moving_points = torus_via_points, moving_points
         self.stand_ins = stand_ins or {}  # wrap object -> (StandIn, why it was chosen)
+        self.fit_ranges = fit_ranges or {}  # coordinate -> (low, high) a moving point is fitted
         self.locked = {c.getName(): float(c.getDefaultValue()) for c in self.model.getCoordinateSet()
                        if c.get_locked()}
         self.ranges = {c.getName(): (c.getRangeMin(), c.getRangeMax())
@@ -109,6 +111,10 @@ class _Converter:
         for name, value in self.locked.items():
             self.out.notes.append(f"coordinate {name!r}: locked in OpenSim at {value:g}; built in "
                                   "as a fixed offset (no MuJoCo joint)")
+
+    def fit_range(self, coordinate: str) -> tuple[float, float]:
+        """Where a moving point's function of ``coordinate`` is fitted (rad or m)."""
+        return self.fit_ranges.get(coordinate, self.ranges[coordinate])
 
     def convert(self) -> OsimModel:
         for joint in self._joints_parent_first():
@@ -346,17 +352,20 @@ class _Converter:
 
 
 def osim_to_spec(path: Path | str, torus_via_points: bool = False,
-                 moving_points: str = "fixed", stand_ins: dict | None = None) -> OsimModel:
+                 moving_points: str = "fixed", stand_ins: dict | None = None,
+                 fit_ranges: dict | None = None) -> OsimModel:
     """Convert the OpenSim model at ``path`` (see the module docstring). A torus (an ansa the
     path runs through) is left out (the path goes straight), or with ``torus_via_points``
     replaced by a via point at its centre; on Rankin et al.'s ostrich leaving it out is closer
     to OpenSim (ILFBp 14 vs 56 mm RMS over the walk). ``moving_points``: ``fixed`` (each moving
     path point where the default pose puts it) or ``slides`` (carried, ``opensim.moving_points``).
     ``stand_ins``: wrap object name -> (``StandIn``, reason noted) for ellipsoids and tori,
-    overriding the rule (``opensim.wrap_stand_ins``; chosen by ``opensim.stand_in_choice``)."""
+    overriding the rule (``opensim.wrap_stand_ins``; chosen by ``opensim.stand_in_choice``).
+    ``fit_ranges``: coordinate -> (low, high), where moving points' functions are fitted."""
     if moving_points not in ("fixed", "slides"):
         raise WorkbenchError(f"--moving-points {moving_points}: use fixed or slides")
-    return _Converter(path, torus_via_points, moving_points, stand_ins).convert()
+    return _Converter(path, torus_via_points, moving_points, stand_ins,
+                      fit_ranges).convert()
 
 
 def set_length_ranges(spec: mujoco.MjSpec, samples: int = 2000, seed: int = 0) -> None:

@@ -5,7 +5,8 @@ The site sits on a small carrier body of its own, placed where the point is with
 coordinate at 0 (MuJoCo's reference pose; a locked coordinate at its locked value), and carried
 along the frame's x, y and z axes by up to three slide joints, each tied to the coordinate that
 moves it by a joint equality: slide = f(q) - f(0), exactly for a LinearFunction, else the quartic
-fitted over the coordinate's range (its largest error noted). The carrier adds joints to the
+fitted over the coordinate's range, or over the range given motions cover (``fit_ranges``: a
+spline with a kink fits far better there), its largest error there noted. The carrier adds joints to the
 model (its clips need them), so the default (``fixed``) keeps a moving point where the default
 pose puts it.
 """
@@ -45,7 +46,7 @@ def moving_site(converter, muscle_name: str, point, name: str) -> None:
     for axis, function, coordinate, value in axes:
         if coordinate is None or coordinate not in converter.out.coordinates:
             continue  # no coordinate, or a locked one: the point stays put along this axis
-        coefficients, error = quartic(function, opensim, *converter.ranges[coordinate])
+        coefficients, error = quartic(function, opensim, *converter.fit_range(coordinate))
         coefficients[0] -= value
         fits.append(error)
         _coupled_slide(converter, carrier, f"{name}_{'xyz'[axis]}", rotation[:, axis], coordinate,
@@ -53,7 +54,8 @@ def moving_site(converter, muscle_name: str, point, name: str) -> None:
     carrier.add_site(name=name, pos=[0.0, 0.0, 0.0], size=[0.003, 0, 0], group=3,
                      rgba=[0.8, 0.2, 0.2, 1])
     how = "exact (linear)" if max(fits, default=0.0) == 0.0 else \
-        f"fitted by quartics, largest error {max(fits):.2e} m"
+        f"fitted by quartics, largest error {max(fits):.2e} m" + (
+            " over the motions' range" if converter.fit_ranges else "")
     converter.out.notes.append(f"muscle {muscle_name!r}, point {point.getName()!r}: moving path "
                                f"point carried by {len(fits)} slide(s) coupled to its coordinates; "
                                f"{how}")

@@ -45,8 +45,8 @@ class OsimImportConfig:
     out_specs: Path | None = path_field("folder to write the skeleton specs into", required=True)
     moving_points: Literal["fixed", "slides"] = option(
         "moving path points: fixed (where the default pose puts them) or slides (carried by "
-        "slide joints coupled to their coordinates; adds joints, so clips of the model need "
-        "them)", "fixed")
+        "slide joints coupled to their coordinates, fitted over the --motion frames' range when "
+        "given; adds joints, so clips of the model need them)", "fixed")
     torus_via_points: bool = option("replace each wrap torus by a via point at its centre "
                                     "(default: leave tori out, the path runs straight)", False)
     stand_ins: Literal["rule", "chosen"] = option(
@@ -75,8 +75,11 @@ def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]
     if config.stand_ins == "chosen" and config.torus_via_points:
         raise WorkbenchError("--torus-via-points fixes what --stand-ins chosen chooses: give one")
     motions = _motions(config)
-    stand_ins = _chosen_stand_ins(config, motions) if config.stand_ins == "chosen" else {}
-    converted = osim_to_spec(config.path, config.torus_via_points, config.moving_points, stand_ins)
+    fit_ranges = _motion_ranges(motions)
+    stand_ins = _chosen_stand_ins(config, motions, fit_ranges) if config.stand_ins == "chosen" \
+        else {}
+    converted = osim_to_spec(config.path, config.torus_via_points, config.moving_points, stand_ins,
+                             fit_ranges)
     set_length_ranges(converted.spec, config.length_samples)
     imported = import_specs({config.name: (converted.spec, Path(config.path).parent)},
                             name_pairs(config.group, "--group"))
@@ -107,11 +110,21 @@ def _motions(config: OsimImportConfig) -> dict[str, pd.DataFrame]:
     return motions
 
 
+def _motion_ranges(motions: dict[str, pd.DataFrame]) -> dict[str, tuple[float, float]] | None:
+    """Each coordinate's lowest and highest value over all the motions (None without any)."""
+    if not motions:
+        return None
+    shared = set.intersection(*(set(frame.columns) for frame in motions.values()))
+    return {c: (float(min(f[c].min() for f in motions.values())),
+                float(max(f[c].max() for f in motions.values()))) for c in sorted(shared)}
+
+
 STAND_IN_FRAMES = 100
 """Most frames of one motion over which --stand-ins chosen compares (evenly spaced)."""
 
 
-def _chosen_stand_ins(config: OsimImportConfig, motions: dict[str, pd.DataFrame]) -> dict:
+def _chosen_stand_ins(config: OsimImportConfig, motions: dict[str, pd.DataFrame],
+                      fit_ranges) -> dict:
     """The ellipsoids' and tori's stand-ins chosen over the motions (thinned), or random poses
     (seed 1: not the --report's own random poses) when there is no motion."""
     coordinates = list(osim_to_spec(config.path, moving_points=config.moving_points).coordinates)
@@ -125,7 +138,7 @@ def _chosen_stand_ins(config: OsimImportConfig, motions: dict[str, pd.DataFrame]
     else:
         raise WorkbenchError("--stand-ins chosen compares over --motion frames or --random-poses "
                              "poses: give a motion or a positive --random-poses")
-    return choose_stand_ins(config.path, poses, label, config.moving_points)
+    return choose_stand_ins(config.path, poses, label, config.moving_points, fit_ranges)
 
 
 def _osim_report(config: OsimImportConfig, converted, motions) -> dict[Path, bytes | str]:

@@ -48,8 +48,9 @@ def stand_in_objects(osim_model) -> dict[str, tuple[str, np.ndarray | None, list
     return found
 
 
-def _lengths(path, chosen: dict[str, StandIn], poses, muscles, moving_points) -> np.ndarray:
-    converted = osim_to_spec(path, moving_points=moving_points,
+def _lengths(path, chosen: dict[str, StandIn], poses, muscles, moving_points,
+             fit_ranges) -> np.ndarray:
+    converted = osim_to_spec(path, moving_points=moving_points, fit_ranges=fit_ranges,
                              stand_ins={name: (stand_in, "") for name, stand_in in chosen.items()})
     converted.spec.compiler.LRopt.mode = mujoco.mjtLRMode.mjLRMODE_NONE
     return mujoco_lengths(converted.spec.compile(), poses, muscles)
@@ -61,10 +62,12 @@ def _rms_mm(lengths: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 def choose_stand_ins(path: Path | str, poses: pd.DataFrame, pose_label: str,
-                     moving_points: str = "fixed") -> dict[str, tuple[StandIn, str]]:
+                     moving_points: str = "fixed",
+                     fit_ranges: dict | None = None) -> dict[str, tuple[StandIn, str]]:
     """Per ellipsoid and torus of the model at ``path``: the chosen stand-in and the reason
     (noted by the import), chosen over ``poses`` (coordinate columns, rad or m; described by
-    ``pose_label`` in the reason). Objects no muscle wraps over keep the rule's stand-in."""
+    ``pose_label`` in the reason), the model converted as the import will (``moving_points``,
+    ``fit_ranges``: ``osim_to_spec``'s). Objects no muscle wraps over keep the rule's stand-in."""
     osim_model = load_osim(path)
     objects = stand_in_objects(osim_model)
     chosen = {name: rule_stand_in(kind, dims) for name, (kind, dims, _) in objects.items()}
@@ -81,7 +84,8 @@ def choose_stand_ins(path: Path | str, poses: pd.DataFrame, pose_label: str,
             columns = [muscles.index(m) for m in used]
             scores[name] = {}
             for candidate in candidates(kind, dims):
-                lengths = _lengths(path, chosen | {name: candidate}, poses, muscles, moving_points)
+                lengths = _lengths(path, chosen | {name: candidate}, poses, muscles,
+                                   moving_points, fit_ranges)
                 scores[name][candidate] = _rms_mm(lengths[:, columns], target[:, columns])
             chosen[name] = min(scores[name], key=lambda c: float(np.sqrt(
                 (scores[name][c] ** 2).mean())))
