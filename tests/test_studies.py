@@ -265,3 +265,38 @@ def test_legs_variant_welds_the_neck_at_the_clips_mean_pose():
     assert all(name.startswith(("v", "head", "neck", "skull")) or "vertebra" in name
                for name in entry["fixed_pose_rad"]) and len(entry["fixed_pose_rad"]) > 10
     assert entry["muscle_groups"] == ["leg"] and entry["base"] == "full"
+
+
+def test_ground_forces_of_rankins_gaits_carry_the_birds_weight_on_average():
+    """Newton over whole strides: the feet's mean vertical force is the body weight (the centre
+    of mass has no net vertical acceleration). The force plates' record says so (within 0.07 BW:
+    the walk's 55 frames are not a whole number of strides), so does static optimisation's
+    solution on Rankin's own model (within 0.15 BW); the run's recorded peak is the running
+    bird's 2-3 BW, the walk's about 1."""
+    from workbench.build import build_model, load_source
+    from workbench.studies.rankin_ground_forces import compare_gait
+    from workbench.studies.rankin_static_opt import SUBJECTS
+
+    subject = SUBJECTS["rankin_model"]
+    model = build_model("full", load_source(subject.tables, subject.specs))
+    for gait in ("walk", "run"):
+        row, (time_s, solved, recorded) = compare_gait(model, subject, gait)
+        assert abs(recorded.sum(axis=1).mean() - 1.0) < 0.07
+        assert abs(solved.sum(axis=1).mean() - 1.0) < 0.15
+        assert row["peak_vertical_record_bw_right"] == pytest.approx(recorded[:, 0].max(), rel=0.05)
+        assert row["frames"] <= len(time_s) and 0.0 <= row["stance_disagreement"] <= 1.0
+    assert 2.0 < row["peak_vertical_record_bw_right"] < 3.0  # the run
+
+
+@pytest.mark.slow
+def test_ik_evaluation_recovers_a_held_out_clip_from_its_own_markers(tmp_path):
+    """One held-out clip (0068, not among the report's five), one seed: from exact synthetic
+    markers IK recovers the clip's leg angles within 1.5 degrees RMS and the markers within
+    3 mm; 5 mm of noise costs angle accuracy, hiding 20 % of the samples more."""
+    assert main(["ik-evaluation", "--clips", "0068", "--seeds", "0", "--out", str(tmp_path)]) == 0
+    table = pd.read_csv(tmp_path / "ik_errors.csv").set_index("condition")
+    exact, noisy = table.loc["exact"], table.loc["noise 5 mm"]
+    assert exact.leg_rmse_deg < 1.5 and exact.marker_rmse_mm < 3.0
+    assert exact.leg_rmse_deg < noisy.leg_rmse_deg < 5.0
+    hidden = table.drop(index=["exact", "noise 5 mm"])
+    assert len(hidden) == 2 and (hidden.leg_rmse_deg > noisy.leg_rmse_deg).all()
