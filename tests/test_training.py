@@ -1,5 +1,6 @@
 """ostrich-train end to end with tiny budgets: logs, checkpoints, resume after SIGKILL, bad input."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -264,3 +265,32 @@ def test_an_interrupted_run_resumes_or_leaves_nothing(tmp_path, monkeypatch):
     monkeypatch.setattr(training.Trainer, "_act", original)
     result = run(tiny_config(tmp_path / "mid", resume=True))  # resumes from an empty log
     assert result.resumed_from == 50 and list(result.log["steps"]) == [200, 400, 600]
+
+
+def test_a_lean_resume_point_drops_the_targets_and_resumes_from_the_networks(tmp_path):
+    """``lean_state`` (scripts/keep_resume_points.sh) leaves the target networks out of a
+    checkpoint; a run resumed from it starts each target as a copy of its online network,
+    and keeps the rest (online networks, optimisers, counters) as saved."""
+    import torch
+
+    from workbench.control.checkpoints import latest_checkpoint, lean_state
+    from workbench.control.training import Trainer
+
+    config = tiny_config(tmp_path / "run", steps=400)
+    run(config)
+    folder = latest_checkpoint(tmp_path / "run")
+    lean = tmp_path / "lean.pt"
+    lean_state(folder / "state.pt", lean)
+    assert lean.stat().st_size < 0.8 * (folder / "state.pt").stat().st_size
+    full = torch.load(folder / "state.pt", weights_only=False)["agent"]
+    saved = torch.load(lean, weights_only=False)["agent"]
+    assert not [name for name in saved["networks"] if name.startswith("target_")]
+    (folder / "state.pt").unlink()
+    lean.rename(folder / "state.pt")
+    resumed = Trainer(dataclasses.replace(config, steps=600, resume=True)).agent
+    for name in ("actor", "critic0", "critic1"):
+        online, target = resumed.networks()[name], resumed.networks()[f"target_{name}"]
+        for key, value in online.state_dict().items():
+            assert torch.equal(value, full["networks"][name][key])
+            assert torch.equal(target.state_dict()[key], value)
+    assert resumed.updates == full["updates"]

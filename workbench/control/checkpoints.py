@@ -102,3 +102,19 @@ def policy_bytes(agent, config: dict) -> bytes:
     torch.save({"actor": agent.actor.state_dict(), "observation_size": agent.observation_size,
                 "action_size": agent.action_size, "config": config}, buffer)
     return buffer.getvalue()
+
+
+def lean_state(source: Path, destination: Path) -> None:
+    """A checkpoint's ``state.pt`` without its target networks (about a quarter of its size),
+    for committed resume points: loading it sets each target to its online network, so the
+    resumed run's bootstrap targets start from the current networks instead of their
+    Polyak-averaged lag. Written atomically."""
+    import torch
+
+    state = torch.load(source, weights_only=False)
+    networks = state["agent"]["networks"]
+    for name in [n for n in networks if n.startswith("target_")]:
+        del networks[name]
+    staged = Path(destination).with_suffix(".partial")
+    torch.save(state, staged)
+    staged.replace(destination)

@@ -184,8 +184,11 @@ class Agent:
                    if self.temperature is not None else {})}
 
     def load_state_dict(self, state: dict) -> None:
+        """Restore :meth:`state_dict`'s state; a lean one without target networks
+        (``checkpoints.lean_state``) sets each target to its online network."""
+        saved = state["networks"]
         for name, module in self.networks().items():
-            module.load_state_dict(state["networks"][name])
+            module.load_state_dict(saved.get(name, saved.get(name.removeprefix("target_"))))
         for optimizer, name in ((self.actor_optimizer, "actor_optimizer"),
                                 (self.critic_optimizer, "critic_optimizer")):
             optimizer.load_state_dict(state[name])
