@@ -336,12 +336,10 @@ def test_a_coordinate_coupler_constraint_becomes_a_joint_equality(tmp_path, func
     assert bodies.error_m.max() < (1e-9 if function == "linear" else 1e-4)
 
 
-def _planar_knee(path: Path, wraps: int = 2, ellipsoid: tuple | None = None,
-                 quadrant: str = "+x") -> Path:
-    """A planar knee (a pin about z) with an extensor round the front of two z cylinders, one on
-    the thigh above the knee and one on the shank below it (``wraps=1``: the thigh's alone;
-    ``ellipsoid``: the thigh's is an ellipsoid of these semi-axes (m), on ``quadrant``)."""
-    model, thigh, shank = _thigh_and_shank("knee")
+def _knee_and_extensor(name: str):
+    """A thigh welded to ground, a shank on a pin knee about z (knee_angle, -1.5 to 0 rad) and
+    an extensor from the thigh's front to the shank's (not yet added to the model)."""
+    model, thigh, shank = _thigh_and_shank(name)
     model.addJoint(opensim.WeldJoint("hip", model.getGround(), opensim.Vec3(0, 1, 0),
                                      opensim.Vec3(0, 0, 0), thigh, opensim.Vec3(0, 0, 0),
                                      opensim.Vec3(0, 0, 0)))
@@ -354,6 +352,15 @@ def _planar_knee(path: Path, wraps: int = 2, ellipsoid: tuple | None = None,
     muscle = opensim.Millard2012EquilibriumMuscle("extensor", 1500.0, 0.12, 0.25, 0.1)
     muscle.addNewPathPoint("origin", thigh, opensim.Vec3(0.03, -0.1, 0.0))
     muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.03, -0.15, 0.0))
+    return model, thigh, shank, muscle
+
+
+def _planar_knee(path: Path, wraps: int = 2, ellipsoid: tuple | None = None,
+                 quadrant: str = "+x") -> Path:
+    """A planar knee (a pin about z) with an extensor round the front of two z cylinders, one on
+    the thigh above the knee and one on the shank below it (``wraps=1``: the thigh's alone;
+    ``ellipsoid``: the thigh's is an ellipsoid of these semi-axes (m), on ``quadrant``)."""
+    model, thigh, shank, muscle = _knee_and_extensor("knee")
     for body, name, y, radius in ((thigh, "femur_wrap", -0.36, 0.04),
                                   (shank, "tibia_wrap", -0.05, 0.035))[:wraps]:
         if ellipsoid and body is thigh:
@@ -472,19 +479,7 @@ def test_ellipsoid_stand_ins_are_chosen_by_length_against_opensim(tmp_path, caps
 def _ring_knee(path: Path) -> Path:
     """The planar knee with its extensor through a torus on the thigh (inner radius 10 mm,
     axis along the thigh, 10 mm in front of the straight path at full extension)."""
-    model, thigh, shank = _thigh_and_shank("ring")
-    model.addJoint(opensim.WeldJoint("hip", model.getGround(), opensim.Vec3(0, 1, 0),
-                                     opensim.Vec3(0, 0, 0), thigh, opensim.Vec3(0, 0, 0),
-                                     opensim.Vec3(0, 0, 0)))
-    knee = opensim.PinJoint("knee", thigh, opensim.Vec3(0, -0.4, 0), opensim.Vec3(0, 0, 0),
-                            shank, opensim.Vec3(0, 0, 0), opensim.Vec3(0, 0, 0))
-    model.addJoint(knee)
-    knee.upd_coordinates(0).setName("knee_angle")
-    knee.upd_coordinates(0).setRangeMin(-1.5)
-    knee.upd_coordinates(0).setRangeMax(0.0)
-    muscle = opensim.Millard2012EquilibriumMuscle("extensor", 1500.0, 0.12, 0.25, 0.1)
-    muscle.addNewPathPoint("origin", thigh, opensim.Vec3(0.03, -0.1, 0.0))
-    muscle.addNewPathPoint("insertion", shank, opensim.Vec3(0.03, -0.15, 0.0))
+    model, thigh, shank, muscle = _knee_and_extensor("ring")
     torus = opensim.WrapTorus()
     torus.setName("ansa")
     torus.set_inner_radius(0.01)
