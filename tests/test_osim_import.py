@@ -221,7 +221,7 @@ def test_moving_points_carried_by_slides_move_as_opensims(tmp_path):
         osim_to_spec(path, moving_points="bent")
 
 
-def test_a_kinked_moving_point_fits_closer_over_the_motions_range(tmp_path):
+def test_a_kinked_moving_point_fits_closer_over_the_motions_range(tmp_path, capsys):
     """A moving point whose x follows a spline with a kink at -1.2 rad: one quartic over the
     knee's whole range misses it by millimetres; fitted over the range a motion covers (-1.0
     to -0.6 rad, given as ``fit_ranges``; the import passes its --motion frames' range), the
@@ -245,6 +245,18 @@ def test_a_kinked_moving_point_fits_closer_over_the_motions_range(tmp_path):
         note = next(n for n in converted.notes if "'special-moving'" in n)
         assert ("over the motions' range" in note) == (ranges is not None)
     assert errors["motion"] < 0.2 < errors["whole range"], errors  # measured: 0.007 and 0.78
+    # the import fits over its --motion frames' range
+    motion = tmp_path / "bend.mot"
+    rows = "\n".join(f"{0.01 * k:.2f}\t0\t{q:.4f}"
+                      for k, q in enumerate(np.linspace(-1.0, -0.6, 9)))
+    motion.write_text("bend\nversion=1\nnRows=9\nnColumns=3\ninDegrees=no\nendheader\n"
+                      f"time\thip_coord_0\tknee_flexion\n{rows}\n")
+    assert import_main(["osim", str(path), "--out-tables", str(tmp_path / "t"), "--out-specs",
+                        str(tmp_path / "s"), "--moving-points", "slides", "--motion", str(motion),
+                        "--length-samples", "20"]) == 0
+    printed = capsys.readouterr().out
+    assert "'special-moving': moving path point carried by 3 slide(s)" in printed
+    assert "over the motions' range" in printed
 
 
 def test_architecture_comes_from_opensim(tmp_path):
