@@ -99,14 +99,14 @@ def run(config: InertiaReportConfig) -> InertiaReport:
     """Compare the computed inertia of every ``inertia.csv`` body (see module docstring)."""
     source = load_source(config.tables, config.specs)
     notes: list[str] = []
-
+    listed = list(source.tables["inertia"]["body"])  # names checked before the builds
+    osim = {} if config.osim.lower() == "none" else _osim_rows(config, listed)
     computed = build_spec(config.variant, source, "computed", notes).compile()
     tabulated = build_model(config.variant, source)
     present = {mujoco.mj_id2name(computed, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(computed.nbody)}
     bodies = [b for b in source.tables["inertia"]["body"] if b in present]
     if not bodies:
         raise WorkbenchError(f"no body of variant {config.variant!r} is listed in inertia.csv")
-    osim = {} if config.osim.lower() == "none" else _osim_rows(config, bodies)
     rows = [_segment_row(b, computed, tabulated, osim.get(b)) for b in bodies]
     table = pd.DataFrame(rows)
     total = {"body": "total (listed bodies)", "computed_mass_kg": table.computed_mass_kg.sum(),
