@@ -162,6 +162,21 @@ def test_ablation_report_ranks_runs_at_the_budget_and_keeps_only_light_files(tmp
     assert {"table.csv", "neck.png", "runs/neck/a_seed0/log.csv",
             "runs/neck/b_seed1/config.json"} <= set(output.files)
 
+def test_ablation_variants_average_the_seeds_that_reached_the_budget(tmp_path):
+    """variants.csv: a's two complete seeds averaged by hand (test returns -4.5 and -2.5 at the
+    budget: mean -3.5, range -4.5 to -2.5); a's third seed stopped short and is left out; b has
+    one seed and ranks below a by its test return."""
+    runs = tmp_path / "runs"
+    fake_run(runs / "neck" / "a_seed0", [(100, 0.0, -9), (200, 0.2, -5), (300, 0.4, -4)])
+    fake_run(runs / "neck" / "a_seed1", [(100, 0.1, -3), (200, 0.3, -3), (300, 0.5, -2)])
+    fake_run(runs / "neck" / "a_seed2", [(100, 0.9, 0)])
+    fake_run(runs / "neck" / "b_seed0", [(100, 0.5, -6), (200, 0.7, -6), (300, 0.9, -6)])
+    variants = rl_ablation.report(rl_ablation.AblationConfig(runs, budget=300)).tables["variants"]
+    assert list(variants.variant) == ["a", "b"] and variants.seeds.tolist() == [2, 1]
+    a = variants.iloc[0]
+    assert a.test_return == pytest.approx(-3.5) and a.metric == pytest.approx((0.3 + 0.4) / 2)
+    assert (a.test_return_lowest, a.test_return_highest) == pytest.approx((-4.5, -2.5))
+
 
 def test_ostrich_study_writes_refuses_and_replaces_only_its_files(tmp_path, capsys):
     """``ostrich-study rankin-placements --out DIR``: the placements (hip and toe markers on

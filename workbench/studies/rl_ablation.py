@@ -7,7 +7,9 @@ single lucky test does not decide) and its best test, wall time (h) and training
 second (steps over wall time, tests included). The metric is the test success rate for
 ``neck`` (beak within 0.05 m) and, for ``tracking``, the tracked fraction of the clip: the
 test-mode episode's length from frame 0 over the clip's 1,000 control steps. Rows are
-ranked within each task by that metric, then by test return.
+ranked within each task by that metric, then by test return. ``variants.csv``: per task and
+variant, over the seeds that reached the budget, the number of seeds and the mean and range of
+the metric and of the test return, ranked by mean test return.
 """
 
 from __future__ import annotations
@@ -86,6 +88,19 @@ def run(config: AblationConfig) -> pd.DataFrame:
                              ignore_index=True)
 
 
+def by_variant(table: pd.DataFrame) -> pd.DataFrame:
+    """Per task and variant, over its complete runs: seeds, mean metric and test return, and
+    the test return's lowest and highest seed (module docstring)."""
+    complete = table[table.complete]
+    grouped = complete.groupby(["task", "variant"], sort=False)
+    summary = grouped.agg(seeds=("seed", "count"), metric=("metric", "mean"),
+                          test_return=("test_return", "mean"),
+                          test_return_lowest=("test_return", "min"),
+                          test_return_highest=("test_return", "max")).reset_index()
+    return summary.sort_values(["task", "test_return"], ascending=[True, False],
+                               ignore_index=True)
+
+
 def curves_png(runs: Path, task: str, budget: int) -> bytes:
     """The task's metric and test return against steps, one line per run."""
     import matplotlib
@@ -117,7 +132,9 @@ LIGHT_FILES = ("log.csv", "config.json", "learning_curve.png")
 def report(config: AblationConfig) -> StudyOutput:
     """table.csv, TASK.png per task and each run's light artefacts under runs/TASK/RUN/."""
     table = run(config)
-    files: dict[str, bytes | str] = {"table.csv": table.round(4).to_csv(index=False)}
+    variants = by_variant(table)
+    files: dict[str, bytes | str] = {"table.csv": table.round(4).to_csv(index=False),
+                                     "variants.csv": variants.round(4).to_csv(index=False)}
     runs = Path(config.runs)
     for task in sorted(set(table.task)):
         files[f"{task}.png"] = curves_png(runs, task, config.budget)
@@ -125,4 +142,6 @@ def report(config: AblationConfig) -> StudyOutput:
             for name in LIGHT_FILES:
                 if (folder / name).is_file():
                     files[f"runs/{task}/{folder.name}/{name}"] = (folder / name).read_bytes()
-    return StudyOutput(files, table.round(3).to_string(index=False), {"table": table})
+    summary = table.round(3).to_string(index=False) + "\n\nOver the seeds that reached the budget:\n" \
+        + variants.round(3).to_string(index=False)
+    return StudyOutput(files, summary, {"table": table, "variants": variants})
