@@ -315,3 +315,33 @@ def test_ik_evaluation_recovers_a_held_out_clip_from_its_own_markers(tmp_path):
     assert exact.leg_rmse_deg < noisy.leg_rmse_deg < 5.0
     hidden = table.drop(index=["exact", "noise 5 mm"])
     assert len(hidden) == 2 and (hidden.leg_rmse_deg > noisy.leg_rmse_deg).all()
+
+
+def test_published_comparison_finds_a_build_equal_to_itself_and_the_repairs_apart(tmp_path):
+    """The study against a "published" folder made of this project's own builds (written by
+    ostrich-build, read back from their XML): the variants without repairs are the same models
+    (tendon lengths, moment arms and 1 s of simulation identical to 1e-9 while the bird moves
+    by more than 0.1), and the repaired full bird's tendons differ from the published wrapping
+    by more than a millimetre, as the repairs meant."""
+    import shutil
+
+    from workbench.build.cli import build_main
+
+    folder = tmp_path / "as_published"
+    for variant, name in (("published", "ostrich.xml"), ("published-neck", "ostrich_neck.xml"),
+                          ("legs-torque", "ostrich_legs_torque.xml")):
+        assert build_main(["--variant", variant, "--out", str(tmp_path / variant)]) == 0
+        (tmp_path / variant / ".workbench-outputs").unlink(missing_ok=True)
+        if not folder.exists():  # the full bird's meshes serve every variant
+            shutil.copytree(tmp_path / variant, folder)
+        shutil.copy(tmp_path / variant / "ostrich.xml", folder / name)
+    out = tmp_path / "comparison"
+    assert main(["published-comparison", "--published", str(folder), "--poses", "20",
+                 "--out", str(out)]) == 0
+    reports = json.loads((out / "published_comparison.json").read_text())
+    for variant in ("published", "published-neck", "legs-torque"):
+        report = reports[variant]
+        assert report["tendon_length_max_diff_m"] < 1e-9 and report["moment_arm_max_diff_m"] < 1e-9
+        assert report["qpos_max_diff"] < 1e-9 < 0.1 < report["qpos_motion"]
+    assert reports["full"]["tendon_length_max_diff_m"] > 1e-3
+    assert "| tendon length, max abs diff (m) |" in (out / "published_comparison.md").read_text()
