@@ -345,3 +345,38 @@ def test_published_comparison_finds_a_build_equal_to_itself_and_the_repairs_apar
         assert report["qpos_max_diff"] < 1e-9 < 0.1 < report["qpos_motion"]
     assert reports["full"]["tendon_length_max_diff_m"] > 1e-3
     assert "| tendon length, max abs diff (m) |" in (out / "published_comparison.md").read_text()
+
+
+def test_our_hip_set_as_rankins_puts_the_femur_in_the_trunk_as_his_sits_in_his_pelvis():
+    """rankin-pose-check's hip angles (``rankin_hip_angles``, limits not applied), put into our
+    ostrich at four frames of the run: the femur's orientation in the trunk's frame, read from
+    MuJoCo's body matrices here, is Rankin's femur in his pelvis's frame (his model's matrices,
+    mapped by the pelvis fit and the axis renaming) to 0.01 degrees; the retargeted angles
+    themselves sit degrees away (what the study reports)."""
+    from workbench.build import build_model
+    from workbench.studies.rankin import CLIPS, rankin_model
+    from workbench.studies.rankin_pose_check import HIPS, rankin_hip_angles
+
+    ours, rankin = build_model("full"), rankin_model()
+    rotation, _, _ = pelvis_transform()
+    frames = [0, 8, 16, 24]
+    our_qpos = load_clip("rankin2016_run").qpos[frames].copy()
+    their_qpos = load_clip("rankin2016_run", CLIPS).qpos[frames]
+    hips = rankin_hip_angles(ours, rankin, our_qpos, their_qpos, rotation)
+    moved = our_qpos.copy()
+    moved[:, [ours.joint(name).qposadr[0] for name in HIPS]] = hips
+    mine, theirs = mujoco.MjData(ours), mujoco.MjData(rankin)
+
+    def in_parent(model, data, qpos, parent, child):
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(model, data)
+        matrix = {b: data.xmat[model.body(b).id].reshape(3, 3) for b in (parent, child)}
+        return matrix[parent].T @ matrix[child]
+
+    before = []
+    for q_ours, q_moved, q_theirs in zip(our_qpos, moved, their_qpos):
+        wanted = (rotation @ RENAMED) @ in_parent(rankin, theirs, q_theirs, "pelvis", "R_femur") \
+            @ RENAMED.T
+        assert turn_deg(in_parent(ours, mine, q_moved, "ostrich", "r_femur"), wanted) < 0.01
+        before.append(turn_deg(in_parent(ours, mine, q_ours, "ostrich", "r_femur"), wanted))
+    assert max(before) > 1.0
