@@ -481,8 +481,9 @@ def test_ellipsoid_stand_ins_are_chosen_by_length_against_opensim(tmp_path, caps
     assert import_main(["osim", str(path), "--out-tables", str(tmp_path / "t"), "--out-specs",
                         str(tmp_path / "s"), "--stand-ins", "chosen", "--random-poses", "20",
                         "--length-samples", "20"]) == 0
-    printed = capsys.readouterr().out
-    assert f"approximated by {stand_in.describe()}; chosen of" in printed
+    printed = capsys.readouterr()
+    assert f"approximated by {stand_in.describe()}; chosen of" in printed.out
+    assert "stand-ins: trying 13 for 'femur_wrap' (extensor)" in printed.err  # progress
     assert exit_status(import_main, ["osim", str(path), "--out-tables", str(tmp_path / "t2"),
                                      "--out-specs", str(tmp_path / "s2"), "--stand-ins", "chosen",
                                      "--torus-via-points"]) == 2

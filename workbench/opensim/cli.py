@@ -48,7 +48,10 @@ def _import_mjcf(argv: list[str]) -> int:
 def _import_osim(argv: list[str]) -> int:
     config = parse_config(OsimImportConfig, argv, "ostrich-import osim",
                           "Import an OpenSim 4 model into tables and specs (through OpenSim).")
-    return run_cli(lambda: _report_import(*run_osim_import(config), config))
+    def progress(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    return run_cli(lambda: _report_import(*run_osim_import(config, progress), config))
 
 
 def _import_motion(argv: list[str]) -> int:

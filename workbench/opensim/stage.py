@@ -65,8 +65,10 @@ class OsimImportConfig:
     force: bool = option("overwrite tables and specs already in --out-tables / --out-specs", False)
 
 
-def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]]:
-    """Import an OpenSim model into tables and specs (see ``workbench.opensim.importer``)."""
+def run_osim_import(config: OsimImportConfig,
+                    progress=None) -> tuple[ImportedModel, list[Path]]:
+    """Import an OpenSim model into tables and specs (see ``workbench.opensim.importer``);
+    ``progress`` is called with a line per step of ``--stand-ins chosen``."""
     refuse_existing_tables(config.out_tables, config.out_specs, config.force)
     check_output(config.report, directory=True, option="--report")
     if config.length_samples < 2:  # one pose gives every range zero width
@@ -76,8 +78,8 @@ def run_osim_import(config: OsimImportConfig) -> tuple[ImportedModel, list[Path]
         raise WorkbenchError("--torus-via-points fixes what --stand-ins chosen chooses: give one")
     motions = _motions(config)
     fit_ranges = _motion_ranges(motions)
-    stand_ins = _chosen_stand_ins(config, motions, fit_ranges) if config.stand_ins == "chosen" \
-        else {}
+    stand_ins = _chosen_stand_ins(config, motions, fit_ranges, progress) \
+        if config.stand_ins == "chosen" else {}
     converted = osim_to_spec(config.path, config.torus_via_points, config.moving_points, stand_ins,
                              fit_ranges)
     set_length_ranges(converted.spec, config.length_samples)
@@ -124,7 +126,7 @@ STAND_IN_FRAMES = 100
 
 
 def _chosen_stand_ins(config: OsimImportConfig, motions: dict[str, pd.DataFrame],
-                      fit_ranges) -> dict:
+                      fit_ranges, progress) -> dict:
     """The ellipsoids' and tori's stand-ins chosen over the motions (thinned), or random poses
     (seed 1: not the --report's own random poses) when there is no motion."""
     coordinates = list(osim_to_spec(config.path, moving_points=config.moving_points).coordinates)
@@ -138,7 +140,8 @@ def _chosen_stand_ins(config: OsimImportConfig, motions: dict[str, pd.DataFrame]
     else:
         raise WorkbenchError("--stand-ins chosen compares over --motion frames or --random-poses "
                              "poses: give a motion or a positive --random-poses")
-    return choose_stand_ins(config.path, poses, label, config.moving_points, fit_ranges)
+    return choose_stand_ins(config.path, poses, label, config.moving_points, fit_ranges,
+                            progress)
 
 
 def _osim_report(config: OsimImportConfig, converted, motions) -> dict[Path, bytes | str]:

@@ -62,12 +62,13 @@ def _rms_mm(lengths: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 def choose_stand_ins(path: Path | str, poses: pd.DataFrame, pose_label: str,
-                     moving_points: str = "fixed",
-                     fit_ranges: dict | None = None) -> dict[str, tuple[StandIn, str]]:
+                     moving_points: str = "fixed", fit_ranges: dict | None = None,
+                     progress=None) -> dict[str, tuple[StandIn, str]]:
     """Per ellipsoid and torus of the model at ``path``: the chosen stand-in and the reason
     (noted by the import), chosen over ``poses`` (coordinate columns, rad or m; described by
     ``pose_label`` in the reason), the model converted as the import will (``moving_points``,
-    ``fit_ranges``: ``osim_to_spec``'s). Objects no muscle wraps over keep the rule's stand-in."""
+    ``fit_ranges``: ``osim_to_spec``'s). Objects no muscle wraps over keep the rule's stand-in.
+    ``progress``: called with a line per object tried (about 1 s per candidate on Rankin's)."""
     osim_model = load_osim(path)
     objects = stand_in_objects(osim_model)
     chosen = {name: rule_stand_in(kind, dims) for name, (kind, dims, _) in objects.items()}
@@ -82,6 +83,9 @@ def choose_stand_ins(path: Path | str, poses: pd.DataFrame, pose_label: str,
             if not used:
                 continue
             columns = [muscles.index(m) for m in used]
+            if progress is not None:
+                progress(f"stand-ins: trying {len(candidates(kind, dims))} for {name!r} "
+                         f"({', '.join(used)})")
             scores[name] = {}
             for candidate in candidates(kind, dims):
                 lengths = _lengths(path, chosen | {name: candidate}, poses, muscles,
