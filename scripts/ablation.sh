@@ -27,6 +27,7 @@ case "$variant" in
   early) lever=(--learning-starts 10000) ;;           # updates from 10k instead of 50k steps
   her) lever=(--hindsight-fraction 0.8) ;;            # hindsight goals, HER's k = 4 (neck)
   dep) lever=(--exploration dep) ;;                   # DEP on the muscle lengths (DEP-RL)
+  simba_her) lever=(--network simba --hindsight-fraction 0.8) ;;  # the neck leader with HER
   # Residual root forces up to 0.5 body weights (about static optimisation's p95 root residual
   # on the running clips), cost 0.1 per unit mean square (a tenth of the best tracking reward),
   # falling to none at 150,000 steps: the last 50,000 steps and their tests are without help.
