@@ -1,7 +1,8 @@
 # Two commands do everything on a fresh machine:
-#   make demo   set up, build every model variant and draw it, run static optimisation and the
+#   make demo   set up, build every model variant and draw it, run static optimisation (without
+#               and with the model's joint damping, which the policy is simulated with) and the
 #               shipped TD4 tracking policy on the cyclic running clip and write the EMG report
-#               of both (out/emg_report/report.html)
+#               of all three (out/emg_report/report.html)
 #   make test   set up, then run the test suite (also what CI runs)
 # and for developers: make test-fast (tests marked slow left out), make lint (ruff, as CI runs it),
 # make reports (rebuild every folder under reports/; scripts/reports.sh FOLDER for one)
@@ -31,10 +32,13 @@ demo: setup
 	    || exit 1; \
 	done
 	$(BIN)/ostrich-static-opt --clip cyclic --out-file out/cyclic_static_opt.npz --force
+	$(BIN)/ostrich-static-opt --clip cyclic --model-damping --out-file out/cyclic_static_opt_damped.npz \
+	  --force
 	$(BIN)/ostrich-rollout --task ostrich/mocap_tracking --clip cyclic --mode test \
 	  --policy policies/mocap_tracking_cyclic --steps 1000 --first-episode \
 	  --record out/cyclic_td4_policy.npz --force
 	$(BIN)/ostrich-emg-report --excitations static_optimisation=out/cyclic_static_opt.npz \
+	  --excitations static_optimisation_damped=out/cyclic_static_opt_damped.npz \
 	  --excitations td4_policy=out/cyclic_td4_policy.npz --out out/emg_report --force
 
 test: setup

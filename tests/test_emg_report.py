@@ -64,7 +64,8 @@ def test_cli_writes_the_whole_report(tmp_path, capsys):
         assert (out / name).is_file(), name
     timing = pd.read_csv(out / "timing.csv")
     assert list(timing.columns) == ["muscle", "source", "burst", "onset_pct", "offset_pct"]
-    assert "disagree most" in (out / "report.html").read_text()
+    page = (out / "report.html").read_text()
+    assert "disagree most" in page and "joint damping not recorded" in page  # an older file
 
 
 def test_a_labs_raw_emg_joins_the_comparison(tmp_path, capsys):
@@ -115,11 +116,12 @@ def test_a_labs_c3d_file_with_events(tmp_path, capsys):
 
 
 def test_several_excitation_files_side_by_side(tmp_path, capsys):
-    early = _synthetic(tmp_path)
+    early = _synthetic(tmp_path, joint_damping=np.zeros(8))
     phase = (np.arange(FRAMES) * 0.01 % CYCLE_S) / CYCLE_S
     late = np.zeros((FRAMES, 2))
     late[:, 0] = np.where((phase >= 0.6) & (phase < 0.8), 0.8, 0.0)  # r_gl in swing
-    swing = _synthetic(tmp_path, "swing.npz", excitations=late)
+    swing = _synthetic(tmp_path, "swing.npz", excitations=late,
+                       joint_damping=np.r_[np.full(6, 5.0), 0.5, 0.5])  # median: 5
     out = tmp_path / "report"
     assert report_main(["--excitations", f"policy={swing}", "--excitations", f"static={early}",
                         "--out", str(out)]) == 0
@@ -137,6 +139,8 @@ def test_several_excitation_files_side_by_side(tmp_path, capsys):
     assert "jaccard (policy)" in summary.columns and "jaccard (static)" in summary.columns
     printed = capsys.readouterr().out
     assert "policy: 2 strides, mean Jaccard" in printed and "static: 2 strides" in printed
+    page = (out / "report.html").read_text()  # each source's dynamics, read from its file
+    assert "policy: joint damping 5 N m s/rad; static: no joint damping" in page
     assert report_main(["--excitations", f"a={early}", "--excitations", f"a={swing}",
                         "--out", str(tmp_path / "other")]) == 2
     assert "given twice" in capsys.readouterr().err and not (tmp_path / "other").exists()

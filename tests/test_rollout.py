@@ -64,6 +64,8 @@ def test_rollout_file_is_what_the_emg_report_reads(tmp_path, capsys):
     assert arrays["stance"].any()  # the bird lands on its feet
     carried = np.median(arrays["foot_forces"].sum(axis=1))
     assert 0.5 * 771 < carried < 2.0 * 771  # about its weight, 78.6 kg * 9.81
+    # simulated with the published damping: 5 N m s/rad on every degree of freedom (56)
+    assert arrays["joint_damping"].shape == (56,) and np.all(arrays["joint_damping"] == 5.0)
     # 0.2 s of standing holds no complete stride: a clear message, no report.
     assert report_main(["--excitations", str(path), "--out", str(tmp_path / "r")]) == 2
     assert "no complete stride" in capsys.readouterr().err and not (tmp_path / "r").exists()

@@ -14,7 +14,7 @@ from workbench.inverse.cli import static_opt_main
 from workbench.inverse.foot_contact import PYRAMID_MU
 from workbench.inverse.frame_balance import FrameBalance
 from workbench.inverse.smoothing import interior_frames, smoothed_derivatives
-from workbench.inverse.static_optimization import static_optimization
+from workbench.inverse.static_optimization import result_arrays, static_optimization
 from workbench.mocap import load_clip
 
 
@@ -235,6 +235,10 @@ def test_the_models_joint_damping_is_left_out_unless_asked_for(models):
     assert model.dof_damping[:6].min() > 0 and not inverse_model(model).dof_damping.any()
     expected = model.dof_damping[:6] * without.qvel[:, :6]
     assert kept.residuals - without.residuals == pytest.approx(expected, abs=1e-6)
+    # the file says which: the model's damping per degree of freedom, or none
+    assert np.array_equal(result_arrays(kept)["joint_damping"], model.dof_damping)
+    assert result_arrays(without)["joint_damping"].shape == (model.nv,)
+    assert not result_arrays(without)["joint_damping"].any()
 
 
 def test_joint_torques_are_what_muscles_and_reserves_supply(models, solved):

@@ -204,6 +204,7 @@ def run(config: RolloutConfig) -> RolloutResult:
                                          for i in range(env.physics.model.nu)])
     arrays["joint_names"] = np.array([env.physics.model.id2name(i, "joint")
                                       for i in range(env.physics.model.njnt)])
+    arrays["joint_damping"] = env.physics.model.dof_damping.copy()  # what it was simulated with
     result = RolloutResult(arrays["rewards"], episodes, env.unstable_steps, arrays, frames)
     _write(result, config)
     return result

@@ -15,6 +15,7 @@ from workbench.emg.compare import (
     ExcitationFileError,
     combine,
     compare,
+    joint_damping_text,
     load_excitations,
     peer_metrics,
 )
@@ -65,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         peers = peer_metrics(reference, described)
         if config.emg_csv or config.emg_events or config.emg_c3d:
             reference, described, envelopes = _with_lab_emg(reference, described, config)
-        comparisons, left_out = _compare_each(sources, config, (reference, described),
+        comparisons, left_out, damping = _compare_each(sources, config, (reference, described),
                                               load_muscle_map(config.muscle_map), envelopes)
         comparison = combine(comparisons)
         inputs = [str(path) for path in sources.values()] + [
@@ -74,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
                                    config.emg_c3d) if path]
         command = shlex.join(["ostrich-emg-report", *(sys.argv[1:] if argv is None else argv)])
         write_report(comparison, peers, config.out,
-                     notes=[f"Left out: {note}." for note in left_out], force=config.force,
+                     notes=[f"Left out: {note}." for note in left_out] + [damping],
+                     force=config.force,
                      provenance={"command": command, "inputs": inputs})
         emg = comparison.emg_metrics()
         for label, strides in comparison.stride_counts.items():
@@ -90,14 +92,15 @@ def main(argv: list[str] | None = None) -> int:
 
 def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, envelopes):
     """Each file's comparison; files without a stride are left out (named) when there are
-    several, and are an error alone."""
-    comparisons, left_out = [], []
+    several, and are an error alone. Also a sentence on each compared file's joint damping."""
+    comparisons, left_out, damping = [], [], []
     for label, path in sources.items():
         arrays = load_excitations(path)
         try:
             comparisons.append(compare(arrays, config.on, config.off, reference=reference[0],
                                        mapping=mapping, envelopes=envelopes, source=label,
                                        sources=reference[1]))
+            damping.append(f"{label}: {joint_damping_text(arrays)}")
         except NoStrideError as error:
             if len(sources) == 1:
                 raise NoStrideError(f"{path}: {error}") from error
@@ -106,7 +109,11 @@ def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, en
         print(f"left out: {note}")
     if not comparisons:
         raise NoStrideError("no --excitations file has a complete stride")
-    return comparisons, left_out
+    return comparisons, left_out, (
+        "Dynamics behind each source (median over its degrees of freedom): " + "; ".join(damping)
+        + ". Simulations use the model's joint damping; static optimisation leaves it out unless "
+        "given --model-damping (the published 5 N m s/rad is a simulation aid, not a tissue "
+        "property).")
 
 
 def excitation_sources(values) -> dict[str, Path]:

@@ -121,6 +121,15 @@ def load_excitations(path: Path | str) -> dict[str, np.ndarray]:
     return arrays
 
 
+def joint_damping_text(arrays: dict[str, np.ndarray]) -> str:
+    """How a file's dynamics damped the joints: its ``joint_damping`` (per degree of freedom,
+    N m s/rad; rollouts and static optimisation write it) as its median, or "not recorded"."""
+    if "joint_damping" not in arrays:
+        return "joint damping not recorded"
+    median = float(np.median(arrays["joint_damping"]))
+    return "no joint damping" if median == 0 else f"joint damping {median:.3g} N m s/rad"
+
+
 def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
             foot: int = 0, reference: pd.DataFrame | None = None,
             mapping: dict[str, list[str]] | None = None,

@@ -95,6 +95,9 @@ class StaticOptimizationResult:
     contact_moments: np.ndarray | None = None
     """(frames, feet, 3) N m, world frame: the moment of each foot's contact forces about its
     centre of pressure (a free moment; zero for one contact point)."""
+    joint_damping: np.ndarray | None = None
+    """(nv,) the joint damping the balance included, N m s/rad for hinges, N s/m for slides
+    (zeros: none, static optimisation's default; see ``inverse_model``)."""
     com_shift: np.ndarray | None = None
     """(3,) m, trunk frame: how residual reduction moved the trunk's centre of mass (the model
     solved on is ``com_adjustment.shifted_model(model, com_shift)``); None: not reduced."""
@@ -179,7 +182,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
         np.arange(len(qpos)) * clip.timestep_s, qpos, qvel, out.activations, excitations,
         out.forces, out.residuals, out.reserves, out.stance, out.infeasible, names, joints,
         clock.perf_counter() - start, tuple(feet), qacc, contact_points=out.points,
-        contact_moments=out.moments)
+        contact_moments=out.moments, joint_damping=inverse.dof_damping.copy())
 
 
 def _muscle_weights(model, muscles: np.ndarray, muscle_weights, weighting: str) -> np.ndarray:
@@ -205,6 +208,8 @@ def result_arrays(result: StaticOptimizationResult) -> dict[str, np.ndarray]:
             # enough to recompute the balance from the file alone:
             "qacc": result.qacc, "contact_bodies": np.array(result.feet),
             "contact_points": result.contact_points, "contact_moments": result.contact_moments,
+            **({"joint_damping": result.joint_damping}
+               if result.joint_damping is not None else {}),
             **({"root_shift": result.root_shift} if result.root_shift is not None else {}),
             **({"com_shift": result.com_shift} if result.com_shift is not None else {})}
 
