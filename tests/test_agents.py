@@ -200,3 +200,27 @@ def test_learning_curves_average_runs_on_common_steps(tmp_path):
     assert [list(log.steps) for log in cut] == [[100], [100]]
     assert curves_main(["--runs", str(tmp_path / "a"), "--max-steps", "200", "--out-file",
                         str(tmp_path / "cut.png")]) == 0
+
+
+def test_a_resumes_method_change_is_marked_on_the_curve(tmp_path):
+    """changes.csv rows become dashed lines at their steps, labelled with the new value, on
+    both panels; ``--max-steps`` before the change drops it."""
+    import pandas as pd
+
+    from workbench.control.curves import curve_figure
+    from workbench.control.policy import load_changes
+
+    log = pd.DataFrame({"steps": [100, 200, 300], "test_return": [-3.0, -2.0, -1.0],
+                        "train_return": [-3.0, -2.0, -1.0], "test_success_rate": [0, 0.5, 1]})
+    (tmp_path / "run").mkdir()
+    pd.DataFrame({"steps": [150], "option": ["--hindsight-fraction"], "before": [0.0],
+                  "after": [0.8]}).to_csv(tmp_path / "run" / "changes.csv", index=False)
+    changes = load_changes([str(tmp_path / "run")])
+    figure = curve_figure([log], "neck", changes=changes)
+    for axis in figure.axes:
+        marks = [line for line in axis.lines if list(line.get_xdata()) == [150, 150]]
+        assert len(marks) == 1 and marks[0].get_linestyle() == "--"
+    assert [text.get_text() for text in figure.axes[0].texts] == ["--hindsight-fraction 0.8"]
+    assert not figure.axes[1].texts
+    assert load_changes([str(tmp_path / "run")], max_steps=120).empty
+    assert load_changes([str(tmp_path)]) is None  # a run without changes

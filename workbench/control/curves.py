@@ -1,7 +1,9 @@
 """Learning curves: test (and train) return against steps, mean ± sd over runs.
 
 ``curve_png(logs, title)`` draws one or several runs' ``log.csv`` tables;
-several runs are interpolated onto common steps and drawn as mean ± sd.
+several runs are interpolated onto common steps and drawn as mean ± sd. ``changes``
+(rows of a run's ``changes.csv``: steps, option, before, after) are drawn as dashed vertical
+lines where a resume changed a method option, labelled with the option's new value.
 """
 
 from __future__ import annotations
@@ -25,8 +27,24 @@ def mean_and_sd(logs: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.n
     return steps, values.mean(axis=0), values.std(axis=0)
 
 
-def curve_figure(logs: list[pd.DataFrame], title: str, labels: list[str] | None = None):
-    """A matplotlib Figure: test return (and success rate where defined) against steps."""
+def mark_changes(axes, changes: pd.DataFrame | None) -> None:
+    """A dashed grey line on each of ``axes`` at each change's step, labelled on the first."""
+    if changes is None:
+        return
+    for row in changes.drop_duplicates(["steps", "option", "after"]).itertuples():
+        for index, axis in enumerate(axes):
+            axis.axvline(row.steps, color="grey", linestyle="--", linewidth=0.8)
+            if index == 0:
+                axis.annotate(f"{row.option} {row.after}", (row.steps, 1.0), xycoords=(
+                    "data", "axes fraction"), xytext=(2, -2), textcoords="offset points",
+                    fontsize=7, color="grey", va="top", rotation=90,
+                    bbox=dict(facecolor="white", edgecolor="none", alpha=0.8, pad=1))
+
+
+def curve_figure(logs: list[pd.DataFrame], title: str, labels: list[str] | None = None,
+                 changes: pd.DataFrame | None = None):
+    """A matplotlib Figure: test return (and success rate where defined) against steps;
+    ``changes``: see the module docstring."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -57,6 +75,7 @@ def curve_figure(logs: list[pd.DataFrame], title: str, labels: list[str] | None 
             axes[0, 1].plot(steps, mean, label=label or "test", color=colour)
             if len(group) > 1:
                 axes[0, 1].fill_between(steps, mean - sd, mean + sd, alpha=0.2, color=colour)
+    mark_changes(axes[0], changes)
     axes[0, 0].set(xlabel="steps", ylabel="episode return", title=title)
     axes[0, 0].legend(fontsize=8)
     if success:
@@ -65,6 +84,7 @@ def curve_figure(logs: list[pd.DataFrame], title: str, labels: list[str] | None 
     return figure
 
 
-def curve_png(logs: list[pd.DataFrame], title: str, labels: list[str] | None = None) -> bytes:
+def curve_png(logs: list[pd.DataFrame], title: str, labels: list[str] | None = None,
+              changes: pd.DataFrame | None = None) -> bytes:
     """PNG bytes of :func:`curve_figure`."""
-    return png_bytes(curve_figure(logs, title, labels), dpi=100)
+    return png_bytes(curve_figure(logs, title, labels, changes), dpi=100)

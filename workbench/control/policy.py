@@ -159,6 +159,17 @@ def load_logs(runs: list[str], max_steps: int = 0) -> list[pd.DataFrame]:
     return logs
 
 
+def load_changes(runs: list[str], max_steps: int = 0) -> pd.DataFrame | None:
+    """The rows of each run's ``changes.csv`` (where a resume changed a method option; up to
+    ``max_steps`` when positive), together; None when no run has one."""
+    tables = [pd.read_csv(Path(run) / "changes.csv") for run in runs
+              if (Path(run) / "changes.csv").is_file()]
+    if not tables:
+        return None
+    changes = pd.concat(tables, ignore_index=True)
+    return changes[changes["steps"] <= max_steps] if max_steps > 0 else changes
+
+
 def plot_curves(config: CurvesConfig) -> None:
     """Learning curves of ``runs`` (mean ± sd per label) as a PNG."""
     if not config.runs or config.out_file is None:
@@ -167,7 +178,9 @@ def plot_curves(config: CurvesConfig) -> None:
     if config.label and len(config.label) != len(config.runs):
         raise WorkbenchError(f"{len(config.label)} --label for {len(config.runs)} --runs")
     logs = load_logs(config.runs, config.max_steps)
-    write_files_atomically({Path(config.out_file): curve_png(logs, config.title, config.label or None)})
+    changes = load_changes(config.runs, config.max_steps)
+    write_files_atomically({Path(config.out_file): curve_png(logs, config.title, config.label or None,
+                                                             changes)})
 
 
 def run_config(folder: Path) -> dict:

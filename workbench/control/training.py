@@ -229,7 +229,8 @@ class Trainer:
         if self.pretraining is not None:
             files[self.out / "warm_start.json"] = json.dumps(self.pretraining, indent=2) + "\n"
         if len(self.log):
-            files[self.out / "learning_curve.png"] = curve_png([self.log], self.config.task)
+            files[self.out / "learning_curve.png"] = curve_png([self.log], self.config.task,
+                                                                changes=self.changes)
         write_files_atomically(files)
 
     def _write_board(self, row: dict) -> None:
