@@ -115,6 +115,28 @@ def loads_options(model: mujoco.MjModel, loads) -> dict:
 def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     """Static optimisation of ``config.clip`` on the built model (``config.variant``)."""
     check_new_output(config.out_file, option="--out-file", force=config.force)
+    _check_numbers(config)
+    model, clip = _model_and_clip(config)
+    options = dict(feet=tuple(config.feet), stance_from_clip=config.stance_from_clip,
+                   toe_stance=config.toe_stance,
+                   residual_weight=config.residual_weight, reserve_weight=config.reserve_weight,
+                   stance_height_m=config.stance_height_m, stance_speed_m_s=config.stance_speed_m_s,
+                   weighting=config.weighting, activation_dynamics=config.activation_dynamics,
+                   contact_points=config.contact_points, model_damping=config.model_damping)
+    if config.ground_forces is not None:
+        options.update(measured_ground_options(model, config.ground_forces, tuple(config.feet),
+                                               clip, config.ground_forces_start_s,
+                                               config.ground_forces_up))
+    with tqdm(total=clip.frames * (1 + config.residual_passes),
+              desc=f"static optimisation {clip.name}", disable=not config.progress) as bar:
+        result = _solve(model, clip, options, config, bar.update)
+    if config.out_file:
+        write_result(result, config.out_file)
+    return result
+
+
+def _check_numbers(config: StaticOptimizationConfig) -> None:
+    """A WorkbenchError naming the first option outside its range."""
     if config.residual_passes < 0:
         raise WorkbenchError(f"--residual-passes must be at least 0, got {config.residual_passes}")
     if not (np.isfinite(config.max_root_shift_m) and config.max_root_shift_m > 0):
@@ -128,6 +150,10 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
         value = getattr(config, name)
         if not (np.isfinite(value) and value > 0):
             raise WorkbenchError(f"--{name.replace('_', '-')} must be a positive number, got {value}")
+
+
+def _model_and_clip(config: StaticOptimizationConfig):
+    """The built model of ``config.variant`` and ``config.clip`` on it."""
     if (config.tables is None) != (config.specs is None):
         raise WorkbenchError("give --tables and --specs together (another model), or neither")
     source = load_source(config.tables, config.specs)
@@ -141,28 +167,16 @@ def run(config: StaticOptimizationConfig) -> StaticOptimizationResult:
     if clip.qpos.shape[1] != model.nq:
         raise WorkbenchError(f"clip {clip.name} has {clip.qpos.shape[1]} joint positions per frame, "
                              f"variant {config.variant} {model.nq}: a clip of another model")
-    options = dict(feet=tuple(config.feet), stance_from_clip=config.stance_from_clip,
-                   toe_stance=config.toe_stance,
-                   residual_weight=config.residual_weight, reserve_weight=config.reserve_weight,
-                   stance_height_m=config.stance_height_m, stance_speed_m_s=config.stance_speed_m_s,
-                   weighting=config.weighting, activation_dynamics=config.activation_dynamics,
-                   contact_points=config.contact_points, model_damping=config.model_damping)
-    if config.ground_forces is not None:
-        options.update(measured_ground_options(model, config.ground_forces, tuple(config.feet),
-                                               clip, config.ground_forces_start_s,
-                                               config.ground_forces_up))
-    with tqdm(total=clip.frames * (1 + config.residual_passes),
-              desc=f"static optimisation {clip.name}", disable=not config.progress) as bar:
-        if config.residual_passes:
-            reduced = reduce_residuals(model, clip, config.residual_passes, progress=bar.update,
-                                       max_root_shift_m=config.max_root_shift_m,
-                                       max_root_turn_rad=np.deg2rad(config.max_root_turn_deg),
-                                       max_com_shift_m=config.max_com_shift_m, **options)
-            result = dataclasses.replace(reduced.result, root_shift=reduced.root_shift,
-                                         reduction_passes=reduced.passes,
-                                         com_shift=reduced.com_shift_m)
-        else:
-            result = static_optimization(model, clip, progress=bar.update, **options)
-    if config.out_file:
-        write_result(result, config.out_file)
-    return result
+    return model, clip
+
+
+def _solve(model, clip, options: dict, config: StaticOptimizationConfig, progress):
+    """Static optimisation, after ``config.residual_passes`` of residual reduction if any."""
+    if not config.residual_passes:
+        return static_optimization(model, clip, progress=progress, **options)
+    reduced = reduce_residuals(model, clip, config.residual_passes, progress=progress,
+                               max_root_shift_m=config.max_root_shift_m,
+                               max_root_turn_rad=np.deg2rad(config.max_root_turn_deg),
+                               max_com_shift_m=config.max_com_shift_m, **options)
+    return dataclasses.replace(reduced.result, root_shift=reduced.root_shift,
+                               reduction_passes=reduced.passes, com_shift=reduced.com_shift_m)
