@@ -169,17 +169,7 @@ def run(config: CalibrateConfig) -> CalibrationResult:
     """Calibrate every muscle's length range (see ``workbench.calibrate``)."""
     check_config(config)
     source = load_source(config.tables, config.specs)
-    base = (source.settings["variants"].get(config.variant) or {}).get("base")
-    if config.write_tables and base:
-        raise WorkbenchError(f"--write-tables: variant {config.variant} is derived from {base} in "
-                             f"model.yaml and has no muscle rows of its own; writing would change "
-                             f"{base}'s")
-    model = build_model(config.variant, source)
-    muscles = muscle_joints(model)
-    if not muscles:
-        raise WorkbenchError(f"variant {config.variant!r} has no muscles to calibrate")
-    check_names(config.builtin_muscles, [m.muscle for m in muscles], "muscle of the model",
-                "--builtin-muscles")
+    model, muscles = _model_and_muscles(config, source)
     lengths, seconds = LengthModel(model), {}
     start = time.perf_counter()
     with tqdm(total=config.samples, desc="sampling poses", disable=not config.progress) as bar:
@@ -190,15 +180,7 @@ def run(config: CalibrateConfig) -> CalibrationResult:
     with tqdm(total=len(muscles), desc="refining extremes", disable=not config.progress) as bar:
         extremes = _refine_all(lengths, muscles, sampled, config, bar)
     seconds["refinement"] = time.perf_counter() - start
-    rows, problems = [], []
-    for muscle, found in zip(muscles, extremes):
-        row, found_problems = _muscle_row(model, muscle, found, config.samples)
-        rows.append(row)
-        problems += found_problems
-    ranges = pd.DataFrame(rows)
-    groups = source.tables["muscles"].drop_duplicates("name").set_index("name")["group"]
-    ranges.insert(1, "group", [groups.get(name, "") for name in ranges.muscle])
-    _architecture(ranges, source.tables["muscles"], problems)
+    ranges, problems = _range_table(model, muscles, extremes, source, config.samples)
     builtin = None
     if config.builtin:
         start = time.perf_counter()
@@ -210,6 +192,38 @@ def run(config: CalibrateConfig) -> CalibrationResult:
     jumps = _scan(model, muscles, ranges, config, seconds, problems)
     return CalibrationResult(ranges, curves, builtin, jumps, problems, seconds,
                              lengths.evaluations, model, muscles)
+
+
+def _model_and_muscles(config: CalibrateConfig, source):
+    """The built model of ``config.variant`` and its muscles, with the options checked
+    against it."""
+    base = (source.settings["variants"].get(config.variant) or {}).get("base")
+    if config.write_tables and base:
+        raise WorkbenchError(f"--write-tables: variant {config.variant} is derived from {base} in "
+                             f"model.yaml and has no muscle rows of its own; writing would change "
+                             f"{base}'s")
+    model = build_model(config.variant, source)
+    muscles = muscle_joints(model)
+    if not muscles:
+        raise WorkbenchError(f"variant {config.variant!r} has no muscles to calibrate")
+    check_names(config.builtin_muscles, [m.muscle for m in muscles], "muscle of the model",
+                "--builtin-muscles")
+    return model, muscles
+
+
+def _range_table(model, muscles, extremes, source, samples: int):
+    """The length-range table (one row per muscle, with its group and architecture) and the
+    problems found on the way."""
+    rows, problems = [], []
+    for muscle, found in zip(muscles, extremes):
+        row, found_problems = _muscle_row(model, muscle, found, samples)
+        rows.append(row)
+        problems += found_problems
+    ranges = pd.DataFrame(rows)
+    groups = source.tables["muscles"].drop_duplicates("name").set_index("name")["group"]
+    ranges.insert(1, "group", [groups.get(name, "") for name in ranges.muscle])
+    _architecture(ranges, source.tables["muscles"], problems)
+    return ranges, problems
 
 
 def _scan(model, muscles: list[MuscleJoints], ranges: pd.DataFrame, config, seconds: dict,
