@@ -66,8 +66,8 @@ def main(argv: list[str] | None = None) -> int:
         peers = peer_metrics(reference, described)
         if config.emg_csv or config.emg_events or config.emg_c3d:
             reference, described, envelopes = _with_lab_emg(reference, described, config)
-        comparisons, left_out, damping = _compare_each(sources, config, (reference, described),
-                                              load_muscle_map(config.muscle_map), envelopes)
+        comparisons, left_out, damping = _compare_each(
+            sources, config, (reference, described), load_muscle_map(config.muscle_map), envelopes)
         comparison = combine(comparisons)
         inputs = [str(path) for path in sources.values()] + [
             str(path) for path in (config.reference_timing or [])] + [
