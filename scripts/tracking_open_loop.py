@@ -1,0 +1,64 @@
+"""Where the cyclic tracking reward goes when static optimisation's excitations are played
+open-loop (no learning): episode length from frame 0, and the bodies that cost most.
+
+Measured for reports/rl/ablation/README.md (round 6). Needs the two static-optimisation files
+that `make demo` writes (out/cyclic_static_opt.npz, out/cyclic_static_opt_damped.npz):
+    .venv/bin/python scripts/tracking_open_loop.py
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.control.suite import load
+from workbench.control.tracking import rotation_angles
+
+FILES = {"without damping": "out/cyclic_static_opt.npz",
+         "with the model's damping": "out/cyclic_static_opt_damped.npz"}
+
+
+def episode(solution, initial_activations: bool, report_steps=()):
+    """Steps until the tracking episode (test mode, frame 0) ends, and the mean reward."""
+    env = load("ostrich", "mocap_tracking", {"random": 0, "clip": "cyclic", "mode": "test"})
+    env.reset()
+    physics, task = env.physics, env.task
+    if initial_activations:
+        muscles = physics.muscle_ids()
+        physics.data.act[physics.model.actuator_actadr[muscles]] = solution["activations"][0]
+    excitations, rewards = solution["excitations"], []
+    for step in range(1000):
+        timestep = env.step(2 * excitations[min(step + 1, len(excitations) - 1)] - 1)
+        rewards.append(timestep.reward)
+        if step in report_steps:
+            print(f"  step {step}: reward {timestep.reward:.3f}; costliest bodies:",
+                  worst_bodies(task, physics))
+        if timestep.last():
+            break
+    return len(rewards), float(np.mean(rewards))
+
+
+def worst_bodies(task, physics, count: int = 3) -> str:
+    """The neck's share (vertebrae and head) of the reward's exponent, sum of 0.2 d + 0.1 theta
+    over the clip's bodies, and the bodies with the largest terms at this frame."""
+    frame, ids = task.frame(physics), task._body_ids(physics)
+    distance = np.linalg.norm(task.clip.xipos[frame] - physics.data.xipos[ids], axis=1)
+    angle = rotation_angles(task.clip.ximat[frame], physics.data.ximat[ids].reshape(-1, 3, 3))
+    cost = 0.2 * distance + 0.1 * angle
+    neck = np.array([n.startswith("vertebra") or n == "head" for n in task.clip.body_names])
+    order = np.argsort(cost)[::-1][:count]
+    return (f"neck ({neck.sum()} of {len(neck)} bodies) {cost[neck].sum() / cost.sum():.0%} of "
+            f"{cost.sum():.2f}; " + ", ".join(
+                f"{task.clip.body_names[i]} {distance[i]:.2f} m {angle[i]:.2f} rad" for i in order))
+
+
+def main() -> None:
+    for label, path in FILES.items():
+        solution = np.load(path)
+        for initial in (False, True):
+            steps, reward = episode(solution, initial, (0, 3, 7, 15))
+            print(f"{label}, activations {'from the solution' if initial else 'zero'} at frame "
+                  f"0: {steps} steps, mean reward {reward:.3f}")
+
+
+if __name__ == "__main__":
+    main()
