@@ -15,6 +15,7 @@ from workbench.emg.compare import (
     ExcitationFileError,
     combine,
     compare,
+    joint_damping_note,
     joint_damping_text,
     load_excitations,
     peer_metrics,
@@ -93,14 +94,14 @@ def main(argv: list[str] | None = None) -> int:
 def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, envelopes):
     """Each file's comparison; files without a stride are left out (named) when there are
     several, and are an error alone. Also a sentence on each compared file's joint damping."""
-    comparisons, left_out, damping = [], [], []
+    comparisons, left_out, damping = [], [], {}
     for label, path in sources.items():
         arrays = load_excitations(path)
         try:
             comparisons.append(compare(arrays, config.on, config.off, reference=reference[0],
                                        mapping=mapping, envelopes=envelopes, source=label,
                                        sources=reference[1]))
-            damping.append(f"{label}: {joint_damping_text(arrays)}")
+            damping[label] = joint_damping_text(arrays)
         except NoStrideError as error:
             if len(sources) == 1:
                 raise NoStrideError(f"{path}: {error}") from error
@@ -109,11 +110,7 @@ def _compare_each(sources: dict, config: EmgReportConfig, reference, mapping, en
         print(f"left out: {note}")
     if not comparisons:
         raise NoStrideError("no --excitations file has a complete stride")
-    return comparisons, left_out, (
-        "Dynamics behind each source (median over its degrees of freedom): " + "; ".join(damping)
-        + ". Simulations use the model's joint damping; static optimisation leaves it out unless "
-        "given --model-damping (the published 5 N m s/rad is a simulation aid, not a tissue "
-        "property).")
+    return comparisons, left_out, joint_damping_note(damping)
 
 
 def excitation_sources(values) -> dict[str, Path]:

@@ -130,6 +130,16 @@ def joint_damping_text(arrays: dict[str, np.ndarray]) -> str:
     return "no joint damping" if median == 0 else f"joint damping {median:.3g} N m s/rad"
 
 
+def joint_damping_note(texts: dict[str, str]) -> str:
+    """The report's sentence on the dynamics behind each source: ``texts`` maps each compared
+    source's label to its :func:`joint_damping_text`."""
+    return ("Dynamics behind each source (median over its degrees of freedom): "
+            + "; ".join(f"{label}: {text}" for label, text in texts.items())
+            + ". Simulations use the model's joint damping; static optimisation leaves it out "
+            "unless given --model-damping (the published 5 N m s/rad is a simulation aid, not a "
+            "tissue property).")
+
+
 def compare(arrays: dict[str, np.ndarray], on: float = 0.1, off: float = 0.05,
             foot: int = 0, reference: pd.DataFrame | None = None,
             mapping: dict[str, list[str]] | None = None,
