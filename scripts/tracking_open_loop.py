@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.control.suite import load
-from workbench.control.tracking import rotation_angles
 
 FILES = {"without damping": "out/cyclic_static_opt.npz",
          "with the model's damping": "out/cyclic_static_opt_damped.npz"}
@@ -38,17 +37,13 @@ def episode(solution, initial_activations: bool, report_steps=()):
 
 
 def worst_bodies(task, physics, count: int = 3) -> str:
-    """The neck's share (vertebrae and head) of the reward's exponent, sum of 0.2 d + 0.1 theta
-    over the clip's bodies, and the bodies with the largest terms at this frame."""
-    frame, ids = task.frame(physics), task._body_ids(physics)
-    distance = np.linalg.norm(task.clip.xipos[frame] - physics.data.xipos[ids], axis=1)
-    angle = rotation_angles(task.clip.ximat[frame], physics.data.ximat[ids].reshape(-1, 3, 3))
-    cost = 0.2 * distance + 0.1 * angle
-    neck = np.array([n.startswith("vertebra") or n == "head" for n in task.clip.body_names])
+    """The neck's share (vertebrae and head) of the reward's exponent (the sum over the clip's
+    bodies of 0.2 d + 0.1 theta) and the bodies with the largest terms at this frame."""
+    cost, names = task.tracking_terms(physics), task.clip.body_names
+    neck = np.array([n.startswith("vertebra") or n == "head" for n in names])
     order = np.argsort(cost)[::-1][:count]
     return (f"neck ({neck.sum()} of {len(neck)} bodies) {cost[neck].sum() / cost.sum():.0%} of "
-            f"{cost.sum():.2f}; " + ", ".join(
-                f"{task.clip.body_names[i]} {distance[i]:.2f} m {angle[i]:.2f} rad" for i in order))
+            f"{cost.sum():.2f}; " + ", ".join(f"{names[i]} {cost[i]:.2f}" for i in order))
 
 
 def main() -> None:

@@ -42,11 +42,15 @@ def rotation_angles(reference: np.ndarray, actual: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(cosine, -1.0, 1.0))
 
 
+def tracking_terms(ref_pos, ref_mat, pos, mat) -> np.ndarray:
+    """Each body's term of the reward's exponent, 0.2 |p_ref - p| + 0.1 theta (m, rad)."""
+    distances = np.linalg.norm(np.asarray(ref_pos) - np.asarray(pos), axis=1)
+    return 0.2 * distances + 0.1 * rotation_angles(np.asarray(ref_mat), np.asarray(mat))
+
+
 def tracking_reward(ref_pos, ref_mat, pos, mat) -> float:
     """The tracking reward for bodies at ``pos``/``mat`` against the reference."""
-    distances = np.linalg.norm(np.asarray(ref_pos) - np.asarray(pos), axis=1)
-    angles = rotation_angles(np.asarray(ref_mat), np.asarray(mat))
-    return float(np.prod(np.exp(-0.2 * distances) * np.exp(-0.1 * angles)))
+    return float(np.exp(-tracking_terms(ref_pos, ref_mat, pos, mat).sum()))
 
 
 class MocapTracking(OstrichTask):
@@ -143,11 +147,15 @@ class MocapTracking(OstrichTask):
             obs["reference_velocities"] = self.clip.qvel[following] - physics.data.qvel
         return obs
 
+    def tracking_terms(self, physics) -> np.ndarray:
+        """Each of the clip's bodies' term of the reward's exponent now (:func:`tracking_terms`)."""
+        frame, ids = self.frame(physics), self._body_ids(physics)
+        return tracking_terms(self.clip.xipos[frame], self.clip.ximat[frame],
+                              physics.data.xipos[ids], physics.data.ximat[ids].reshape(-1, 3, 3))
+
     def tracking(self, physics) -> float:
         """The tracking reward in [0, 1] (module docstring), before any residual cost."""
-        frame, ids = self.frame(physics), self._body_ids(physics)
-        return tracking_reward(self.clip.xipos[frame], self.clip.ximat[frame],
-                               physics.data.xipos[ids], physics.data.ximat[ids].reshape(-1, 3, 3))
+        return float(np.exp(-self.tracking_terms(physics).sum()))
 
     def get_reward(self, physics):
         return self.tracking(physics) - self.costs(physics)
