@@ -55,6 +55,44 @@ def test_replace_directory_swaps_whole_outputs_and_spares_other_folders(tmp_path
     assert (mine / "thesis.tex").read_text() == "precious"
 
 
+def _failing_second_rename(monkeypatch, before_failing=lambda: None):
+    """Make the swap's second rename (staging -> out) fail after ``before_failing`` ran."""
+    import workbench.outputs as outputs
+
+    calls, real = [], os.replace
+
+    def replace(source, target):
+        calls.append(target)
+        if len(calls) == 2:
+            before_failing()
+            raise OSError(39, "Directory not empty")
+        return real(source, target)
+
+    monkeypatch.setattr(outputs.os, "replace", replace)
+
+
+def test_a_failed_swap_puts_the_old_output_back_or_keeps_the_other_runs(tmp_path, monkeypatch):
+    from workbench.outputs import replace_directory
+
+    out = tmp_path / "report"
+    replace_directory(out, {out / "report.html": "old"}, marker="report.html")
+    _failing_second_rename(monkeypatch)
+    with pytest.raises(OutputError, match="written by another run"):
+        replace_directory(out, {out / "report.html": "new"}, marker="report.html")
+    assert (out / "report.html").read_text() == "old"  # nothing took its place: it is back
+    assert [p.name for p in tmp_path.iterdir()] == ["report"]
+
+    def other_run_writes():
+        out.mkdir()
+        (out / "report.html").write_text("other")
+
+    _failing_second_rename(monkeypatch, other_run_writes)
+    with pytest.raises(OutputError, match="its output is kept"):
+        replace_directory(out, {out / "report.html": "new"}, marker="report.html")
+    assert (out / "report.html").read_text() == "other"
+    assert [p.name for p in tmp_path.iterdir()] == ["report"]  # no old or staging folder left
+
+
 def test_a_users_file_in_an_earlier_output_is_refused_or_kept_with_force(tmp_path):
     from workbench.outputs import replace_directory
 

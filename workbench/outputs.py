@@ -189,32 +189,50 @@ def replace_directory(out: Path | str, files: dict[Path, bytes | str], marker: s
     out.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.new-"))
     try:
-        for name in kept:  # the user's files, as they were
-            (staging / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(out / name, staging / name, follow_symlinks=False)
-        for path, content in files.items():
-            target = staging / Path(path).relative_to(out)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(content.encode() if isinstance(content, str) else content)
-        (staging / MANIFEST).write_text("".join(f"{name}\n" for name in sorted(written)))
-        os.chmod(staging, 0o777 & ~_umask())
-        old = None
-        try:
-            if out.exists():
-                old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.old-"))
-                os.rmdir(old)
-                os.replace(out, old)
-            os.replace(staging, out)
-        except OSError as error:  # another run put its output there in the meantime
-            if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
-            raise OutputError(f"--out {out} was written by another run at the same time "
-                              f"({error.strerror}); its output is kept") from None
+        _stage(staging, out, files, kept, written)
+        old = _swap_in(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+
+
+def _stage(staging: Path, out: Path, files: dict[Path, bytes | str], kept: list[str],
+           written: set[str]) -> None:
+    """Fill ``staging`` with the user's ``kept`` files from ``out``, ``files`` and a manifest."""
+    for name in kept:  # the user's files, as they were
+        (staging / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(out / name, staging / name, follow_symlinks=False)
+    for path, content in files.items():
+        target = staging / Path(path).relative_to(out)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(content.encode() if isinstance(content, str) else content)
+    (staging / MANIFEST).write_text("".join(f"{name}\n" for name in sorted(written)))
+    os.chmod(staging, 0o777 & ~_umask())
+
+
+def _swap_in(staging: Path, out: Path) -> Path | None:
+    """Rename ``out`` aside and ``staging`` to ``out``; the old folder's new name (or None).
+
+    If ``staging`` cannot take the place (another run wrote ``out`` in between), the old
+    folder goes back where it was when that place is still free, else it is dropped."""
+    old = None
+    try:
+        if out.exists():
+            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.old-"))
+            os.rmdir(old)
+            os.replace(out, old)
+        os.replace(staging, out)
+    except OSError as error:
+        if old is not None and old.exists():
+            if out.exists():  # another run put its output there in the meantime
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.replace(old, out)
+        raise OutputError(f"--out {out} was written by another run at the same time "
+                          f"({error.strerror}); its output is kept") from None
+    return old
 
 
 def _umask() -> int:
