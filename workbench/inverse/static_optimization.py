@@ -143,7 +143,6 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     inverse = inverse_model(model, model_damping)
     muscles = np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
     weights = _muscle_weights(model, muscles, muscle_weights, weighting)
-    dyn = model.actuator_dynprm[muscles]
     check_clip_joints(model, clip)
     qpos, qvel, qacc = smoothed_derivatives(clip.qpos, clip.timestep_s)
     frame = FrameBalance(inverse, muscles, weights, tuple(feet), contact_points)
@@ -155,25 +154,64 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     if stance_from_clip:
         stance_height_m, stance_speed_m_s = clip_stance_thresholds(inverse, qpos, feet,
                                                                    clip.timestep_s)
-    on_toes = foot_stance_on_toes(inverse, frame.contacts, qpos, clip.timestep_s) \
-        if toe_stance and stance is None else np.zeros_like(out.stance)
-    previous = None
+    if stance is None:
+        on_toes = foot_stance_on_toes(inverse, frame.contacts, qpos, clip.timestep_s) \
+            if toe_stance else np.zeros_like(out.stance)
+        stance = _StanceRule(on_toes, stance_height_m, stance_speed_m_s, clip.timestep_s)
+    dynamics = model.actuator_dynprm[muscles, :2] if activation_dynamics else None
+    penalties = (residual_weight, reserve_weight, epsilon)
     for index in range(len(qpos)):
-        muscle, contact, rhs, positions = frame.matrices(qpos[index], qvel[index], qacc[index])
-        rhs = measured.less(frame, rhs, index)
-        speed = np.zeros(len(feet)) if previous is None else \
-            np.linalg.norm(positions - previous, axis=1) / clip.timestep_s
-        previous = positions
-        out.stance[index] = stance[index] if stance is not None else on_toes[index] | \
-            contact_from_kinematics(positions @ frame.up, speed, stance_height_m, stance_speed_m_s)
-        bounds = activation_bounds(out.activations[index - 1], clip.timestep_s, dyn[:, 0],
-                                   dyn[:, 1]) if activation_dynamics and index else None
-        open_columns = frame.contacts.open_columns(out.stance[index] & (measured.forces is None))
-        x, out.infeasible[index] = solve_frame(muscle, contact, rhs, open_columns, weights,
-                                               residual_weight, reserve_weight, epsilon, bounds)
-        out.store(index, x, bounds, open_columns, frame, measured, positions)
+        _solve_one_frame(frame, out, index, (qpos, qvel, qacc), stance, measured, dynamics,
+                         penalties, clip.timestep_s)
         if progress:
             progress(1)
+    return _result(model, clip, muscles, out, qpos, qvel, qacc, inverse, activation_dynamics,
+                   tuple(feet), clock.perf_counter() - start)
+
+
+@dataclass
+class _StanceRule:
+    """Which feet are down from the kinematics: on their toes, or low and slow enough."""
+
+    on_toes: np.ndarray
+    height_m: float
+    speed_m_s: float
+    timestep_s: float
+    previous: np.ndarray | None = None
+
+    def at(self, index: int, positions: np.ndarray, up: np.ndarray) -> np.ndarray:
+        """Stance of each foot at frame ``index`` (called in frame order)."""
+        speed = np.zeros(len(positions)) if self.previous is None else \
+            np.linalg.norm(positions - self.previous, axis=1) / self.timestep_s
+        self.previous = positions
+        return self.on_toes[index] | contact_from_kinematics(positions @ up, speed,
+                                                             self.height_m, self.speed_m_s)
+
+
+def _solve_one_frame(frame: FrameBalance, out: PerFrame, index: int, kinematics, stance,
+                     measured: GivenLoads, dynamics, penalties: tuple, timestep_s: float) -> None:
+    """Solve frame ``index``'s balance and store it in ``out``; ``stance`` is given per frame
+    (frames, feet) or a :class:`_StanceRule`; ``dynamics`` (muscles, 2) the activation and
+    deactivation time constants (s) when activation dynamics bound the activations."""
+    qpos, qvel, qacc = (values[index] for values in kinematics)
+    muscle, contact, rhs, positions = frame.matrices(qpos, qvel, qacc)
+    rhs = measured.less(frame, rhs, index)
+    out.stance[index] = stance.at(index, positions, frame.up) \
+        if isinstance(stance, _StanceRule) else stance[index]
+    bounds = activation_bounds(out.activations[index - 1], timestep_s, dynamics[:, 0],
+                               dynamics[:, 1]) if dynamics is not None and index else None
+    open_columns = frame.contacts.open_columns(out.stance[index] & (measured.forces is None))
+    residual_weight, reserve_weight, epsilon = penalties
+    x, out.infeasible[index] = solve_frame(muscle, contact, rhs, open_columns, frame.weights,
+                                           residual_weight, reserve_weight, epsilon, bounds)
+    out.store(index, x, bounds, open_columns, frame, measured, positions)
+
+
+def _result(model, clip: Clip, muscles, out: PerFrame, qpos, qvel, qacc, inverse,
+            activation_dynamics: bool, feet: tuple[str, ...], seconds: float
+            ) -> StaticOptimizationResult:
+    """The result of the solved frames, with excitations from the activations."""
+    dyn = model.actuator_dynprm[muscles]
     invert = excitations_through_steps if activation_dynamics else excitations_from_activations
     excitations = invert(out.activations, clip.timestep_s, dyn[:, 0], dyn[:, 1])
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in muscles]
@@ -181,7 +219,7 @@ def static_optimization(model: mujoco.MjModel, clip: Clip, residual_weight: floa
     return StaticOptimizationResult(
         np.arange(len(qpos)) * clip.timestep_s, qpos, qvel, out.activations, excitations,
         out.forces, out.residuals, out.reserves, out.stance, out.infeasible, names, joints,
-        clock.perf_counter() - start, tuple(feet), qacc, contact_points=out.points,
+        seconds, feet, qacc, contact_points=out.points,
         contact_moments=out.moments, joint_damping=inverse.dof_damping.copy())
 
 
