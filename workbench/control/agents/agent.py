@@ -49,28 +49,8 @@ class Agent:
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator().manual_seed(seed)
         torch.manual_seed(seed)
-        critic_body = Body(*config.bodies()[1])
-        self.normalizer = Normalizer(observation_size)
-        self.actor = make_actor(config, self.normalizer, observation_size, action_size)
-        self.target_actor = make_actor(config, self.normalizer, observation_size, action_size)
-        atoms = config.critic_atoms or None
-        if config.agent in STOCHASTIC and atoms:
-            raise WorkbenchError(f"{config.agent} has deterministic critics: leave --critic-atoms at 0")
-        count = 2 if config.twin_critics else 1
-        self.critics = [Critic(self.normalizer, observation_size, action_size, critic_body, atoms)
-                        for _ in range(count)]
-        self.target_critics = [Critic(self.normalizer, observation_size, action_size,
-                                      critic_body, atoms) for _ in range(count)]
-        for target, source in zip([self.target_actor] + self.target_critics,
-                                  [self.actor] + self.critics):
-            target.load_state_dict(source.state_dict())
-        self.support = make_atoms(config.value_min, config.value_max, atoms) if atoms else None
-        self.actor_optimizer = torch.optim.Adam(self.actor.body.parameters(),
-                                                lr=config.actor_learning_rate, fused=True)
-        critic_parameters = [p for critic in self.critics for p in critic.body.parameters()]
-        betas = (0.5, 0.999) if config.agent == "crossq" else (0.9, 0.999)  # CrossQ's Adam
-        self.critic_optimizer = torch.optim.Adam(critic_parameters, lr=config.critic_learning_rate,
-                                                 betas=betas, fused=True)
+        self._networks(config, observation_size, action_size)
+        self._optimizers(config)
         self.temperature = None
         if config.agent in STOCHASTIC:
             self._sac_updaters(config, action_size)
@@ -93,6 +73,35 @@ class Agent:
         """Hindsight relabelling (``workbench.control.agents.hindsight``), set by the trainer,
         which knows where a goal task's observation holds its goal."""
         self.updates = 0
+
+    def _networks(self, config: AgentConfig, observation_size: int, action_size: int) -> None:
+        """The normaliser, actor, critics, their target copies and the return atoms."""
+        critic_body = Body(*config.bodies()[1])
+        self.normalizer = Normalizer(observation_size)
+        self.actor = make_actor(config, self.normalizer, observation_size, action_size)
+        self.target_actor = make_actor(config, self.normalizer, observation_size, action_size)
+        atoms = config.critic_atoms or None
+        if config.agent in STOCHASTIC and atoms:
+            raise WorkbenchError(f"{config.agent} has deterministic critics: leave --critic-atoms at 0")
+        count = 2 if config.twin_critics else 1
+        def critics() -> list[Critic]:
+            return [Critic(self.normalizer, observation_size, action_size, critic_body, atoms)
+                    for _ in range(count)]
+
+        self.critics, self.target_critics = critics(), critics()  # in this order: same seeds
+        for target, source in zip([self.target_actor] + self.target_critics,
+                                  [self.actor] + self.critics):
+            target.load_state_dict(source.state_dict())
+        self.support = make_atoms(config.value_min, config.value_max, atoms) if atoms else None
+
+    def _optimizers(self, config: AgentConfig) -> None:
+        """Adam for the actor's body and for all critics' bodies (CrossQ's beta1 = 0.5)."""
+        self.actor_optimizer = torch.optim.Adam(self.actor.body.parameters(),
+                                                lr=config.actor_learning_rate, fused=True)
+        critic_parameters = [p for critic in self.critics for p in critic.body.parameters()]
+        betas = (0.5, 0.999) if config.agent == "crossq" else (0.9, 0.999)  # CrossQ's Adam
+        self.critic_optimizer = torch.optim.Adam(critic_parameters, lr=config.critic_learning_rate,
+                                                 betas=betas, fused=True)
 
     def _sac_updaters(self, config: AgentConfig, action_size: int) -> None:
         entropy = (config.sac_target_entropy if config.sac_target_entropy is not None
