@@ -159,27 +159,10 @@ class GapFiller:
         schedule = torch.optim.lr_scheduler.CosineAnnealingLR(
             optimiser, config.steps, eta_min=config.learning_rate * config.final_learning_rate)
         for _ in range(config.steps):
-            batch_in, batch_out, batch_mask = [], [], []
-            for _ in range(config.batch):
-                track = tracks[rng.integers(len(tracks))]
-                length = min(config.segment_frames, len(track))
-                start = int(rng.integers(0, len(track) - length + 1))
-                missing = rng.random((length, self.markers)) < config.mask_probability
-                missing |= occlusion_mask(length, self.markers, config.occluded_fraction, rng)
-                # relative to the centroid of what is seen, as when filling
-                _, centre = _centred(np.where(missing[..., None], np.nan,
-                                              track[start:start + length]))
-                turn = _yaw(rng.normal(0.0, config.heading_jitter_rad)) @ _heading_rotation(centre)
-                segment = (track[start:start + length] - centre[:, None]) @ turn.T
-                if order is not None and rng.random() < config.mirror_probability:
-                    segment = mirrored(segment, order)
-                pad = config.segment_frames - length
-                batch_in.append(np.pad(_inputs(segment, missing), ((0, pad), (0, 0))))
-                batch_out.append(np.pad(segment.reshape(length, -1), ((0, pad), (0, 0))))
-                weight = np.repeat(missing, 3, axis=1).astype(float)
-                batch_mask.append(np.pad(weight, ((0, pad), (0, 0))))
+            samples = [self._training_sample(tracks[rng.integers(len(tracks))], rng, order)
+                       for _ in range(config.batch)]
             inputs, targets, weights = (torch.as_tensor(np.array(b), dtype=torch.float32)
-                                        for b in (batch_in, batch_out, batch_mask))
+                                        for b in zip(*samples))
             loss = (((self._forward(inputs) - targets) ** 2) * weights).sum() / weights.sum()
             optimiser.zero_grad()
             loss.backward()
@@ -189,6 +172,27 @@ class GapFiller:
             if progress:
                 progress(1)
         return self
+
+    def _training_sample(self, track: np.ndarray, rng: np.random.Generator, order
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One training segment of ``track``: the network's inputs with markers hidden at
+        random, the true positions, and the loss weights (1 where hidden), zero-padded to
+        ``segment_frames``; centred and turned as when filling, mirrored at random."""
+        config = self.config
+        length = min(config.segment_frames, len(track))
+        start = int(rng.integers(0, len(track) - length + 1))
+        missing = rng.random((length, self.markers)) < config.mask_probability
+        missing |= occlusion_mask(length, self.markers, config.occluded_fraction, rng)
+        # relative to the centroid of what is seen, as when filling
+        _, centre = _centred(np.where(missing[..., None], np.nan, track[start:start + length]))
+        turn = _yaw(rng.normal(0.0, config.heading_jitter_rad)) @ _heading_rotation(centre)
+        segment = (track[start:start + length] - centre[:, None]) @ turn.T
+        if order is not None and rng.random() < config.mirror_probability:
+            segment = mirrored(segment, order)
+        pad = ((0, config.segment_frames - length), (0, 0))
+        weight = np.repeat(missing, 3, axis=1).astype(float)
+        return (np.pad(_inputs(segment, missing), pad),
+                np.pad(segment.reshape(length, -1), pad), np.pad(weight, pad))
 
     def fill(self, observed: np.ndarray) -> np.ndarray:
         """``observed`` (frames, markers, 3) with NaN where missing, filled."""
