@@ -64,39 +64,51 @@ def ik_command(argv: list[str]) -> int:
                           "kinematics.")
 
     def main():
-        if not (math.isfinite(config.floor_noise_m) and config.floor_noise_m >= 0):
-            raise WorkbenchError(f"--floor-noise-m must be 0 or a positive number, got "
-                                 f"{config.floor_noise_m}")
-        if not (math.isfinite(config.pose_prior_weight) and config.pose_prior_weight >= 0):
-            raise WorkbenchError(f"--pose-prior-weight must be 0 or a positive number, got "
-                                 f"{config.pose_prior_weight}")
+        _check_weights(config)
         check_new_output(config.out, directory=True, force=config.force)
         model = build_model(config.variant)
         markers = load_markers(config.markers)
         check_marker_bodies(model, markers, config.markers, config.variant)
-        prior = config.pose_prior_weight > 0 and (config.pose_prior or config.variant == "full")
-        ik = IKConfig(iterations=config.iterations, floor_noise_m=config.floor_noise_m,
-                      joint_accelerations=load_joint_accelerations(config.joint_accelerations),
-                      pose_prior=load_pose_prior(config.pose_prior) if prior else None,
-                      pose_prior_weight=config.pose_prior_weight)
         setup = MarkersToClips(config.rate_hz, config.scale, config.fill, config.up or None,
-                               config.ground, ik)
+                               config.ground, _ik_config(config))
         with tqdm(total=config.iterations, desc="inverse kinematics") as bar:
             result = markers_to_clips(model, config.files, markers, setup, bar.update)
         for note in result.notes:
             print(note, file=sys.stderr)
-        offsets = markers[["name", "body"]].assign(pos_x_m=result.offsets[:, 0],
-                                                   pos_y_m=result.offsets[:, 1],
-                                                   pos_z_m=result.offsets[:, 2],
-                                                   basis="fitted by ostrich-mocap ik")
-        files = {config.out / f"{clip.name}.npz": clip_bytes(clip) for clip in result.clips}
-        files[config.out / "report.csv"] = result.report.to_csv(index=False, float_format="%.5g")
-        files[config.out / "offsets.csv"] = offsets.to_csv(index=False, float_format="%.6f")
-        files[config.out / "marker_errors.csv"] = result.marker_errors.to_csv(
-            index=False, float_format="%.5g")
-        files[config.out / "marker_errors.png"] = marker_errors_png(result.marker_errors)
-        replace_directory(config.out, files, "report.csv", force=config.force)
+        replace_directory(config.out, _output_files(config.out, markers, result), "report.csv",
+                          force=config.force)
         print(result.report.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         print(f"wrote {len(result.clips)} clip(s) to {config.out}")
 
     return run_cli(main)
+
+
+def _check_weights(config: IKCommand) -> None:
+    for name, value in (("--floor-noise-m", config.floor_noise_m),
+                        ("--pose-prior-weight", config.pose_prior_weight)):
+        if not (math.isfinite(value) and value >= 0):
+            raise WorkbenchError(f"{name} must be 0 or a positive number, got {value}")
+
+
+def _ik_config(config: IKCommand) -> IKConfig:
+    """The solver's settings; the pose prior applies by default on the full bird only."""
+    prior = config.pose_prior_weight > 0 and (config.pose_prior or config.variant == "full")
+    return IKConfig(iterations=config.iterations, floor_noise_m=config.floor_noise_m,
+                    joint_accelerations=load_joint_accelerations(config.joint_accelerations),
+                    pose_prior=load_pose_prior(config.pose_prior) if prior else None,
+                    pose_prior_weight=config.pose_prior_weight)
+
+
+def _output_files(out: Path, markers, result) -> dict[Path, bytes | str]:
+    """The clips, the report, the fitted marker offsets and the marker errors (table, plot)."""
+    offsets = markers[["name", "body"]].assign(pos_x_m=result.offsets[:, 0],
+                                               pos_y_m=result.offsets[:, 1],
+                                               pos_z_m=result.offsets[:, 2],
+                                               basis="fitted by ostrich-mocap ik")
+    files = {out / f"{clip.name}.npz": clip_bytes(clip) for clip in result.clips}
+    files[out / "report.csv"] = result.report.to_csv(index=False, float_format="%.5g")
+    files[out / "offsets.csv"] = offsets.to_csv(index=False, float_format="%.6f")
+    files[out / "marker_errors.csv"] = result.marker_errors.to_csv(index=False,
+                                                                  float_format="%.5g")
+    files[out / "marker_errors.png"] = marker_errors_png(result.marker_errors)
+    return files
