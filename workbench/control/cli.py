@@ -72,6 +72,12 @@ def evaluate_main(argv: list[str] | None = None) -> int:
         speed = table["mean_forward_velocity_m_s"].mean()
         print(f"{table.attrs['task']}: {len(table)} episodes, mean return {table['return'].mean():.3f}, "
               f"success {success:.2f}, forward velocity {speed:.2f} m/s; wrote {config.out_file}")
+        if "tracking_goals_met" in table:
+            print(f"tracking goals met in {int(table['tracking_goals_met'].sum())} of "
+                  f"{len(table)} episodes: mean tracking reward "
+                  f"{table['mean_tracking_reward'].mean():.3f} (goal 0.5), lowest pelvis "
+                  f"{table['min_pelvis_height_m'].min():.2f} m (0.6), fewest strides "
+                  f"{int(table['complete_strides'].min())} (10)")
 
     return run_cli(main)
 

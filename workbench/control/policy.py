@@ -120,8 +120,8 @@ def evaluate(config: EvaluateConfig) -> pd.DataFrame:
     policy = load_policy(config.policy)
     task = config.task or policy.task
     kwargs = dict(policy.task_kwargs)
-    if "mode" in kwargs or config.mode:
-        kwargs["mode"] = config.mode or "test"
+    if "mode" in kwargs or config.mode or "mocap_tracking" in task:
+        kwargs["mode"] = config.mode or "test"  # tracking: from frame 0 unless told
     if config.clip:
         kwargs["clip"] = config.clip
     if config.action_mapping:

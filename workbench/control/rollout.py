@@ -25,14 +25,13 @@ from workbench.build.render import offscreen_renderer, scene_camera
 from workbench.config import option, path_field
 from workbench.control.policy import load_policy, run_config
 from workbench.control.suite import load
+from workbench.control.tracking_goals import STANCE_FORCE_N
 from workbench.control.training_config import ACTION_OPTIONS, trained_task_kwargs
 from workbench.control.workers import flat_observation
 from workbench.errors import WorkbenchError
 from workbench.outputs import FORCE_HELP, check_new_output, write_files_atomically
 
 REFERENCE_RGBA = (0.35, 0.55, 0.95, 0.6)
-STANCE_FORCE_N = 20.0
-"""A foot whose normal contact force exceeds this is in stance (recorded ``stance``)."""
 
 
 @dataclass

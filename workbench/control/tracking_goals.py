@@ -7,6 +7,9 @@ reached the clip's last frame (``clip_steps`` control steps), the pelvis's lowes
 against the run task's fall height (0.6 m), the mean tracking reward per step against 0.5,
 and the complete strides of each foot (strike, toe-off, next strike; the stance the record
 holds, foot force above 20 N) by the gait events the EMG report uses, against 10.
+:class:`TrackingLog` gathers the same quantities step by step during an episode
+(``ostrich-evaluate`` on a tracking task in test mode), with the tracking reward before any
+residual or effort cost.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ from workbench.gait import NoStrideError, contact_events, segment_strides
 FALL_HEIGHT_M = 0.6
 """The run task's pelvis fall height (``workbench.control.tasks.Run.min_pelvis_height``)."""
 MIN_MEAN_REWARD, MIN_STRIDES = 0.5, 10
+STANCE_FORCE_N = 20.0
+"""A foot whose normal contact force exceeds this (N) is in stance, as the EMG report expects."""
 
 
 @dataclass
@@ -55,3 +60,22 @@ def check_tracking(record: dict, clip_steps: int) -> TrackingGoals:
     return TrackingGoals(steps=len(rewards), reached_end=len(rewards) >= clip_steps,
                          min_pelvis_height_m=float(np.min(record["pelvis_height_m"])),
                          mean_reward=float(np.mean(rewards)), strides=strides)
+
+
+class TrackingLog:
+    """The quantities of :func:`check_tracking`, gathered after each step of a tracking
+    episode: time (s), the tracking reward before costs, pelvis height (m) and each foot's
+    stance (normal force above :data:`STANCE_FORCE_N`)."""
+
+    def __init__(self):
+        self.record: dict[str, list] = {"time_s": [], "rewards": [], "pelvis_height_m": [],
+                                        "stance": []}
+
+    def step(self, physics, task) -> None:
+        self.record["time_s"].append(float(physics.data.time))
+        self.record["rewards"].append(task.tracking(physics))
+        self.record["pelvis_height_m"].append(physics.pelvis_height())
+        self.record["stance"].append(physics.feet_contact_forces() > STANCE_FORCE_N)
+
+    def goals(self, clip_steps: int) -> TrackingGoals:
+        return check_tracking(self.record, clip_steps)
