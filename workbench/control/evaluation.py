@@ -7,8 +7,9 @@ environment with ``policy`` (flat float32 observations (N, size) -> actions
 1/0, NaN where the task defines none) and ``mean_forward_velocity_m_s``
 (centre-of-mass velocity along x averaged over the episode's steps, m/s;
 NaN for tasks that are not locomotion, e.g. neck reaching). A tracking task in test or play
-mode (both start at frame 0 without noise; play replays the clip) adds its goals (``workbench.control.tracking_goals``):
-``mean_tracking_reward`` (per step, before any residual or effort cost),
+mode (both start at frame 0 without noise; play replays the clip) adds its goals
+(``workbench.control.tracking_goals``): ``mean_tracking_reward`` (per step, before any
+residual or effort cost),
 ``min_pelvis_height_m``, ``complete_strides`` (of the foot with fewest, by the EMG report's
 gait events) and ``tracking_goals_met`` (1/0: the clip's last frame reached, the pelvis never
 below the run task's fall height, mean tracking reward >= 0.5, >= 10 strides of each foot).
