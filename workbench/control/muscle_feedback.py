@@ -29,8 +29,9 @@ import numpy as np
 
 from workbench.errors import WorkbenchError
 
-ACTION_SPACES = ("excitation", "muscle_length", "reference")
-"""What a muscle task's actions mean (``reference``: tracking only)."""
+ACTION_SPACES = ("excitation", "muscle_length", "reference", "feedforward")
+"""What a muscle task's actions mean (``reference`` and ``feedforward``: tracking only;
+``feedforward``: ``workbench.control.feedforward``)."""
 
 
 @dataclass(frozen=True)

@@ -127,17 +127,21 @@ def mocap_tracking(clip: str = "cyclic", mode: str = "train", time_limit: float 
                    random=None, action_mapping="affine", environment_kwargs=None, residual=None,
                    variant: str = "full", action_space: str = "excitation", feedback=None,
                    effort: float = 0.0, observe_reference: bool = False,
-                   joint_damping: float | None = None):
+                   joint_damping: float | None = None, feedforward: str | None = None,
+                   feedforward_span: float = 0.5):
     """Track a motion clip (``clip``: a name from ``workbench.mocap.list_clips()``) with the
     ``variant`` model: ``full`` (120 muscles) or ``legs`` (68 leg muscles, neck welded);
-    ``action_space`` excitation, muscle_length or reference (lengths around the clip's own);
+    ``action_space`` excitation, muscle_length, reference (lengths around the clip's own) or
+    feedforward (excitations of the static-optimisation file ``feedforward`` of the clip,
+    plus ``feedforward_span`` x the action; ``workbench.control.feedforward``);
     ``observe_reference``: the observation also holds the clip's next frame less the bird's
     joint positions and velocities (``workbench.control.tracking``); ``joint_damping`` (N m
     s/rad) on every joint but the root's instead of the model's own."""
     return _tracking(_physics(_muscle_variant(variant), joint_damping), "ostrich", clip,
                      mode, time_limit, random, action_mapping, environment_kwargs, residual,
                      action_space=action_space, feedback=feedback, effort=effort,
-                     observe_reference=observe_reference)
+                     observe_reference=observe_reference, feedforward=feedforward,
+                     feedforward_span=feedforward_span)
 
 
 def _register_cassie() -> None:

@@ -107,6 +107,9 @@ class OstrichTask(base.Task):
         if self.residual:
             action, self.residual_actions = action[:physics.model.nu], action[physics.model.nu:]
             self.residual.apply(physics, physics.ROOT_BODY, self.residual_actions)
+        if self.action_space == "feedforward":
+            physics.set_control(self.feedforward_controls(physics, action))
+            return
         if self.action_space != "excitation":
             physics.set_control(self.feedback_controls(physics, action))
             return
@@ -124,6 +127,10 @@ class OstrichTask(base.Task):
                                  "actuators are all muscles")
         targets, velocities = self.length_targets(physics, action)
         return self.feedback.excitations(physics.model, physics.data, muscles, targets, velocities)
+
+    def feedforward_controls(self, physics, action: np.ndarray) -> np.ndarray:
+        """Excitations around a static-optimisation solution (``workbench.control.feedforward``)."""
+        raise WorkbenchError("the feedforward action space is for mocap tracking only")
 
     def length_targets(self, physics, action: np.ndarray):
         """Target lengths (m) of the muscles, and reference velocities (m/s) or None."""

@@ -29,6 +29,7 @@ import numpy as np
 
 from workbench.clips import Clip
 from workbench.control.actions import Mapping
+from workbench.control.feedforward import DEFAULT_SPAN, Feedforward
 from workbench.control.tasks import OstrichTask
 from workbench.errors import WorkbenchError
 
@@ -61,8 +62,15 @@ class MocapTracking(OstrichTask):
 
     def __init__(self, clip: Clip, mode: Mode = "train", action_mapping: Mapping = "affine",
                  random=None, residual=None, action_space: str = "excitation", feedback=None,
-                 effort: float = 0.0, observe_reference: bool = False):
+                 effort: float = 0.0, observe_reference: bool = False,
+                 feedforward: str | None = None, feedforward_span: float = DEFAULT_SPAN):
         super().__init__(action_mapping, random, residual, action_space, feedback, effort)
+        if (action_space == "feedforward") != (feedforward is not None):
+            raise WorkbenchError("the feedforward action space needs a static-optimisation file "
+                                 "of the clip (feedforward), and such a file needs that space")
+        self.feedforward = Feedforward(feedforward, clip.frames, feedforward_span) \
+            if feedforward is not None else None
+        self._muscle_names: list[str] | None = None
         if not isinstance(observe_reference, bool):
             raise WorkbenchError(f"observe_reference must be True or False, got {observe_reference!r}")
         self.observe_reference = observe_reference
@@ -121,6 +129,19 @@ class MocapTracking(OstrichTask):
                 velocities.append(data.actuator_velocity[muscles].copy())
             self._reference = np.array(lengths), np.array(velocities)
         return self._reference
+
+    def feedforward_controls(self, physics, action):
+        """``feedforward``: static optimisation's excitations at the next frame + span x a."""
+        muscles = physics.muscle_ids()
+        if len(muscles) != physics.model.nu:
+            raise WorkbenchError("the feedforward action space needs a model whose actuators "
+                                 "are all muscles")
+        if self._muscle_names is None:
+            self._muscle_names = [physics.model.id2name(i, "actuator") for i in muscles]
+        controls = np.zeros(physics.model.nu)
+        controls[muscles] = self.feedforward.excitations_at(self.frame(physics), action,
+                                                            self._muscle_names)
+        return controls
 
     def length_targets(self, physics, action):
         """``reference``: l* = the clip's length at the next frame + a x span x range."""

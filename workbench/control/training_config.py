@@ -47,7 +47,13 @@ class TrainConfig(AgentConfig):
         "muscle tasks: excitation (actions are excitations through --action-mapping), "
         "muscle_length (target lengths in each muscle's calibrated range, turned into "
         "excitations by a feedback law) or reference (tracking: target lengths around the "
-        "clip's own muscle lengths); see workbench.control.muscle_feedback", "excitation")
+        "clip's own muscle lengths; see workbench.control.muscle_feedback) or feedforward "
+        "(tracking: static optimisation's excitations of the clip, --feedforward, plus "
+        "--feedforward-span x the action; see workbench.control.feedforward)", "excitation")
+    feedforward: Path | None = path_field(
+        "feedforward: the static-optimisation .npz of the tracked clip (ostrich-static-opt)")
+    feedforward_span: float = option("feedforward: excitation per unit action around the "
+                                     "solution's (0.5: the affine mapping's slope)", 0.5)
     feedback_stiffness_per_m: float = option(
         "muscle_length/reference: tension per metre of length error, per newton of peak force",
         20.0)
@@ -91,6 +97,10 @@ class TrainConfig(AgentConfig):
             kwargs["feedback"] = {"stiffness_per_m": self.feedback_stiffness_per_m,
                                   "damping_per_m_s": self.feedback_damping_per_m_s,
                                   "reference_span": self.reference_span}
+        if self.action_space == "feedforward":
+            kwargs.pop("feedback")
+            kwargs["feedforward"] = str(self.feedforward) if self.feedforward else None
+            kwargs["feedforward_span"] = self.feedforward_span
         if self.effort_weight:
             kwargs["effort"] = self.effort_weight
         if self.observe_reference:
@@ -131,6 +141,10 @@ class TrainConfig(AgentConfig):
         if self.action_space not in ACTION_SPACES:
             raise WorkbenchError(f"--action-space must be one of {', '.join(ACTION_SPACES)}, got "
                                  f"{self.action_space!r}")
+        if (self.action_space == "feedforward") != (self.feedforward is not None):
+            raise WorkbenchError("--action-space feedforward and --feedforward FILE go together")
+        if not self.feedforward_span > 0:
+            raise WorkbenchError(f"--feedforward-span must be positive, got {self.feedforward_span}")
         self._check_numbers()
         if self.envs_per_worker < 1:
             raise WorkbenchError(f"--envs-per-worker must be >= 1, got {self.envs_per_worker}")
@@ -159,7 +173,7 @@ class TrainConfig(AgentConfig):
                                      f"{getattr(self, name)}")
         for name in ("exploration_scale", "target_action_noise_clip", "residual_force_bw",
                      "residual_cost", "effort_weight", "feedback_stiffness_per_m",
-                     "feedback_damping_per_m_s", "reference_span"):
+                     "feedback_damping_per_m_s", "reference_span", "feedforward_span"):
             if getattr(self, name) < 0:
                 raise WorkbenchError(f"--{name.replace('_', '-')} must be >= 0, got "
                                      f"{getattr(self, name)}")
@@ -176,7 +190,7 @@ class TrainConfig(AgentConfig):
 
 
 ACTION_OPTIONS = ("action_mapping", "variant", "action_space", "feedback", "effort",
-                  "observe_reference", "joint_damping")
+                  "observe_reference", "joint_damping", "feedforward", "feedforward_span")
 """Task options that define a policy's model, observations and actions: a rollout uses the
 policy's own."""
 
@@ -197,7 +211,7 @@ def saved_config(out: Path) -> TrainConfig:
         raise CheckpointError(f"{out} holds no run to resume (no config.json)")
     try:
         values = json.loads(path.read_text())
-        for name in ("out", "init_from_static_opt"):
+        for name in ("out", "init_from_static_opt", "feedforward"):
             values[name] = Path(values[name]) if values.get(name) else None
         return TrainConfig(**values)
     except (ValueError, TypeError) as error:
