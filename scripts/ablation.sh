@@ -50,6 +50,13 @@ case "$variant" in
   # with 5, static optimisation of cyclic needs 43 % more mean activation (0.163 vs 0.114).
   simba_damping) lever=(--network simba --joint-damping 0.5) ;;
   residual) lever=(--residual-force-bw 0.5 --residual-cost 0.1 --residual-anneal-steps 150000) ;;
+  # A residual around static optimisation's excitations of the clip, solved with the model's
+  # joint damping (the policy is simulated with it): action 0 plays the solution open-loop
+  # (22-27 control steps from frame 0), so learning starts where the other levers end.
+  feedforward)
+    ff=runs/cyclic_static_opt_damped.npz
+    [ -f "$ff" ] || .venv/bin/ostrich-static-opt --clip cyclic --model-damping --out-file "$ff"
+    lever=(--action-space feedforward --feedforward "$ff") ;;
   *) echo "unknown variant $variant" >&2; exit 2 ;;
 esac
 light="reports/rl/ablation/runs/$task/${variant}_seed$seed/resume"
