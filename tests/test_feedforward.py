@@ -103,3 +103,13 @@ def test_a_feedforward_policy_is_evaluated_and_rolled_out_with_its_own_file(tmp_
     for step, row in enumerate(excitations):
         base = np.array([columns[name][step + 1] for name in names])
         assert np.all(np.abs(row - base) <= 0.2 + 1e-12)
+
+
+def test_warm_start_refuses_action_spaces_other_than_excitations(tmp_path):
+    from workbench.control.warm_start import clip_observations
+
+    _solution_file(tmp_path / "so.npz")
+    env = _legs(tmp_path / "so.npz")
+    arrays = {"activations": np.zeros((3, 68)), "excitations": np.zeros((3, 68))}
+    with pytest.raises(ValueError, match="excitation action space, not 'feedforward'"):
+        clip_observations(env, arrays)

@@ -27,6 +27,10 @@ def clip_observations(env, arrays: dict) -> tuple[np.ndarray, np.ndarray]:
     task, physics = env.task, env.physics
     if getattr(task, "action_mapping", "affine") != "affine":
         raise WorkbenchError("warm start needs the affine action mapping")
+    if getattr(task, "action_space", "excitation") != "excitation":
+        raise WorkbenchError(f"warm start needs the excitation action space, not "
+                             f"{task.action_space!r} (feedforward already starts from the "
+                             "solution)")
     act = arrays["activations"]
     frames = len(act)
     if frames > task.clip.frames or act.shape[1] != physics.model.na:
