@@ -113,3 +113,18 @@ def test_warm_start_refuses_action_spaces_other_than_excitations(tmp_path):
     arrays = {"activations": np.zeros((3, 68)), "excitations": np.zeros((3, 68))}
     with pytest.raises(ValueError, match="excitation action space, not 'feedforward'"):
         clip_observations(env, arrays)
+
+
+def test_a_rollout_plays_a_solution_open_loop_and_refuses_it_for_other_action_spaces(tmp_path):
+    from workbench.control.rollout import RolloutConfig
+    from workbench.control.rollout import run as rollout
+
+    columns = _solution_file(tmp_path / "so.npz", seed=4)
+    record = rollout(RolloutConfig(task="ostrich/mocap_tracking", policy="zero", mode="test",
+                                   steps=4, feedforward=tmp_path / "so.npz")).record
+    for step, row in enumerate(record["excitations"]):
+        assert np.allclose(row, [columns[name][step + 1] for name in record["actuator_names"]],
+                           rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="trained with the excitation action space"):
+        rollout(RolloutConfig(task="ostrich/mocap_tracking", policy="policies/mocap_tracking_cyclic",
+                              steps=2, feedforward=tmp_path / "so.npz"))

@@ -47,6 +47,10 @@ class RolloutConfig:
     mode: str | None = option("mode for ostrich/mocap_tracking: train, test or play", None)
     action_mapping: str | None = option("action mapping of the task: affine or published "
                                         "(default: a trained policy's own, else affine)", None)
+    feedforward: Path | None = path_field(
+        "mocap tracking: play this static-optimisation file's excitations of the clip, the "
+        "policy's actions a correction around them (--policy zero: the solution open-loop; "
+        "workbench.control.feedforward)")
     video: Path | None = path_field("write an MP4 video here")
     strip: Path | None = path_field("write a PNG strip of frames here")
     record: Path | None = path_field("per-step record to write (.npz: time, qpos, qvel, excitations, "
@@ -78,11 +82,18 @@ def _task_kwargs(config: RolloutConfig) -> dict:
         kwargs["clip"] = config.clip
     if config.mode is not None:
         kwargs["mode"] = config.mode
+    trained_space = None
     if Path(config.policy).is_dir() and (Path(config.policy) / "config.json").is_file():
         trained = trained_task_kwargs(run_config(Path(config.policy)))  # its model and actions
         kwargs |= {k: v for k, v in trained.items() if k in ACTION_OPTIONS}
+        trained_space = trained.get("action_space", "excitation")
     if config.action_mapping:
         kwargs["action_mapping"] = config.action_mapping
+    if config.feedforward is not None:
+        if trained_space not in (None, "feedforward"):
+            raise WorkbenchError(f"--feedforward: policy {config.policy} was trained with the "
+                                 f"{trained_space} action space, not feedforward")
+        kwargs["action_space"], kwargs["feedforward"] = "feedforward", str(config.feedforward)
     return kwargs
 
 
