@@ -29,6 +29,7 @@ from workbench.studies import (
     residuals,
     rl_ablation,
     stance,
+    tracking_terms,
 )
 
 STUDIES: dict[str, tuple[type, Callable, str]] = {
@@ -62,6 +63,8 @@ STUDIES: dict[str, tuple[type, Callable, str]] = {
                  "The shipped policies' training and evaluation in one table"),
     "rl-ablation": (rl_ablation.AblationConfig, rl_ablation.report,
                     "The learning ablation's table, curves and runs' light artefacts"),
+    "tracking-terms": (tracking_terms.TrackingTermsConfig, tracking_terms.run,
+                       "Where a tracking rollout loses its reward, body group by group"),
 }
 """Subcommand: (config dataclass, run, description)."""
 ADD_VARIANT = {"legs-variant": legs_variant.add_to_specs,
