@@ -17,6 +17,9 @@ With ``observe_reference`` the observation also holds where the clip goes next:
 slides in m, hinges in rad; the frame the step's reward is scored at), and
 ``reference_velocities``, the clip's joint velocities there less the bird's, as DeepMimic-style
 trackers observe their target beside a phase (here ``time_left``).
+
+With ``action_space="feedforward"`` and ``feedforward`` a static-optimisation file of the clip,
+actions are corrections around the solution's excitations (``workbench.control.feedforward``).
 """
 
 from __future__ import annotations
