@@ -76,8 +76,10 @@ def test_other_tasks_have_no_tracking_columns():
 
     env = load("ostrich", "neck_reach", {"random": 0})
     size = env.action_spec().shape[0]
-    table = run_episodes(env, lambda observations: np.zeros((1, size)), 1)
+    ticks = []
+    table = run_episodes(env, lambda observations: np.zeros((1, size)), 2, ticks.append)
     assert not set(TRACKING_COLUMNS) & set(table.columns)
+    assert ticks == [1, 1]  # one progress step per episode
     train = load("ostrich", "mocap_tracking", {"random": 0, "clip": "cyclic", "mode": "train"})
     table = run_episodes(train, lambda observations: np.zeros((1, 120)), 1)
     assert not set(TRACKING_COLUMNS) & set(table.columns)  # random start frames: no goals

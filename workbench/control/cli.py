@@ -70,8 +70,9 @@ def evaluate_main(argv: list[str] | None = None) -> int:
         table = evaluate(config)
         success = table["success"].mean()
         speed = table["mean_forward_velocity_m_s"].mean()
+        wrote = f"; wrote {config.out_file}" if config.out_file else ""
         print(f"{table.attrs['task']}: {len(table)} episodes, mean return {table['return'].mean():.3f}, "
-              f"success {success:.2f}, forward velocity {speed:.2f} m/s; wrote {config.out_file}")
+              f"success {success:.2f}, forward velocity {speed:.2f} m/s{wrote}")
         if "tracking_goals_met" in table:
             print(f"tracking goals met in {int(table['tracking_goals_met'].sum())} of "
                   f"{len(table)} episodes: mean tracking reward "

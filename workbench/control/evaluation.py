@@ -58,8 +58,12 @@ def run_episode(env, policy) -> dict:
     return row
 
 
-def run_episodes(env, policy, episodes: int) -> pd.DataFrame:
-    """``episodes`` whole episodes (see module docstring)."""
-    rows = [{"episode": index, **run_episode(env, policy)} for index in range(episodes)]
+def run_episodes(env, policy, episodes: int, progress=None) -> pd.DataFrame:
+    """``episodes`` whole episodes (see module docstring); ``progress(1)`` after each."""
+    rows = []
+    for index in range(episodes):
+        rows.append({"episode": index, **run_episode(env, policy)})
+        if progress:
+            progress(1)
     columns = COLUMNS + (TRACKING_COLUMNS if tracks_from_frame_zero(env) else [])
     return pd.DataFrame(rows, columns=columns)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from tqdm.auto import tqdm
 
 from workbench.config import option, path_field
 from workbench.control.agents.config import AgentConfig
@@ -107,6 +108,7 @@ class EvaluateConfig:
                                         "(default: the one the policy was trained with)", None)
     out_file: Path | None = path_field("per-episode CSV to write")
     force: bool = option(FORCE_HELP, False)
+    progress: bool = option("show a progress bar (episodes)", False)
 
 
 def evaluate(config: EvaluateConfig) -> pd.DataFrame:
@@ -126,7 +128,10 @@ def evaluate(config: EvaluateConfig) -> pd.DataFrame:
         kwargs["clip"] = config.clip
     if config.action_mapping:
         kwargs["action_mapping"] = config.action_mapping
-    table = run_episodes(load_task(task, config.seed, kwargs), policy, config.episodes)
+    with tqdm(total=config.episodes, desc=f"evaluate {task}", unit="episode",
+              disable=not config.progress) as bar:
+        table = run_episodes(load_task(task, config.seed, kwargs), policy, config.episodes,
+                             bar.update)
     table.attrs["task"] = task
     if config.out_file:
         write_files_atomically({Path(config.out_file): table.to_csv(index=False)})
