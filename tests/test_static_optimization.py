@@ -88,10 +88,22 @@ def test_activation_dynamics_inversion_recovers_the_excitation():
     assert np.abs(recovered[200:-200] - excitation[200:-200]).max() < 0.01
 
 
-def test_cli_writes_the_per_frame_file(tmp_path, capsys):
-    out = tmp_path / "so.npz"
-    assert static_opt_main(["--clip", "0026", "--out-file", str(out)]) == 0
-    assert "0 infeasible" in capsys.readouterr().out
+@pytest.fixture(scope="module")
+def cli_file(tmp_path_factory):
+    """``ostrich-static-opt --clip 0026``'s file and what it printed (solved once: two tests
+    read it)."""
+    import contextlib
+    import io
+
+    out, printed = tmp_path_factory.mktemp("cli") / "so.npz", io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert static_opt_main(["--clip", "0026", "--out-file", str(out)]) == 0
+    return out, printed.getvalue()
+
+
+def test_cli_writes_the_per_frame_file(cli_file):
+    out, printed = cli_file
+    assert "0 infeasible" in printed
     data = np.load(out)
     assert {"time_s", "qpos", "qvel", "activations", "excitations", "contact_forces", "residuals",
             "reserves", "stance", "infeasible", "actuator_names"} <= set(data.files)
@@ -148,12 +160,10 @@ def test_applied_loads_equal_mujocos_own(models, segment):
     assert np.allclose(frame.applied(forces), at_com, rtol=1e-12, atol=1e-9)
 
 
-def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, tmp_path, capsys):
+def test_the_balance_recomputes_from_the_file_with_mujocos_own_forces(models, cli_file):
     """Independent of the solver's matrices: MuJoCo's inverse dynamics, its actuator forces at the
     solved activations (mj_fwdActuation) and the ground forces applied at the stored points."""
-    out = tmp_path / "so.npz"
-    assert static_opt_main(["--clip", "0026", "--out-file", str(out)]) == 0
-    assert file_imbalance(models["full"], np.load(out), (10, 30, 50)) < 1e-3
+    assert file_imbalance(models["full"], np.load(cli_file[0]), (10, 30, 50)) < 1e-3
 
 
 def test_interior_frames_are_where_the_smoothed_acceleration_is_trustworthy():
