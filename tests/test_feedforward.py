@@ -128,3 +128,19 @@ def test_a_rollout_plays_a_solution_open_loop_and_refuses_it_for_other_action_sp
     with pytest.raises(ValueError, match="trained with the excitation action space"):
         rollout(RolloutConfig(task="ostrich/mocap_tracking", policy="policies/mocap_tracking_cyclic",
                               steps=2, feedforward=tmp_path / "so.npz"))
+
+
+def test_the_gymnasium_id_takes_the_same_options(tmp_path):
+    import gymnasium
+
+    import workbench.control  # noqa: F401  (registers the ids)
+
+    columns = _solution_file(tmp_path / "so.npz", seed=5)
+    env = gymnasium.make("workbench/OstrichMocapTracking-v0", task_kwargs={
+        "mode": "test", "variant": "legs", "action_space": "feedforward",
+        "feedforward": str(tmp_path / "so.npz")})
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    physics = env.unwrapped._env.physics
+    names = [physics.model.id2name(i, "actuator") for i in range(physics.model.nu)]
+    assert np.allclose(physics.data.ctrl, [columns[name][1] for name in names], atol=1e-12)
