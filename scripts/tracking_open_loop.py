@@ -11,22 +11,25 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.control.suite import load
+from workbench.studies.tracking_terms import group_of
 
 FILES = {"without damping": "out/cyclic_static_opt.npz",
          "with the model's damping": "out/cyclic_static_opt_damped.npz"}
 
 
-def episode(solution, initial_activations: bool, report_steps=()):
-    """Steps until the tracking episode (test mode, frame 0) ends, and the mean reward."""
-    env = load("ostrich", "mocap_tracking", {"random": 0, "clip": "cyclic", "mode": "test"})
+def episode(path: str, initial_activations: bool, report_steps=()):
+    """Steps until the tracking episode (test mode, frame 0) ends, and the mean reward: the
+    solution at ``path`` played open-loop (the feedforward action space with zero actions)."""
+    env = load("ostrich", "mocap_tracking", {"random": 0, "clip": "cyclic", "mode": "test",
+                                             "action_space": "feedforward", "feedforward": path})
     env.reset()
     physics, task = env.physics, env.task
     if initial_activations:
         muscles = physics.muscle_ids()
-        physics.data.act[physics.model.actuator_actadr[muscles]] = solution["activations"][0]
-    excitations, rewards = solution["excitations"], []
+        physics.data.act[physics.model.actuator_actadr[muscles]] = np.load(path)["activations"][0]
+    rewards = []
     for step in range(1000):
-        timestep = env.step(2 * excitations[min(step + 1, len(excitations) - 1)] - 1)
+        timestep = env.step(np.zeros(physics.model.nu))
         rewards.append(timestep.reward)
         if step in report_steps:
             print(f"  step {step}: reward {timestep.reward:.3f}; costliest bodies:",
@@ -40,7 +43,7 @@ def worst_bodies(task, physics, count: int = 3) -> str:
     """The neck's share (vertebrae and head) of the reward's exponent (the sum over the clip's
     bodies of 0.2 d + 0.1 theta) and the bodies with the largest terms at this frame."""
     cost, names = task.tracking_terms(physics), task.clip.body_names
-    neck = np.array([n.startswith("vertebra") or n == "head" for n in names])
+    neck = np.array([group_of(n) == "neck" for n in names])
     order = np.argsort(cost)[::-1][:count]
     return (f"neck ({neck.sum()} of {len(neck)} bodies) {cost[neck].sum() / cost.sum():.0%} of "
             f"{cost.sum():.2f}; " + ", ".join(f"{names[i]} {cost[i]:.2f}" for i in order))
@@ -48,9 +51,8 @@ def worst_bodies(task, physics, count: int = 3) -> str:
 
 def main() -> None:
     for label, path in FILES.items():
-        solution = np.load(path)
         for initial in (False, True):
-            steps, reward = episode(solution, initial, (0, 3, 7, 15))
+            steps, reward = episode(path, initial, (0, 3, 7, 15))
             print(f"{label}, activations {'from the solution' if initial else 'zero'} at frame "
                   f"0: {steps} steps, mean reward {reward:.3f}")
 
