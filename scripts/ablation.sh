@@ -60,14 +60,15 @@ case "$variant" in
   *) echo "unknown variant $variant" >&2; exit 2 ;;
 esac
 light="reports/rl/ablation/runs/$task/${variant}_seed$seed/resume"
-if [ ! -f "$out/checkpoints/latest" ] && [ -f "$light/state.pt" ]; then
+has_checkpoint() { [ -f "$out/checkpoints/latest" ] && [ -d "$out/checkpoints/$(cat "$out/checkpoints/latest")" ]; }
+if ! has_checkpoint && [ -f "$light/state.pt" ]; then
   # A fresh clone has only the committed light checkpoint of an unfinished run (no replay
   # buffer: it refills from new episodes, so the run is not bit-identical to an uninterrupted one).
   step=$(cat "$light/step"); mkdir -p "$out/checkpoints/$step"
   cp "$light/state.pt" "$light/log.csv" "$out/checkpoints/$step/"
   cp "$light/config.json" "$out/"; echo "$step" > "$out/checkpoints/latest"
 fi
-if [ -f "$out/checkpoints/latest" ]; then
+if has_checkpoint; then
   exec .venv/bin/ostrich-train --out "$out" --resume --steps "$STEPS"
 fi
 exec .venv/bin/ostrich-train --out "$out" --steps "$STEPS" --seed "$seed" \

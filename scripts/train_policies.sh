@@ -11,15 +11,16 @@ TRAIN=.venv/bin/ostrich-train
 changed=()  # options a policy took up after it started: given again on every resume
 run() {  # run NAME STEPS OPTIONS...
   local name=$1 steps=$2; shift 2
-  local light="policies/$name/resume"
-  if [ ! -f "policies/$name/checkpoints/latest" ] && [ -f "$light/state.pt" ]; then
+  local light="policies/$name/resume" ckpt="policies/$name/checkpoints"
+  has_checkpoint() { [ -f "$ckpt/latest" ] && [ -d "$ckpt/$(cat "$ckpt/latest")" ]; }
+  if ! has_checkpoint && [ -f "$light/state.pt" ]; then
     # A fresh clone has only the shipped light checkpoint (no replay buffer): start from it.
     local step; step=$(cat "$light/step")
     mkdir -p "policies/$name/checkpoints/$step"
     cp "$light/state.pt" "$light/log.csv" "policies/$name/checkpoints/$step/"
     echo "$step" > "policies/$name/checkpoints/latest"
   fi
-  if [ -f "policies/$name/checkpoints/latest" ]; then
+  if has_checkpoint; then
     exec "$TRAIN" --out "policies/$name" --resume --steps "$steps" "${changed[@]}"
   fi
   exec "$TRAIN" --out "policies/$name" --steps "$steps" "$@" "${changed[@]}"
