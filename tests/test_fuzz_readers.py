@@ -267,6 +267,20 @@ def test_a_c3d_file_that_crashes_the_reader_is_refused_not_fatal(tmp_path):
             read_marker_file(path)
 
 
+def test_a_c3d_file_that_makes_the_reader_allocate_without_end_is_refused(tmp_path):
+    """This small C3D cut after 671 bytes makes ezc3d 1.x allocate until the kernel ends it
+    (found by the fuzzing above: 45 s and a killed child on a 24 GiB machine); the child's
+    address space is capped, so the allocation fails at the cap and the refusal says why."""
+    from workbench.c3d_files import MIN_MEMORY_BYTES
+
+    path = tmp_path / "cut.c3d"
+    path.write_bytes(_c3d_bytes(tmp_path)[:671])
+    with pytest.raises(WorkbenchError) as refused:
+        read_marker_file(path)
+    assert str(path) in str(refused.value)
+    assert f"more than {MIN_MEMORY_BYTES / 2**30:.1f} GiB of memory" in str(refused.value)
+
+
 def test_damaged_external_loads_files_are_refused_or_read_whole(tmp_path):
     """OpenSim ExternalLoads XML (the force plates' description), its data file beside it."""
     from workbench.opensim.ground_contact import read_external_loads

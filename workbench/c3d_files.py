@@ -13,6 +13,7 @@ contexts and times (s).
 from __future__ import annotations
 
 import io
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -24,6 +25,15 @@ from workbench.errors import WorkbenchError, said
 CHILD_TIMEOUT_S = 120.0
 """How long the child may take to parse one file (a 100 MB C3D takes seconds)."""
 
+MIN_MEMORY_BYTES = 4 * 2**30
+"""The child's address space at least (Python, NumPy and ezc3d need under 1 GiB for a small
+file): a damaged header that claims millions of frames makes ezc3d allocate until the machine
+swaps or the kernel ends it, so the child gets this or ``MEMORY_PER_FILE_BYTE`` times the file's
+size, whichever is larger, and a larger claim fails at once."""
+
+MEMORY_PER_FILE_BYTE = 64
+"""The child's address space per byte of the file (ezc3d keeps each sample as a C++ object)."""
+
 
 def read_c3d_contents(path: Path | str) -> dict[str, np.ndarray]:
     """The contents of the C3D file ``path`` (module docstring), parsed in a child process."""
@@ -31,8 +41,10 @@ def read_c3d_contents(path: Path | str) -> dict[str, np.ndarray]:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: file not found")
     try:
-        done = subprocess.run([sys.executable, "-m", "workbench.c3d_files", str(path)],
-                              capture_output=True, timeout=CHILD_TIMEOUT_S)
+        limit = max(MIN_MEMORY_BYTES, MEMORY_PER_FILE_BYTE * path.stat().st_size)
+        done = subprocess.run([sys.executable, "-m", "workbench.c3d_files", str(path), str(limit)],
+                              capture_output=True, timeout=CHILD_TIMEOUT_S,
+                              env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
     except subprocess.TimeoutExpired:
         raise WorkbenchError(f"{path}: not a readable C3D file (the reader took over "
                              f"{CHILD_TIMEOUT_S:.0f} s)") from None
@@ -78,11 +90,19 @@ def _contents(path: str) -> dict[str, np.ndarray]:
             "event_times_s": times[0] * 60.0 + times[1] if times.size else np.zeros(0)}
 
 
-def _child(path: str) -> int:
+def _child(path: str, memory_bytes: int) -> int:
+    try:
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
+    except (ImportError, ValueError, OSError):
+        pass  # no such limit on this platform: the timeout still ends the child
     try:
         contents = _contents(path)
     except Exception as failure:  # noqa: BLE001 - reported to the parent in one line
-        print(said(failure), file=sys.stderr)
+        out_of_memory = isinstance(failure, MemoryError) or "bad_alloc" in str(failure)
+        print(f"its header asks for more than {memory_bytes / 2**30:.1f} GiB of memory"
+              if out_of_memory else said(failure), file=sys.stderr)
         return 1
     buffer = io.BytesIO()
     np.savez(buffer, **contents)
@@ -91,4 +111,4 @@ def _child(path: str) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(_child(sys.argv[1]))
+    sys.exit(_child(sys.argv[1], int(sys.argv[2])))

@@ -8,6 +8,7 @@ that the builder uses.
 
 from __future__ import annotations
 
+import copy
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,8 +52,7 @@ class ModelSource:
 
     def copy(self) -> ModelSource:
         return ModelSource({k: v.copy() for k, v in self.tables.items()},
-                           yaml.safe_load(yaml.safe_dump(self.settings, sort_keys=False)),
-                           self.mesh_dir, dict(self.origin))
+                           copy.deepcopy(self.settings), self.mesh_dir, dict(self.origin))
 
 
 def load_source(tables_dir: Path | str | None = None,
