@@ -11,6 +11,10 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 VARIANTS := full neck legs-torque
+# Test processes (pytest-xdist): most tests run one single-threaded simulation or a child
+# command, so two processes keep both of a 2-core machine's cores busy; TEST_WORKERS=0 runs the
+# suite in one process (for a debugger), a larger number suits a larger machine.
+TEST_WORKERS ?= 2
 
 .PHONY: setup setup-rl demo test test-fast lint benchmark fidelity reports clean
 
@@ -42,10 +46,10 @@ demo: setup
 	  --excitations td4_policy=out/cyclic_td4_policy.npz --out out/emg_report --force
 
 test: setup
-	$(BIN)/python -m pytest --nbmake tests examples
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --nbmake tests examples
 
 test-fast: setup
-	$(BIN)/python -m pytest -m "not slow" tests
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) -m "not slow" tests
 
 lint: setup
 	$(BIN)/ruff check .
