@@ -16,6 +16,11 @@ case "$task" in
                   --test-episodes 1) ;;
   *) echo "unknown task $task" >&2; exit 2 ;;
 esac
+feedforward_file() {  # static optimisation of the clip with the model's joint damping (~2 min)
+  local ff=runs/cyclic_static_opt_damped.npz
+  [ -f "$ff" ] || .venv/bin/ostrich-static-opt --clip cyclic --model-damping --out-file "$ff" >&2
+  echo "$ff"
+}
 case "$variant" in
   td4) lever=() ;;                                    # the paper's TD4: the baseline
   published) lever=(--action-mapping published) ;;    # action 0 = no excitation
@@ -53,10 +58,12 @@ case "$variant" in
   # A residual around static optimisation's excitations of the clip, solved with the model's
   # joint damping (the policy is simulated with it): action 0 plays the solution open-loop
   # (22-27 control steps from frame 0), so learning starts where the other levers end.
-  feedforward)
-    ff=runs/cyclic_static_opt_damped.npz
-    [ -f "$ff" ] || .venv/bin/ostrich-static-opt --clip cyclic --model-damping --out-file "$ff"
-    lever=(--action-space feedforward --feedforward "$ff") ;;
+  feedforward) lever=(--action-space feedforward --feedforward "$(feedforward_file)") ;;
+  # The same on the legs variant (the full bird's solution serves its 68 leg muscles by name):
+  # the neck, which holds 54-56 % of the reward's exponent when tracking fails (round 7's
+  # tracking-terms study), is welded, so the residual has only the legs to correct.
+  legs_feedforward) lever=(--variant legs --action-space feedforward
+                           --feedforward "$(feedforward_file)") ;;
   *) echo "unknown variant $variant" >&2; exit 2 ;;
 esac
 light="reports/rl/ablation/runs/$task/${variant}_seed$seed/resume"
