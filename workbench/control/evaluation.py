@@ -1,18 +1,17 @@
 """Episodes of a policy on a task: return, length, success, forward speed.
 
-``run_episodes(env, policy, episodes)`` runs whole episodes of a dm_control
-environment with ``policy`` (flat float32 observations (N, size) -> actions
-(N, actions) in [-1, 1]) and gives one row per episode: ``episode``,
-``return``, ``steps``, ``success`` (the task's own success test at the end:
-1/0, NaN where the task defines none) and ``mean_forward_velocity_m_s``
-(centre-of-mass velocity along x averaged over the episode's steps, m/s;
-NaN for tasks that are not locomotion, e.g. neck reaching). A tracking task in test or play
-mode (both start at frame 0 without noise; play replays the clip) adds its goals
-(``workbench.control.tracking_goals``): ``mean_tracking_reward`` (per step, before any
-residual or effort cost),
-``min_pelvis_height_m``, ``complete_strides`` (of the foot with fewest, by the EMG report's
-gait events) and ``tracking_goals_met`` (1/0: the clip's last frame reached, the pelvis never
-below the run task's fall height, mean tracking reward >= 0.5, >= 10 strides of each foot).
+``run_episodes(env, policy, episodes)`` runs whole episodes of a dm_control environment with
+``policy`` (flat float32 observations (N, size) -> actions (N, actions) in [-1, 1]) and gives
+one row per episode: ``episode``, ``return``, ``steps``, ``success`` (the task's own success
+test at the end: 1/0, NaN where the task defines none) and ``mean_forward_velocity_m_s``
+(centre-of-mass velocity along x averaged over the episode's steps, m/s; NaN for tasks that
+are not locomotion, e.g. neck reaching). A tracking task in test or play mode (both start at
+frame 0 without noise; play replays the clip) adds its goals
+(``workbench.control.tracking_goals``): ``mean_tracking_reward`` (per step, before any residual
+or effort cost), ``min_pelvis_height_m``, ``complete_strides`` (of the foot with fewest, by the
+EMG report's gait events) and ``tracking_goals_met`` (1/0: the clip's last frame reached, the
+pelvis never below the run task's fall height, mean tracking reward >= 0.5, >= 10 strides of
+each foot).
 """
 
 from __future__ import annotations
