@@ -700,3 +700,66 @@ def test_stance_from_the_clip_finds_rankins_walking_duty_factor():
     # Rankin et al. report a duty factor of 0.66 for this walk (1.2 m/s); the clip is 1.35 s,
     # about one stride, so its stance fraction is near but not exactly the duty factor
     assert 0.5 < result.stance.mean(axis=0).min() and result.stance.mean(axis=0).max() < 0.75
+
+
+def test_the_coordinates_a_path_crosses_come_from_the_models_structure(tmp_path):
+    """``crossed_coordinates`` on the small limb with a ground-to-shank muscle, a muscle on the
+    shank alone and a thigh muscle whose moving point follows the knee, and the hip tied to the
+    knee's flexion by a coupler in a copy: the sets by hand; on that limb and on Rankin's
+    ostrich, OpenSim's own moment arms about every coordinate left out are below 1e-9 m."""
+    from workbench.opensim.crossings import crossed_coordinates
+
+    model = opensim.Model(str(_limb(tmp_path / "limb.osim", special_points=True)))
+    thigh, shank = model.getBodySet().get("thigh"), model.getBodySet().get("shank")
+    hip = model.getJointSet().get("hip").get_coordinates(0).getName()
+    for name, points in (("biarticular", ((model.getGround(), 0.1), (shank, -0.1))),
+                         ("shank_only", ((shank, -0.05), (shank, -0.2)))):
+        muscle = opensim.Millard2012EquilibriumMuscle(name, 300.0, 0.1, 0.1, 0.0)
+        for index, (body, y) in enumerate(points):
+            muscle.addNewPathPoint(f"{name}_{index}", body, opensim.Vec3(0.03, y, 0.0))
+        model.addForce(muscle)
+    follower = opensim.Millard2012EquilibriumMuscle("follower", 300.0, 0.1, 0.1, 0.0)
+    follower.addNewPathPoint("follower_0", thigh, opensim.Vec3(0.03, -0.05, 0.0))
+    moving = opensim.MovingPathPoint()
+    moving.setName("follower_1")
+    moving.setParentFrame(thigh)
+    flexion = model.getCoordinateSet().get("knee_flexion")
+    for axis, (slope, value) in zip("XYZ", ((0.02, 0.03), (0.0, -0.1), (0.0, 0.0))):
+        getattr(moving, f"set_{axis.lower()}_location")(opensim.LinearFunction(slope, value))
+        getattr(moving, f"set{axis}Coordinate")(flexion)
+    follower.updGeometryPath().updPathPointSet().adoptAndAppend(moving)
+    model.addForce(follower)
+    model.finalizeConnections()
+    knee = {"knee_flexion", "knee_varus"}
+    crossed = crossed_coordinates(model)
+    assert crossed == {"extensor": knee, "flexor": knee, "special": knee,
+                       "biarticular": knee | {hip}, "shank_only": set(),
+                       "follower": {"knee_flexion"}}
+    names = opensim.ArrayStr()
+    names.append("knee_flexion")
+    coupler = opensim.CoordinateCouplerConstraint()
+    coupler.setName("hip_follows_knee")
+    coupler.setIndependentCoordinateNames(names)
+    coupler.setDependentCoordinateName(hip)
+    coupler.setFunction(opensim.LinearFunction(0.5, 0.0))
+    coupled = opensim.Model(model)
+    coupled.addConstraint(coupler)
+    coupled.finalizeConnections()
+    assert crossed_coordinates(coupled)["follower"] == {"knee_flexion", hip}
+    # Rankin's muscles are the right leg's: none crosses the pelvis's or the left leg's
+    rankin = crossed_coordinates(load_osim(RANKIN_OSIM))
+    assert len(rankin) == 34 and all(names and not any(n.startswith(("pelvis", "L_"))
+                                                       for n in names) for names in rankin.values())
+    for osim_model in (model, load_osim(RANKIN_OSIM)):
+        crossed, state = crossed_coordinates(osim_model), osim_model.initSystem()
+        coordinates = osim_model.getCoordinateSet()
+        names = [coordinates.get(i).getName() for i in range(coordinates.getSize())]
+        for _, pose in random_poses(osim_model, names, 3, seed=2).iterrows():
+            for name, value in pose.items():
+                coordinates.get(name).setValue(state, float(value), False)
+            osim_model.realizePosition(state)
+            for muscle in osim_model.getMuscles():
+                left_out = [n for n in names if n not in crossed[muscle.getName()]]
+                arms = [muscle.getGeometryPath().computeMomentArm(state, coordinates.get(n))
+                        for n in left_out]
+                assert np.abs(arms).max(initial=0.0) < 1e-9, (muscle.getName(), left_out, arms)

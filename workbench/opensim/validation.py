@@ -5,7 +5,9 @@ At the same coordinate values, OpenSim (``opensim`` package) and MuJoCo (the
 converted model) give body origins in ground, muscle–tendon lengths and moment
 arms about every coordinate. Moment arms follow OpenSim's sign convention
 (``-dL/dq``; MuJoCo's ``-ten_J``). Lengths in m, moment arms in m per rad (per m
-for translations).
+for translations). OpenSim's moment arm about a coordinate that cannot move a muscle's path
+(``workbench.opensim.crossings``) is its structural 0, not asked of OpenSim; MuJoCo's is
+computed about every coordinate, so a converted path that depends on such a coordinate shows.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import pandas as pd
 
 from workbench.figures import png_bytes
 from workbench.kinematics import apply_joint_couplings, coupled_tendon_jacobian
+from workbench.opensim.crossings import crossed_coordinates
 from workbench.osim_files import load_osim
 
 MOMENT_ARM_FLOOR_M = 1e-4  # a coordinate is crossed where a moment arm exceeds this anywhere
@@ -83,6 +86,7 @@ def compare(osim_model, model: mujoco.MjModel, poses: pd.DataFrame) -> tuple[pd.
     bodies = [b for b in osim_model.getBodySet()]
     muscles = [m for m in osim_model.getMuscles()]
     dofs = {name: model.jnt_dofadr[model.joint(name).id] for name in poses.columns}
+    crossed = crossed_coordinates(osim_model)
     body_rows, muscle_rows = [], []
     for index, pose in poses.iterrows():
         _opensim_pose(osim_model, state, pose)
@@ -102,7 +106,8 @@ def compare(osim_model, model: mujoco.MjModel, poses: pd.DataFrame) -> tuple[pd.
                    "mujoco_length_m": float(data.ten_length[tendon])}
             for name, dof in dofs.items():
                 coordinate = osim_model.getCoordinateSet().get(name)
-                row[f"opensim_arm:{name}"] = path.computeMomentArm(state, coordinate)
+                row[f"opensim_arm:{name}"] = path.computeMomentArm(state, coordinate) \
+                    if name in crossed[muscle.getName()] else 0.0
                 row[f"mujoco_arm:{name}"] = float(-jacobian[tendon, dof])
             muscle_rows.append(row)
     return pd.DataFrame(body_rows), pd.DataFrame(muscle_rows)
