@@ -204,3 +204,22 @@ def test_a_variant_is_any_name_the_tables_define(table_copy, capsys, refused, mo
     refused(exit_status(build_main, [*where, "--variant", "published"]), "unknown variant 'published'",
             "before-repair")
     refused(exit_status(static_opt_main, [*where, "--variant", "published"]), "before-repair")
+
+
+def test_a_source_edited_in_place_after_a_build_is_checked_again(source):
+    """A notebook edits a loaded source's table in place after building from it: the next
+    check validates the edited cells (the check's cache goes by content, not by the table
+    object), and each check's rows are its own (the builder adds keys to them)."""
+    from workbench.build.source import check
+    from workbench.errors import TableError
+
+    edited = source.copy()
+    first = check(edited)
+    first.rows["muscles"][0]["_note"] = "added by the caller"
+    assert "_note" not in check(edited).rows["muscles"][0]
+    column = next(c for c in edited.tables["muscles"].columns if c.endswith("_n"))
+    edited.tables["muscles"].loc[0, column] = -5.0
+    with pytest.raises(TableError, match=column):
+        check(edited)
+    edited.tables["muscles"].loc[0, column] = source.tables["muscles"].loc[0, column]
+    assert check(edited).rows["muscles"][0][column] == first.rows["muscles"][0][column]

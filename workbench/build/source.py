@@ -9,7 +9,10 @@ that the builder uses.
 from __future__ import annotations
 
 import copy
-from collections import defaultdict
+import hashlib
+import pickle
+import threading
+from collections import OrderedDict, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -105,12 +108,36 @@ def check(source: ModelSource) -> CheckedSource:
         frame = source.tables.get(name)
         if frame is None:
             raise TableError(where, "table missing")
-        rows[name] = validate_frame(frame, columns, where)
+        rows[name] = _validated_rows(name, frame, columns, where)
         for row in rows[name]:
             row["_variants"] = _parse_variants(row, variants, where)
     checked = CheckedSource(rows, source.settings, source.mesh_dir)
     _References(checked, source).check_all()
     return checked
+
+
+_VALIDATED: OrderedDict[tuple[str, bytes], list[dict]] = OrderedDict()
+_VALIDATED_LOCK = threading.Lock()
+VALIDATED_CACHE_SIZE = 256
+"""Tables whose cells :func:`check` validated, by content: a process that builds many models
+from one source (a path repair builds one per candidate) validates each table once."""
+
+
+def _validated_rows(name: str, frame: pd.DataFrame, columns: list[Column], where: str) -> list[dict]:
+    """``validate_frame(frame, columns, where)``, from the cache when a frame with the same
+    content (its pickle: values, dtypes, columns, index) passed before; fresh dicts each call."""
+    key = (name, hashlib.sha1(pickle.dumps(frame, protocol=pickle.HIGHEST_PROTOCOL)).digest())
+    with _VALIDATED_LOCK:
+        rows = _VALIDATED.get(key)
+        if rows is not None:
+            _VALIDATED.move_to_end(key)
+    if rows is None:
+        rows = validate_frame(frame, columns, where)
+        with _VALIDATED_LOCK:
+            _VALIDATED[key] = rows
+            while len(_VALIDATED) > VALIDATED_CACHE_SIZE:
+                _VALIDATED.popitem(last=False)
+    return [dict(row) for row in rows]
 
 
 def _parse_variants(row: dict, variants: list[str], where: str) -> frozenset[str]:
