@@ -64,6 +64,10 @@ case "$variant" in
   # tracking-terms study), is welded, so the residual has only the legs to correct.
   legs_feedforward) lever=(--variant legs --action-space feedforward
                            --feedforward "$(feedforward_file)") ;;
+  # Round 8's two tracking leaders at the budget together: the feedforward residual learnt by
+  # SimBa networks with 5-step returns.
+  feedforward_simba_nstep) lever=(--action-space feedforward --feedforward "$(feedforward_file)"
+                                  --network simba --return-steps 5) ;;
   *) echo "unknown variant $variant" >&2; exit 2 ;;
 esac
 light="reports/rl/ablation/runs/$task/${variant}_seed$seed/resume"
