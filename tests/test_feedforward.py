@@ -81,18 +81,32 @@ def test_bad_files_and_options_are_refused_naming_them(tmp_path):
 
 
 def test_a_feedforward_policy_is_evaluated_and_rolled_out_with_its_own_file(tmp_path):
+    """The run keeps its own copy of the file's excitations, so its folder, moved elsewhere
+    after the file is gone, is still evaluated and rolled out around them."""
+    import shutil
+
+    import pandas as pd
+
+    from workbench.control.cli import train_main
+    from workbench.control.feedforward import RUN_COPY
     from workbench.control.policy import EvaluateConfig, evaluate
     from workbench.control.rollout import RolloutConfig
     from workbench.control.rollout import run as rollout
     from workbench.control.training import run
 
     columns = _solution_file(tmp_path / "so.npz", seed=2)
-    out = tmp_path / "run"
-    run(TrainConfig(task="ostrich/mocap_tracking", variant="legs", out=out, steps=200,
+    trained = tmp_path / "run"
+    run(TrainConfig(task="ostrich/mocap_tracking", variant="legs", out=trained, steps=200,
                     initial_random_steps=50, learning_starts=100, epoch_steps=100,
                     checkpoint_every=100, test_episodes=1, replay_size=2000, workers=0,
                     hidden_sizes="16,16", action_space="feedforward",
                     feedforward=tmp_path / "so.npz", feedforward_span=0.2))
+    copy = np.load(trained / RUN_COPY)
+    assert np.array_equal(copy["excitations"], np.load(tmp_path / "so.npz")["excitations"])
+    out = tmp_path / "shipped" / "run"
+    out.parent.mkdir()
+    shutil.move(trained, out)
+    (tmp_path / "so.npz").unlink()
     table = evaluate(EvaluateConfig(policy=out, episodes=1))
     assert table.loc[0, "steps"] >= 1 and "tracking_goals_met" in table
     record = rollout(RolloutConfig(task="ostrich/mocap_tracking", policy=str(out), steps=3,
@@ -103,6 +117,8 @@ def test_a_feedforward_policy_is_evaluated_and_rolled_out_with_its_own_file(tmp_
     for step, row in enumerate(excitations):
         base = np.array([columns[name][step + 1] for name in names])
         assert np.all(np.abs(row - base) <= 0.2 + 1e-12)
+    assert train_main(["--out", str(out), "--resume", "--steps", "300"]) == 0  # from the copy
+    assert pd.read_csv(out / "log.csv")["steps"].iloc[-1] == 300
 
 
 def test_warm_start_refuses_action_spaces_other_than_excitations(tmp_path):

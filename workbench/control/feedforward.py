@@ -13,10 +13,16 @@ correction. The default span, 0.5, gives the same excitation change per unit act
 default ``affine`` mapping (e = (a + 1) / 2), so exploration noise moves the muscles as much as
 it does there. Muscles are matched by name, so a solution of the full bird serves the ``legs``
 variant too (its 68 leg muscles); the file must have one row per clip frame.
+
+A run trained with a feedforward keeps its own copy of the excitations in its folder
+(``RUN_COPY``, written by ``ostrich-train`` beside ``policy.pt``), and evaluation and rollouts of
+the policy read that copy (:func:`run_feedforward`), so a policy folder that is moved, shipped
+or cloned carries what its actions mean.
 """
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +31,8 @@ from workbench.errors import WorkbenchError
 from workbench.npz_files import read_npz
 
 DEFAULT_SPAN = 0.5
+RUN_COPY = "feedforward.npz"
+"""The name of a run's own copy of its feedforward (excitations and actuator names)."""
 
 
 class Feedforward:
@@ -60,3 +68,20 @@ class Feedforward:
         following = min(frame + 1, len(self.excitations) - 1)
         base = self.excitations[following, self.columns(muscle_names)]
         return np.clip(base + self.span * np.clip(action, -1.0, 1.0), 0.0, 1.0)
+
+
+def run_copy_bytes(path: Path | str) -> bytes:
+    """The ``RUN_COPY`` of the static-optimisation file ``path``: its ``excitations`` and
+    ``actuator_names`` alone, as they are (an .npz file's bytes)."""
+    data = read_npz(path, ["excitations", "actuator_names"], "a static-optimisation file")
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, excitations=data["excitations"],
+                        actuator_names=data["actuator_names"])
+    return buffer.getvalue()
+
+
+def run_feedforward(run_folder: Path | str, saved: str | None) -> str | None:
+    """The feedforward file a policy in ``run_folder`` acts with: the run's own copy where it
+    has one, else the file its config names (``saved``; runs trained before copies were kept)."""
+    copy = Path(run_folder) / RUN_COPY
+    return str(copy) if saved is not None and copy.is_file() else saved

@@ -63,7 +63,7 @@ class Policy:
         self.actor.eval()
         self.task = self.config["task"]
 
-        self.task_kwargs = trained_task_kwargs(self.config)
+        self.task_kwargs = trained_task_kwargs(self.config, folder)
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         import torch

@@ -84,7 +84,7 @@ def _task_kwargs(config: RolloutConfig) -> dict:
         kwargs["mode"] = config.mode
     trained_space = None
     if Path(config.policy).is_dir() and (Path(config.policy) / "config.json").is_file():
-        trained = trained_task_kwargs(run_config(Path(config.policy)))  # its model and actions
+        trained = trained_task_kwargs(run_config(Path(config.policy)), config.policy)  # its actions
         kwargs |= {k: v for k, v in trained.items() if k in ACTION_OPTIONS}
         trained_space = trained.get("action_space", "excitation")
     if config.action_mapping:

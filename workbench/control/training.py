@@ -50,6 +50,7 @@ from workbench.control.checkpoints import (
 )
 from workbench.control.curves import curve_png
 from workbench.control.evaluation import run_episodes
+from workbench.control.feedforward import RUN_COPY, run_copy_bytes
 from workbench.control.resumption import CHANGE_COLUMNS, check_output, recorded_changes
 from workbench.control.training_config import TrainConfig
 from workbench.control.warm_start import pretrain_actor
@@ -153,6 +154,9 @@ class Trainer:
         """(clock, steps, sim_s, learner_s) at the first update of this process."""
         if config.resume:
             self._restore()
+        self.copy_feedforward = config.feedforward is not None and not (
+            config.resume and (self.out / RUN_COPY).is_file())
+        """A new run copies its feedforward into its folder (``workbench.control.feedforward``)."""
         self.last_checkpoint = self.steps
         if not config.resume and config.init_from_static_opt:
             self.pretraining = pretrain_actor(self.agent, config)
@@ -228,10 +232,13 @@ class Trainer:
             files[self.out / "changes.csv"] = self.changes[CHANGE_COLUMNS].to_csv(index=False)
         if self.pretraining is not None:
             files[self.out / "warm_start.json"] = json.dumps(self.pretraining, indent=2) + "\n"
+        if self.copy_feedforward:  # once, before any environment of the run reads it
+            files[self.out / RUN_COPY] = run_copy_bytes(self.config.feedforward)
         if len(self.log):
             files[self.out / "learning_curve.png"] = curve_png([self.log], self.config.task,
                                                                 changes=self.changes)
         write_files_atomically(files)
+        self.copy_feedforward = False
 
     def _write_board(self, row: dict) -> None:
         """The row's numbers as TensorBoard scalars under ``DIR/tensorboard`` (test/*, train/*,

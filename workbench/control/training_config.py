@@ -13,6 +13,7 @@ import numpy as np
 from workbench.config import option, path_field
 from workbench.control.agents.config import AgentConfig
 from workbench.control.checkpoints import CheckpointError
+from workbench.control.feedforward import run_feedforward
 from workbench.control.muscle_feedback import ACTION_SPACES
 from workbench.control.suite import task_parameters
 from workbench.errors import WorkbenchError
@@ -99,7 +100,8 @@ class TrainConfig(AgentConfig):
                                   "reference_span": self.reference_span}
         if self.action_space == "feedforward":
             kwargs.pop("feedback")
-            kwargs["feedforward"] = str(self.feedforward) if self.feedforward else None
+            given = str(self.feedforward) if self.feedforward else None
+            kwargs["feedforward"] = run_feedforward(self.out, given) if self.out else given
             kwargs["feedforward_span"] = self.feedforward_span
         if self.effort_weight:
             kwargs["effort"] = self.effort_weight
@@ -195,10 +197,13 @@ ACTION_OPTIONS = ("action_mapping", "variant", "action_space", "feedback", "effo
 policy's own."""
 
 
-def trained_task_kwargs(saved: dict) -> dict:
+def trained_task_kwargs(saved: dict, folder: Path | str | None = None) -> dict:
     """The task options a run was trained with (its saved config as a dict), less residual
-    root forces: a policy is evaluated and rolled out on its actuators alone."""
+    root forces: a policy is evaluated and rolled out on its actuators alone. ``folder``: where
+    the run is now (its feedforward copy is read from there; default: where it was trained)."""
     fields = {k: v for k, v in saved.items() if k in TrainConfig.__dataclass_fields__}
+    if folder is not None:
+        fields["out"] = Path(folder)
     kwargs = TrainConfig(**fields).task_kwargs()
     kwargs.pop("residual", None)
     return kwargs
