@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import io
 import os
+import resource
 import subprocess
 import sys
 from pathlib import Path
@@ -92,10 +93,8 @@ def _contents(path: str) -> dict[str, np.ndarray]:
 
 def _child(path: str, memory_bytes: int) -> int:
     try:
-        import resource
-
         resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
-    except (ImportError, ValueError, OSError):
+    except (ValueError, OSError):
         pass  # no such limit on this platform: the timeout still ends the child
     try:
         contents = _contents(path)
