@@ -118,9 +118,10 @@ def check(source: ModelSource) -> CheckedSource:
 
 _VALIDATED: OrderedDict[tuple[str, bytes], list[dict]] = OrderedDict()
 _VALIDATED_LOCK = threading.Lock()
-VALIDATED_CACHE_SIZE = 256
+VALIDATED_CACHE_SIZE = 64
 """Tables whose cells :func:`check` validated, by content: a process that builds many models
-from one source (a path repair builds one per candidate) validates each table once."""
+from one source (a path repair builds one per candidate) validates each table once. The
+least recently used go first (a source has 13 tables; the largest holds about 0.5 MB of rows)."""
 
 
 def _validated_rows(name: str, frame: pd.DataFrame, columns: list[Column], where: str) -> list[dict]:
