@@ -13,8 +13,11 @@ STAMP  := $(VENV)/.installed-stamp
 VARIANTS := full neck legs-torque
 # Test processes (pytest-xdist): most tests run one single-threaded simulation or a child
 # command, so two processes keep both of a 2-core machine's cores busy; TEST_WORKERS=0 runs the
-# suite in one process (for a debugger), a larger number suits a larger machine.
+# suite in one process (for a debugger), a larger number suits a larger machine. Each test file
+# runs whole in one process, so a module's shared fixtures (a static-optimisation solve, a
+# repaired model) are computed once.
 TEST_WORKERS ?= 2
+TEST_PARALLEL := -n $(TEST_WORKERS) --dist loadfile
 
 .PHONY: setup setup-rl demo test test-fast lint benchmark fidelity reports clean
 
@@ -46,10 +49,10 @@ demo: setup
 	  --excitations td4_policy=out/cyclic_td4_policy.npz --out out/emg_report --force
 
 test: setup
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) --nbmake tests examples
+	$(BIN)/python -m pytest $(TEST_PARALLEL) --nbmake tests examples
 
 test-fast: setup
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) -m "not slow" tests
+	$(BIN)/python -m pytest $(TEST_PARALLEL) -m "not slow" tests
 
 lint: setup
 	$(BIN)/ruff check .
