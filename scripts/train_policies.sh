@@ -25,7 +25,7 @@ run() {  # run NAME STEPS OPTIONS...
   fi
   exec "$TRAIN" --out "policies/$name" --steps "$steps" "$@" "${changed[@]}"
 }
-case "${1:?usage: train_policies.sh neck_reach|neck_reach_simba|run_torque|mocap_tracking_cyclic|mocap_tracking_cyclic_cold|run}" in
+case "${1:?usage: train_policies.sh neck_reach|neck_reach_simba|run_torque|mocap_tracking_cyclic|mocap_tracking_cyclic_feedforward|mocap_tracking_cyclic_cold|run}" in
   # Returns are discounted sums of -distance (m): at most 100 x 1.6 m below zero.
   neck_reach) run neck_reach "${STEPS:-3000000}" --task ostrich/neck_reach \
       --value-min -150 --value-max 0 --checkpoint-every 50000 ;;
@@ -48,6 +48,16 @@ case "${1:?usage: train_policies.sh neck_reach|neck_reach_simba|run_torque|mocap
     run mocap_tracking_cyclic "${STEPS:-3000000}" --task ostrich/mocap_tracking --clip cyclic \
       --value-min 0 --value-max 100 --checkpoint-every 50000 \
       --init-from-static-opt runs/cyclic_static_opt.npz --initial-random-steps 0 ;;
+  # The learning ablation's tracking lever (reports/rl/ablation, round 8): TD4 learning a
+  # residual of +-0.5 excitation per unit action around static optimisation's excitations of
+  # the clip (solved with the model's joint damping, which the policy is simulated with). The
+  # run keeps its own copy of those excitations (feedforward.npz), so the folder is self-contained.
+  mocap_tracking_cyclic_feedforward)
+    ff=runs/cyclic_static_opt_damped.npz
+    [ -f "$ff" ] || .venv/bin/ostrich-static-opt --clip cyclic --model-damping --out-file "$ff"
+    run mocap_tracking_cyclic_feedforward "${STEPS:-3000000}" --task ostrich/mocap_tracking \
+      --clip cyclic --value-min 0 --value-max 100 --checkpoint-every 50000 \
+      --action-space feedforward --feedforward "$ff" ;;
   mocap_tracking_cyclic_cold) run mocap_tracking_cyclic_cold "${STEPS:-150000}" \
       --task ostrich/mocap_tracking --clip cyclic --value-min 0 --value-max 100 \
       --checkpoint-every 50000 ;;
