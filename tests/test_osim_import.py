@@ -20,7 +20,13 @@ from workbench.errors import WorkbenchError
 from workbench.opensim.cli import import_main
 from workbench.opensim.importer import osim_to_spec, set_length_ranges
 from workbench.opensim.stand_in_choice import choose_stand_ins
-from workbench.opensim.validation import compare, opensim_jumps, random_poses, summarise
+from workbench.opensim.validation import (
+    _opensim_pose,
+    compare,
+    opensim_jumps,
+    random_poses,
+    summarise,
+)
 from workbench.opensim.wrap_stand_ins import StandIn
 from workbench.osim_files import OsimError, load_osim, read_mot
 
@@ -747,19 +753,17 @@ def test_the_coordinates_a_path_crosses_come_from_the_models_structure(tmp_path)
     coupled.finalizeConnections()
     assert crossed_coordinates(coupled)["follower"] == {"knee_flexion", hip}
     # Rankin's muscles are the right leg's: none crosses the pelvis's or the left leg's
-    rankin = crossed_coordinates(load_osim(RANKIN_OSIM))
+    rankin_model = load_osim(RANKIN_OSIM)
+    rankin = crossed_coordinates(rankin_model)
     assert len(rankin) == 34 and all(names and not any(n.startswith(("pelvis", "L_"))
                                                        for n in names) for names in rankin.values())
-    for osim_model in (model, load_osim(RANKIN_OSIM)):
-        crossed, state = crossed_coordinates(osim_model), osim_model.initSystem()
-        coordinates = osim_model.getCoordinateSet()
+    for osim_model, sets in ((model, crossed), (rankin_model, rankin)):
+        state, coordinates = osim_model.initSystem(), osim_model.getCoordinateSet()
         names = [coordinates.get(i).getName() for i in range(coordinates.getSize())]
         for _, pose in random_poses(osim_model, names, 3, seed=2).iterrows():
-            for name, value in pose.items():
-                coordinates.get(name).setValue(state, float(value), False)
-            osim_model.realizePosition(state)
+            _opensim_pose(osim_model, state, pose)
             for muscle in osim_model.getMuscles():
-                left_out = [n for n in names if n not in crossed[muscle.getName()]]
+                left_out = [n for n in names if n not in sets[muscle.getName()]]
                 arms = [muscle.getGeometryPath().computeMomentArm(state, coordinates.get(n))
                         for n in left_out]
                 assert np.abs(arms).max(initial=0.0) < 1e-9, (muscle.getName(), left_out, arms)

@@ -13,6 +13,8 @@ and a coupling counts both ways.
 
 from __future__ import annotations
 
+from workbench.osim_files import quiet_opensim
+
 
 def _base(frame) -> str:
     return frame.findBaseFrame().getName()
@@ -36,10 +38,10 @@ def _joint_chains(osim_model) -> dict[str, list[tuple[str, list[str]]]]:
     return chains
 
 
-def _path_parts(osim_model, muscle) -> tuple[set[str], set[str]]:
+def _path_parts(muscle) -> tuple[set[str], set[str]]:
     """The bodies a muscle's path points and wrap objects sit on, and its moving points'
     coordinates."""
-    opensim = _opensim()
+    opensim = quiet_opensim()
     path = muscle.getGeometryPath()
     points, wraps = path.getPathPointSet(), path.getWrapSet()
     bodies, moved = set(), set()
@@ -60,7 +62,7 @@ def _path_parts(osim_model, muscle) -> tuple[set[str], set[str]]:
 
 def _couplings(osim_model) -> list[set[str]]:
     """Each coordinate coupler's coordinates (dependent and independent) as one set."""
-    opensim, groups = _opensim(), []
+    opensim, groups = quiet_opensim(), []
     for constraint in osim_model.getConstraintSet():
         coupler = opensim.CoordinateCouplerConstraint.safeDownCast(constraint)
         if coupler is None:
@@ -76,7 +78,7 @@ def crossed_coordinates(osim_model) -> dict[str, set[str]]:
     chains, couplings = _joint_chains(osim_model), _couplings(osim_model)
     crossed = {}
     for muscle in osim_model.getMuscles():
-        bodies, names = _path_parts(osim_model, muscle)
+        bodies, names = _path_parts(muscle)
         joints = [{child for child, _ in chains.get(body, [])} for body in bodies]
         between = set().union(*joints) - set.intersection(*joints) if joints else set()
         for body in bodies:
@@ -90,8 +92,3 @@ def crossed_coordinates(osim_model) -> dict[str, set[str]]:
         crossed[muscle.getName()] = names
     return crossed
 
-
-def _opensim():
-    import opensim
-
-    return opensim
